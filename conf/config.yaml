@@ -1,0 +1,28 @@
+# decpomdp-pso: the defaults list composes problem x policy x optimizer.
+# budget/<problem>.yaml then sets that problem's default budget (n_particles,
+# iterations, trials); anything given on the command line overrides it.
+defaults:
+  - run_schema
+  - problem: tiger
+  - policy: mlp
+  - optimizer: pso
+  - _self_
+  - budget: ${problem}
+
+trials: 20             # independent trials, each with its own spawned seed
+iterations: 30         # whole-swarm evaluations per trial
+n_particles: 50        # swarm size (random search: draws per iteration)
+seed: 0                # root of every trial's SeedSequence
+n_jobs: 1              # parallel processes for trials (joblib; -1 = all cores)
+record_iterations: [0, 10, 20, 60]  # iterations whose best policy's paths are saved
+quiet: false           # true hides the progress bar (it also hides off a terminal)
+output_root: outputs   # runs go to <output_root>/<date>/<time>_<id>
+
+hydra:
+  job:
+    chdir: false
+  run:
+    dir: ${output_root}/${now:%Y-%m-%d}/${now:%H-%M-%S}_${run_id:}
+  sweep:
+    dir: ${output_root}/multirun/${now:%Y-%m-%d}/${now:%H-%M-%S}_${run_id:}
+    subdir: ${hydra.job.num}

@@ -1,0 +1,7 @@
+# Random policy search: the paper's baseline, same budget as PSO.
+defaults:
+  - random_schema
+  - _self_
+
+_target_: pso_decpomdp.optimizers.random_search.RandomSearch
+init_position: 1.0     # draws are U(-a, a), PSO's initial distribution

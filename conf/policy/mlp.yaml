@@ -1,0 +1,8 @@
+# One feed-forward network per agent (SPEC §2).
+defaults:
+  - mlp_schema
+  - _self_
+
+hidden: 10          # hidden units
+activation: tanh    # tanh | relu | sigmoid | identity
+shared: false       # true: every agent uses the same weights

@@ -1,0 +1,144 @@
+"""Hydra entry point: compose -> validate -> instantiate -> run trials -> write CSVs."""
+
+from __future__ import annotations
+
+import logging
+import os
+import secrets
+import sys
+from pathlib import Path
+
+import hydra
+import numpy as np
+from hydra.core.hydra_config import HydraConfig
+from hydra.utils import instantiate
+from omegaconf import DictConfig, OmegaConf
+
+from pso_decpomdp.config import register_schemas
+from pso_decpomdp.io import atomic_write_csv, atomic_write_npz
+from pso_decpomdp.policies.mlp import MLPPolicy
+from pso_decpomdp.runner import results_frames, run_trials
+
+log = logging.getLogger("pso_decpomdp")
+
+RESULT_FILES = ("trials.csv", "iterations.csv", "paths.csv", "best_params.npz")
+
+
+class ConfigError(ValueError):
+    """A config value that has the right type but cannot be run."""
+
+
+def _run_id() -> str:
+    # pid + random token: two runs started in the same second get different directories.
+    return f"{os.getpid()}-{secrets.token_hex(3)}"
+
+
+OmegaConf.register_new_resolver("run_id", _run_id, use_cache=True, replace=True)
+register_schemas()
+
+
+def _build(group: str, node: DictConfig, **extra):
+    """Instantiate one config group, turning a ValueError into one that names the group."""
+    try:
+        return instantiate(node, _convert_="all", **extra)
+    except Exception as err:  # Hydra wraps constructor errors in InstantiationException
+        cause = err.__cause__ or err
+        raise ConfigError(f"{group}: {cause}") from None
+
+
+def check_run_options(cfg: DictConfig) -> None:
+    """Reject impossible top-level values, naming the key."""
+    for key in ("trials", "iterations", "n_particles"):
+        if cfg[key] < 1:
+            raise ConfigError(f"{key} must be >= 1, got {cfg[key]}")
+    if cfg.n_jobs == 0:
+        raise ConfigError("n_jobs must be a positive count or negative (joblib), not 0")
+    if any(i < 0 for i in cfg.record_iterations):
+        raise ConfigError(f"record_iterations must be >= 0, got {list(cfg.record_iterations)}")
+
+
+def build(cfg: DictConfig):
+    """(problem, policy, optimizer) from a composed config; raises ConfigError."""
+    check_run_options(cfg)
+    problem = _build("problem", cfg.problem)
+    policy_options = OmegaConf.to_container(cfg.policy, resolve=True)
+    try:
+        policy = MLPPolicy(
+            n_agents=problem.n_agents,
+            n_inputs=problem.single_observation_size,
+            n_outputs=problem.single_action_size,
+            **policy_options,
+        )
+    except ValueError as err:
+        raise ConfigError(f"policy: {err}") from None
+    optimizer = _build("optimizer", cfg.optimizer, n_particles=cfg.n_particles)
+    return problem, policy, optimizer
+
+
+def refuse_overwrite(out_dir: Path) -> None:
+    """Never overwrite results a previous run left in ``out_dir``."""
+    existing = [name for name in RESULT_FILES if (out_dir / name).exists()]
+    if existing:
+        raise ConfigError(
+            f"{out_dir} already holds results ({', '.join(existing)}); "
+            "choose another hydra.run.dir"
+        )
+
+
+def run(cfg: DictConfig, out_dir: Path) -> float:
+    """Run the configured study into ``out_dir``; returns the mean final best fitness."""
+    problem, policy, optimizer = build(cfg)
+    refuse_overwrite(out_dir)
+    choices = HydraConfig.get().runtime.choices if HydraConfig.initialized() else {}
+    labels = {
+        "problem": choices.get("problem", type(problem).__name__),
+        "optimizer": choices.get("optimizer", type(optimizer).__name__),
+    }
+    log.info(
+        "%s with %s: %d trials x %d iterations x %d particles, %d weights, into %s",
+        labels["problem"], labels["optimizer"], cfg.trials, cfg.iterations,
+        cfg.n_particles, policy.n_params, out_dir,
+    )
+    results = list(
+        run_trials(
+            problem, policy, optimizer,
+            trial_ids=range(cfg.trials), iterations=cfg.iterations, seed=cfg.seed,
+            n_jobs=cfg.n_jobs, record_iterations=list(cfg.record_iterations),
+            quiet=cfg.quiet,
+        )
+    )
+    out_dir.mkdir(parents=True, exist_ok=True)
+    for name, frame in results_frames(results, labels, cfg.seed).items():
+        atomic_write_csv(frame, out_dir / f"{name}.csv")
+    atomic_write_npz(
+        out_dir / "best_params.npz",
+        trial=np.array([r.trial for r in results]),
+        best_fitness=np.array([r.best_fitness for r in results]),
+        params=np.stack([r.best_params for r in results]),
+    )
+    best = np.array([r.best_fitness for r in results])
+    log.info(
+        "best fitness over %d trials: mean %.4g, std %.4g, max %.4g",
+        len(best), best.mean(), best.std(), best.max(),
+    )
+    return float(best.mean())
+
+
+@hydra.main(version_base="1.3", config_path="pkg://pso_decpomdp.conf", config_name="config")
+def _hydra_main(cfg: DictConfig) -> float:
+    out_dir = Path(HydraConfig.get().runtime.output_dir)
+    try:
+        return run(cfg, out_dir)
+    except ConfigError as err:
+        # SystemExit passes through Hydra: one clear line and exit status 2.
+        print(f"decpomdp-pso: error: {err}", file=sys.stderr)
+        raise SystemExit(2) from None
+
+
+def main() -> None:
+    """Console-script entry point (``decpomdp-pso``)."""
+    _hydra_main()
+
+
+if __name__ == "__main__":
+    main()

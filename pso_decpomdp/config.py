@@ -1,0 +1,79 @@
+"""Structured-config schemas: Hydra checks types and keys against these before a run.
+
+Each group option's YAML lists exactly the fields of its schema here, keyed like the
+constructor arguments of the class its ``_target_`` names.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Optional
+
+from hydra.core.config_store import ConfigStore
+from omegaconf import MISSING
+
+
+@dataclass
+class TigerConfig:
+    _target_: str = "pso_decpomdp.problems.tiger.PaperTiger"
+    obs_codes: list[float] = field(default_factory=lambda: [-1.0, 1.0])
+
+
+@dataclass
+class MLPConfig:
+    hidden: int = 10
+    activation: str = "tanh"
+    shared: bool = False
+
+
+@dataclass
+class PSOConfig:
+    _target_: str = "pso_decpomdp.optimizers.pso.PSO"
+    w: float = 0.4
+    c1: float = 0.8
+    c2: float = 0.6
+    topology: str = "global"
+    ring_radius: int = 1
+    init_position: float = 1.0
+    init_velocity: float = 0.1
+    velocity_clamp: Optional[float] = None
+    position_bound: Optional[float] = None
+
+
+@dataclass
+class RandomSearchConfig:
+    _target_: str = "pso_decpomdp.optimizers.random_search.RandomSearch"
+    init_position: float = 1.0
+
+
+@dataclass
+class RunConfig:
+    """Top-level run options; the budget is ``n_particles x iterations`` per trial."""
+
+    problem: Any = MISSING
+    policy: Any = MISSING
+    optimizer: Any = MISSING
+    trials: int = 20
+    iterations: int = 30
+    n_particles: int = 50
+    seed: int = 0
+    n_jobs: int = 1
+    record_iterations: list[int] = field(default_factory=lambda: [0, 10, 20, 60])
+    quiet: bool = False
+    output_root: str = "outputs"
+
+
+SCHEMAS: dict[tuple[str | None, str], type] = {
+    (None, "run_schema"): RunConfig,
+    ("problem", "tiger_schema"): TigerConfig,
+    ("policy", "mlp_schema"): MLPConfig,
+    ("optimizer", "pso_schema"): PSOConfig,
+    ("optimizer", "random_schema"): RandomSearchConfig,
+}
+
+
+def register_schemas() -> None:
+    """Put every schema in Hydra's ConfigStore (the YAMLs extend them by name)."""
+    store = ConfigStore.instance()
+    for (group, name), node in SCHEMAS.items():
+        store.store(group=group, name=name, node=node)

@@ -1,0 +1,1 @@
+"""Optimizers with an ask/tell interface over a whole swarm at once."""

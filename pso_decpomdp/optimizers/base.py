@@ -1,0 +1,39 @@
+"""The ask/tell contract shared by every optimizer (state is explicit, as in evosax)."""
+
+from __future__ import annotations
+
+from typing import Any, Protocol, runtime_checkable
+
+import numpy as np
+
+
+@runtime_checkable
+class Optimizer(Protocol):
+    """A swarm optimizer that never sees the problem.
+
+    ``init`` gives a state; ``ask(state, rng)`` gives a (n_particles, n_params)
+    candidate matrix and a new state; ``tell(state, candidates, fitness)`` gives the next
+    state. States are returned, never mutated. Fitness is maximized. Every state has
+    ``best_position`` (n_params,), ``best_fitness`` (float) and ``iteration`` (int).
+    """
+
+    n_particles: int
+
+    def init(self, n_params: int, rng: np.random.Generator) -> Any: ...
+
+    def ask(self, state: Any, rng: np.random.Generator) -> tuple[np.ndarray, Any]: ...
+
+    def tell(self, state: Any, candidates: np.ndarray, fitness: np.ndarray) -> Any: ...
+
+
+def check_positive(name: str, value: Any, *, integer: bool = False) -> None:
+    """Raise ValueError naming ``name`` unless value > 0 (and an int if asked)."""
+    if integer and not isinstance(value, (int, np.integer)):
+        raise ValueError(f"{name} must be an integer, got {value!r}")
+    if not value > 0:
+        raise ValueError(f"{name} must be > 0, got {value!r}")
+
+
+def better(new: np.ndarray, old: np.ndarray) -> np.ndarray:
+    """Mask of strict improvement; a tie keeps the incumbent."""
+    return new > old

@@ -1,0 +1,157 @@
+"""Synchronous Particle Swarm Optimization (SPEC §3; Kennedy & Eberhart 1995).
+
+Update rule, applied to every particle and dimension at once::
+
+    v <- w * v + phi1 * (p_i - x) + phi2 * (p_g - x),  phi1 ~ U(0, c1), phi2 ~ U(0, c2)
+    x <- x + v
+
+w is the inertia, c1 the cognitive and c2 the social weight; p_i is the particle's own
+best and p_g the best in its neighbourhood (``global`` or ``ring``). The phi are drawn
+fresh for every particle, dimension and iteration. Fitness is maximized.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from pso_decpomdp.optimizers.base import better, check_positive
+from pso_decpomdp.optimizers.topologies import neighbourhood_best
+
+
+@dataclass(frozen=True)
+class PSOState:
+    """Everything needed to continue a PSO run (positions are (P, D) float64)."""
+
+    position: np.ndarray
+    velocity: np.ndarray
+    pbest: np.ndarray
+    pbest_fitness: np.ndarray
+    best_position: np.ndarray
+    best_fitness: float
+    iteration: int
+
+
+def pso_step(
+    position: np.ndarray,
+    velocity: np.ndarray,
+    pbest: np.ndarray,
+    nbest: np.ndarray,
+    w: float,
+    phi1: np.ndarray,
+    phi2: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
+    """One velocity and position update for the whole swarm, given the draws.
+
+    Args:
+        position, velocity, pbest, nbest: (P, D).
+        w: inertia.
+        phi1, phi2: (P, D) draws from U(0, c1) and U(0, c2).
+
+    Returns:
+        (new_velocity, new_position), each (P, D).
+    """
+    new_velocity = w * velocity + phi1 * (pbest - position) + phi2 * (nbest - position)
+    return new_velocity, position + new_velocity
+
+
+@dataclass(frozen=True)
+class PSO:
+    """PSO hyperparameters, fixed for a run.
+
+    Args:
+        n_particles: swarm size.
+        w: inertia weight.
+        c1: cognitive weight (upper bound of phi1).
+        c2: social weight (upper bound of phi2).
+        topology: ``global`` (gbest) or ``ring`` (lbest).
+        ring_radius: neighbours on each side for ``ring``.
+        init_position: positions start U(-init_position, init_position).
+        init_velocity: velocities start U(-init_velocity, init_velocity).
+        velocity_clamp: clip each velocity component to +-this; None for no clamp.
+        position_bound: clip each position to +-this; None for no bound.
+    """
+
+    n_particles: int
+    w: float = 0.4
+    c1: float = 0.8
+    c2: float = 0.6
+    topology: str = "global"
+    ring_radius: int = 1
+    init_position: float = 1.0
+    init_velocity: float = 0.1
+    velocity_clamp: float | None = None
+    position_bound: float | None = None
+
+    def __post_init__(self) -> None:
+        check_positive("n_particles", self.n_particles, integer=True)
+        for name in ("w", "c1", "c2"):
+            if not np.isfinite(getattr(self, name)) or getattr(self, name) < 0:
+                raise ValueError(f"{name} must be finite and >= 0, got {getattr(self, name)!r}")
+        if self.topology not in ("global", "ring"):
+            raise ValueError(f"topology must be 'global' or 'ring', got {self.topology!r}")
+        check_positive("ring_radius", self.ring_radius, integer=True)
+        check_positive("init_position", self.init_position)
+        if self.init_velocity < 0:
+            raise ValueError(f"init_velocity must be >= 0, got {self.init_velocity!r}")
+        for name in ("velocity_clamp", "position_bound"):
+            if getattr(self, name) is not None:
+                check_positive(name, getattr(self, name))
+
+    def init(self, n_params: int, rng: np.random.Generator) -> PSOState:
+        """Uniform initial swarm; no particle has been evaluated yet."""
+        shape = (self.n_particles, n_params)
+        position = rng.uniform(-self.init_position, self.init_position, shape)
+        velocity = rng.uniform(-self.init_velocity, self.init_velocity, shape)
+        return PSOState(
+            position=position,
+            velocity=velocity,
+            pbest=position.copy(),
+            pbest_fitness=np.full(self.n_particles, -np.inf),
+            best_position=position[0].copy(),
+            best_fitness=-np.inf,
+            iteration=0,
+        )
+
+    def ask(self, state: PSOState, rng: np.random.Generator) -> tuple[np.ndarray, PSOState]:
+        """Positions to evaluate: the initial swarm first, then one move per call."""
+        if state.iteration == 0:
+            return state.position, state
+        shape = state.position.shape
+        nbest = neighbourhood_best(
+            self.topology, state.pbest, state.pbest_fitness, self.ring_radius
+        )
+        phi1 = rng.uniform(0.0, self.c1, shape)
+        phi2 = rng.uniform(0.0, self.c2, shape)
+        velocity, position = pso_step(
+            state.position, state.velocity, state.pbest, nbest, self.w, phi1, phi2
+        )
+        if self.velocity_clamp is not None:
+            velocity = np.clip(velocity, -self.velocity_clamp, self.velocity_clamp)
+            position = state.position + velocity
+        if self.position_bound is not None:
+            position = np.clip(position, -self.position_bound, self.position_bound)
+        return position, replace(state, position=position, velocity=velocity)
+
+    def tell(
+        self, state: PSOState, candidates: np.ndarray, fitness: np.ndarray
+    ) -> PSOState:
+        """Update personal bests and the best so far with the fitness of ``candidates``."""
+        improved = better(fitness, state.pbest_fitness)
+        pbest = np.where(improved[:, None], candidates, state.pbest)
+        pbest_fitness = np.where(improved, fitness, state.pbest_fitness)
+        best = int(np.argmax(pbest_fitness))
+        if pbest_fitness[best] > state.best_fitness:
+            best_position, best_fitness = pbest[best].copy(), float(pbest_fitness[best])
+        else:
+            best_position, best_fitness = state.best_position, state.best_fitness
+        return replace(
+            state,
+            position=candidates,
+            pbest=pbest,
+            pbest_fitness=pbest_fitness,
+            best_position=best_position,
+            best_fitness=best_fitness,
+            iteration=state.iteration + 1,
+        )

@@ -1,0 +1,140 @@
+"""One feed-forward network per agent, evaluated for a whole swarm in one call.
+
+SPEC §2: one hidden layer (default 10 units, tanh), a joint policy is the concatenation
+of every agent's weight vector. Finite actions take the argmax over the outputs; a
+continuous heading is beta = pi * tanh(o).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable, Literal
+
+import numpy as np
+
+Activation = Literal["tanh", "relu", "sigmoid", "identity"]
+
+
+def _sigmoid(x: np.ndarray) -> np.ndarray:
+    return 0.5 * (1.0 + np.tanh(0.5 * x))  # overflow-free logistic
+
+
+ACTIVATIONS: dict[str, Callable[[np.ndarray], np.ndarray]] = {
+    "tanh": np.tanh,
+    "relu": lambda x: np.maximum(x, 0.0),
+    "sigmoid": _sigmoid,
+    "identity": lambda x: x,
+}
+
+
+@dataclass(frozen=True)
+class MLPPolicy:
+    """Per-agent networks ``in -> hidden (activation) -> out`` with a flat layout.
+
+    The flat vector of one particle is ``[agent 0 | agent 1 | ...]`` and each agent's
+    block is ``[W1 (in x hidden) row-major, b1 (hidden), W2 (hidden x out), b2 (out)]``.
+    With ``shared=True`` all agents use one block (and ``n_params`` shrinks to it).
+
+    Args:
+        n_agents: number of agents (networks).
+        n_inputs: inputs per agent.
+        n_outputs: outputs per agent.
+        hidden: hidden units (>= 1).
+        activation: hidden-layer activation, one of ``ACTIVATIONS``.
+        shared: one set of weights for every agent (parameter sharing).
+    """
+
+    n_agents: int
+    n_inputs: int
+    n_outputs: int
+    hidden: int = 10
+    activation: Activation = "tanh"
+    shared: bool = False
+
+    def __post_init__(self) -> None:
+        for name in ("n_agents", "n_inputs", "n_outputs", "hidden"):
+            value = getattr(self, name)
+            if not isinstance(value, (int, np.integer)) or value < 1:
+                raise ValueError(f"{name} must be an integer >= 1, got {value!r}")
+        if self.activation not in ACTIVATIONS:
+            raise ValueError(
+                f"activation must be one of {sorted(ACTIVATIONS)}, "
+                f"got {self.activation!r}"
+            )
+
+    @property
+    def layer_shapes(self) -> tuple[tuple[int, ...], ...]:
+        """Shapes of (W1, b1, W2, b2) for one agent."""
+        i, h, o = self.n_inputs, self.hidden, self.n_outputs
+        return ((i, h), (h,), (h, o), (o,))
+
+    @property
+    def single_n_params(self) -> int:
+        """Weights of one agent's network."""
+        return sum(int(np.prod(s)) for s in self.layer_shapes)
+
+    @property
+    def n_params(self) -> int:
+        """Dimension of a particle (a joint policy)."""
+        blocks = 1 if self.shared else self.n_agents
+        return blocks * self.single_n_params
+
+    def unflatten(
+        self, params: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Split (P, n_params) into W1 (P,A,in,h), b1 (P,A,h), W2 (P,A,h,out), b2 (P,A,out)."""
+        params = np.asarray(params, dtype=np.float64)
+        if params.ndim != 2 or params.shape[1] != self.n_params:
+            raise ValueError(
+                f"params must have shape (n_particles, {self.n_params}), "
+                f"got {params.shape}"
+            )
+        n_particles = params.shape[0]
+        blocks = 1 if self.shared else self.n_agents
+        per_agent = params.reshape(n_particles, blocks, self.single_n_params)
+        if self.shared:
+            per_agent = np.broadcast_to(
+                per_agent, (n_particles, self.n_agents, self.single_n_params)
+            )
+        out = []
+        start = 0
+        for shape in self.layer_shapes:
+            size = int(np.prod(shape))
+            chunk = per_agent[:, :, start : start + size]
+            out.append(chunk.reshape(n_particles, self.n_agents, *shape))
+            start += size
+        w1, b1, w2, b2 = out
+        return w1, b1, w2, b2
+
+    def forward(self, params: np.ndarray, obs: np.ndarray) -> np.ndarray:
+        """Raw outputs of every agent's network for every particle.
+
+        Args:
+            params: (P, n_params).
+            obs: (P, B, A, n_inputs), or (B, A, n_inputs) shared by all particles.
+                B is any batch of situations (episodes, histories).
+
+        Returns:
+            (P, B, A, n_outputs) float64. Agent a's output reads only obs[..., a, :].
+        """
+        w1, b1, w2, b2 = self.unflatten(params)
+        obs = np.asarray(obs, dtype=np.float64)
+        if obs.ndim == 3:
+            obs = np.broadcast_to(obs, (params.shape[0], *obs.shape))
+        if obs.shape[-2:] != (self.n_agents, self.n_inputs):
+            raise ValueError(
+                f"obs must end in (n_agents, n_inputs) = "
+                f"({self.n_agents}, {self.n_inputs}), got {obs.shape}"
+            )
+        x = obs.transpose(0, 2, 1, 3)  # (P, A, B, in): agents as a batch axis
+        hidden = ACTIVATIONS[self.activation](x @ w1 + b1[:, :, None, :])
+        out = hidden @ w2 + b2[:, :, None, :]  # (P, A, B, out)
+        return out.transpose(0, 2, 1, 3)
+
+    def act_discrete(self, params: np.ndarray, obs: np.ndarray) -> np.ndarray:
+        """Argmax action of every agent, (P, B, A) int64; ties go to the lowest index."""
+        return np.argmax(self.forward(params, obs), axis=-1)
+
+    def act_heading(self, params: np.ndarray, obs: np.ndarray) -> np.ndarray:
+        """Heading angle beta = pi * tanh(o) of every agent, (P, B, A) in (-pi, pi)."""
+        return np.pi * np.tanh(self.forward(params, obs)[..., 0])

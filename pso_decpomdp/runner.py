@@ -1,0 +1,165 @@
+"""Repeated independent trials: the only home of the trial and iteration loops.
+
+Trial ``i`` of a run with seed ``s`` draws from ``SeedSequence(s, spawn_key=(i,))``,
+split into an optimizer stream and an evaluation stream, so a trial's result depends
+on neither the number of parallel jobs nor which other trials run.
+"""
+
+from __future__ import annotations
+
+import time
+from functools import partial
+from dataclasses import dataclass
+from typing import Any, Iterable, Iterator, Sequence
+
+import numpy as np
+import pandas as pd
+from joblib import Parallel, delayed
+from tqdm.auto import tqdm
+
+from pso_decpomdp.optimizers.base import Optimizer
+from pso_decpomdp.policies.mlp import MLPPolicy
+from pso_decpomdp.problems.base import Problem
+
+
+@dataclass(frozen=True)
+class TrialResult:
+    """One finished trial; ``history`` holds one row per iteration."""
+
+    trial: int
+    best_fitness: float
+    n_evaluations: int
+    n_nonfinite: int
+    wall_time_s: float
+    best_params: np.ndarray
+    history: pd.DataFrame
+    paths: pd.DataFrame | None
+
+
+def trial_streams(seed: int, trial: int) -> tuple[np.random.Generator, np.random.Generator]:
+    """(rng_ask, rng_eval) of a trial: independent children of its own SeedSequence."""
+    sequence = np.random.SeedSequence(entropy=seed, spawn_key=(trial,))
+    ask_seq, eval_seq = sequence.spawn(2)
+    return np.random.default_rng(ask_seq), np.random.default_rng(eval_seq)
+
+
+def sanitize_fitness(fitness: np.ndarray) -> tuple[np.ndarray, int]:
+    """Stated rule: a NaN or infinite fitness counts as -inf, the worst; returns count."""
+    fitness = np.asarray(fitness, dtype=np.float64)
+    nonfinite = ~np.isfinite(fitness)
+    return np.where(nonfinite, -np.inf, fitness), int(nonfinite.sum())
+
+
+def run_trial(
+    trial: int,
+    seed: int,
+    problem: Problem,
+    policy: MLPPolicy,
+    optimizer: Optimizer,
+    iterations: int,
+    record_iterations: Sequence[int] = (),
+) -> TrialResult:
+    """Run one optimizer for ``iterations`` whole-swarm evaluations.
+
+    Paths of the best joint policy so far are recorded after the iterations listed in
+    ``record_iterations`` (0 = after the initial swarm), for problems that draw paths.
+    """
+    start = time.perf_counter()
+    rng_ask, rng_eval = trial_streams(seed, trial)
+    state = optimizer.init(policy.n_params, rng_ask)
+    rows: list[tuple[int, int, float, float, float]] = []
+    paths = []
+    n_evaluations = n_nonfinite = 0
+    record = set(record_iterations) if hasattr(problem, "paths") else set()
+    for iteration in range(iterations):
+        candidates, state = optimizer.ask(state, rng_ask)
+        fitness, bad = sanitize_fitness(problem.evaluate(policy, candidates, rng_eval))
+        state = optimizer.tell(state, candidates, fitness)
+        n_evaluations += len(fitness)
+        n_nonfinite += bad
+        finite = fitness[np.isfinite(fitness)]
+        mean = float(finite.mean()) if finite.size else -np.inf
+        rows.append((iteration, n_evaluations, float(fitness.max()), mean, state.best_fitness))
+        if iteration in record:
+            frame = problem.paths(policy, state.best_position[None, :])
+            paths.append(frame.assign(iteration=iteration))
+    history = pd.DataFrame(
+        rows,
+        columns=["iteration", "n_evaluations", "best_fitness", "mean_fitness", "best_so_far"],
+    )
+    return TrialResult(
+        trial=trial,
+        best_fitness=float(state.best_fitness),
+        n_evaluations=n_evaluations,
+        n_nonfinite=n_nonfinite,
+        wall_time_s=time.perf_counter() - start,
+        best_params=np.asarray(state.best_position, dtype=np.float64).copy(),
+        history=history,
+        paths=pd.concat(paths, ignore_index=True) if paths else None,
+    )
+
+
+def run_trials(
+    problem: Problem,
+    policy: MLPPolicy,
+    optimizer: Optimizer,
+    *,
+    trial_ids: Iterable[int],
+    iterations: int,
+    seed: int,
+    n_jobs: int = 1,
+    record_iterations: Sequence[int] = (),
+    quiet: bool = False,
+) -> Iterator[TrialResult]:
+    """Yield finished trials in order, in ``n_jobs`` processes (joblib), with progress.
+
+    The tqdm bar is hidden when ``quiet`` or when stderr is not a terminal.
+    """
+    trial_ids = list(trial_ids)
+    one_trial = partial(
+        run_trial, seed=seed, problem=problem, policy=policy, optimizer=optimizer,
+        iterations=iterations, record_iterations=tuple(record_iterations),
+    )
+    if n_jobs == 1:
+        results: Iterable[TrialResult] = map(one_trial, trial_ids)
+    else:
+        parallel = Parallel(n_jobs=n_jobs, return_as="generator")
+        results = parallel(delayed(one_trial)(t) for t in trial_ids)
+    bar = tqdm(
+        results, total=len(trial_ids), desc="trials", unit="trial",
+        disable=True if quiet else None,
+    )
+    yield from bar
+
+
+def results_frames(
+    results: Sequence[TrialResult], labels: dict[str, Any], seed: int
+) -> dict[str, pd.DataFrame]:
+    """Tidy tables of a run: ``trials``, ``iterations`` and (if recorded) ``paths``.
+
+    ``labels`` (e.g. problem and optimizer names) become leading constant columns, so
+    tables of several runs concatenate without losing where rows came from.
+    """
+    trials = pd.DataFrame(
+        {
+            "trial": [r.trial for r in results],
+            "seed": seed,
+            "best_fitness": [r.best_fitness for r in results],
+            "n_evaluations": [r.n_evaluations for r in results],
+            "n_nonfinite": [r.n_nonfinite for r in results],
+            "wall_time_s": [r.wall_time_s for r in results],
+        }
+    )
+    iterations = pd.concat(
+        [r.history.assign(trial=r.trial) for r in results], ignore_index=True
+    )
+    iterations = iterations[["trial"] + [c for c in iterations if c != "trial"]]
+    frames = {"trials": trials, "iterations": iterations}
+    path_frames = [r.paths.assign(trial=r.trial) for r in results if r.paths is not None]
+    if path_frames:
+        paths = pd.concat(path_frames, ignore_index=True)
+        frames["paths"] = paths[["trial", "iteration", "agent", "t", "x", "y"]]
+    for name, frame in frames.items():
+        for i, (key, value) in enumerate(labels.items()):
+            frame.insert(i, key, value)
+    return frames
