@@ -21,8 +21,9 @@ run: setup
 test: setup
 	$(PY) -m pytest -q
 
+# Each scripts/bench_<topic>.py prints its table and writes benchmarks/<topic>.md.
 bench: setup
-	$(PY) scripts/bench.py
+	@set -e; for script in scripts/bench_*.py; do $(PY) $$script; done
 
 lint: setup
 	$(VENV)/bin/ruff check pso_decpomdp scripts tests
