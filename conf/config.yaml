@@ -1,6 +1,7 @@
 # decpomdp-pso: the defaults list composes problem x policy x optimizer.
 # budget/<problem>.yaml then sets that problem's default budget (n_particles,
-# iterations, trials); anything given on the command line overrides it.
+# iterations, trials), and tuned/<problem>_<optimizer>.yaml, where it exists, the
+# optimizer's hyperparameters for that problem. The command line overrides both.
 defaults:
   - run_schema
   - problem: tiger
@@ -8,6 +9,7 @@ defaults:
   - optimizer: pso
   - _self_
   - budget: ${problem}
+  - optional tuned: ${problem}_${optimizer}
 
 trials: 20             # independent trials, each with its own spawned seed
 iterations: 30         # whole-swarm evaluations per trial

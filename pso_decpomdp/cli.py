@@ -42,8 +42,10 @@ def _build(group: str, node: DictConfig, **extra):
     try:
         return instantiate(node, _convert_="all", **extra)
     except Exception as err:  # Hydra wraps constructor errors in InstantiationException
-        cause = err.__cause__ or err
-        raise ConfigError(f"{group}: {cause}") from None
+        message = str(err.__cause__ or err)
+        # Library messages start with the offending field: make it a full config key.
+        key = message.split(" ", 1)[0].split("[", 1)[0]
+        raise ConfigError(f"{group}.{message}" if key in node else f"{group}: {message}") from None
 
 
 def check_run_options(cfg: DictConfig) -> None:
@@ -70,7 +72,7 @@ def build(cfg: DictConfig):
             **policy_options,
         )
     except ValueError as err:
-        raise ConfigError(f"policy: {err}") from None
+        raise ConfigError(f"policy.{err}") from None
     optimizer = _build("optimizer", cfg.optimizer, n_particles=cfg.n_particles)
     return problem, policy, optimizer
 

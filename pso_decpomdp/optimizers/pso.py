@@ -104,6 +104,8 @@ class PSO:
         shape = (self.n_particles, n_params)
         position = rng.uniform(-self.init_position, self.init_position, shape)
         velocity = rng.uniform(-self.init_velocity, self.init_velocity, shape)
+        if self.velocity_clamp is not None:
+            velocity = np.clip(velocity, -self.velocity_clamp, self.velocity_clamp)
         return PSOState(
             position=position,
             velocity=velocity,
