@@ -23,8 +23,10 @@ def rng() -> np.random.Generator:
 def run_cli(*overrides: str, cwd: Path, timeout: float = 300) -> subprocess.CompletedProcess:
     """Run the installed ``decpomdp-pso`` in ``cwd`` with quiet output under ``cwd``."""
     env = {**os.environ, "HYDRA_FULL_ERROR": "0"}
+    flags = [o for o in overrides if o.startswith("-")]  # argparse wants flags first
+    rest = [o for o in overrides if not o.startswith("-")]
     return subprocess.run(
-        [str(CLI), f"output_root={cwd / 'outputs'}", "quiet=true", *overrides],
+        [str(CLI), *flags, f"output_root={cwd / 'outputs'}", "quiet=true", *rest],
         cwd=cwd, capture_output=True, text=True, timeout=timeout, env=env,
     )
 

@@ -1,0 +1,131 @@
+"""End-to-end runs of the installed ``decpomdp-pso`` command in temporary directories."""
+
+import subprocess
+import sys
+
+import numpy as np
+import pandas as pd
+import pytest
+import yaml
+
+from conftest import CLI, REPO, run_cli, run_dirs
+
+TINY = ("trials=3", "iterations=4", "n_particles=5")
+
+
+def test_run_writes_every_output_file(tmp_path):
+    done = run_cli(*TINY, cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    (run,) = run_dirs(tmp_path / "outputs")
+    trials = pd.read_csv(run / "trials.csv")
+    assert len(trials) == 3 and set(trials.problem) == {"tiger"}
+    assert set(trials.optimizer) == {"pso"} and (trials.n_evaluations == 20).all()
+    iterations = pd.read_csv(run / "iterations.csv")
+    assert len(iterations) == 3 * 4
+    saved = np.load(run / "best_params.npz")
+    assert saved["params"].shape == (3, 126)
+    np.testing.assert_array_equal(saved["best_fitness"], trials.best_fitness)
+    config = yaml.safe_load((run / ".hydra" / "config.yaml").read_text())
+    assert config["trials"] == 3 and config["optimizer"]["w"] == 0.7  # tuned for tiger
+    assert not (tmp_path / ".hydra").exists()  # runs do not change directory
+
+
+def test_same_seed_same_csvs_for_one_and_two_jobs(tmp_path):
+    tables = []
+    for n_jobs in (1, 2):
+        out = tmp_path / f"jobs{n_jobs}"
+        done = run_cli(*TINY, f"n_jobs={n_jobs}", f"hydra.run.dir={out}", cwd=tmp_path)
+        assert done.returncode == 0, done.stderr
+        tables.append({n: pd.read_csv(out / f"{n}.csv") for n in ("trials", "iterations")})
+    pd.testing.assert_frame_equal(tables[0]["iterations"], tables[1]["iterations"])
+    pd.testing.assert_frame_equal(
+        tables[0]["trials"].drop(columns="wall_time_s"),
+        tables[1]["trials"].drop(columns="wall_time_s"),
+    )
+
+
+@pytest.mark.parametrize(
+    "override, message",
+    [
+        ("trials=abc", "trials"),
+        ("optimizer.foo=1", "foo"),
+        ("optimizer=nope", "nope"),
+        ("bogus=1", "bogus"),
+        ("trials=0", "trials must be >= 1"),
+        ("n_particles=0", "n_particles must be >= 1"),
+        ("iterations=-2", "iterations must be >= 1"),
+        ("policy.hidden=0", "policy.hidden must be"),
+        ("optimizer.w=-1", "optimizer.w must be"),
+        ("optimizer.topology=star", "optimizer.topology must be"),
+        ("n_jobs=0", "n_jobs"),
+    ],
+)
+def test_bad_config_fails_before_any_trial(tmp_path, override, message):
+    done = run_cli(*TINY, override, cwd=tmp_path)
+    assert done.returncode != 0
+    assert message in done.stderr
+    assert run_dirs(tmp_path) == []
+
+
+def test_existing_results_are_never_overwritten(tmp_path):
+    out = tmp_path / "run"
+    assert run_cli(*TINY, f"hydra.run.dir={out}", cwd=tmp_path).returncode == 0
+    before = (out / "trials.csv").read_bytes()
+    again = run_cli(*TINY, "seed=99", f"hydra.run.dir={out}", cwd=tmp_path)
+    assert again.returncode != 0 and "already holds results" in again.stderr
+    assert (out / "trials.csv").read_bytes() == before
+
+
+def test_multirun_sweep_with_the_basic_launcher(tmp_path):
+    done = run_cli("-m", *TINY, "optimizer.w=0.4,0.7", cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    runs = run_dirs(tmp_path / "outputs" / "multirun")
+    assert [r.name for r in runs] == ["0", "1"]
+    ws = [yaml.safe_load((r / ".hydra" / "config.yaml").read_text())["optimizer"]["w"]
+          for r in runs]
+    assert ws == [0.4, 0.7]
+
+
+def test_runs_started_in_the_same_second_get_their_own_directories(tmp_path):
+    cmd = [str(CLI), f"output_root={tmp_path / 'outputs'}", "quiet=true", *TINY]
+    procs = [subprocess.Popen(cmd, cwd=tmp_path, stdout=subprocess.DEVNULL,
+                              stderr=subprocess.PIPE) for _ in range(3)]
+    assert all(p.wait(timeout=120) == 0 for p in procs)
+    runs = run_dirs(tmp_path / "outputs")
+    assert len(runs) == 3  # a shared directory would have refused the second writer
+
+
+def test_random_search_runs_with_the_same_budget(tmp_path):
+    done = run_cli(*TINY, "optimizer=random", cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    (run,) = run_dirs(tmp_path / "outputs")
+    trials = pd.read_csv(run / "trials.csv")
+    assert set(trials.optimizer) == {"random"} and (trials.n_evaluations == 20).all()
+
+
+@pytest.mark.slow
+def test_regular_install_finds_its_configs_from_another_directory(tmp_path):
+    """Build a wheel, install it (no editable finder involved) and run it elsewhere."""
+    wheel_dir, target = tmp_path / "wheel", tmp_path / "site"
+    subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation",
+                    "-q", "-w", str(wheel_dir), str(REPO)], check=True, timeout=300)
+    (wheel,) = wheel_dir.glob("*.whl")
+    subprocess.run([sys.executable, "-m", "pip", "install", "--no-deps", "-q", "--target",
+                    str(target), str(wheel)], check=True, timeout=300)
+    work = tmp_path / "elsewhere"
+    work.mkdir()
+    code = ("import pso_decpomdp, sys; print(pso_decpomdp.__file__); "
+            "from pso_decpomdp.cli import main; sys.argv[0] = 'decpomdp-pso'; main()")
+    done = subprocess.run(
+        [sys.executable, "-c", code, f"output_root={work / 'out'}", "quiet=true", *TINY],
+        cwd=work, capture_output=True, text=True, timeout=300,
+        env={"PYTHONPATH": str(target), "PATH": "/usr/bin:/bin"},
+    )
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.startswith(str(target))  # the installed copy, not the repo
+    assert len(run_dirs(work / "out")) == 1
+
+
+def test_progress_bar_is_quiet_off_a_terminal(tmp_path):
+    done = run_cli(*TINY, "quiet=false", cwd=tmp_path)
+    assert done.returncode == 0 and "trials:" not in done.stderr
