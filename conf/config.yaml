@@ -12,6 +12,7 @@ defaults:
   - optional tuned: ${problem}_${optimizer}
 
 trials: 20             # independent trials, each with its own spawned seed
+trial_offset: 0        # first trial id: split a study into jobs (ids offset..offset+trials-1)
 iterations: 30         # whole-swarm evaluations per trial
 n_particles: 50        # swarm size (random search: draws per iteration)
 seed: 0                # root of every trial's SeedSequence

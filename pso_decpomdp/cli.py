@@ -5,15 +5,19 @@ from __future__ import annotations
 import logging
 import os
 import secrets
+import signal
 import sys
+from contextlib import contextmanager
 from pathlib import Path
 
 import hydra
 import numpy as np
 from hydra.core.hydra_config import HydraConfig
+from hydra.types import RunMode
 from hydra.utils import instantiate
 from omegaconf import DictConfig, OmegaConf
 
+from pso_decpomdp.checkpoint import ResumeError, TrialStore
 from pso_decpomdp.config import register_schemas
 from pso_decpomdp.io import atomic_write_csv, atomic_write_npz
 from pso_decpomdp.policies.mlp import MLPPolicy
@@ -53,6 +57,8 @@ def check_run_options(cfg: DictConfig) -> None:
     for key in ("trials", "iterations", "n_particles"):
         if cfg[key] < 1:
             raise ConfigError(f"{key} must be >= 1, got {cfg[key]}")
+    if cfg.trial_offset < 0:
+        raise ConfigError(f"trial_offset must be >= 0, got {cfg.trial_offset}")
     if cfg.n_jobs == 0:
         raise ConfigError("n_jobs must be a positive count or negative (joblib), not 0")
     if any(i < 0 for i in cfg.record_iterations):
@@ -77,40 +83,33 @@ def build(cfg: DictConfig):
     return problem, policy, optimizer
 
 
-def refuse_overwrite(out_dir: Path) -> None:
-    """Never overwrite results a previous run left in ``out_dir``."""
-    existing = [name for name in RESULT_FILES if (out_dir / name).exists()]
-    if existing:
-        raise ConfigError(
-            f"{out_dir} already holds results ({', '.join(existing)}); "
-            "choose another hydra.run.dir"
-        )
+class TrialsFailed(RuntimeError):
+    """Some trials raised; their errors are in trials.csv, the others are kept."""
 
 
-def run(cfg: DictConfig, out_dir: Path) -> float:
-    """Run the configured study into ``out_dir``; returns the mean final best fitness."""
-    problem, policy, optimizer = build(cfg)
-    refuse_overwrite(out_dir)
-    choices = HydraConfig.get().runtime.choices if HydraConfig.initialized() else {}
-    labels = {
-        "problem": choices.get("problem", type(problem).__name__),
-        "optimizer": choices.get("optimizer", type(optimizer).__name__),
-    }
-    log.info(
-        "%s with %s: %d trials x %d iterations x %d particles, %d weights, into %s",
-        labels["problem"], labels["optimizer"], cfg.trials, cfg.iterations,
-        cfg.n_particles, policy.n_params, out_dir,
-    )
-    results = list(
-        run_trials(
-            problem, policy, optimizer,
-            trial_ids=range(cfg.trials), iterations=cfg.iterations, seed=cfg.seed,
-            n_jobs=cfg.n_jobs, record_iterations=list(cfg.record_iterations),
-            quiet=cfg.quiet,
-        )
-    )
-    out_dir.mkdir(parents=True, exist_ok=True)
-    for name, frame in results_frames(results, labels, cfg.seed).items():
+@contextmanager
+def sigterm_as_interrupt():
+    """Let SIGTERM (a killed job, a scheduler's preemption) unwind like Ctrl-C."""
+
+    def interrupt(signum, frame):
+        raise KeyboardInterrupt(f"signal {signum}")
+
+    try:
+        previous = signal.signal(signal.SIGTERM, interrupt)
+    except ValueError:  # not the main thread: leave signals alone
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def write_results(out_dir: Path, results: list, labels: dict, seed: int) -> None:
+    """Rebuild every result file of ``out_dir`` from the finished trials, atomically."""
+    if not results:
+        return
+    for name, frame in results_frames(results, labels, seed).items():
         atomic_write_csv(frame, out_dir / f"{name}.csv")
     atomic_write_npz(
         out_dir / "best_params.npz",
@@ -118,11 +117,67 @@ def run(cfg: DictConfig, out_dir: Path) -> float:
         best_fitness=np.array([r.best_fitness for r in results]),
         params=np.stack([r.best_params for r in results]),
     )
-    best = np.array([r.best_fitness for r in results])
+
+
+def run(cfg: DictConfig, out_dir: Path) -> float:
+    """Run (or resume) the configured study in ``out_dir``; returns the mean best fitness.
+
+    Every finished trial is stored at once; the CSVs are rebuilt from the stored trials
+    at the end, on Ctrl-C or SIGTERM, and on any error, so nothing finished is lost.
+    """
+    problem, policy, optimizer = build(cfg)
+    choices = HydraConfig.get().runtime.choices if HydraConfig.initialized() else {}
+    labels = {
+        "problem": choices.get("problem", type(problem).__name__),
+        "optimizer": choices.get("optimizer", type(optimizer).__name__),
+    }
+    trial_ids = list(range(cfg.trial_offset, cfg.trial_offset + cfg.trials))
+    store = TrialStore(out_dir)
+    try:
+        store.open(OmegaConf.to_container(cfg, resolve=True), RESULT_FILES)
+    except ResumeError as err:
+        raise ConfigError(str(err)) from None
+    finished = store.load(trial_ids)
+    todo = [t for t in trial_ids if t not in finished]
     log.info(
-        "best fitness over %d trials: mean %.4g, std %.4g, max %.4g",
-        len(best), best.mean(), best.std(), best.max(),
+        "%s with %s: trials %d..%d x %d iterations x %d particles, %d weights, into %s",
+        labels["problem"], labels["optimizer"], trial_ids[0], trial_ids[-1],
+        cfg.iterations, cfg.n_particles, policy.n_params, out_dir,
     )
+    if finished:
+        log.info("resuming: %d of %d trials already finished", len(finished), len(trial_ids))
+    try:
+        with sigterm_as_interrupt():
+            for result in run_trials(
+                problem, policy, optimizer,
+                trial_ids=todo, iterations=cfg.iterations, seed=cfg.seed,
+                n_jobs=cfg.n_jobs, record_iterations=list(cfg.record_iterations),
+                quiet=cfg.quiet,
+            ):
+                store.save(result)
+                finished[result.trial] = result
+    except KeyboardInterrupt:
+        log.warning(
+            "interrupted: %d of %d trials finished and kept; re-run with "
+            "hydra.run.dir=%s to continue", len(finished), len(trial_ids), out_dir,
+        )
+        raise SystemExit(130) from None
+    finally:
+        write_results(out_dir, [finished[t] for t in trial_ids if t in finished],
+                      labels, cfg.seed)
+    results = [finished[t] for t in trial_ids]
+    failed = [r for r in results if r.status != "ok"]
+    best = np.array([r.best_fitness for r in results if r.status == "ok"])
+    if best.size:
+        log.info(
+            "best fitness over %d trials: mean %.4g, std %.4g, max %.4g",
+            len(best), best.mean(), best.std(), best.max(),
+        )
+    if failed:
+        raise TrialsFailed(
+            f"{len(failed)} of {len(results)} trials failed (first: trial "
+            f"{failed[0].trial}: {failed[0].error}); see {out_dir / 'trials.csv'}"
+        )
     return float(best.mean())
 
 
@@ -135,6 +190,11 @@ def _hydra_main(cfg: DictConfig) -> float:
         # SystemExit passes through Hydra: one clear line and exit status 2.
         print(f"decpomdp-pso: error: {err}", file=sys.stderr)
         raise SystemExit(2) from None
+    except TrialsFailed as err:
+        if HydraConfig.get().mode == RunMode.MULTIRUN:
+            raise  # Hydra marks this job failed, finishes the batch, then exits 1
+        print(f"decpomdp-pso: error: {err}", file=sys.stderr)
+        raise SystemExit(1) from None
 
 
 def main() -> None:

@@ -54,6 +54,7 @@ class RunConfig:
     policy: Any = MISSING
     optimizer: Any = MISSING
     trials: int = 20
+    trial_offset: int = 0
     iterations: int = 30
     n_particles: int = 50
     seed: int = 0

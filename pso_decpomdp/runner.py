@@ -34,6 +34,11 @@ class TrialResult:
     best_params: np.ndarray
     history: pd.DataFrame
     paths: pd.DataFrame | None
+    status: str = "ok"  # "ok" or "failed"
+    error: str = ""  # the exception of a failed trial
+
+
+HISTORY_COLUMNS = ["iteration", "n_evaluations", "best_fitness", "mean_fitness", "best_so_far"]
 
 
 def trial_streams(seed: int, trial: int) -> tuple[np.random.Generator, np.random.Generator]:
@@ -51,6 +56,28 @@ def sanitize_fitness(fitness: np.ndarray) -> tuple[np.ndarray, int]:
 
 
 def run_trial(
+    trial: int,
+    seed: int,
+    problem: Problem,
+    policy: MLPPolicy,
+    optimizer: Optimizer,
+    iterations: int,
+    record_iterations: Sequence[int] = (),
+) -> TrialResult:
+    """``optimize`` one trial; an exception becomes a failed result, not a crash."""
+    start = time.perf_counter()
+    try:
+        return optimize(trial, seed, problem, policy, optimizer, iterations, record_iterations)
+    except Exception as err:  # one bad trial must not take the others down
+        return TrialResult(
+            trial=trial, best_fitness=float("nan"), n_evaluations=0, n_nonfinite=0,
+            wall_time_s=time.perf_counter() - start, best_params=np.zeros(policy.n_params),
+            history=pd.DataFrame(columns=HISTORY_COLUMNS), paths=None,
+            status="failed", error=f"{type(err).__name__}: {err}",
+        )
+
+
+def optimize(
     trial: int,
     seed: int,
     problem: Problem,
@@ -83,10 +110,7 @@ def run_trial(
         if iteration in record:
             frame = problem.paths(policy, state.best_position[None, :])
             paths.append(frame.assign(iteration=iteration))
-    history = pd.DataFrame(
-        rows,
-        columns=["iteration", "n_evaluations", "best_fitness", "mean_fitness", "best_so_far"],
-    )
+    history = pd.DataFrame(rows, columns=HISTORY_COLUMNS)
     return TrialResult(
         trial=trial,
         best_fitness=float(state.best_fitness),
@@ -148,10 +172,13 @@ def results_frames(
             "n_evaluations": [r.n_evaluations for r in results],
             "n_nonfinite": [r.n_nonfinite for r in results],
             "wall_time_s": [r.wall_time_s for r in results],
+            "status": [r.status for r in results],
+            "error": [r.error for r in results],
         }
     )
+    histories = [r.history.assign(trial=r.trial) for r in results if r.status == "ok"]
     iterations = pd.concat(
-        [r.history.assign(trial=r.trial) for r in results], ignore_index=True
+        histories or [pd.DataFrame(columns=["trial", *HISTORY_COLUMNS])], ignore_index=True
     )
     iterations = iterations[["trial"] + [c for c in iterations if c != "trial"]]
     frames = {"trials": trials, "iterations": iterations}

@@ -72,8 +72,17 @@ def test_existing_results_are_never_overwritten(tmp_path):
     assert run_cli(*TINY, f"hydra.run.dir={out}", cwd=tmp_path).returncode == 0
     before = (out / "trials.csv").read_bytes()
     again = run_cli(*TINY, "seed=99", f"hydra.run.dir={out}", cwd=tmp_path)
-    assert again.returncode != 0 and "already holds results" in again.stderr
+    assert again.returncode != 0 and "different config (seed: 0 -> 99)" in again.stderr
     assert (out / "trials.csv").read_bytes() == before
+
+
+def test_results_without_a_fingerprint_are_never_overwritten(tmp_path):
+    out = tmp_path / "run"
+    out.mkdir()
+    (out / "trials.csv").write_text("somebody's results\n")
+    again = run_cli(*TINY, f"hydra.run.dir={out}", cwd=tmp_path)
+    assert again.returncode != 0 and "already holds results (trials.csv)" in again.stderr
+    assert (out / "trials.csv").read_text() == "somebody's results\n"
 
 
 def test_multirun_sweep_with_the_basic_launcher(tmp_path):

@@ -63,7 +63,7 @@ def test_history_is_consistent_with_the_budget():
         assert np.all(rows.mean_fitness <= rows.best_fitness)
     trials = frames["trials"]
     assert list(trials.columns) == ["problem", "optimizer", "trial", "seed", "best_fitness",
-                                    "n_evaluations", "n_nonfinite", "wall_time_s"]
+                                    "n_evaluations", "n_nonfinite", "wall_time_s", "status", "error"]
     final = it.groupby("trial").best_so_far.last().to_numpy()
     np.testing.assert_array_equal(trials.best_fitness, final)
 
