@@ -138,3 +138,16 @@ def test_launchers_give_the_basic_launchers_results(tmp_path, launcher):
         sweeps[name] = sweep
     for job in ("0", "1"):
         assert_same_results(sweeps["basic"] / job, sweeps[launcher] / job)
+
+
+def test_a_failed_job_does_not_stop_the_rest_of_the_sweep(tmp_path):
+    sweep = tmp_path / "sweep"
+    env = {**os.environ, "PYTHONPATH": str(REPO / "tests")}
+    done = subprocess.run(
+        [str(CLI), "-m", "problem._target_=faulty_problem.FaultyTiger", "trials=3",
+         "iterations=4", "n_particles=5", "seed=1,2", "quiet=true",
+         f"hydra.sweep.dir={sweep}"],
+        cwd=tmp_path, capture_output=True, text=True, env=env, timeout=120,
+    )
+    assert done.returncode == 1 and "trials failed" in done.stderr
+    assert (sweep / "0" / "trials.csv").exists() and (sweep / "1" / "trials.csv").exists()
