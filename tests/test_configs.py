@@ -1,0 +1,60 @@
+"""Every option of every config group composes, matches its schema and instantiates."""
+
+from dataclasses import fields
+from pathlib import Path
+
+import pytest
+import yaml
+from hydra import compose, initialize_config_module
+
+from pso_decpomdp import cli  # registers resolvers and schemas
+from pso_decpomdp.config import SCHEMAS
+
+CONF = Path(cli.__file__).resolve().parents[1] / "conf"
+GROUPS = ("problem", "policy", "optimizer")
+
+
+def options(group):
+    return sorted(p.stem for p in (CONF / group).glob("*.yaml"))
+
+
+def schema_of(group, option):
+    text = yaml.safe_load((CONF / group / f"{option}.yaml").read_text())
+    (name,) = [d for d in text["defaults"] if d != "_self_"]
+    return text, SCHEMAS[(group, name)]
+
+
+@pytest.mark.parametrize(
+    "group, option", [(g, o) for g in GROUPS for o in options(g)]
+)
+def test_yaml_lists_exactly_the_schema_fields(group, option):
+    text, schema = schema_of(group, option)
+    keys = set(text) - {"defaults"}
+    assert keys == {f.name for f in fields(schema)}
+
+
+def compose_run(*overrides):
+    with initialize_config_module("pso_decpomdp.conf", version_base="1.3"):
+        return compose("config", overrides=list(overrides), return_hydra_config=False)
+
+
+@pytest.mark.parametrize("option", options("optimizer"))
+def test_every_optimizer_composes_and_builds_with_the_default_problem(option):
+    cfg = compose_run(f"optimizer={option}")
+    problem, policy, optimizer = cli.build(cfg)
+    assert optimizer.n_particles == cfg.n_particles
+    assert policy.n_agents == problem.n_agents
+
+
+@pytest.mark.parametrize("option", options("problem"))
+def test_every_problem_has_a_budget_and_builds(option):
+    assert (CONF / "budget" / f"{option}.yaml").exists()
+    cfg = compose_run(f"problem={option}")
+    problem, policy, _ = cli.build(cfg)
+    assert policy.n_inputs == problem.single_observation_size
+
+
+def test_tuned_files_name_existing_pairs():
+    pairs = {f"{p}_{o}" for p in options("problem") for o in options("optimizer")}
+    for path in (CONF / "tuned").glob("*.yaml"):
+        assert path.stem in pairs
