@@ -1,0 +1,165 @@
+"""Every figure and summary table of a run or multirun directory, written to files.
+
+``write_report(run_dir)`` is what ``make figures`` calls per directory: it loads the
+CSVs, then for each problem writes Fig. 1, Fig. 2, Fig. 3 (if paths were recorded)
+and the sweep figure (for a multirun) as PNG + PDF, plus summary.csv,
+mannwhitney.csv and summary.md, into <run_dir>/figures/ unless told otherwise.
+"""
+
+from __future__ import annotations
+
+import logging
+from pathlib import Path
+
+import pandas as pd
+
+from pso_decpomdp.io import atomic_write_csv
+from pso_decpomdp.report import figures, style
+from pso_decpomdp.report.loading import (
+    TRIALS_COLUMNS,
+    ResultsError,
+    RunData,
+    job_dirs,
+    load_runs,
+    read_table,
+)
+from pso_decpomdp.report.stats import compare, markdown_table, summarize
+from pso_decpomdp.report.sweep import collect_sweep, swept_columns
+
+log = logging.getLogger("pso_decpomdp.report")
+
+
+def figure_stem(problem: str, name: str) -> str:
+    """File stem of one figure, e.g. ``tiger_fig1_histogram``."""
+    return f"{problem}_{name}"
+
+
+def write_figures(
+    run: RunData, out_dir: Path, sweep: pd.DataFrame | None = None
+) -> list[Path]:
+    """Draw and save every figure of every problem in ``run``; returns the files."""
+    written: list[Path] = []
+    for problem in run.problems():
+        part = run.select(problem)
+        fig = figures.plot_histograms(part.trials, problem)
+        written += style.save(fig, out_dir, figure_stem(problem, "fig1_histogram"))
+        fig = figures.plot_learning_curves(part.iterations, problem)
+        written += style.save(fig, out_dir, figure_stem(problem, "fig2_learning_curves"))
+        if part.paths is not None:
+            for label in style.order_labels(part.paths["label"]):
+                fig = figures.plot_paths(
+                    part.paths, part.trials, part.iterations, part.layout, problem, label
+                )
+                suffix = "" if label == "pso" else "_" + label.replace(" ", "_")
+                written += style.save(
+                    fig, out_dir, figure_stem(problem, f"fig3_paths{suffix}")
+                )
+        if sweep is not None and (sweep["problem"] == problem).any():
+            mine = sweep[sweep["problem"] == problem]
+            if mine["job"].nunique() > 1:
+                fig = figures.plot_sweep(sweep, problem, swept_columns(sweep))
+                written += style.save(fig, out_dir, figure_stem(problem, "sweep"))
+    return written
+
+
+def summary_tables(run: RunData) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """(per-optimizer summary, PSO-vs-random Mann-Whitney tests) of ``run``."""
+    return summarize(run.trials), compare(run.trials)
+
+
+def summary_markdown(summary: pd.DataFrame, tests: pd.DataFrame) -> str:
+    """The two tables as Markdown, with a note on what the columns mean."""
+    text = "### Final best fitness per optimizer\n\n" + markdown_table(summary)
+    text += (
+        "\nstd is the sample standard deviation (ddof = 1). For Tiger, share_144 is the "
+        "fraction of trials that reached the optimum 144 and share_ge_100 the fraction "
+        "at 100 or more.\n"
+    )
+    if not tests.empty:
+        text += "\n### PSO against random search (two-sided Mann-Whitney U)\n\n"
+        text += markdown_table(tests)
+        text += (
+            "\nu is U of the first sample (x). a12 is the Vargha-Delaney A12 = "
+            "u / (n_x n_y), the probability that a random x trial beats a random y "
+            "trial (ties count half; 0.5 = no difference); rank_biserial = "
+            "2 a12 - 1.\n"
+        )
+    return text
+
+
+def write_summary(run: RunData, out_dir: Path) -> list[Path]:
+    """Write summary.csv, mannwhitney.csv and summary.md into ``out_dir``."""
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    summary, tests = summary_tables(run)
+    atomic_write_csv(summary, out_dir / "summary.csv")
+    atomic_write_csv(tests, out_dir / "mannwhitney.csv")
+    (out_dir / "summary.md").write_text(summary_markdown(summary, tests))
+    return [out_dir / "summary.csv", out_dir / "mannwhitney.csv", out_dir / "summary.md"]
+
+
+def write_report(
+    run_dirs: Path | list[Path], out_dir: Path | None = None
+) -> list[Path]:
+    """Figures and summary tables of one or several run or multirun directories.
+
+    Args:
+        run_dirs: run directories (trials.csv inside) or Hydra multirun directories;
+            several are drawn together (e.g. a Tiger and a navigation study).
+        out_dir: where to write; default <run_dir>/figures (one directory only).
+
+    Returns:
+        The files written.
+
+    Raises:
+        ResultsError: a CSV is missing or malformed (the message names the file).
+    """
+    run_dirs = [Path(run_dirs)] if isinstance(run_dirs, (str, Path)) else list(run_dirs)
+    if out_dir is None:
+        if len(run_dirs) != 1:
+            raise ValueError("out_dir is needed for several run directories")
+        out_dir = run_dirs[0] / "figures"
+    run = load_runs(run_dirs)
+    sweeps = [collect_sweep(d) for d in run_dirs if len(job_dirs(d)) > 1]
+    sweep = pd.concat(sweeps, ignore_index=True) if sweeps else None
+    written = write_figures(run, Path(out_dir), sweep)
+    written += write_summary(run, Path(out_dir))
+    return written
+
+
+def latest_multiruns(output_root: Path) -> list[Path]:
+    """The newest finished multirun directory of each problem under ``output_root``.
+
+    Looks at <output_root>/multirun/<date>/<time>_<id>/ (Hydra's sweep layout) and
+    <output_root>/paper/... ; "newest" is by the time trials.csv was written.
+
+    Raises:
+        ResultsError: no multirun directory with results exists.
+    """
+    output_root = Path(output_root)
+    candidates = {
+        p.parent.parent for p in output_root.glob("**/trials.csv")
+        if p.parent.name.isdigit()
+    }
+    newest: dict[str, tuple[float, Path]] = {}
+    for sweep_dir in candidates:
+        jobs = job_dirs(sweep_dir)
+        try:
+            problems = {
+                str(problem)
+                for job in jobs
+                for problem in read_table(job / "trials.csv", TRIALS_COLUMNS)["problem"]
+            }
+        except ResultsError as err:  # e.g. a sweep still running
+            log.warning("skipping %s: %s", sweep_dir, err)
+            continue
+        stamp = max((job / "trials.csv").stat().st_mtime for job in jobs)
+        for problem in problems:
+            if problem not in newest or stamp > newest[problem][0]:
+                newest[problem] = (stamp, sweep_dir)
+    if not newest:
+        raise ResultsError(
+            f"{output_root}: no multirun results found; run `decpomdp-pso -m ...` "
+            "or give a directory (make figures RUN=<dir>)"
+        )
+    return sorted({path for _, path in newest.values()})

@@ -1,0 +1,277 @@
+"""Read and validate the result CSVs a run leaves in its Hydra output directory.
+
+The report code reads CSVs (and Hydra's YAML snapshot) only: it never imports the
+problems or optimizers, so a figure can be redrawn from an archived run directory.
+Layout of the files: pso_decpomdp/runner.py ``results_frames`` and cli.py ``run``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+import yaml
+
+TRIALS_COLUMNS = (
+    "problem", "optimizer", "trial", "seed", "best_fitness", "n_evaluations",
+    "n_nonfinite", "wall_time_s",
+)
+ITERATIONS_COLUMNS = (
+    "problem", "optimizer", "trial", "iteration", "n_evaluations", "best_fitness",
+    "mean_fitness", "best_so_far",
+)
+PATHS_COLUMNS = ("problem", "optimizer", "trial", "iteration", "agent", "t", "x", "y")
+LAYOUT_COLUMNS = ("kind", "index", "x0", "y0", "x1", "y1")
+LAYOUT_KINDS = ("world", "segment", "rectangle", "start")
+
+# Columns that must parse as numbers (``problem``/``optimizer``/``kind`` are labels).
+_NUMERIC = {
+    "trial", "seed", "best_fitness", "n_evaluations", "n_nonfinite", "wall_time_s",
+    "iteration", "mean_fitness", "best_so_far", "agent", "t", "x", "y", "index",
+    "x0", "y0", "x1", "y1",
+}
+# Layout ``start`` rows leave x1/y1 empty; every other numeric cell must be filled.
+_MAY_BE_EMPTY = {"x1", "y1", "mean_fitness", "best_fitness", "best_so_far"}
+
+
+class ResultsError(ValueError):
+    """A result file is missing or malformed; the message names the file."""
+
+
+def read_table(path: Path, columns: tuple[str, ...]) -> pd.DataFrame:
+    """Read one CSV and check it has ``columns`` with numeric values where expected.
+
+    Raises:
+        ResultsError: the file is missing, empty, unparsable, lacks a column, or holds
+            a non-numeric value in a numeric column. The message names the file.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise ResultsError(f"{path}: file not found")
+    try:
+        frame = pd.read_csv(path)
+    except pd.errors.EmptyDataError:
+        raise ResultsError(f"{path}: file is empty") from None
+    except (pd.errors.ParserError, UnicodeDecodeError) as err:
+        raise ResultsError(f"{path}: not a readable CSV ({err})") from None
+    missing = [c for c in columns if c not in frame.columns]
+    if missing:
+        raise ResultsError(
+            f"{path}: missing column(s) {', '.join(missing)} "
+            f"(expected {', '.join(columns)})"
+        )
+    if frame.empty:
+        raise ResultsError(f"{path}: no data rows")
+    for column in columns:
+        if column not in _NUMERIC:
+            continue
+        values = pd.to_numeric(frame[column], errors="coerce")
+        bad = values.isna() & frame[column].notna()
+        if column not in _MAY_BE_EMPTY:
+            bad |= frame[column].isna()
+        if bad.any():
+            row = int(bad.idxmax()) + 2  # +1 header, +1 one-based
+            raise ResultsError(
+                f"{path}: column {column} needs numbers, got "
+                f"{frame[column][bad].iloc[0]!r} on line {row}"
+            )
+        frame[column] = values
+    return frame
+
+
+def read_layout(path: Path) -> pd.DataFrame:
+    """layout.csv with its ``kind`` values checked (world | segment | rectangle | start)."""
+    frame = read_table(path, LAYOUT_COLUMNS)
+    unknown = sorted(set(frame["kind"]) - set(LAYOUT_KINDS))
+    if unknown:
+        raise ResultsError(
+            f"{path}: unknown kind(s) {', '.join(map(str, unknown))} "
+            f"(expected {', '.join(LAYOUT_KINDS)})"
+        )
+    for kind in ("segment", "rectangle", "world"):
+        rows = frame[frame["kind"] == kind]
+        if rows[["x1", "y1"]].isna().any().any():
+            raise ResultsError(f"{path}: a {kind} row needs x1 and y1")
+    return frame
+
+
+@dataclass(frozen=True)
+class RunData:
+    """The tables of one or several runs, concatenated.
+
+    ``paths`` and ``layout`` are None when no run recorded them (e.g. Tiger).
+    """
+
+    trials: pd.DataFrame
+    iterations: pd.DataFrame
+    paths: pd.DataFrame | None = None
+    layout: pd.DataFrame | None = None
+
+    def problems(self) -> list[str]:
+        """The problem names present, in order of first appearance."""
+        return list(dict.fromkeys(self.trials["problem"]))
+
+    def select(self, problem: str) -> "RunData":
+        """Only the rows of ``problem`` (the layout is kept as is)."""
+        def keep(frame: pd.DataFrame | None) -> pd.DataFrame | None:
+            if frame is None:
+                return None
+            part = frame[frame["problem"] == problem].reset_index(drop=True)
+            return part if not part.empty else None
+
+        return RunData(
+            trials=keep(self.trials), iterations=keep(self.iterations),
+            paths=keep(self.paths), layout=self.layout,
+        )
+
+
+def job_dirs(directory: Path) -> list[Path]:
+    """The run directories under ``directory``: itself, or its job subdirectories.
+
+    A single run holds trials.csv; a Hydra multirun directory holds numbered job
+    subdirectories (0/, 1/, ...) that do, returned in job order.
+
+    Raises:
+        ResultsError: the directory does not exist or holds no run.
+    """
+    directory = Path(directory)
+    if not directory.is_dir():
+        raise ResultsError(f"{directory}: no such results directory")
+    if (directory / "trials.csv").exists():
+        return [directory]
+    jobs = sorted(
+        (p for p in directory.iterdir() if p.is_dir() and p.name.isdigit()),
+        key=lambda p: int(p.name),
+    )
+    if not jobs:
+        raise ResultsError(
+            f"{directory}: neither a run directory (no trials.csv) nor a multirun "
+            "directory (no numbered job subdirectories)"
+        )
+    return jobs
+
+
+def read_overrides(job: Path) -> dict[str, Any]:
+    """A job's command-line overrides from Hydra's .hydra/overrides.yaml, typed.
+
+    ``optimizer.w=0.4`` becomes ``{"optimizer.w": 0.4}``; ``+``/``++``/``~`` prefixes
+    are dropped and ``hydra.*`` keys skipped. A run without the file has none.
+
+    Raises:
+        ResultsError: the file is not a YAML list of ``key=value`` strings.
+    """
+    path = Path(job) / ".hydra" / "overrides.yaml"
+    if not path.is_file():
+        return {}
+    try:
+        lines = yaml.safe_load(path.read_text()) or []
+    except yaml.YAMLError as err:
+        raise ResultsError(f"{path}: not valid YAML ({err})") from None
+    if not isinstance(lines, list):
+        raise ResultsError(f"{path}: expected a list of key=value overrides")
+    overrides: dict[str, Any] = {}
+    for line in lines:
+        key, _, value = str(line).partition("=")
+        key = key.lstrip("+~")
+        if key.startswith("hydra.") or key == "hydra":
+            continue
+        try:
+            parsed = yaml.safe_load(value) if value else None
+        except yaml.YAMLError:
+            parsed = value
+        # Lists and mappings stay as written: a column holds scalars.
+        overrides[key] = parsed if isinstance(parsed, (int, float, str)) else value
+    return overrides
+
+
+def varying_overrides(overrides: list[dict[str, Any]]) -> list[str]:
+    """Keys whose value differs between jobs (absent counts as a value), in order."""
+    keys = list(dict.fromkeys(k for job in overrides for k in job))
+    missing = object()
+    return [
+        k for k in keys
+        if len({repr(job.get(k, missing)) for job in overrides}) > 1
+    ]
+
+
+def _labels(overrides: list[dict[str, Any]], optimizers: list[str]) -> list[str]:
+    # A job's legend label: its optimizer, plus the swept values that tell apart
+    # jobs of the same problem and optimizer (e.g. "pso w=0.7").
+    extra = [
+        k for k in varying_overrides(overrides) if k not in ("problem", "optimizer")
+    ]
+    labels = []
+    for job, optimizer in zip(overrides, optimizers):
+        parts = [f"{k.rsplit('.', 1)[-1]}={job[k]}" for k in extra if k in job]
+        labels.append(" ".join([optimizer, *parts]))
+    return labels
+
+
+def load_run(directory: Path) -> RunData:
+    """All tables of a run or multirun directory, concatenated over its jobs.
+
+    Every table gains a ``job`` column (the job subdirectory, "" for a single run) and
+    a ``label`` column: the optimizer name, plus the swept values when several jobs
+    share one problem and optimizer. A job subdirectory without trials.csv (e.g. a
+    job still running) is an error, not skipped, so a figure never silently drops
+    an optimizer.
+    """
+    directory = Path(directory)
+    jobs = job_dirs(directory)
+    tables: dict[str, list[pd.DataFrame]] = {
+        "trials": [], "iterations": [], "paths": []
+    }
+    layout = None
+    for job in jobs:
+        tables["trials"].append(read_table(job / "trials.csv", TRIALS_COLUMNS))
+        tables["iterations"].append(
+            read_table(job / "iterations.csv", ITERATIONS_COLUMNS)
+        )
+        if (job / "paths.csv").exists():
+            tables["paths"].append(read_table(job / "paths.csv", PATHS_COLUMNS))
+        else:
+            tables["paths"].append(None)
+        if layout is None and (job / "layout.csv").exists():
+            layout = read_layout(job / "layout.csv")
+    overrides = [read_overrides(job) for job in jobs]
+    optimizers = [str(frame["optimizer"].iloc[0]) for frame in tables["trials"]]
+    labels = _labels(overrides, optimizers)
+    names = ["" if job == directory else job.name for job in jobs]
+    merged = {}
+    for name, frames in tables.items():
+        tagged = [
+            frame.assign(job=job_name, label=label)
+            for frame, job_name, label in zip(frames, names, labels)
+            if frame is not None
+        ]
+        merged[name] = pd.concat(tagged, ignore_index=True) if tagged else None
+    return RunData(
+        trials=merged["trials"], iterations=merged["iterations"],
+        paths=merged["paths"], layout=layout,
+    )
+
+
+def load_runs(directories: list[Path]) -> RunData:
+    """``load_run`` of several directories, concatenated (e.g. Tiger and navigation).
+
+    The ``job`` column becomes <directory name>/<job> so jobs stay apart.
+    """
+    runs = [load_run(d) for d in directories]
+    if len(runs) == 1:
+        return runs[0]
+
+    def cat(name: str) -> pd.DataFrame | None:
+        frames = [
+            getattr(run, name).assign(job=lambda f, d=d: Path(d).name + "/" + f["job"])
+            for run, d in zip(runs, directories)
+            if getattr(run, name) is not None
+        ]
+        return pd.concat(frames, ignore_index=True) if frames else None
+
+    layouts = [run.layout for run in runs if run.layout is not None]
+    return RunData(
+        trials=cat("trials"), iterations=cat("iterations"), paths=cat("paths"),
+        layout=layouts[0] if layouts else None,
+    )

@@ -1,0 +1,79 @@
+"""One tidy table of a Hydra multirun: every job's trials with its swept values.
+
+Hydra writes each job of ``decpomdp-pso -m ...`` into a numbered subdirectory with
+its overrides in .hydra/overrides.yaml; ``collect_sweep`` joins those overrides onto
+the job's trials.csv (or iterations.csv), so a sweep reads as one DataFrame.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pandas as pd
+
+from pso_decpomdp.io import atomic_write_csv
+from pso_decpomdp.report.loading import (
+    ITERATIONS_COLUMNS,
+    TRIALS_COLUMNS,
+    ResultsError,
+    job_dirs,
+    read_overrides,
+    read_table,
+    varying_overrides,
+)
+
+_TABLES = {"trials": TRIALS_COLUMNS, "iterations": ITERATIONS_COLUMNS}
+_OWN_COLUMNS = set(TRIALS_COLUMNS) | set(ITERATIONS_COLUMNS) | {"job", "label"}
+
+
+def collect_sweep(multirun_dir: Path, table: str = "trials") -> pd.DataFrame:
+    """The rows of every job of a multirun, with the swept values as columns.
+
+    Args:
+        multirun_dir: a Hydra sweep directory (numbered job subdirectories), or a
+            single run directory (then no column is swept).
+        table: "trials" (one row per trial) or "iterations" (per trial and iteration).
+
+    Returns:
+        The table's own columns (problem and optimizer included), then ``job`` (the
+        job subdirectory name, int; -1 for a single run), then one column per
+        override key whose value differs between jobs, e.g. ``optimizer.w``, in the
+        order Hydra lists them. A job that does not set a swept key has NaN there.
+        Swept keys that already are columns (problem, optimizer, seed) are not
+        repeated.
+
+    Raises:
+        ResultsError: a job's CSV is missing or malformed (the message names it).
+    """
+    if table not in _TABLES:
+        raise ValueError(f"table must be one of {', '.join(_TABLES)}, got {table!r}")
+    multirun_dir = Path(multirun_dir)
+    jobs = job_dirs(multirun_dir)
+    overrides = [read_overrides(job) for job in jobs]
+    swept = [
+        k for k in varying_overrides(overrides) if k not in _TABLES[table]
+    ]
+    frames = []
+    for job, job_overrides in zip(jobs, overrides):
+        frame = read_table(job / f"{table}.csv", _TABLES[table])
+        frame["job"] = -1 if job == multirun_dir else int(job.name)
+        for key in swept:
+            frame[key] = job_overrides.get(key)
+        frames.append(frame)
+    return pd.concat(frames, ignore_index=True)
+
+
+def swept_columns(sweep: pd.DataFrame) -> list[str]:
+    """The swept-value columns of a ``collect_sweep`` table (problem/optimizer aside)."""
+    return [c for c in sweep.columns if c not in _OWN_COLUMNS]
+
+
+def write_sweep_csv(multirun_dir: Path, out: Path | None = None) -> Path:
+    """Write ``collect_sweep(multirun_dir)`` to ``out`` (default <dir>/sweep.csv)."""
+    multirun_dir = Path(multirun_dir)
+    out = Path(out) if out is not None else multirun_dir / "sweep.csv"
+    frame = collect_sweep(multirun_dir)
+    if not out.parent.is_dir():
+        raise ResultsError(f"{out.parent}: output directory does not exist")
+    atomic_write_csv(frame, out)
+    return out
