@@ -5,7 +5,7 @@ VENV ?= .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed-stamp
 
-.PHONY: setup run test bench lint clean
+.PHONY: setup run test bench lint clean figures paper
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -24,6 +24,18 @@ test: setup
 # Each scripts/bench_<topic>.py prints its table and writes benchmarks/<topic>.md.
 bench: setup
 	@set -e; for script in scripts/bench_*.py; do $(PY) $$script; done
+
+# Figures and summary tables into <dir>/figures/ for each RUN directory (run or
+# multirun); without RUN, the newest multirun of each problem under outputs/.
+RUN ?=
+figures: setup
+	$(PY) scripts/make_figures.py $(RUN)
+
+# The paper's study (PSO vs random search, 100 + 100 trials per problem, default
+# budgets) into outputs/paper/<stamp>/, then figures + report into reports/paper/.
+PAPER_PROBLEMS ?= tiger navigation
+paper: setup
+	$(PY) scripts/make_paper.py --problems $(PAPER_PROBLEMS)
 
 lint: setup
 	$(VENV)/bin/ruff check pso_decpomdp scripts tests

@@ -13,6 +13,8 @@ Every function takes DataFrames as loaded by ``report.loading`` and returns a Fi
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
@@ -25,31 +27,40 @@ from pso_decpomdp.report.style import plt
 
 # A line at the known optimum helps read Tiger's curves (SPEC section 4).
 KNOWN_OPTIMUM = {"tiger": TIGER_OPTIMUM}
+# Spacing of Tiger's plateaus 144, 122, 100, ... (SPEC section 4).
+KNOWN_STEP = {"tiger": 22.0}
 
 
 def discrete_values(
-    values: np.ndarray, always: tuple[float, ...] = (), max_values: int = 30
+    values: np.ndarray, always: tuple[float, ...] = (), step: float | None = None,
+    max_values: int = 30,
 ) -> np.ndarray | None:
     """The bar positions of a discrete fitness (Tiger), or None for a continuous one.
 
     Fitness counts as discrete when at most ``max_values`` distinct finite values
-    occur. The bars are those values plus ``always`` (e.g. the known optimum), with
-    the unreached points of their grid filled in: where two neighbours are a small
-    whole multiple (at most 4) of the commonest gap apart, the values between them
-    get a bar too (Tiger: 144, 122, 100, ... step 22), so an empty plateau shows
-    as an empty bar rather than vanishing.
+    occur and either ``step`` is given (the problem's known spacing) or every gap
+    between them is a whole multiple of the smallest gap (values on a grid). The
+    bars are those values plus ``always`` (e.g. the known optimum), with the
+    unreached points of their grid filled in: where two neighbours are a small
+    whole multiple (at most 4) of the step apart, the values between them get a
+    bar too (Tiger: 144, 122, 100, ... step 22), so an empty plateau shows as an
+    empty bar rather than vanishing.
     """
     unique = np.unique(values[np.isfinite(values)])
     if unique.size == 0 or unique.size > max_values:
         return None
+    if step is None and unique.size > 1:
+        gaps = np.diff(unique)
+        multiples = gaps / gaps.min()
+        if not np.allclose(multiples, np.round(multiples), rtol=0, atol=1e-6):
+            return None
+        kinds, counts = np.unique(np.round(gaps, 9), return_counts=True)
+        step = kinds[np.argmax(counts)]
     unique = np.unique(np.concatenate([unique, np.asarray(always, dtype=float)]))
     if unique.size < 2:
         return unique
-    gaps = np.round(np.diff(unique), 9)
-    kinds, counts = np.unique(gaps, return_counts=True)
-    step = kinds[np.argmax(counts)]
     bars = [unique[0]]
-    for low, high in zip(unique[:-1], unique[1:]):
+    for low, high in itertools.pairwise(unique):
         multiple = (high - low) / step
         if 1 < round(multiple) <= 4 and np.isclose(multiple, round(multiple)):
             bars += [low + k * step for k in range(1, round(multiple))]
@@ -80,7 +91,7 @@ def plot_histograms(trials: pd.DataFrame, problem: str) -> Figure:
     if finite.size == 0:
         raise ValueError(f"{problem}: no finite final fitness to plot")
     always = (KNOWN_OPTIMUM[problem],) if problem in KNOWN_OPTIMUM else ()
-    bars = discrete_values(finite, always)
+    bars = discrete_values(finite, always, KNOWN_STEP.get(problem))
     fig, axes = plt.subplots(
         len(labels), 1, figsize=(style.WIDTH, 0.4 + 2.4 * len(labels)),
         sharex=True, sharey=True, squeeze=False,
@@ -123,7 +134,7 @@ def plot_histograms(trials: pd.DataFrame, problem: str) -> Figure:
             summary += f"\n{n_bad} non-finite not shown"
         ax.text(
             0.02, 0.95, summary, transform=ax.transAxes, ha="left", va="top",
-            fontsize=10, bbox=dict(facecolor="white", edgecolor="none", alpha=0.8),
+            fontsize=10, bbox={"facecolor": "white", "edgecolor": "none", "alpha": 0.8},
         )
         ax.set_title(f"{style.display_name(label)} ({sample.size} trials)", loc="left")
         ax.set_ylabel("trials")
@@ -358,7 +369,7 @@ def plot_sweep(sweep: pd.DataFrame, problem: str, swept: list[str]) -> Figure:
     data = [g[2][np.isfinite(g[2])] for g in groups]
     boxes = ax.boxplot(
         data, positions=positions, widths=0.55, patch_artist=True, showfliers=False,
-        medianprops=dict(color="black", linewidth=1.6),
+        medianprops={"color": "black", "linewidth": 1.6},
     )
     rng = np.random.default_rng(0)  # jitter only; fixed so the figure is stable
     for i, ((optimizer, _, values), box) in enumerate(zip(groups, boxes["boxes"])):

@@ -113,7 +113,7 @@ class RunData:
         """The problem names present, in order of first appearance."""
         return list(dict.fromkeys(self.trials["problem"]))
 
-    def select(self, problem: str) -> "RunData":
+    def select(self, problem: str) -> RunData:
         """Only the rows of ``problem`` (the layout is kept as is)."""
         def keep(frame: pd.DataFrame | None) -> pd.DataFrame | None:
             if frame is None:

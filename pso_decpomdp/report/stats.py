@@ -10,8 +10,8 @@ rank-biserial correlation r = 2 A12 - 1 in [-1, 1] (Kerby 2014).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import asdict, dataclass
-from typing import Callable
 
 import numpy as np
 import pandas as pd

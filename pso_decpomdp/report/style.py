@@ -12,7 +12,7 @@ import matplotlib
 
 matplotlib.use("Agg")  # files only, never a window; must precede pyplot
 
-import matplotlib.pyplot as plt  # noqa: E402
+import matplotlib.pyplot as plt
 
 DPI = 150
 WIDTH = 7.0  # inches

@@ -1,0 +1,88 @@
+"""Command line of the report: ``figures``, ``sweep`` and ``paper`` subcommands.
+
+    python -m pso_decpomdp.report figures [DIR ...] [--out OUT]
+    python -m pso_decpomdp.report sweep DIR [--out FILE]
+    python -m pso_decpomdp.report paper --study tiger=DIR [--study ...] --out OUT
+
+A missing or malformed CSV ends with one line naming the file and exit status 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from pso_decpomdp.report.loading import ResultsError
+
+
+def _figures(args: argparse.Namespace) -> int:
+    from pso_decpomdp.report.build import latest_multiruns, write_report
+
+    dirs = args.dirs or latest_multiruns(args.output_root)
+    if args.out is not None and len(dirs) > 1:
+        written = write_report(dirs, args.out)
+        print(f"{len(written)} files into {args.out}")
+        return 0
+    for run_dir in dirs:
+        out = args.out if args.out is not None else Path(run_dir) / "figures"
+        written = write_report(run_dir, out)
+        print(f"{run_dir}: {len(written)} files into {out}")
+    return 0
+
+
+def _sweep(args: argparse.Namespace) -> int:
+    from pso_decpomdp.report.sweep import write_sweep_csv
+
+    print(write_sweep_csv(args.dir, args.out))
+    return 0
+
+
+def _paper(args: argparse.Namespace) -> int:
+    from pso_decpomdp.report.paper import write_paper_report
+
+    studies = {}
+    for item in args.study:
+        problem, sep, directory = item.partition("=")
+        if not sep:
+            raise SystemExit(f"--study needs PROBLEM=DIR, got {item!r}")
+        studies[problem] = Path(directory)
+    written = write_paper_report(studies, args.out)
+    print(f"{len(written)} files into {args.out}; report: {written[-1]}")
+    return 0
+
+
+def parser() -> argparse.ArgumentParser:
+    """The argument parser (exposed for the scripts and tests)."""
+    top = argparse.ArgumentParser(prog="python -m pso_decpomdp.report")
+    sub = top.add_subparsers(dest="command", required=True)
+    figures = sub.add_parser(
+        "figures", help="figures and summary tables of run or multirun directories"
+    )
+    figures.add_argument(
+        "dirs", nargs="*", type=Path,
+        help="run or multirun directories (default: the newest multirun of each "
+        "problem under --output-root)",
+    )
+    figures.add_argument("--out", type=Path, help="output directory (default DIR/figures)")
+    figures.add_argument("--output-root", type=Path, default=Path("outputs"))
+    figures.set_defaults(func=_figures)
+    sweep = sub.add_parser("sweep", help="write a multirun's trials as one sweep.csv")
+    sweep.add_argument("dir", type=Path)
+    sweep.add_argument("--out", type=Path, help="default DIR/sweep.csv")
+    sweep.set_defaults(func=_sweep)
+    paper = sub.add_parser("paper", help="the reproduction report of paper studies")
+    paper.add_argument("--study", action="append", required=True, metavar="PROBLEM=DIR")
+    paper.add_argument("--out", type=Path, default=Path("reports/paper"))
+    paper.set_defaults(func=_paper)
+    return top
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run one subcommand; returns the exit status (2 on a results error)."""
+    args = parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except ResultsError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
