@@ -81,7 +81,9 @@ def plot_histograms(trials: pd.DataFrame, problem: str) -> Figure:
     Panels are stacked and share both axes, so bars line up across optimizers. For
     discrete fitness (Tiger) each value reached gets its own bar, labelled with the
     value (see ``discrete_values``); otherwise 20 common bins span all trials. Bars
-    show counts of trials, printed above each discrete bar.
+    show counts of trials, printed above each discrete bar. Each panel's right-hand
+    title gives median, mean ± std (ddof 1) and, for Tiger, the shares at 144 and
+    at 100 or more.
     """
     labels = style.order_labels(trials["label"])
     colours = style.colours_for(labels)
@@ -123,29 +125,28 @@ def plot_histograms(trials: pd.DataFrame, problem: str) -> Figure:
             )
         peak = max(peak, counts.max())
         n_bad = sample.size - kept.size
-        summary = f"median {np.median(sample):.4g}, mean {np.mean(sample):.4g}"
+        ax.set_title(f"{style.display_name(label)} ({sample.size} trials)", loc="left")
+        # Right-hand title, not a text box: it never hides a bar or a count.
+        notes = [f"median {np.median(kept):.3g}", f"mean {np.mean(kept):.3g}"]
+        if kept.size > 1:
+            notes[-1] += f" ± {np.std(kept, ddof=1):.3g}"
         if problem == "tiger":
             shares = {k: f(sample).mean() for k, f in SHARES["tiger"].items()}
-            summary += (
-                f"\nat 144 (optimum): {shares['share_144']:.0%}, "
-                f"at 100 or more: {shares['share_ge_100']:.0%}"
-            )
+            notes += [
+                f"144: {shares['share_144']:.0%}", f"≥ 100: {shares['share_ge_100']:.0%}"
+            ]
         if n_bad:
-            summary += f"\n{n_bad} non-finite not shown"
-        ax.text(
-            0.02, 0.95, summary, transform=ax.transAxes, ha="left", va="top",
-            fontsize=10, bbox={"facecolor": "white", "edgecolor": "none", "alpha": 0.8},
-        )
-        ax.set_title(f"{style.display_name(label)} ({sample.size} trials)", loc="left")
+            notes.append(f"{n_bad} non-finite not shown")
+        ax.set_title(" · ".join(notes), loc="right", fontsize=10)
         ax.set_ylabel("trials")
         ax.grid(axis="x", visible=False)
-    axes[0].set_ylim(0, peak * 1.45 + 0.5)  # room for the counts and the text box
+    axes[0].set_ylim(0, peak * 1.15 + 0.5)  # room for the counts above the bars
     if bars is not None:
         # One tick per bar, labelled with its value (Tiger: ..., 100, 122, 144).
         axes[-1].set_xticks(np.arange(bars.size))
         rotate = 45 if bars.size > 12 else 0
         axes[-1].set_xticklabels(
-            [f"{b:g}" for b in bars], rotation=rotate,
+            [f"{b:g}".replace("-", "\N{MINUS SIGN}") for b in bars], rotation=rotate,
             ha="right" if rotate else "center", rotation_mode="anchor",
         )
         axes[-1].set_xlim(-0.6, bars.size - 0.4)
@@ -153,7 +154,8 @@ def plot_histograms(trials: pd.DataFrame, problem: str) -> Figure:
     else:
         axes[-1].set_xlabel("final best fitness")
     fig.suptitle(
-        f"{style.problem_name(problem)}: final fitness over trials", x=0.02, ha="left",
+        f"{style.problem_name(problem)}: final fitness over trials (mean ± std)",
+        x=0.02, ha="left",
         fontweight="bold",
     )
     fig.tight_layout()
@@ -395,6 +397,12 @@ def plot_sweep(sweep: pd.DataFrame, problem: str, swept: list[str]) -> Figure:
         fontweight="bold",
     )
     if problem in KNOWN_OPTIMUM:
-        ax.axhline(KNOWN_OPTIMUM[problem], color="0.4", linewidth=1, linestyle=":")
+        optimum = KNOWN_OPTIMUM[problem]
+        ax.axhline(optimum, color="0.4", linewidth=1, linestyle=":")
+        ax.annotate(
+            f"optimum {optimum:g}", (1, optimum), xycoords=("axes fraction", "data"),
+            xytext=(-4, -3), textcoords="offset points", ha="right", va="top",
+            fontsize=9, color="0.3",
+        )
     fig.tight_layout()
     return fig

@@ -179,7 +179,7 @@ def write_paper_report(
         if commands and problem in commands:
             lines.append(f"Command: `{commands[problem]}`\n")
         timing = f" in {seconds[problem]:.0f} s" if seconds and problem in seconds else ""
-        lines.append(f"Results: `{study_dir}`{timing}. Settings, from each job's "
+        lines.append(f"Results: `{study_dir}` (git-ignored){timing}. Settings, from each job's "
                      ".hydra/config.yaml:\n")
         lines += [*_settings(study_dir), ""]
         part = run.select(problem)
