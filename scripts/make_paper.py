@@ -25,12 +25,19 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parents[1]
 
 
-def study_command(problem: str, trials: int, n_jobs: int, sweep_dir: Path,
-                  overrides: list[str]) -> list[str]:
+def study_command(
+    problem: str, trials: int, n_jobs: int, sweep_dir: Path, overrides: list[str]
+) -> list[str]:
     """The decpomdp-pso arguments of one PSO-vs-random study."""
     return [
-        "-m", f"problem={problem}", "optimizer=pso,random", f"trials={trials}",
-        f"n_jobs={n_jobs}", "quiet=true", *overrides, f"hydra.sweep.dir={sweep_dir}",
+        "-m",
+        f"problem={problem}",
+        "optimizer=pso,random",
+        f"trials={trials}",
+        f"n_jobs={n_jobs}",
+        "quiet=true",
+        *overrides,
+        f"hydra.sweep.dir={sweep_dir}",
     ]
 
 
@@ -39,10 +46,18 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--problems", nargs="+", default=["tiger", "navigation"])
     ap.add_argument("--trials", type=int, default=100)
     ap.add_argument("--n-jobs", type=int, default=2)
-    ap.add_argument("--override", action="append", default=[], metavar="KEY=VALUE",
-                    help="extra Hydra override for every study (e.g. iterations=5)")
-    ap.add_argument("--results", type=Path,
-                    help="report this finished outputs/paper/<stamp> instead of running")
+    ap.add_argument(
+        "--override",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="extra Hydra override for every study (e.g. iterations=5)",
+    )
+    ap.add_argument(
+        "--results",
+        type=Path,
+        help="report this finished outputs/paper/<stamp> instead of running",
+    )
     ap.add_argument("--output-root", type=Path, default=Path("outputs/paper"))
     ap.add_argument("--out", type=Path, default=Path("reports/paper"))
     args = ap.parse_args(argv)
@@ -69,8 +84,10 @@ def main(argv: list[str] | None = None) -> int:
         )
         seconds[problem] = time.perf_counter() - start
         if done.returncode != 0:
-            print(f"make paper: the {problem} study failed (exit {done.returncode})",
-                  file=sys.stderr)
+            print(
+                f"make paper: the {problem} study failed (exit {done.returncode})",
+                file=sys.stderr,
+            )
             return done.returncode
         print(f"make paper: {problem} done in {seconds[problem]:.0f} s", flush=True)
 
@@ -87,8 +104,10 @@ def main(argv: list[str] | None = None) -> int:
         print(f"make paper: error: {err}", file=sys.stderr)
         return 2
     total = sum(seconds.values())
-    print(f"make paper: {len(written)} files into {args.out} "
-          f"(studies took {total:.0f} s); report: {written[-1]}")
+    print(
+        f"make paper: {len(written)} files into {args.out} "
+        f"(studies took {total:.0f} s); report: {written[-1]}"
+    )
     return 0
 
 

@@ -54,11 +54,15 @@ def test_navigation_paths_figure_with_and_without_layout(tmp_path):
 
 def test_paths_figure_has_a_panel_per_recorded_iteration(tmp_path):
     run = load_run(navigation_multirun(tmp_path / "nav"))
-    fig = plot_paths(run.paths, run.trials, run.iterations, run.layout, "navigation",
-                     "pso")
+    fig = plot_paths(
+        run.paths, run.trials, run.iterations, run.layout, "navigation", "pso"
+    )
     titles = [ax.get_title() for ax in fig.axes if ax.get_visible()]
     assert [t.split(":")[0] for t in titles] == [
-        "iteration 0", "iteration 10", "iteration 20", "iteration 60"
+        "iteration 0",
+        "iteration 10",
+        "iteration 20",
+        "iteration 60",
     ]
 
 
@@ -78,7 +82,10 @@ def test_discrete_values_fill_the_tiger_grid():
     # Without a step, values count as discrete only on a grid (here 44).
     assert discrete_values(values) is None
     assert list(discrete_values(np.array([100.0, 12.0, 12.0, 56.0]))) == [12, 56, 100]
-    assert list(discrete_values(np.array([12.0, 188.0]))) == [12, 188]  # one gap is its own step
+    assert list(discrete_values(np.array([12.0, 188.0]))) == [
+        12,
+        188,
+    ]  # one gap is its own step
     assert discrete_values(np.linspace(0, 1, 100)) is None
 
 
@@ -109,9 +116,17 @@ def test_make_paper_reports_finished_studies(tmp_path):
     navigation_multirun(results / "navigation")
     out = tmp_path / "report"
     done = subprocess.run(
-        [sys.executable, str(REPO / "scripts" / "make_paper.py"), "--results",
-         str(results), "--out", str(out)],
-        capture_output=True, text=True, check=False,
+        [
+            sys.executable,
+            str(REPO / "scripts" / "make_paper.py"),
+            "--results",
+            str(results),
+            "--out",
+            str(out),
+        ],
+        capture_output=True,
+        text=True,
+        check=False,
     )
     assert done.returncode == 0, done.stderr
     report = (out / "README.md").read_text()
@@ -124,10 +139,23 @@ def test_make_paper_reports_finished_studies(tmp_path):
 def test_real_tiny_run_reports_end_to_end(tmp_path):
     sweep_dir = tmp_path / "sweep"
     done = subprocess.run(
-        [sys.executable, "-m", "pso_decpomdp.cli", "-m", "problem=tiger",
-         "optimizer=pso,random", "trials=3", "iterations=3", "n_particles=5",
-         "quiet=true", f"output_root={tmp_path}", f"hydra.sweep.dir={sweep_dir}"],
-        capture_output=True, text=True, check=False,
+        [
+            sys.executable,
+            "-m",
+            "pso_decpomdp.cli",
+            "-m",
+            "problem=tiger",
+            "optimizer=pso,random",
+            "trials=3",
+            "iterations=3",
+            "n_particles=5",
+            "quiet=true",
+            f"output_root={tmp_path}",
+            f"hydra.sweep.dir={sweep_dir}",
+        ],
+        capture_output=True,
+        text=True,
+        check=False,
     )
     assert done.returncode == 0, done.stderr
     assert main(["figures", str(sweep_dir)]) == 0

@@ -1,4 +1,4 @@
-"""Reading result CSVs and multirun directories; bad files give errors that name them."""
+"""Reading result CSVs and multirun directories; bad files give errors naming them."""
 
 import pandas as pd
 import pytest
@@ -33,7 +33,11 @@ def test_load_single_run_directory(tmp_path):
 
 def test_swept_values_tell_labels_apart(tmp_path):
     run = load_run(pso_inertia_sweep(tmp_path / "sweep"))
-    assert list(dict.fromkeys(run.trials["label"])) == ["pso w=0.4", "pso w=0.7", "random"]
+    assert list(dict.fromkeys(run.trials["label"])) == [
+        "pso w=0.4",
+        "pso w=0.7",
+        "random",
+    ]
 
 
 def test_missing_file_is_named(tmp_path):
@@ -49,23 +53,32 @@ def test_missing_column_is_named(tmp_path):
     with pytest.raises(ResultsError) as err:
         read_table(path, TRIALS_COLUMNS)
     message = str(err.value)
-    assert str(path) in message and "missing column(s) trial, seed, best_fitness" in message
+    assert (
+        str(path) in message
+        and "missing column(s) trial, seed, best_fitness" in message
+    )
 
 
 def test_non_numeric_value_is_named_with_its_line(tmp_path):
     job = write_job(tmp_path / "run", "tiger", "pso", [144.0, 100.0])
     text = (job / "trials.csv").read_text().replace("100.0", "oops")
     (job / "trials.csv").write_text(text)
-    with pytest.raises(ResultsError, match=r"trials\.csv: column best_fitness needs "
-                       r"numbers, got 'oops' on line 3"):
+    with pytest.raises(
+        ResultsError,
+        match=r"trials\.csv: column best_fitness needs "
+        r"numbers, got 'oops' on line 3",
+    ):
         load_run(job)
 
 
-@pytest.mark.parametrize("content, message", [
-    ("", "file is empty"),
-    (",".join(TRIALS_COLUMNS) + "\n", "no data rows"),
-    ('problem,"optimizer\n\x00\x01', "not a readable CSV"),
-])
+@pytest.mark.parametrize(
+    "content, message",
+    [
+        ("", "file is empty"),
+        (",".join(TRIALS_COLUMNS) + "\n", "no data rows"),
+        ('problem,"optimizer\n\x00\x01', "not a readable CSV"),
+    ],
+)
 def test_empty_or_broken_files_are_named(tmp_path, content, message):
     path = tmp_path / "trials.csv"
     path.write_text(content)
@@ -100,7 +113,10 @@ def test_overrides_are_typed(tmp_path):
         "- hydra.sweep.dir=/x\n- quiet=true\n"
     )
     assert read_overrides(tmp_path) == {
-        "optimizer": "pso", "optimizer.w": 0.4, "trials": 3, "extra": "[1,2]",
+        "optimizer": "pso",
+        "optimizer.w": 0.4,
+        "trials": 3,
+        "extra": "[1,2]",
         "quiet": True,
     }
 

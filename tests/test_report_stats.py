@@ -57,10 +57,12 @@ def _trials(problem, label, values):
 
 
 def test_summary_numbers_and_tiger_shares():
-    trials = pd.concat([
-        _trials("tiger", "pso", [144, 122, 100, 56]),
-        _trials("tiger", "random", [34, 12]),
-    ])
+    trials = pd.concat(
+        [
+            _trials("tiger", "pso", [144, 122, 100, 56]),
+            _trials("tiger", "random", [34, 12]),
+        ]
+    )
     summary = summarize(trials).set_index("label")
     pso = summary.loc["pso"]
     assert pso["n_trials"] == 4
@@ -78,11 +80,13 @@ def test_summary_of_other_problems_has_no_tiger_columns():
 
 
 def test_compare_tests_pso_against_random_per_problem():
-    trials = pd.concat([
-        _trials("tiger", "pso", [10, 11, 12]),
-        _trials("tiger", "random", [1, 2]),
-        _trials("navigation", "pso", [1.0]),  # no random: no row
-    ])
+    trials = pd.concat(
+        [
+            _trials("tiger", "pso", [10, 11, 12]),
+            _trials("tiger", "random", [1, 2]),
+            _trials("navigation", "pso", [1.0]),  # no random: no row
+        ]
+    )
     tests = compare(trials)
     assert list(tests["problem"]) == ["tiger"]
     row = tests.iloc[0]
@@ -90,8 +94,15 @@ def test_compare_tests_pso_against_random_per_problem():
 
 
 def test_markdown_table():
-    frame = pd.DataFrame({"name": ["pso"], "mean": [37.4812], "p": [1.4e-6],
-                          "n": [100], "gone": [np.nan]})
+    frame = pd.DataFrame(
+        {
+            "name": ["pso"],
+            "mean": [37.4812],
+            "p": [1.4e-6],
+            "n": [100],
+            "gone": [np.nan],
+        }
+    )
     text = markdown_table(frame)
     assert text.splitlines() == [
         "| name | mean | p | n | gone |",

@@ -9,6 +9,15 @@ from pso_decpomdp.report.stats import MannWhitney, compare, mann_whitney, summar
 from pso_decpomdp.report.sweep import collect_sweep, swept_columns, write_sweep_csv
 
 __all__ = [
-    "MannWhitney", "ResultsError", "RunData", "collect_sweep", "compare", "load_run",
-    "load_runs", "mann_whitney", "summarize", "swept_columns", "write_sweep_csv",
+    "MannWhitney",
+    "ResultsError",
+    "RunData",
+    "collect_sweep",
+    "compare",
+    "load_run",
+    "load_runs",
+    "mann_whitney",
+    "summarize",
+    "swept_columns",
+    "write_sweep_csv",
 ]

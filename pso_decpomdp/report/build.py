@@ -44,11 +44,18 @@ def write_figures(
         fig = figures.plot_histograms(part.trials, problem)
         written += style.save(fig, out_dir, figure_stem(problem, "fig1_histogram"))
         fig = figures.plot_learning_curves(part.iterations, problem)
-        written += style.save(fig, out_dir, figure_stem(problem, "fig2_learning_curves"))
+        written += style.save(
+            fig, out_dir, figure_stem(problem, "fig2_learning_curves")
+        )
         if part.paths is not None:
             for label in style.order_labels(part.paths["label"]):
                 fig = figures.plot_paths(
-                    part.paths, part.trials, part.iterations, part.layout, problem, label
+                    part.paths,
+                    part.trials,
+                    part.iterations,
+                    part.layout,
+                    problem,
+                    label,
                 )
                 suffix = "" if label == "pso" else "_" + label.replace(" ", "_")
                 written += style.save(
@@ -71,9 +78,9 @@ def summary_markdown(summary: pd.DataFrame, tests: pd.DataFrame) -> str:
     """The two tables as Markdown, with a note on what the columns mean."""
     text = "### Final best fitness per optimizer\n\n" + markdown_table(summary)
     text += (
-        "\nstd is the sample standard deviation (ddof = 1). For Tiger, share_144 is the "
-        "fraction of trials that reached the optimum 144 and share_ge_100 the fraction "
-        "at 100 or more.\n"
+        "\nstd is the sample standard deviation (ddof = 1). For Tiger, share_144 is "
+        "the fraction of trials that reached the optimum 144 and share_ge_100 the "
+        "fraction at 100 or more.\n"
     )
     if not tests.empty:
         text += "\n### PSO against random search (two-sided Mann-Whitney U)\n\n"
@@ -95,7 +102,11 @@ def write_summary(run: RunData, out_dir: Path) -> list[Path]:
     atomic_write_csv(summary, out_dir / "summary.csv")
     atomic_write_csv(tests, out_dir / "mannwhitney.csv")
     (out_dir / "summary.md").write_text(summary_markdown(summary, tests))
-    return [out_dir / "summary.csv", out_dir / "mannwhitney.csv", out_dir / "summary.md"]
+    return [
+        out_dir / "summary.csv",
+        out_dir / "mannwhitney.csv",
+        out_dir / "summary.md",
+    ]
 
 
 def write_report(
@@ -138,7 +149,8 @@ def latest_multiruns(output_root: Path) -> list[Path]:
     """
     output_root = Path(output_root)
     candidates = {
-        p.parent.parent for p in output_root.glob("**/trials.csv")
+        p.parent.parent
+        for p in output_root.glob("**/trials.csv")
         if p.parent.name.isdigit()
     }
     newest: dict[str, tuple[float, Path]] = {}

@@ -60,11 +60,15 @@ def parser() -> argparse.ArgumentParser:
         "figures", help="figures and summary tables of run or multirun directories"
     )
     figures.add_argument(
-        "dirs", nargs="*", type=Path,
+        "dirs",
+        nargs="*",
+        type=Path,
         help="run or multirun directories (default: the newest multirun of each "
         "problem under --output-root)",
     )
-    figures.add_argument("--out", type=Path, help="output directory (default DIR/figures)")
+    figures.add_argument(
+        "--out", type=Path, help="output directory (default DIR/figures)"
+    )
     figures.add_argument("--output-root", type=Path, default=Path("outputs"))
     figures.set_defaults(func=_figures)
     sweep = sub.add_parser("sweep", help="write a multirun's trials as one sweep.csv")

@@ -32,7 +32,9 @@ KNOWN_STEP = {"tiger": 22.0}
 
 
 def discrete_values(
-    values: np.ndarray, always: tuple[float, ...] = (), step: float | None = None,
+    values: np.ndarray,
+    always: tuple[float, ...] = (),
+    step: float | None = None,
     max_values: int = 30,
 ) -> np.ndarray | None:
     """The bar positions of a discrete fitness (Tiger), or None for a continuous one.
@@ -95,8 +97,12 @@ def plot_histograms(trials: pd.DataFrame, problem: str) -> Figure:
     always = (KNOWN_OPTIMUM[problem],) if problem in KNOWN_OPTIMUM else ()
     bars = discrete_values(finite, always, KNOWN_STEP.get(problem))
     fig, axes = plt.subplots(
-        len(labels), 1, figsize=(style.WIDTH, 0.4 + 2.4 * len(labels)),
-        sharex=True, sharey=True, squeeze=False,
+        len(labels),
+        1,
+        figsize=(style.WIDTH, 0.4 + 2.4 * len(labels)),
+        sharex=True,
+        sharey=True,
+        squeeze=False,
     )
     axes = axes[:, 0]
     if bars is None:
@@ -114,14 +120,24 @@ def plot_histograms(trials: pd.DataFrame, problem: str) -> Figure:
             for x, c in zip(positions, counts):
                 if c:
                     ax.annotate(
-                        f"{c}", (x, c), xytext=(0, 2), textcoords="offset points",
-                        ha="center", va="bottom", fontsize=9,
+                        f"{c}",
+                        (x, c),
+                        xytext=(0, 2),
+                        textcoords="offset points",
+                        ha="center",
+                        va="bottom",
+                        fontsize=9,
                     )
         else:
             counts, _ = np.histogram(kept, bins=edges)
             ax.bar(
-                edges[:-1], counts, width=np.diff(edges), align="edge",
-                color=colours[label], edgecolor="white", linewidth=0.5,
+                edges[:-1],
+                counts,
+                width=np.diff(edges),
+                align="edge",
+                color=colours[label],
+                edgecolor="white",
+                linewidth=0.5,
             )
         peak = max(peak, counts.max())
         n_bad = sample.size - kept.size
@@ -133,7 +149,8 @@ def plot_histograms(trials: pd.DataFrame, problem: str) -> Figure:
         if problem == "tiger":
             shares = {k: f(sample).mean() for k, f in SHARES["tiger"].items()}
             notes += [
-                f"144: {shares['share_144']:.0%}", f"≥ 100: {shares['share_ge_100']:.0%}"
+                f"144: {shares['share_144']:.0%}",
+                f"≥ 100: {shares['share_ge_100']:.0%}",
             ]
         if n_bad:
             notes.append(f"{n_bad} non-finite not shown")
@@ -146,8 +163,10 @@ def plot_histograms(trials: pd.DataFrame, problem: str) -> Figure:
         axes[-1].set_xticks(np.arange(bars.size))
         rotate = 45 if bars.size > 12 else 0
         axes[-1].set_xticklabels(
-            [f"{b:g}".replace("-", "\N{MINUS SIGN}") for b in bars], rotation=rotate,
-            ha="right" if rotate else "center", rotation_mode="anchor",
+            [f"{b:g}".replace("-", "\N{MINUS SIGN}") for b in bars],
+            rotation=rotate,
+            ha="right" if rotate else "center",
+            rotation_mode="anchor",
         )
         axes[-1].set_xlim(-0.6, bars.size - 0.4)
         axes[-1].set_xlabel("final best fitness (one bar per value reached)")
@@ -155,7 +174,8 @@ def plot_histograms(trials: pd.DataFrame, problem: str) -> Figure:
         axes[-1].set_xlabel("final best fitness")
     fig.suptitle(
         f"{style.problem_name(problem)}: final fitness over trials (mean ± std)",
-        x=0.02, ha="left",
+        x=0.02,
+        ha="left",
         fontweight="bold",
     )
     fig.tight_layout()
@@ -184,7 +204,9 @@ def plot_learning_curves(iterations: pd.DataFrame, problem: str) -> Figure:
         curves = _curves(iterations, label)
         x = curves.index.to_numpy()
         finite = curves.where(np.isfinite(curves))
-        q25, q50, q75 = (finite.quantile(q, axis=1).to_numpy() for q in (0.25, 0.5, 0.75))
+        q25, q50, q75 = (
+            finite.quantile(q, axis=1).to_numpy() for q in (0.25, 0.5, 0.75)
+        )
         colour = colours[label]
         name = style.display_name(label)
         ax.fill_between(x, q25, q75, color=colour, alpha=0.2, linewidth=0)
@@ -193,7 +215,11 @@ def plot_learning_curves(iterations: pd.DataFrame, problem: str) -> Figure:
         reached = (finite >= final.max()).idxmax()  # first iteration at the max
         best = reached[final == final.max()].idxmin()
         (single,) = ax.plot(
-            x, finite[best].to_numpy(), color=colour, linewidth=1.2, linestyle="--",
+            x,
+            finite[best].to_numpy(),
+            color=colour,
+            linewidth=1.2,
+            linestyle="--",
         )
         handles += [
             (median, f"{name}: median of {curves.shape[1]} trials"),
@@ -210,7 +236,9 @@ def plot_learning_curves(iterations: pd.DataFrame, problem: str) -> Figure:
         f"{style.problem_name(problem)}: learning curves", loc="left", fontweight="bold"
     )
     ax.legend(
-        [h for h, _ in handles], [t for _, t in handles], loc="best",
+        [h for h, _ in handles],
+        [t for _, t in handles],
+        loc="best",
         framealpha=0.9,
     )
     fig.tight_layout()
@@ -222,20 +250,36 @@ def _draw_layout(ax, layout: pd.DataFrame | None) -> None:
         return
     for row in layout.itertuples(index=False):
         if row.kind == "world":
-            ax.add_patch(Rectangle(
-                (row.x0, row.y0), row.x1 - row.x0, row.y1 - row.y0, fill=False,
-                edgecolor=style.OBSTACLE_COLOUR, linewidth=1.0,
-            ))
+            ax.add_patch(
+                Rectangle(
+                    (row.x0, row.y0),
+                    row.x1 - row.x0,
+                    row.y1 - row.y0,
+                    fill=False,
+                    edgecolor=style.OBSTACLE_COLOUR,
+                    linewidth=1.0,
+                )
+            )
         elif row.kind == "segment":
             ax.plot(
-                [row.x0, row.x1], [row.y0, row.y1], color=style.OBSTACLE_COLOUR,
-                linewidth=3.5, solid_capstyle="butt", zorder=3,
+                [row.x0, row.x1],
+                [row.y0, row.y1],
+                color=style.OBSTACLE_COLOUR,
+                linewidth=3.5,
+                solid_capstyle="butt",
+                zorder=3,
             )
         elif row.kind == "rectangle":
-            ax.add_patch(Rectangle(
-                (row.x0, row.y0), row.x1 - row.x0, row.y1 - row.y0,
-                facecolor="0.75", edgecolor=style.OBSTACLE_COLOUR, zorder=3,
-            ))
+            ax.add_patch(
+                Rectangle(
+                    (row.x0, row.y0),
+                    row.x1 - row.x0,
+                    row.y1 - row.y0,
+                    facecolor="0.75",
+                    edgecolor=style.OBSTACLE_COLOUR,
+                    zorder=3,
+                )
+            )
 
 
 def _extent(layout: pd.DataFrame | None, paths: pd.DataFrame):
@@ -251,17 +295,21 @@ def _extent(layout: pd.DataFrame | None, paths: pd.DataFrame):
 
 
 def best_trial(trials: pd.DataFrame, label: str) -> int:
-    """The trial with the highest final best fitness of ``label`` (lowest id on ties)."""
+    """The trial of ``label`` with the highest final best fitness (lowest id wins)."""
     part = trials[trials["label"] == label]
     top = part["best_fitness"].max()
     return int(part.loc[part["best_fitness"] == top, "trial"].min())
 
 
 def plot_paths(
-    paths: pd.DataFrame, trials: pd.DataFrame, iterations: pd.DataFrame,
-    layout: pd.DataFrame | None, problem: str, label: str,
+    paths: pd.DataFrame,
+    trials: pd.DataFrame,
+    iterations: pd.DataFrame,
+    layout: pd.DataFrame | None,
+    problem: str,
+    label: str,
 ) -> Figure:
-    """Fig. 3: paths of the best trial's best-so-far joint policy, a panel per iteration.
+    """Fig. 3: paths of the best trial's best-so-far joint policy, one panel each.
 
     Uses the trial of ``label`` with the highest final fitness and every iteration
     recorded in ``paths`` (the runner's default: 0, 10, 20, 60). Obstacles, the world
@@ -277,7 +325,10 @@ def plot_paths(
     columns = 2 if len(recorded) > 1 else 1
     rows = int(np.ceil(len(recorded) / columns))
     fig, axes = plt.subplots(
-        rows, columns, figsize=(style.WIDTH, 0.6 + 3.35 * rows), squeeze=False,
+        rows,
+        columns,
+        figsize=(style.WIDTH, 0.6 + 3.35 * rows),
+        squeeze=False,
     )
     xlim, ylim = _extent(layout, mine)
     agents = sorted(mine["agent"].unique())
@@ -290,16 +341,27 @@ def plot_paths(
             path = step[step["agent"] == agent].sort_values("t")
             ax.plot(path["x"], path["y"], color=colour, linewidth=1.8, zorder=4)
             ax.plot(
-                path["x"].iloc[-1], path["y"].iloc[-1], marker="X", markersize=9,
-                color=colour, markeredgecolor="black", markeredgewidth=0.6, zorder=5,
+                path["x"].iloc[-1],
+                path["y"].iloc[-1],
+                marker="X",
+                markersize=9,
+                color=colour,
+                markeredgecolor="black",
+                markeredgewidth=0.6,
+                zorder=5,
             )
             start = path.iloc[0][["x", "y"]].to_numpy(float)
             if starts is not None and (starts["index"] == agent).any():
                 row = starts[starts["index"] == agent].iloc[0]
                 start = np.array([row.x0, row.y0])
             ax.plot(
-                *start, marker="o", markersize=8, color=colour,
-                markeredgecolor="black", markeredgewidth=0.6, zorder=5,
+                *start,
+                marker="o",
+                markersize=8,
+                color=colour,
+                markeredgecolor="black",
+                markeredgewidth=0.6,
+                zorder=5,
             )
         title = f"iteration {iteration}"
         if iteration in fitness:
@@ -310,29 +372,59 @@ def plot_paths(
         ax.set_aspect("equal")
         ax.grid(False)
         ax.tick_params(labelsize=9)
-    for ax in list(axes.flat)[len(recorded):]:
+    for ax in list(axes.flat)[len(recorded) :]:
         ax.set_visible(False)
     handles = [
-        Line2D([], [], color=style.AGENT_COLOURS[int(a) % len(style.AGENT_COLOURS)],
-               linewidth=2, label=f"agent {int(a) + 1}")
+        Line2D(
+            [],
+            [],
+            color=style.AGENT_COLOURS[int(a) % len(style.AGENT_COLOURS)],
+            linewidth=2,
+            label=f"agent {int(a) + 1}",
+        )
         for a in agents
     ]
     handles += [
-        Line2D([], [], marker="o", linestyle="", color="0.5", markeredgecolor="black",
-               label="start"),
-        Line2D([], [], marker="X", linestyle="", color="0.5", markeredgecolor="black",
-               markersize=8, label="end"),
+        Line2D(
+            [],
+            [],
+            marker="o",
+            linestyle="",
+            color="0.5",
+            markeredgecolor="black",
+            label="start",
+        ),
+        Line2D(
+            [],
+            [],
+            marker="X",
+            linestyle="",
+            color="0.5",
+            markeredgecolor="black",
+            markersize=8,
+            label="end",
+        ),
     ]
     if layout is not None and layout["kind"].isin(["segment", "rectangle"]).any():
-        handles.append(Line2D([], [], color=style.OBSTACLE_COLOUR, linewidth=3.5,
-                              label="obstacle"))
+        handles.append(
+            Line2D([], [], color=style.OBSTACLE_COLOUR, linewidth=3.5, label="obstacle")
+        )
     fig.legend(
-        handles=handles, loc="lower center", ncol=len(handles), frameon=False,
-        bbox_to_anchor=(0.5, 0.0), fontsize=10, handlelength=1.6, columnspacing=1.2,
+        handles=handles,
+        loc="lower center",
+        ncol=len(handles),
+        frameon=False,
+        bbox_to_anchor=(0.5, 0.0),
+        fontsize=10,
+        handlelength=1.6,
+        columnspacing=1.2,
     )
     fig.suptitle(
         f"{style.problem_name(problem)}: paths of the best {style.display_name(label)} "
-        f"trial (#{trial})", x=0.02, ha="left", fontweight="bold",
+        f"trial (#{trial})",
+        x=0.02,
+        ha="left",
+        fontweight="bold",
     )
     fig.tight_layout(rect=(0, 0.06, 1, 1))
     return fig
@@ -358,7 +450,8 @@ def plot_sweep(sweep: pd.DataFrame, problem: str, swept: list[str]) -> Figure:
             for values, cell in mine.groupby(keys, sort=True, dropna=False):
                 values = values if isinstance(values, tuple) else (values,)
                 text = "\n".join(
-                    f"{k.rsplit('.', 1)[-1]}={v}" for k, v in zip(keys, values)
+                    f"{k.rsplit('.', 1)[-1]}={v}"
+                    for k, v in zip(keys, values)
                     if not (isinstance(v, float) and np.isnan(v))
                 )
                 groups.append((optimizer, text, cell["best_fitness"].to_numpy(float)))
@@ -370,7 +463,11 @@ def plot_sweep(sweep: pd.DataFrame, problem: str, swept: list[str]) -> Figure:
     positions = np.arange(len(groups))
     data = [g[2][np.isfinite(g[2])] for g in groups]
     boxes = ax.boxplot(
-        data, positions=positions, widths=0.55, patch_artist=True, showfliers=False,
+        data,
+        positions=positions,
+        widths=0.55,
+        patch_artist=True,
+        showfliers=False,
         medianprops={"color": "black", "linewidth": 1.6},
     )
     rng = np.random.default_rng(0)  # jitter only; fixed so the figure is stable
@@ -379,8 +476,13 @@ def plot_sweep(sweep: pd.DataFrame, problem: str, swept: list[str]) -> Figure:
         box.set_alpha(0.35)
         jitter = rng.uniform(-0.18, 0.18, size=values.size)
         ax.scatter(
-            i + jitter, values, s=12, color=colours[optimizer], alpha=0.7,
-            edgecolors="none", zorder=3,
+            i + jitter,
+            values,
+            s=12,
+            color=colours[optimizer],
+            alpha=0.7,
+            edgecolors="none",
+            zorder=3,
         )
     ticks = [
         f"{style.display_name(o)}\n{text}" if text else style.display_name(o)
@@ -393,16 +495,23 @@ def plot_sweep(sweep: pd.DataFrame, problem: str, swept: list[str]) -> Figure:
     ax.grid(axis="x", visible=False)
     swept_text = ", ".join(keys) if keys else "optimizer"
     ax.set_title(
-        f"{style.problem_name(problem)}: final fitness by {swept_text}", loc="left",
+        f"{style.problem_name(problem)}: final fitness by {swept_text}",
+        loc="left",
         fontweight="bold",
     )
     if problem in KNOWN_OPTIMUM:
         optimum = KNOWN_OPTIMUM[problem]
         ax.axhline(optimum, color="0.4", linewidth=1, linestyle=":")
         ax.annotate(
-            f"optimum {optimum:g}", (1, optimum), xycoords=("axes fraction", "data"),
-            xytext=(-4, -3), textcoords="offset points", ha="right", va="top",
-            fontsize=9, color="0.3",
+            f"optimum {optimum:g}",
+            (1, optimum),
+            xycoords=("axes fraction", "data"),
+            xytext=(-4, -3),
+            textcoords="offset points",
+            ha="right",
+            va="top",
+            fontsize=9,
+            color="0.3",
         )
     fig.tight_layout()
     return fig

@@ -15,12 +15,24 @@ import pandas as pd
 import yaml
 
 TRIALS_COLUMNS = (
-    "problem", "optimizer", "trial", "seed", "best_fitness", "n_evaluations",
-    "n_nonfinite", "wall_time_s",
+    "problem",
+    "optimizer",
+    "trial",
+    "seed",
+    "best_fitness",
+    "n_evaluations",
+    "n_nonfinite",
+    "wall_time_s",
 )
 ITERATIONS_COLUMNS = (
-    "problem", "optimizer", "trial", "iteration", "n_evaluations", "best_fitness",
-    "mean_fitness", "best_so_far",
+    "problem",
+    "optimizer",
+    "trial",
+    "iteration",
+    "n_evaluations",
+    "best_fitness",
+    "mean_fitness",
+    "best_so_far",
 )
 PATHS_COLUMNS = ("problem", "optimizer", "trial", "iteration", "agent", "t", "x", "y")
 LAYOUT_COLUMNS = ("kind", "index", "x0", "y0", "x1", "y1")
@@ -28,9 +40,24 @@ LAYOUT_KINDS = ("world", "segment", "rectangle", "start")
 
 # Columns that must parse as numbers (``problem``/``optimizer``/``kind`` are labels).
 _NUMERIC = {
-    "trial", "seed", "best_fitness", "n_evaluations", "n_nonfinite", "wall_time_s",
-    "iteration", "mean_fitness", "best_so_far", "agent", "t", "x", "y", "index",
-    "x0", "y0", "x1", "y1",
+    "trial",
+    "seed",
+    "best_fitness",
+    "n_evaluations",
+    "n_nonfinite",
+    "wall_time_s",
+    "iteration",
+    "mean_fitness",
+    "best_so_far",
+    "agent",
+    "t",
+    "x",
+    "y",
+    "index",
+    "x0",
+    "y0",
+    "x1",
+    "y1",
 }
 # Layout ``start`` rows leave x1/y1 empty; every other numeric cell must be filled.
 _MAY_BE_EMPTY = {"x1", "y1", "mean_fitness", "best_fitness", "best_so_far"}
@@ -82,7 +109,7 @@ def read_table(path: Path, columns: tuple[str, ...]) -> pd.DataFrame:
 
 
 def read_layout(path: Path) -> pd.DataFrame:
-    """layout.csv with its ``kind`` values checked (world | segment | rectangle | start)."""
+    """layout.csv, its ``kind`` values checked (world | segment | rectangle | start)."""
     frame = read_table(path, LAYOUT_COLUMNS)
     unknown = sorted(set(frame["kind"]) - set(LAYOUT_KINDS))
     if unknown:
@@ -115,6 +142,7 @@ class RunData:
 
     def select(self, problem: str) -> RunData:
         """Only the rows of ``problem`` (the layout is kept as is)."""
+
         def keep(frame: pd.DataFrame | None) -> pd.DataFrame | None:
             if frame is None:
                 return None
@@ -122,8 +150,10 @@ class RunData:
             return part if not part.empty else None
 
         return RunData(
-            trials=keep(self.trials), iterations=keep(self.iterations),
-            paths=keep(self.paths), layout=self.layout,
+            trials=keep(self.trials),
+            iterations=keep(self.iterations),
+            paths=keep(self.paths),
+            layout=self.layout,
         )
 
 
@@ -191,8 +221,7 @@ def varying_overrides(overrides: list[dict[str, Any]]) -> list[str]:
     keys = list(dict.fromkeys(k for job in overrides for k in job))
     missing = object()
     return [
-        k for k in keys
-        if len({repr(job.get(k, missing)) for job in overrides}) > 1
+        k for k in keys if len({repr(job.get(k, missing)) for job in overrides}) > 1
     ]
 
 
@@ -221,7 +250,9 @@ def load_run(directory: Path) -> RunData:
     directory = Path(directory)
     jobs = job_dirs(directory)
     tables: dict[str, list[pd.DataFrame]] = {
-        "trials": [], "iterations": [], "paths": []
+        "trials": [],
+        "iterations": [],
+        "paths": [],
     }
     layout = None
     for job in jobs:
@@ -248,8 +279,10 @@ def load_run(directory: Path) -> RunData:
         ]
         merged[name] = pd.concat(tagged, ignore_index=True) if tagged else None
     return RunData(
-        trials=merged["trials"], iterations=merged["iterations"],
-        paths=merged["paths"], layout=layout,
+        trials=merged["trials"],
+        iterations=merged["iterations"],
+        paths=merged["paths"],
+        layout=layout,
     )
 
 
@@ -272,6 +305,8 @@ def load_runs(directories: list[Path]) -> RunData:
 
     layouts = [run.layout for run in runs if run.layout is not None]
     return RunData(
-        trials=cat("trials"), iterations=cat("iterations"), paths=cat("paths"),
+        trials=cat("trials"),
+        iterations=cat("iterations"),
+        paths=cat("paths"),
         layout=layouts[0] if layouts else None,
     )

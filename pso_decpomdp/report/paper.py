@@ -72,7 +72,10 @@ def _values(trials: pd.DataFrame, problem: str, label: str) -> np.ndarray:
 
 def tiger_section(run: RunData) -> str:
     """Paper-vs-ours table for Tiger (shares of trials at the plateaus)."""
-    pso, rnd = _values(run.trials, "tiger", "pso"), _values(run.trials, "tiger", "random")
+    pso, rnd = (
+        _values(run.trials, "tiger", "pso"),
+        _values(run.trials, "tiger", "random"),
+    )
 
     def share(values: np.ndarray, targets: tuple[float, ...]) -> str:
         if values.size == 0:
@@ -84,20 +87,39 @@ def tiger_section(run: RunData) -> str:
 
     rows = [
         ("trials", str(PAPER_TIGER["trials"]), str(pso.size), str(rnd.size)),
-        ("reached 144 (the optimum)", _percent(PAPER_TIGER["share_144"]),
-         share(pso, (144.0,)), share(rnd, (144.0,))),
-        ("ended at 100 or 122", f"about {_percent(PAPER_TIGER['share_100_or_122'])}",
-         share(pso, (100.0, 122.0)), share(rnd, (100.0, 122.0))),
-        ("ended at 100 or more", "about 68%",
-         share(pso, (100.0, 122.0, 144.0)), share(rnd, (100.0, 122.0, 144.0))),
-        ("median final fitness", "not given", stat(pso, np.median), stat(rnd, np.median)),
+        (
+            "reached 144 (the optimum)",
+            _percent(PAPER_TIGER["share_144"]),
+            share(pso, (144.0,)),
+            share(rnd, (144.0,)),
+        ),
+        (
+            "ended at 100 or 122",
+            f"about {_percent(PAPER_TIGER['share_100_or_122'])}",
+            share(pso, (100.0, 122.0)),
+            share(rnd, (100.0, 122.0)),
+        ),
+        (
+            "ended at 100 or more",
+            "about 68%",
+            share(pso, (100.0, 122.0, 144.0)),
+            share(rnd, (100.0, 122.0, 144.0)),
+        ),
+        (
+            "median final fitness",
+            "not given",
+            stat(pso, np.median),
+            stat(rnd, np.median),
+        ),
         ("mean final fitness", "not given", stat(pso, np.mean), stat(rnd, np.mean)),
     ]
-    text = "| Tiger | paper, PSO | ours, PSO | ours, random search |\n|---|---|---|---|\n"
+    text = (
+        "| Tiger | paper, PSO | ours, PSO | ours, random search |\n|---|---|---|---|\n"
+    )
     text += "".join(f"| {' | '.join(r)} |\n" for r in rows)
     text += (
         "\nThe paper reports random search with the same number of evaluated policies "
-        "as \"far worse\" without numbers. \"About 68%\" is the paper's 8% + about 60%.\n"
+        'as "far worse" without numbers. "About 68%" is the paper\'s 8% + about 60%.\n'
     )
     return text
 
@@ -118,9 +140,18 @@ def navigation_section(run: RunData) -> str:
     p = PAPER_NAVIGATION
     rows = [
         ("trials", str(p["trials"]), str(pso.size), str(rnd.size)),
-        ("final fitness, mean ± std", f"{p['mean']:.2f} ± {p['std']:.2f}",
-         mean_std(pso), mean_std(rnd)),
-        ("best trial", f"about {p['best']} (after 50 iterations)", best(pso), best(rnd)),
+        (
+            "final fitness, mean ± std",
+            f"{p['mean']:.2f} ± {p['std']:.2f}",
+            mean_std(pso),
+            mean_std(rnd),
+        ),
+        (
+            "best trial",
+            f"about {p['best']} (after 50 iterations)",
+            best(pso),
+            best(rnd),
+        ),
     ]
     text = (
         "| Navigation | paper, PSO | ours, PSO | ours, random search |\n"
@@ -148,7 +179,9 @@ FIGURE_CAPTIONS = {
 
 
 def write_paper_report(
-    studies: dict[str, Path], out_dir: Path, seconds: dict[str, float] | None = None,
+    studies: dict[str, Path],
+    out_dir: Path,
+    seconds: dict[str, float] | None = None,
     commands: dict[str, str] | None = None,
 ) -> list[Path]:
     """Figures, summary tables and README.md of the paper study into ``out_dir``.
@@ -170,17 +203,23 @@ def write_paper_report(
     stamp = datetime.now(UTC).strftime("%Y-%m-%d %H:%M UTC")
     lines = [
         "# Reproduction report: Mazurowski & Zurada (2007)\n",
-        (f"Written by `make paper` on {stamp} on a machine with {os.cpu_count()} "
-        "cores, from the CSVs of the runs below only (regenerate the figures with "
-        "`make figures RUN=<dir>`).\n"),
+        (
+            f"Written by `make paper` on {stamp} on a machine with {os.cpu_count()} "
+            "cores, from the CSVs of the runs below only (regenerate the figures with "
+            "`make figures RUN=<dir>`).\n"
+        ),
     ]
     for problem, study_dir in studies.items():
         lines.append(f"## {TITLES.get(problem, problem)}\n")
         if commands and problem in commands:
             lines.append(f"Command: `{commands[problem]}`\n")
-        timing = f" in {seconds[problem]:.0f} s" if seconds and problem in seconds else ""
-        lines.append(f"Results: `{study_dir}` (git-ignored){timing}. Settings, from each job's "
-                     ".hydra/config.yaml:\n")
+        timing = (
+            f" in {seconds[problem]:.0f} s" if seconds and problem in seconds else ""
+        )
+        lines.append(
+            f"Results: `{study_dir}` (git-ignored){timing}. Settings, from each "
+            "job's .hydra/config.yaml:\n"
+        )
         lines += [*_settings(study_dir), ""]
         part = run.select(problem)
         if problem in SECTIONS and part.trials is not None:

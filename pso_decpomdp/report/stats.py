@@ -77,10 +77,14 @@ def summarize(trials: pd.DataFrame, group: str = "label") -> pd.DataFrame:
     for (problem, name), part in trials.groupby(["problem", group], sort=False):
         values = part["best_fitness"].to_numpy(dtype=np.float64)
         row = {
-            "problem": problem, group: name, "n_trials": values.size,
+            "problem": problem,
+            group: name,
+            "n_trials": values.size,
             "mean": values.mean(),
             "std": values.std(ddof=1) if values.size > 1 else np.nan,
-            "median": np.median(values), "min": values.min(), "max": values.max(),
+            "median": np.median(values),
+            "min": values.min(),
+            "max": values.max(),
         }
         for column, predicate in SHARES.get(str(problem), {}).items():
             row[column] = float(predicate(values).mean())
@@ -89,7 +93,9 @@ def summarize(trials: pd.DataFrame, group: str = "label") -> pd.DataFrame:
 
 
 def compare(
-    trials: pd.DataFrame, first: str = "pso", second: str = "random",
+    trials: pd.DataFrame,
+    first: str = "pso",
+    second: str = "random",
     group: str = "label",
 ) -> pd.DataFrame:
     """Mann-Whitney test of ``first`` against ``second`` for every problem with both.

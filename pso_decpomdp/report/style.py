@@ -83,7 +83,7 @@ def order_labels(labels) -> list[str]:
 
 
 def save(fig: plt.Figure, out_dir: Path, stem: str) -> list[Path]:
-    """Save ``fig`` as <out_dir>/<stem>.png (at DPI) and .pdf, close it, return paths."""
+    """Save ``fig`` as <out_dir>/<stem>.png (at DPI) and .pdf; close it; the paths."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     paths = []

@@ -50,9 +50,7 @@ def collect_sweep(multirun_dir: Path, table: str = "trials") -> pd.DataFrame:
     multirun_dir = Path(multirun_dir)
     jobs = job_dirs(multirun_dir)
     overrides = [read_overrides(job) for job in jobs]
-    swept = [
-        k for k in varying_overrides(overrides) if k not in _TABLES[table]
-    ]
+    swept = [k for k in varying_overrides(overrides) if k not in _TABLES[table]]
     frames = []
     for job, job_overrides in zip(jobs, overrides):
         frame = read_table(job / f"{table}.csv", _TABLES[table])
@@ -64,7 +62,7 @@ def collect_sweep(multirun_dir: Path, table: str = "trials") -> pd.DataFrame:
 
 
 def swept_columns(sweep: pd.DataFrame) -> list[str]:
-    """The swept-value columns of a ``collect_sweep`` table (problem/optimizer aside)."""
+    """The swept-value columns of a ``collect_sweep`` table (not problem/optimizer)."""
     return [c for c in sweep.columns if c not in _OWN_COLUMNS]
 
 
