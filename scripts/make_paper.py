@@ -63,6 +63,19 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     os.chdir(REPO)  # relative paths in the report read from the repository root
 
+    missing = [
+        p
+        for p in args.problems
+        if not (REPO / "conf" / "problem" / f"{p}.yaml").exists()
+    ]
+    if missing and args.results is None:
+        # Fail before any study runs, not after the first one.
+        print(
+            f"make paper: no problem config conf/problem/{missing[0]}.yaml; choose "
+            "problems with --problems (make paper PAPER_PROBLEMS=tiger)",
+            file=sys.stderr,
+        )
+        return 2
     root = args.results
     if root is None:
         stamp = datetime.now(UTC).strftime("%Y-%m-%d_%H-%M-%S")
@@ -99,10 +112,20 @@ def main(argv: list[str] | None = None) -> int:
         if old.suffix in {".png", ".pdf", ".svg", ".csv", ".md"}:
             old.unlink()
     try:
-        written = write_paper_report(studies, args.out, seconds, commands)
+        # A reused study's command is not known for sure: print it only when run here.
+        ran = commands if args.results is None else None
+        written = write_paper_report(studies, args.out, seconds, ran)
     except ResultsError as err:
         print(f"make paper: error: {err}", file=sys.stderr)
         return 2
+    from pso_decpomdp.report.loading import load_runs
+    from pso_decpomdp.report.paper import update_readme
+
+    if args.out.resolve() == (REPO / "reports" / "paper").resolve():
+        # Only the repository's own report refreshes the README's numbers.
+        run = load_runs(list(studies.values()))
+        if update_readme(REPO / "README.md", run, seconds):
+            print("make paper: updated the numbers in README.md")
     total = sum(seconds.values())
     print(
         f"make paper: {len(written)} files into {args.out} "

@@ -14,6 +14,7 @@ from pso_decpomdp.report import load_run
 from pso_decpomdp.report.build import latest_multiruns, write_report
 from pso_decpomdp.report.cli import main
 from pso_decpomdp.report.figures import discrete_values, plot_paths
+from pso_decpomdp.report.paper import README_END, README_START, update_readme
 
 REPO = Path(__file__).resolve().parents[1]
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
@@ -163,3 +164,16 @@ def test_real_tiny_run_reports_end_to_end(tmp_path):
     summary = pd.read_csv(sweep_dir / "figures" / "summary.csv")
     assert list(summary["label"]) == ["pso", "random"]
     assert (summary["n_trials"] == 3).all()
+
+
+def test_update_readme_replaces_only_the_marked_numbers(tmp_path):
+    run = load_run(tiger_multirun(tmp_path / "sweep"))
+    readme = tmp_path / "README.md"
+    readme.write_text(f"# x\nbefore\n{README_START}\nold\n{README_END}\nafter\n")
+    assert update_readme(readme, run, {"tiger": 4.2})
+    text = readme.read_text()
+    assert text.startswith("# x\nbefore\n") and text.endswith(f"{README_END}\nafter\n")
+    assert "old" not in text and "| reached 144 (the optimum) | 8% | 12% | 0% |" in text
+    assert "tiger 4 s" in text
+    readme.write_text("no markers\n")
+    assert not update_readme(readme, run)

@@ -178,6 +178,51 @@ FIGURE_CAPTIONS = {
 }
 
 
+README_START = "<!-- make paper: numbers start -->"
+README_END = "<!-- make paper: numbers end -->"
+
+
+def comparison_markdown(run: RunData) -> str:
+    """The paper-vs-ours tables of every problem in ``run`` that has one."""
+    parts = []
+    for problem in run.problems():
+        if problem in SECTIONS:
+            parts.append(SECTIONS[problem](run.select(problem)))
+    tests = compare(run.trials)
+    for t in tests.itertuples(index=False):
+        name = TITLES.get(t.problem, t.problem).split(" (")[0]
+        parts.append(
+            f"{name}: two-sided Mann-Whitney U of PSO against random search, "
+            f"U = {t.u:g}, p = {t.p_value:.3g}, A12 = {t.a12:.3f}.\n"
+        )
+    return "\n".join(parts)
+
+
+def update_readme(
+    readme: Path, run: RunData, seconds: dict[str, float] | None = None
+) -> bool:
+    """Replace the text between the README's make-paper markers; False if none.
+
+    The new text is ``comparison_markdown(run)``, plus each study's wall time when
+    ``seconds`` is given.
+    """
+    readme = Path(readme)
+    if not readme.is_file():
+        return False
+    text = readme.read_text()
+    start, end = text.find(README_START), text.find(README_END)
+    if start < 0 or end < start:
+        return False
+    body = comparison_markdown(run)
+    if seconds:
+        took = ", ".join(f"{p} {t:.0f} s" for p, t in seconds.items())
+        body += f"\nWall time of the studies (2 jobs): {took}.\n"
+    readme.write_text(
+        text[: start + len(README_START)] + "\n" + body + "\n" + text[end:]
+    )
+    return True
+
+
 def write_paper_report(
     studies: dict[str, Path],
     out_dir: Path,
