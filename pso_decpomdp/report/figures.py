@@ -287,11 +287,11 @@ def _extent(layout: pd.DataFrame | None, paths: pd.DataFrame):
     if world is not None and not world.empty:
         w = world.iloc[0]
         return (min(w.x0, w.x1), max(w.x0, w.x1)), (min(w.y0, w.y1), max(w.y0, w.y1))
-    pad = 0.05 * max(np.ptp(paths["x"]), np.ptp(paths["y"]), 1.0)
-    return (
-        (paths["x"].min() - pad, paths["x"].max() + pad),
-        (paths["y"].min() - pad, paths["y"].max() + pad),
-    )
+    # No world box: a square window around all paths, so the panels stay square.
+    half = 0.55 * max(np.ptp(paths["x"]), np.ptp(paths["y"]), 1.0)
+    cx = (paths["x"].min() + paths["x"].max()) / 2
+    cy = (paths["y"].min() + paths["y"].max()) / 2
+    return (cx - half, cx + half), (cy - half, cy + half)
 
 
 def best_trial(trials: pd.DataFrame, label: str) -> int:
