@@ -8,7 +8,12 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
-from report_synthetic import navigation_multirun, pso_inertia_sweep, tiger_multirun
+from report_synthetic import (
+    navigation_multirun,
+    pso_inertia_sweep,
+    tiger_multirun,
+    write_job,
+)
 
 from pso_decpomdp.report import load_run
 from pso_decpomdp.report.build import latest_multiruns, write_report
@@ -177,3 +182,12 @@ def test_update_readme_replaces_only_the_marked_numbers(tmp_path):
     assert "tiger 4 s" in text
     readme.write_text("no markers\n")
     assert not update_readme(readme, run)
+
+
+def test_a_non_finite_trial_is_left_out_of_the_figures(tmp_path):
+    write_job(tmp_path / "s" / "0", "tiger", "pso", [144.0, -np.inf, 100.0])
+    write_job(tmp_path / "s" / "1", "tiger", "random", [12.0, 34.0, 34.0])
+    write_report(tmp_path / "s")
+    _check_figure(tmp_path / "s" / "figures", "tiger_fig1_histogram")
+    summary = pd.read_csv(tmp_path / "s" / "figures" / "summary.csv")
+    assert summary.loc[0, "min"] == -np.inf and np.isnan(summary.loc[0, "std"])

@@ -70,18 +70,21 @@ def summarize(trials: pd.DataFrame, group: str = "label") -> pd.DataFrame:
     """One row per (problem, ``group``) of the final best fitness over trials.
 
     Columns: problem, ``group``, n_trials, mean, std (sample, ddof=1; NaN for one
-    trial), median, min, max, and for Tiger share_144 and share_ge_100 (fractions
-    of trials at the optimum 144 and at 100 or more).
+    trial or when a trial is -inf, the runner's value for a non-finite fitness),
+    median, min, max, and for Tiger share_144 and share_ge_100 (fractions of trials
+    at the optimum 144 and at 100 or more).
     """
     rows = []
     for (problem, name), part in trials.groupby(["problem", group], sort=False):
         values = part["best_fitness"].to_numpy(dtype=np.float64)
+        with np.errstate(invalid="ignore"):  # a -inf trial: std is NaN, said so below
+            std = values.std(ddof=1) if values.size > 1 else np.nan
         row = {
             "problem": problem,
             group: name,
             "n_trials": values.size,
             "mean": values.mean(),
-            "std": values.std(ddof=1) if values.size > 1 else np.nan,
+            "std": std,
             "median": np.median(values),
             "min": values.min(),
             "max": values.max(),
