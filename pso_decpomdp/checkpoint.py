@@ -10,12 +10,11 @@ from __future__ import annotations
 
 import hashlib
 import json
-import os
 import pickle
-import tempfile
 from pathlib import Path
 from typing import Any
 
+from pso_decpomdp.io import atomic_write_bytes
 from pso_decpomdp.runner import TrialResult
 
 # Keys that change how a run executes, never what it computes.
@@ -32,19 +31,6 @@ def fingerprint(config: dict[str, Any]) -> dict[str, Any]:
     relevant.pop("trials", None)  # trial ids are keyed per trial; see TrialStore.check
     text = json.dumps(relevant, sort_keys=True, default=str)
     return {"sha256": hashlib.sha256(text.encode()).hexdigest(), "config": relevant}
-
-
-def _atomic_write_bytes(path: Path, data: bytes) -> None:
-    handle, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(handle, "wb") as stream:
-            stream.write(data)
-            stream.flush()
-            os.fsync(stream.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 def _differences(old: dict, new: dict, prefix: str = "") -> list[str]:
@@ -92,14 +78,14 @@ class TrialStore:
                 "without a run.json; choose another hydra.run.dir"
             )
         self.trial_dir.mkdir(parents=True, exist_ok=True)
-        _atomic_write_bytes(self.meta_path, json.dumps(mine, indent=2).encode())
+        atomic_write_bytes(self.meta_path, json.dumps(mine, indent=2).encode())
 
     def path(self, trial: int) -> Path:
         return self.trial_dir / f"trial_{trial:06d}.pkl"
 
     def save(self, result: TrialResult) -> None:
         self.trial_dir.mkdir(parents=True, exist_ok=True)
-        _atomic_write_bytes(self.path(result.trial), pickle.dumps(result, protocol=5))
+        atomic_write_bytes(self.path(result.trial), pickle.dumps(result, protocol=5))
 
     def load(self, trial_ids: list[int]) -> dict[int, TrialResult]:
         """Finished trials among ``trial_ids`` (failed ones are retried, so skipped)."""

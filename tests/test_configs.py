@@ -58,3 +58,14 @@ def test_tuned_files_name_existing_pairs():
     pairs = {f"{p}_{o}" for p in options("problem") for o in options("optimizer")}
     for path in (CONF / "tuned").glob("*.yaml"):
         assert path.stem in pairs
+
+
+def test_every_config_directory_ships_in_the_wheel():
+    import tomllib
+
+    pyproject = tomllib.loads((CONF.parent / "pyproject.toml").read_text())
+    packages = set(pyproject["tool"]["setuptools"]["packages"])
+    data = pyproject["tool"]["setuptools"]["package-data"]
+    for directory in {p.parent for p in CONF.rglob("*.yaml")}:
+        dotted = ".".join(("pso_decpomdp", "conf", *directory.relative_to(CONF).parts))
+        assert dotted in packages and data[dotted] == ["*.yaml"], dotted

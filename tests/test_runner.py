@@ -94,3 +94,19 @@ def test_nan_fitness_never_propagates_into_results():
     assert np.isfinite(result.best_fitness)
     assert result.n_nonfinite == 15
     assert np.isfinite(result.history.best_so_far).all()
+
+
+def test_atomic_writes_leave_the_old_file_on_error_and_normal_permissions(tmp_path):
+    from pso_decpomdp.io import FILE_MODE, atomic_file, atomic_write_csv
+
+    target = tmp_path / "trials.csv"
+    atomic_write_csv(pd.DataFrame({"a": [1]}), target)
+    assert (target.stat().st_mode & 0o777) == FILE_MODE
+    try:
+        with atomic_file(target) as stream:
+            stream.write("half a line")
+            raise RuntimeError("crash mid-write")
+    except RuntimeError:
+        pass
+    assert target.read_text() == "a\n1\n"
+    assert list(tmp_path.iterdir()) == [target]
