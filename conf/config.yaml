@@ -24,6 +24,9 @@ output_root: outputs   # runs go to <output_root>/<date>/<time>_<id>
 hydra:
   job:
     chdir: false
+  callbacks:
+    aggregate_sweep:   # <sweep dir>/sweep.csv after every multirun
+      _target_: pso_decpomdp.callbacks.AggregateSweep
   run:
     dir: ${output_root}/${now:%Y-%m-%d}/${now:%H-%M-%S}_${run_id:}
   sweep:

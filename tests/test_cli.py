@@ -93,6 +93,29 @@ def test_multirun_sweep_with_the_basic_launcher(tmp_path):
     ws = [yaml.safe_load((r / ".hydra" / "config.yaml").read_text())["optimizer"]["w"]
           for r in runs]
     assert ws == [0.4, 0.7]
+    (sweep_dir,) = {r.parent for r in runs}
+    sweep = pd.read_csv(sweep_dir / "sweep.csv")  # written by the end-of-multirun callback
+    assert list(sweep["optimizer.w"]) == [0.4] * 3 + [0.7] * 3
+    for run in runs:
+        rows = sweep[sweep.job == int(run.name)].drop(columns=["job", "optimizer.w"])
+        pd.testing.assert_frame_equal(
+            rows.reset_index(drop=True), pd.read_csv(run / "trials.csv"), check_dtype=False
+        )
+
+
+def test_sweep_command_merges_the_jobs_that_finished(tmp_path):
+    done = run_cli("-m", *TINY, "optimizer.w=0.4,0.5,0.7", cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    (sweep_dir,) = {r.parent for r in run_dirs(tmp_path / "outputs" / "multirun")}
+    for name in ("trials.csv", "iterations.csv", "sweep.csv"):  # job 1 "died" early
+        (sweep_dir / ("1" if name != "sweep.csv" else "") / name).unlink()
+    report = CLI.parent / "decpomdp-pso-report"
+    merged = subprocess.run([str(report), "sweep", str(sweep_dir)],
+                            capture_output=True, text=True, timeout=120)
+    assert merged.returncode == 0, merged.stderr
+    assert "jobs 1 wrote no trials.csv" in merged.stderr
+    sweep = pd.read_csv(sweep_dir / "sweep.csv")
+    assert sorted(set(sweep.job)) == [0, 2] and set(sweep["optimizer.w"]) == {0.4, 0.7}
 
 
 def test_runs_started_in_the_same_second_get_their_own_directories(tmp_path):

@@ -7,6 +7,7 @@ the job's trials.csv (or iterations.csv), so a sweep reads as one DataFrame.
 
 from __future__ import annotations
 
+import warnings
 from pathlib import Path
 
 import pandas as pd
@@ -26,13 +27,17 @@ _TABLES = {"trials": TRIALS_COLUMNS, "iterations": ITERATIONS_COLUMNS}
 _OWN_COLUMNS = set(TRIALS_COLUMNS) | set(ITERATIONS_COLUMNS) | {"job", "label"}
 
 
-def collect_sweep(multirun_dir: Path, table: str = "trials") -> pd.DataFrame:
+def collect_sweep(
+    multirun_dir: Path, table: str = "trials", skip_unfinished: bool = False
+) -> pd.DataFrame:
     """The rows of every job of a multirun, with the swept values as columns.
 
     Args:
         multirun_dir: a Hydra sweep directory (numbered job subdirectories), or a
             single run directory (then no column is swept).
         table: "trials" (one row per trial) or "iterations" (per trial and iteration).
+        skip_unfinished: leave out jobs that wrote no CSV (killed or still running)
+            instead of failing; their names go in ``frame.attrs["skipped_jobs"]``.
 
     Returns:
         The table's own columns (problem and optimizer included), then ``job`` (the
@@ -51,14 +56,21 @@ def collect_sweep(multirun_dir: Path, table: str = "trials") -> pd.DataFrame:
     jobs = job_dirs(multirun_dir)
     overrides = [read_overrides(job) for job in jobs]
     swept = [k for k in varying_overrides(overrides) if k not in _TABLES[table]]
-    frames = []
+    frames, skipped = [], []
     for job, job_overrides in zip(jobs, overrides):
+        if skip_unfinished and not (job / f"{table}.csv").exists():
+            skipped.append(job.name)
+            continue
         frame = read_table(job / f"{table}.csv", _TABLES[table])
         frame["job"] = -1 if job == multirun_dir else int(job.name)
         for key in swept:
             frame[key] = job_overrides.get(key)
         frames.append(frame)
-    return pd.concat(frames, ignore_index=True)
+    if not frames:
+        raise ResultsError(f"{multirun_dir}: no job has finished a {table}.csv yet")
+    merged = pd.concat(frames, ignore_index=True)
+    merged.attrs["skipped_jobs"] = skipped
+    return merged
 
 
 def swept_columns(sweep: pd.DataFrame) -> list[str]:
@@ -66,11 +78,23 @@ def swept_columns(sweep: pd.DataFrame) -> list[str]:
     return [c for c in sweep.columns if c not in _OWN_COLUMNS]
 
 
-def write_sweep_csv(multirun_dir: Path, out: Path | None = None) -> Path:
-    """Write ``collect_sweep(multirun_dir)`` to ``out`` (default <dir>/sweep.csv)."""
+def write_sweep_csv(
+    multirun_dir: Path, out: Path | None = None, skip_unfinished: bool = True
+) -> Path:
+    """Write ``collect_sweep(multirun_dir)`` to ``out`` (default <dir>/sweep.csv).
+
+    Jobs that never wrote their CSV (a sweep that failed part-way) are left out and
+    named in a warning, so the finished jobs can still be merged.
+    """
     multirun_dir = Path(multirun_dir)
     out = Path(out) if out is not None else multirun_dir / "sweep.csv"
-    frame = collect_sweep(multirun_dir)
+    frame = collect_sweep(multirun_dir, skip_unfinished=skip_unfinished)
+    if frame.attrs.get("skipped_jobs"):
+        warnings.warn(
+            f"{multirun_dir}: jobs {', '.join(frame.attrs['skipped_jobs'])} wrote no "
+            "trials.csv and are not in the sweep table",
+            stacklevel=2,
+        )
     if not out.parent.is_dir():
         raise ResultsError(f"{out.parent}: output directory does not exist")
     atomic_write_csv(frame, out)
