@@ -21,7 +21,9 @@ from pso_decpomdp.runner import results_frames, run_trials
 
 log = logging.getLogger("pso_decpomdp")
 
-RESULT_FILES = ("trials.csv", "iterations.csv", "paths.csv", "best_params.npz")
+RESULT_FILES = (
+    "trials.csv", "iterations.csv", "paths.csv", "best_params.npz", "layout.csv"
+)
 
 
 class ConfigError(ValueError):
@@ -110,6 +112,8 @@ def run(cfg: DictConfig, out_dir: Path) -> float:
     out_dir.mkdir(parents=True, exist_ok=True)
     for name, frame in results_frames(results, labels, cfg.seed).items():
         atomic_write_csv(frame, out_dir / f"{name}.csv")
+    if hasattr(problem, "layout"):  # obstacles and starts, for the path figures
+        atomic_write_csv(problem.layout(), out_dir / "layout.csv")
     atomic_write_npz(
         out_dir / "best_params.npz",
         trial=np.array([r.trial for r in results]),

@@ -20,6 +20,22 @@ class TigerConfig:
 
 
 @dataclass
+class NavigationConfig:
+    _target_: str = "pso_decpomdp.problems.navigation.Navigation"
+    starts: list[list[float]] = field(default_factory=lambda: [[5.0, 0.2], [5.0, 7.5]])
+    step_lengths: list[float] = field(default_factory=lambda: [0.1, 0.12])
+    horizon: int = 50
+    world: list[float] = field(default_factory=lambda: [0.0, 0.0, 10.0, 10.0])
+    segments: list[list[float]] = field(
+        default_factory=lambda: [[0.0, 2.5, 7.0, 2.5], [3.0, 5.0, 10.0, 5.0]]
+    )
+    rectangles: list[list[float]] = field(default_factory=list)
+    distance: str = "euclidean"
+    input_scaling: str = "scaled"
+    backend: str = "numba"
+
+
+@dataclass
 class MLPConfig:
     hidden: int = 10
     activation: str = "tanh"
@@ -66,6 +82,7 @@ class RunConfig:
 SCHEMAS: dict[tuple[str | None, str], type] = {
     (None, "run_schema"): RunConfig,
     ("problem", "tiger_schema"): TigerConfig,
+    ("problem", "navigation_schema"): NavigationConfig,
     ("policy", "mlp_schema"): MLPConfig,
     ("optimizer", "pso_schema"): PSOConfig,
     ("optimizer", "random_schema"): RandomSearchConfig,

@@ -36,21 +36,22 @@ def segments_touch(px, py, qx, qy, ax, ay, bx, by):
     d2 = (bx - ax) * (qy - ay) - (by - ay) * (qx - ax)
     d3 = (qx - px) * (ay - py) - (qy - py) * (ax - px)
     d4 = (qx - px) * (by - py) - (qy - py) * (bx - px)
-    apart = (
-        ((d1 > 0.0) & (d2 > 0.0))
-        | ((d1 < 0.0) & (d2 < 0.0))
-        | ((d3 > 0.0) & (d4 > 0.0))
-        | ((d3 < 0.0) & (d4 < 0.0))
+    # Touch: p, q not strictly on one side of line a-b, nor a, b of line p-q ...
+    straddle = (
+        (np.minimum(d1, d2) <= 0.0)
+        & (np.maximum(d1, d2) >= 0.0)
+        & (np.minimum(d3, d4) <= 0.0)
+        & (np.maximum(d3, d4) >= 0.0)
     )
-    collinear = (d1 == 0.0) & (d2 == 0.0)
+    # ... and, when all four points are on one line, bounding boxes that overlap.
+    not_collinear = (d1 != 0.0) | (d2 != 0.0)
     overlap = (
         (np.minimum(px, qx) <= np.maximum(ax, bx))
         & (np.minimum(ax, bx) <= np.maximum(px, qx))
         & (np.minimum(py, qy) <= np.maximum(ay, by))
         & (np.minimum(ay, by) <= np.maximum(py, qy))
     )
-    # logical_not, not ~: with scalar inputs these are Python bools (~True == -2).
-    return np.logical_not(apart) & (np.logical_not(collinear) | overlap)
+    return straddle & (not_collinear | overlap)
 
 
 def rectangle_edges(rect) -> np.ndarray:

@@ -7,13 +7,13 @@ version is ``Navigation.simulate_numpy``; the loop reference is in
 ``navigation_reference``; tests check all three agree to 1e-9.
 
 Why it is fast: particles are the innermost loop, in blocks of ``BLOCK`` that stay in
-cache, and every inner loop is plain arithmetic, so LLVM turns it into SIMD code. Two
-details make that possible. (1) tanh, sin and cos are written out as polynomials
-(``_tanh``, ``_sincos``) because calls into libm are scalar; they agree with numpy's
-to a few units in the last place (max |error| 6e-16 for tanh). (2)
-``error_model="numpy"`` drops Python's zero-division check, which would add a branch
-to every division. No fastmath, no threads (``parallel=False``): a result never
-depends on the machine's thread count.
+cache, and every inner loop is plain arithmetic, so LLVM turns it into SIMD code.
+Three details make that possible. (1) tanh, sin and cos are written out as
+polynomials (``_tanh``, ``_sincos_pi``) because calls into libm are scalar; they agree
+with numpy's to 4e-16. (2) ``error_model="numpy"`` drops Python's zero-division
+check, which would add a branch to every division. (3) fastmath is limited to
+"contract" (fused multiply-add) and kept out of the blocked-move test. No threads
+(``parallel=False``): a result never depends on the machine's thread count.
 """
 
 from __future__ import annotations
@@ -29,16 +29,20 @@ BLOCK = 256  # particles simulated together; their state and weights stay in L1/
 
 ACTIVATION_CODES = {"tanh": 0, "relu": 1, "sigmoid": 2, "identity": 3}
 
+# "contract" lets LLVM fuse a * b + c into one FMA (the polynomials' cost halves);
+# the blocked-move test is compiled without it, so its orientation signs are
+# computed exactly as geometry.segments_touch computes them.
 _JIT = dict(cache=True, error_model="numpy", fastmath={"contract"})
+_JIT_EXACT = dict(cache=True, error_model="numpy", fastmath=False)
 
 
-# Taylor coefficients 1/k!, highest first, for Horner's rule.
+# Taylor coefficients, highest power first, for Horner's rule.
 _EXP = tuple(1.0 / math.factorial(k) for k in range(12, -1, -1))
 _LOG2E = 1.4426950408889634
 _LN2_HI = 6.93147180369123816490e-01  # ln 2 split in two (fdlibm): k * _LN2_HI is exact
 _LN2_LO = 1.90821492927058770002e-10
-_SIN = tuple((-1.0) ** k / math.factorial(2 * k + 1) for k in range(7, -1, -1))
-_COS = tuple((-1.0) ** k / math.factorial(2 * k) for k in range(8, -1, -1))
+_SIN = tuple((-1.0) ** k / math.factorial(2 * k + 1) for k in range(8, -1, -1))
+_COS = tuple((-1.0) ** k / math.factorial(2 * k) for k in range(9, -1, -1))
 
 
 @intrinsic
@@ -70,21 +74,29 @@ def _tanh(z):
 
 
 @njit(inline="always", **_JIT)
-def _sincos(beta):
-    """(sin, cos) of beta in [-pi, pi]: Taylor series at beta/8, then 3 doublings."""
-    u = beta * 0.125
-    u2 = u * u
+def _sincos_pi(t):
+    """(sin, cos) of the heading pi * t, t in [-1, 1], reduced to a quadrant in t.
+
+    t - q/2 is exact, so the four cardinal headings come out exact (cos(pi) = -1).
+    """
+    q = math.floor(2.0 * t + 0.5)  # quadrant -2..2
+    f = math.pi * (t - 0.5 * q)  # in [-pi/4, pi/4]
+    f2 = f * f
     s = _SIN[0]
     for c in _SIN[1:]:
-        s = s * u2 + c
-    s = s * u
+        s = s * f2 + c
+    s = s * f
     c = _COS[0]
     for k in _COS[1:]:
-        c = c * u2 + k
-    s, c = 2.0 * s * c, (c - s) * (c + s)  # double angle, 3 times: beta/8 -> beta
-    s, c = 2.0 * s * c, (c - s) * (c + s)
-    s, c = 2.0 * s * c, (c - s) * (c + s)
-    return s, c
+        c = c * f2 + k
+    # Rotate by q quarter turns: q = 0, 1, 2 = -2, -1 -> (s, c), (c, -s), (-s, -c), (-c, s).
+    odd = (q == 1.0) | (q == -1.0)
+    half_turn = (q == 2.0) | (q == -2.0)
+    sin = c if odd else s
+    cos = s if odd else c
+    sin = -sin if half_turn | (q == -1.0) else sin
+    cos = -cos if half_turn | (q == 1.0) else cos
+    return sin, cos
 
 
 @njit(inline="always", **_JIT)
@@ -123,7 +135,7 @@ def _inputs(x, y, cx, cy, hx, hy, in0, in1, out, n):
 def _propose(x, y, out, b2, length, x0, y0, x1, y1, nx, ny, n):
     """Heading pi * tanh(o), one step along it, clipped into the world."""
     for i in range(n):
-        s, c = _sincos(math.pi * _tanh(out[i] + b2[i]))
+        s, c = _sincos_pi(_tanh(out[i] + b2[i]))
         px = x[i] + length * c
         py = y[i] + length * s
         px = x0 if px < x0 else px
@@ -134,7 +146,7 @@ def _propose(x, y, out, b2, length, x0, y0, x1, y1, nx, ny, n):
         ny[i] = py
 
 
-@njit(**_JIT)
+@njit(**_JIT_EXACT)
 def _block(x, y, nx, ny, ax, ay, bx, by, blocked, n):
     """blocked |= move touches segment a-b; the formulas of geometry.segments_touch."""
     for i in range(n):
@@ -142,7 +154,8 @@ def _block(x, y, nx, ny, ax, ay, bx, by, blocked, n):
         d2 = (bx - ax) * (ny[i] - ay) - (by - ay) * (nx[i] - ax)
         d3 = (nx[i] - x[i]) * (ay - y[i]) - (ny[i] - y[i]) * (ax - x[i])
         d4 = (nx[i] - x[i]) * (by - y[i]) - (ny[i] - y[i]) * (bx - x[i])
-        # Touch: p, q not strictly on one side of a-b, nor a, b of p-q.
+        # geometry.segments_touch: touch unless one segment lies strictly on one
+        # side of the other's line, or (all collinear) the boxes are apart.
         straddle = (
             (min(d1, d2) <= 0.0)
             & (max(d1, d2) >= 0.0)
