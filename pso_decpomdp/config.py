@@ -22,14 +22,16 @@ class TigerConfig:
 @dataclass
 class NavigationConfig:
     _target_: str = "pso_decpomdp.problems.navigation.Navigation"
-    starts: list[list[float]] = field(default_factory=lambda: [[5.0, 0.2], [5.0, 7.5]])
+    # Lists of points as list[Any]: OmegaConf would refuse 3 for 3.0 in nested lists;
+    # Navigation checks every number itself.
+    starts: list[Any] = field(default_factory=lambda: [[5.0, 0.2], [5.0, 7.5]])
     step_lengths: list[float] = field(default_factory=lambda: [0.1, 0.12])
     horizon: int = 50
     world: list[float] = field(default_factory=lambda: [0.0, 0.0, 10.0, 10.0])
-    segments: list[list[float]] = field(
+    segments: list[Any] = field(
         default_factory=lambda: [[0.0, 2.5, 7.0, 2.5], [3.0, 5.0, 10.0, 5.0]]
     )
-    rectangles: list[list[float]] = field(default_factory=list)
+    rectangles: list[Any] = field(default_factory=list)
     distance: str = "euclidean"
     input_scaling: str = "scaled"
     backend: str = "numba"
