@@ -66,7 +66,7 @@ def test_geodesic_goes_around_a_wall_end():
 
 
 def test_geodesic_cannot_slip_past_a_wall_that_meets_the_world_edge():
-    # Along x = 0 the path would touch the wall's end at (0, 2.5): it must go round (7, 2.5).
+    # Along x = 0 the path would touch the wall's end (0, 2.5): go round (7, 2.5).
     assert geodesic((0.0, 1.0), (0.0, 4.0), [WALL]) == pytest.approx(
         math.hypot(7, 1.5) * 2, abs=1e-8
     )
@@ -94,7 +94,9 @@ def test_geodesic_is_infinite_for_an_enclosed_point():
 
 def test_default_layout_has_one_node_at_each_free_wall_end():
     nodes = Navigation(distance="geodesic")._geodesic.nodes
-    np.testing.assert_allclose(sorted(map(tuple, nodes)), [(3.0, 5.0), (7.0, 2.5)], atol=1e-8)
+    np.testing.assert_allclose(
+        sorted(map(tuple, nodes)), [(3.0, 5.0), (7.0, 2.5)], atol=1e-8
+    )
 
 
 def test_geodesic_agrees_with_the_floyd_warshall_reference():

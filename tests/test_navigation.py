@@ -1,4 +1,4 @@
-"""Navigation (SPEC §6): the three simulators agree, edge cases, fitness, validation."""
+"""Navigation (SPEC §6): three simulators that agree, edge cases, fitness, errors."""
 
 from __future__ import annotations
 
@@ -69,8 +69,10 @@ LAYOUTS = {
         "input_scaling": "raw",
     },
     "small_world": {
-        "world": [-1.0, 0.0, 3.0, 2.0], "segments": [[0.0, 1.0, 2.0, 1.0]],
-        "starts": [[1.0, 0.5], [1.0, 1.5]], "step_lengths": [0.2, 0.25],
+        "world": [-1.0, 0.0, 3.0, 2.0],
+        "segments": [[0.0, 1.0, 2.0, 1.0]],
+        "starts": [[1.0, 0.5], [1.0, 1.5]],
+        "step_lengths": [0.2, 0.25],
     },
 }
 
@@ -101,7 +103,9 @@ def test_simulators_agree_with_shared_weights_and_many_particles():
 
 @pytest.mark.parametrize("distance", ["euclidean", "geodesic"])
 def test_fitness_agrees_with_the_loop_reference(distance):
-    problem = Navigation(horizon=30, distance=distance, rectangles=[[6.0, 6.0, 8.0, 8.5]])
+    problem = Navigation(
+        horizon=30, distance=distance, rectangles=[[6.0, 6.0, 8.0, 8.5]]
+    )
     policy = MLPPolicy(2, 2, 1, hidden=5)
     params = np.random.default_rng(11).uniform(-2, 2, (10, policy.n_params))
     expected = evaluate_reference(problem, policy, params)
@@ -119,14 +123,18 @@ def edge_case(outputs, **layout):
     """
     problem = Navigation(**layout)
     policy = MLPPolicy(problem.n_agents, 2, 1, hidden=2)
-    paths = assert_three_agree(problem, policy, constant_headings(policy, outputs), 1e-12)
+    paths = assert_three_agree(
+        problem, policy, constant_headings(policy, outputs), 1e-12
+    )
     return paths[0, -1]
 
 
 def test_a_move_that_ends_on_a_wall_end_is_not_made():
     # West along wall A's line: (7.5, 2.5) -> (7.25, 2.5) is free, (7.0, 2.5) touches.
     final = edge_case(
-        [WEST, EAST], starts=[[7.5, 2.5], [5.0, 7.5]], step_lengths=[0.25, 0.1],
+        [WEST, EAST],
+        starts=[[7.5, 2.5], [5.0, 7.5]],
+        step_lengths=[0.25, 0.1],
         horizon=5,
     )
     assert tuple(final[0]) == (7.25, 2.5)
@@ -134,7 +142,9 @@ def test_a_move_that_ends_on_a_wall_end_is_not_made():
 
 def test_moving_beside_a_wall_is_free_and_sliding_into_it_is_not():
     final = edge_case(
-        [EAST, WEST], starts=[[1.0, 2.75], [9.5, 2.5]], step_lengths=[0.5, 0.5],
+        [EAST, WEST],
+        starts=[[1.0, 2.75], [9.5, 2.5]],
+        step_lengths=[0.5, 0.5],
         horizon=6,
     )
     assert tuple(final[0]) == (4.0, 2.75)  # parallel to wall A, 0.25 above it
@@ -143,8 +153,11 @@ def test_moving_beside_a_wall_is_free_and_sliding_into_it_is_not():
 
 def test_a_move_through_a_rectangle_corner_is_blocked_and_one_beside_it_is_not():
     final = edge_case(
-        [NORTH_EAST, NORTH_EAST], starts=[[3.8, 3.5], [3.3, 3.9]],
-        step_lengths=[1.0, 0.5], horizon=1, segments=[],
+        [NORTH_EAST, NORTH_EAST],
+        starts=[[3.8, 3.5], [3.3, 3.9]],
+        step_lengths=[1.0, 0.5],
+        horizon=1,
+        segments=[],
         rectangles=[[4.0, 4.0, 6.0, 6.0]],
     )
     assert tuple(final[0]) == (3.8, 3.5)  # crosses the bottom edge at x = 4.3
@@ -154,8 +167,12 @@ def test_a_move_through_a_rectangle_corner_is_blocked_and_one_beside_it_is_not()
 
 def test_grazing_a_rectangle_corner_along_its_edge_line_is_blocked():
     final = edge_case(
-        [EAST, EAST], starts=[[3.5, 6.0], [3.5, 6.5]], step_lengths=[0.5, 0.5],
-        horizon=2, segments=[], rectangles=[[4.0, 4.0, 6.0, 6.0]],
+        [EAST, EAST],
+        starts=[[3.5, 6.0], [3.5, 6.5]],
+        step_lengths=[0.5, 0.5],
+        horizon=2,
+        segments=[],
+        rectangles=[[4.0, 4.0, 6.0, 6.0]],
     )
     assert tuple(final[0]) == (3.5, 6.0)  # its first move would end on the corner
     assert tuple(final[1]) == (4.5, 6.5)
@@ -163,8 +180,11 @@ def test_grazing_a_rectangle_corner_along_its_edge_line_is_blocked():
 
 def test_moves_are_clipped_into_the_world_and_the_clipped_move_is_tested():
     final = edge_case(
-        [EAST, NORTH_EAST], starts=[[9.8, 1.0], [9.5, 3.0]], step_lengths=[0.5, 1.0],
-        horizon=3, segments=[[9.9, 3.0, 9.9, 3.45]],
+        [EAST, NORTH_EAST],
+        starts=[[9.8, 1.0], [9.5, 3.0]],
+        step_lengths=[0.5, 1.0],
+        horizon=3,
+        segments=[[9.9, 3.0, 9.9, 3.45]],
     )
     assert tuple(final[0]) == (10.0, 1.0)
     # Unclipped, the move would cross the wall at y = 3.4; clipped to x = 10 it
@@ -174,9 +194,11 @@ def test_moves_are_clipped_into_the_world_and_the_clipped_move_is_tested():
 
 
 def test_agents_on_either_side_of_a_wall_stop_before_it():
-    problem_layout = dict(
-        starts=[[5.0, 2.0], [5.0, 3.0]], step_lengths=[0.25, 0.25], horizon=4
-    )
+    problem_layout = {
+        "starts": [[5.0, 2.0], [5.0, 3.0]],
+        "step_lengths": [0.25, 0.25],
+        "horizon": 4,
+    }
     final = edge_case([NORTH, SOUTH], **problem_layout)
     np.testing.assert_array_equal(final, [[5.0, 2.25], [5.0, 2.75]])
     policy = MLPPolicy(2, 2, 1, hidden=2)
@@ -185,13 +207,18 @@ def test_agents_on_either_side_of_a_wall_stop_before_it():
     assert euclidean[0] == pytest.approx(1.0 - 0.5, abs=1e-12)
     geodesic = Navigation(distance="geodesic", **problem_layout)
     start, end = 2 * math.hypot(2, 0.5), 2 * math.hypot(2, 0.25)  # round (7, 2.5)
-    assert geodesic.evaluate(policy, params, None)[0] == pytest.approx(start - end, abs=1e-8)
+    assert geodesic.evaluate(policy, params, None)[0] == pytest.approx(
+        start - end, abs=1e-8
+    )
 
 
 def test_fitness_is_the_decrease_of_the_mean_pairwise_distance_for_three_agents():
     problem = Navigation(
-        starts=[[1.0, 1.0], [3.5, 3.0], [3.5, 5.0]], step_lengths=[0.5, 0.5, 0.5],
-        horizon=4, world=[0.0, 0.0, 4.0, 6.0], segments=[],
+        starts=[[1.0, 1.0], [3.5, 3.0], [3.5, 5.0]],
+        step_lengths=[0.5, 0.5, 0.5],
+        horizon=4,
+        world=[0.0, 0.0, 4.0, 6.0],
+        segments=[],
     )
     policy = MLPPolicy(3, 2, 1, hidden=2)
     fitness = problem.evaluate(policy, constant_headings(policy, [EAST] * 3), None)
@@ -243,7 +270,14 @@ def test_paths_obey_the_physics():
 def test_layout_lists_world_obstacles_and_starts():
     layout = Navigation(rectangles=[[6.0, 6.0, 8.0, 8.5]]).layout()
     assert list(layout.columns) == ["kind", "index", "x0", "y0", "x1", "y1"]
-    assert layout.kind.tolist() == ["world", "segment", "segment", "rectangle", "start", "start"]
+    assert layout.kind.tolist() == [
+        "world",
+        "segment",
+        "segment",
+        "rectangle",
+        "start",
+        "start",
+    ]
     rect = layout[layout.kind == "rectangle"].iloc[0]
     assert (rect.x0, rect.y0, rect.x1, rect.y1) == (6.0, 6.0, 8.0, 8.5)
     start = layout[layout.kind == "start"].iloc[1]
@@ -254,7 +288,10 @@ def test_layout_lists_world_obstacles_and_starts():
 @pytest.mark.parametrize(
     ("layout", "message"),
     [
-        ({"starts": [[5.0, 2.5], [5.0, 7.5]]}, r"starts\[0\] \(5,2.5\) lies on segments\[0\]"),
+        (
+            {"starts": [[5.0, 2.5], [5.0, 7.5]]},
+            r"starts\[0\] \(5,2.5\) lies on segments\[0\]",
+        ),
         (
             {"rectangles": [[4.0, 7.0, 6.0, 8.0]]},
             r"starts\[1\] \(5,7.5\) lies inside rectangles\[0\] \[4,6\]x\[7,8\]",
@@ -263,15 +300,30 @@ def test_layout_lists_world_obstacles_and_starts():
             {"segments": [[0.0, 2.5, 7.0, 2.5], [3.0, 5.0, 12.0, 5.0]]},
             r"segments\[1\] \(3,5\)-\(12,5\) lies outside the world \[0,10\]x\[0,10\]",
         ),
-        ({"rectangles": [[8.0, 8.0, 11.0, 9.0]]}, r"rectangles\[0\] .* lies outside the world"),
-        ({"rectangles": [[1.0, 1.0, 1.0, 3.0]]}, r"rectangles\[0\] \[1,1\]x\[1,3\] is degenerate"),
-        ({"segments": [[1.0, 1.0, 1.0, 1.0]]}, r"segments\[0\] \(1,1\)-\(1,1\) is degenerate"),
+        (
+            {"rectangles": [[8.0, 8.0, 11.0, 9.0]]},
+            r"rectangles\[0\] .* lies outside the world",
+        ),
+        (
+            {"rectangles": [[1.0, 1.0, 1.0, 3.0]]},
+            r"rectangles\[0\] \[1,1\]x\[1,3\] is degenerate",
+        ),
+        (
+            {"segments": [[1.0, 1.0, 1.0, 1.0]]},
+            r"segments\[0\] \(1,1\)-\(1,1\) is degenerate",
+        ),
         ({"step_lengths": [0.1, 0.0]}, r"step_lengths\[1\] must be > 0"),
         ({"step_lengths": [0.1, -1.0]}, r"step_lengths\[1\] must be > 0"),
         ({"step_lengths": [0.1]}, r"step_lengths must be 2 finite numbers"),
         ({"horizon": 0}, r"horizon must be >= 1"),
-        ({"starts": [[5.0, 11.0], [5.0, 7.5]]}, r"starts\[0\] \(5,11\) lies outside the world"),
-        ({"starts": [[5.0, 1.0]], "step_lengths": [0.1]}, r"starts must hold >= 2 agents"),
+        (
+            {"starts": [[5.0, 11.0], [5.0, 7.5]]},
+            r"starts\[0\] \(5,11\) lies outside the world",
+        ),
+        (
+            {"starts": [[5.0, 1.0]], "step_lengths": [0.1]},
+            r"starts must hold >= 2 agents",
+        ),
         ({"world": [0.0, 0.0, 0.0, 10.0]}, r"world .* needs x0 < x1"),
         ({"distance": "manhattan"}, r"distance must be one of"),
         ({"backend": "cuda"}, r"backend must be one of"),

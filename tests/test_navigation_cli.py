@@ -28,9 +28,11 @@ def test_navigation_yaml_lists_every_constructor_argument():
     cfg = composed()
     keys = set(cfg.problem) - {"_target_"}
     fields = {f.name for f in dataclasses.fields(Navigation) if f.init}
-    assert keys == fields == {f.name for f in dataclasses.fields(NavigationConfig)} - {
-        "_target_"
-    }
+    assert (
+        keys
+        == fields
+        == {f.name for f in dataclasses.fields(NavigationConfig)} - {"_target_"}
+    )
     assert instantiate(cfg.problem, _convert_="all") == Navigation()
 
 
@@ -50,26 +52,49 @@ def test_build_gives_a_heading_policy_with_two_inputs(optimizer):
 
 def run_cli(tmp_path: Path, *overrides: str) -> subprocess.CompletedProcess:
     command = [
-        sys.executable, "-m", "pso_decpomdp.cli", "problem=navigation",
-        f"output_root={tmp_path / 'out'}", "quiet=true", "n_jobs=1", *overrides,
+        sys.executable,
+        "-m",
+        "pso_decpomdp.cli",
+        "problem=navigation",
+        f"output_root={tmp_path / 'out'}",
+        "quiet=true",
+        "n_jobs=1",
+        *overrides,
     ]
-    return subprocess.run(command, cwd=tmp_path, capture_output=True, text=True)
+    return subprocess.run(
+        command, cwd=tmp_path, capture_output=True, text=True, check=False
+    )
 
 
 def test_cli_run_writes_paths_and_layout_that_obey_the_physics(tmp_path):
     done = run_cli(
-        tmp_path, "trials=2", "iterations=11", "n_particles=16", "problem.horizon=20",
-        "problem.rectangles=[[6,6,8,8.5]]", "record_iterations=[0,10]",
+        tmp_path,
+        "trials=2",
+        "iterations=11",
+        "n_particles=16",
+        "problem.horizon=20",
+        "problem.rectangles=[[6,6,8,8.5]]",
+        "record_iterations=[0,10]",
     )
     assert done.returncode == 0, done.stderr
     (run_dir,) = {p.parent for p in (tmp_path / "out").rglob("trials.csv")}
     layout = pd.read_csv(run_dir / "layout.csv")
     assert layout.kind.value_counts().to_dict() == {
-        "segment": 2, "start": 2, "world": 1, "rectangle": 1
+        "segment": 2,
+        "start": 2,
+        "world": 1,
+        "rectangle": 1,
     }
     paths = pd.read_csv(run_dir / "paths.csv")
     assert list(paths.columns) == [
-        "problem", "optimizer", "trial", "iteration", "agent", "t", "x", "y"
+        "problem",
+        "optimizer",
+        "trial",
+        "iteration",
+        "agent",
+        "t",
+        "x",
+        "y",
     ]
     assert sorted(paths.iteration.unique()) == [0, 10]
     problem = Navigation(horizon=20, rectangles=[[6, 6, 8, 8.5]])
@@ -91,4 +116,6 @@ def test_cli_rejects_a_bad_layout_before_any_trial(tmp_path):
         "segments[0] (3,5)-(12,5) lies outside the world [0,10]x[0,10]" in done.stderr
     )
     written = [p.name for p in (tmp_path / "out").rglob("*") if p.is_file()]
-    assert not {"trials.csv", "iterations.csv", "paths.csv", "layout.csv"} & set(written)
+    assert not {"trials.csv", "iterations.csv", "paths.csv", "layout.csv"} & set(
+        written
+    )

@@ -88,8 +88,14 @@ def moves_blocked(old: np.ndarray, new: np.ndarray, edges: np.ndarray) -> np.nda
         return np.zeros(old.shape[:-1], dtype=bool)
     p, q = old[..., None, :], new[..., None, :]  # (..., 1, 2) against (S,)
     hit = segments_touch(
-        p[..., 0], p[..., 1], q[..., 0], q[..., 1],
-        edges[:, 0], edges[:, 1], edges[:, 2], edges[:, 3],
+        p[..., 0],
+        p[..., 1],
+        q[..., 0],
+        q[..., 1],
+        edges[:, 0],
+        edges[:, 1],
+        edges[:, 2],
+        edges[:, 3],
     )
     return hit.any(axis=-1)
 
@@ -161,7 +167,9 @@ class GeodesicGraph:
         self.nodes = corner_nodes(self.edges, rectangles, world)
         n = len(self.nodes)
         a, b = self.nodes[:, None, :], self.nodes[None, :, :]
-        visible = ~moves_blocked(np.broadcast_to(a, (n, n, 2)), np.broadcast_to(b, (n, n, 2)), self.edges)
+        visible = ~moves_blocked(
+            np.broadcast_to(a, (n, n, 2)), np.broadcast_to(b, (n, n, 2)), self.edges
+        )
         length = np.linalg.norm(a - b, axis=-1)
         # csgraph reads 0 as "no edge"; distinct nodes are never at distance 0.
         graph = np.where(visible, length, 0.0)

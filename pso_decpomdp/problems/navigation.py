@@ -131,7 +131,9 @@ class Navigation:
         set_(self, "rectangles", tuple(rectangles))
         for i, s in enumerate(starts):
             if not inside(*s):
-                raise ValueError(f"starts[{i}] {_point(s)} lies outside the world {box}")
+                raise ValueError(
+                    f"starts[{i}] {_point(s)} lies outside the world {box}"
+                )
             for j, seg in enumerate(segments):
                 if geometry.point_on_segment(s, seg):
                     raise ValueError(
@@ -185,10 +187,15 @@ class Navigation:
         )
 
     def _check_policy(self, policy: MLPPolicy) -> None:
-        if (policy.n_agents, policy.n_inputs, policy.n_outputs) != (self.n_agents, 2, 1):
+        if (policy.n_agents, policy.n_inputs, policy.n_outputs) != (
+            self.n_agents,
+            2,
+            1,
+        ):
             raise ValueError(
                 f"navigation needs a policy with {self.n_agents} agents, 2 inputs and "
-                f"1 output, got {policy.n_agents}, {policy.n_inputs}, {policy.n_outputs}"
+                f"1 output, got {policy.n_agents}, {policy.n_inputs}, "
+                f"{policy.n_outputs}"
             )
 
     def simulate_numpy(
@@ -236,18 +243,32 @@ class Navigation:
         blocks = 1 if policy.shared else self.n_agents
         # (blocks, n_weights, P): the particle axis innermost for SIMD.
         weights = np.ascontiguousarray(
-            params.reshape(n_particles, blocks, policy.single_n_params).transpose(1, 2, 0)
+            params.reshape(n_particles, blocks, policy.single_n_params).transpose(
+                1, 2, 0
+            )
         )
         agent_block = np.zeros(self.n_agents, dtype=np.int64)
         if not policy.shared:
             agent_block = np.arange(self.n_agents, dtype=np.int64)
         center, half = self.input_transform()
-        shape = (self.horizon + 1, self.n_agents, 2, n_particles) if record else (1,) * 4
+        shape = (
+            (self.horizon + 1, self.n_agents, 2, n_particles) if record else (1,) * 4
+        )
         trajectory = np.zeros(shape)
         final = simulate_kernel(
-            weights, agent_block, np.asarray(self.starts), np.asarray(self.step_lengths),
-            np.asarray(self.world), self._edges, self.horizon, policy.hidden,
-            ACTIVATION_CODES[policy.activation], center, half, trajectory, record,
+            weights,
+            agent_block,
+            np.asarray(self.starts),
+            np.asarray(self.step_lengths),
+            np.asarray(self.world),
+            self._edges,
+            self.horizon,
+            policy.hidden,
+            ACTIVATION_CODES[policy.activation],
+            center,
+            half,
+            trajectory,
+            record,
         )
         return final, (trajectory.transpose(0, 3, 1, 2) if record else None)
 
@@ -268,7 +289,9 @@ class Navigation:
     def spread(self, positions: np.ndarray) -> np.ndarray:
         """Mean pairwise distance of the agents, (P, A, 2) -> (P,)."""
         pairs = list(combinations(range(self.n_agents), 2))
-        total = sum(self.pair_distance(positions[:, i], positions[:, j]) for i, j in pairs)
+        total = sum(
+            self.pair_distance(positions[:, i], positions[:, j]) for i, j in pairs
+        )
         return total / len(pairs)
 
     def start_spread(self) -> float:
@@ -276,7 +299,10 @@ class Navigation:
         return float(self.spread(np.asarray(self.starts)[None])[0])
 
     def evaluate(
-        self, policy: MLPPolicy, params: np.ndarray, rng: np.random.Generator | None = None
+        self,
+        policy: MLPPolicy,
+        params: np.ndarray,
+        rng: np.random.Generator | None = None,
     ) -> np.ndarray:
         """Decrease of the mean pairwise distance, (P,) float64, higher is better.
 

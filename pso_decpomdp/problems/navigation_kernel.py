@@ -16,6 +16,9 @@ check, which would add a branch to every division. (3) fastmath is limited to
 (``parallel=False``): a result never depends on the machine's thread count.
 """
 
+# Ternaries, not min/max, spell out each select the SIMD loops compile to.
+# ruff: noqa: FURB136
+
 from __future__ import annotations
 
 import math
@@ -32,8 +35,8 @@ ACTIVATION_CODES = {"tanh": 0, "relu": 1, "sigmoid": 2, "identity": 3}
 # "contract" lets LLVM fuse a * b + c into one FMA (the polynomials' cost halves);
 # the blocked-move test is compiled without it, so its orientation signs are
 # computed exactly as geometry.segments_touch computes them.
-_JIT = dict(cache=True, error_model="numpy", fastmath={"contract"})
-_JIT_EXACT = dict(cache=True, error_model="numpy", fastmath=False)
+_JIT = {"cache": True, "error_model": "numpy", "fastmath": {"contract"}}
+_JIT_EXACT = {"cache": True, "error_model": "numpy", "fastmath": False}
 
 
 # Taylor coefficients, highest power first, for Horner's rule.
@@ -89,7 +92,8 @@ def _sincos_pi(t):
     c = _COS[0]
     for k in _COS[1:]:
         c = c * f2 + k
-    # Rotate by q quarter turns: q = 0, 1, 2 = -2, -1 -> (s, c), (c, -s), (-s, -c), (-c, s).
+    # Rotate by q quarter turns; q = 0, 1, +-2, -1 give
+    # (s, c), (c, -s), (-s, -c), (-c, s).
     odd = (q == 1.0) | (q == -1.0)
     half_turn = (q == 2.0) | (q == -2.0)
     sin = c if odd else s
@@ -256,13 +260,19 @@ def simulate_kernel(
                     else:
                         _hidden_other(in0, in1, w_x, w_y, b1, w2, out, n, activation)
                 b2 = w[4 * hidden, first:last]
-                _propose(
-                    x, y, out, b2, step_lengths[a], x0, y0, x1, y1, nx, ny, n
-                )
+                _propose(x, y, out, b2, step_lengths[a], x0, y0, x1, y1, nx, ny, n)
                 for k in range(edges.shape[0]):
                     _block(
-                        x, y, nx, ny, edges[k, 0], edges[k, 1], edges[k, 2],
-                        edges[k, 3], blocked, n,
+                        x,
+                        y,
+                        nx,
+                        ny,
+                        edges[k, 0],
+                        edges[k, 1],
+                        edges[k, 2],
+                        edges[k, 3],
+                        blocked,
+                        n,
                     )
                 _commit(x, y, nx, ny, blocked, n)
                 if record:

@@ -1,4 +1,4 @@
-"""Loop reference for navigation (SPEC §6): one particle, one agent, one step at a time.
+"""Loop reference for navigation (SPEC §6): one particle, agent and step at a time.
 
 Reads like the model and is never used by the runner; tests check the batched numpy
 simulator and the numba kernel against it. The move rule and the touch test are
@@ -93,8 +93,7 @@ def geodesic_reference(problem: Navigation, p, q) -> float:
     for k in range(n):
         for i in range(n):
             for j in range(n):
-                if dist[i][k] + dist[k][j] < dist[i][j]:
-                    dist[i][j] = dist[i][k] + dist[k][j]
+                dist[i][j] = min(dist[i][j], dist[i][k] + dist[k][j])
     return dist[0][1]
 
 

@@ -1,0 +1,133 @@
+"""Benchmark: navigation rollouts, numpy path vs the fused numba kernel (SPEC §6).
+
+Measures agent-steps per second (particles x steps x agents per evaluation call) at
+the paper's sizes: 2000 particles, 50 steps, 2 agents, 10 hidden units, the default
+layout. Each path is warmed up first (numba compiles, or loads its cache), then one
+evaluation call is timed repeatedly; the best repeat is reported (the machine is
+shared, so the best is the least disturbed), with the median beside it. Then one full
+PSO trial (100 iterations) per path. Writes benchmarks/navigation.md.
+
+Run: ``make bench`` or ``.venv/bin/python scripts/bench_navigation.py``.
+"""
+
+from __future__ import annotations
+
+import datetime as dt
+import os
+import platform
+import time
+from dataclasses import replace
+from functools import partial
+from pathlib import Path
+
+import numba
+import numpy as np
+
+from pso_decpomdp.optimizers.pso import PSO
+from pso_decpomdp.policies.mlp import MLPPolicy
+from pso_decpomdp.problems.navigation import Navigation
+from pso_decpomdp.runner import run_trial
+
+N_PARTICLES, ITERATIONS = 2000, 100
+TARGET = 3e7  # agent-steps/s, the issue's target for the fast path
+OUT = Path(__file__).resolve().parents[1] / "benchmarks" / "navigation.md"
+
+
+def time_calls(fn, repeats: int) -> tuple[float, float, float]:
+    """(best wall s, median wall s, median CPU s) over ``repeats`` calls of fn()."""
+    walls, cpus = [], []
+    for _ in range(repeats):
+        wall, cpu = time.perf_counter(), time.process_time()
+        fn()
+        walls.append(time.perf_counter() - wall)
+        cpus.append(time.process_time() - cpu)
+    return min(walls), float(np.median(walls)), float(np.median(cpus))
+
+
+def cpu_name() -> str:
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or "unknown"
+
+
+def main() -> None:
+    load_before = os.getloadavg()[0]
+    problem = Navigation()
+    policy = MLPPolicy(problem.n_agents, 2, 1)
+    params = np.random.default_rng(0).uniform(-1, 1, (N_PARTICLES, policy.n_params))
+    agent_steps = N_PARTICLES * problem.horizon * problem.n_agents
+    rows = {}
+    for backend, repeats in (("numpy", 7), ("numba", 40)):
+        variant = replace(problem, backend=backend)
+        variant.evaluate(policy, params, None)  # warm-up: compile or load the cache
+        best, median, cpu = time_calls(
+            partial(variant.evaluate, policy, params, None), repeats
+        )
+        optimizer = PSO(n_particles=N_PARTICLES)
+        start = time.perf_counter()
+        result = run_trial(0, 0, variant, policy, optimizer, ITERATIONS)
+        trial = time.perf_counter() - start
+        rows[backend] = (best, median, cpu, trial, result.best_fitness)
+    load_after = os.getloadavg()[0]
+
+    lines = [
+        (
+            "| path | best s / call | median s / call | agent-steps/s (best) | "
+            "agent-steps/s (median CPU) | s / trial | trial best fitness |"
+        ),
+        "|---|---|---|---|---|---|---|",
+    ]
+    for backend, (best, median, cpu, trial, fitness) in rows.items():
+        lines.append(
+            f"| {backend} | {best:.4f} | {median:.4f} | {agent_steps / best:.3g} | "
+            f"{agent_steps / cpu:.3g} | {trial:.2f} | {fitness:.4f} |"
+        )
+    speedup = rows["numpy"][0] / rows["numba"][0]
+    fast = agent_steps / rows["numba"][0]
+    verdict = "met" if fast >= TARGET else f"missed by {TARGET / fast:.2f}x"
+    table = "\n".join(lines)
+    summary = (
+        f"numba / numpy speed-up: {speedup:.1f}x; fast path {fast:.3g} agent-steps/s, "
+        f"target {TARGET:.0e}: {verdict}; one trial {rows['numba'][3]:.2f} s "
+        f"(target <= 0.7 s)."
+    )
+    print(table)
+    print(summary)
+    now = dt.datetime.now(dt.UTC).strftime("%Y-%m-%d %H:%M UTC")
+    OUT.parent.mkdir(exist_ok=True)
+    OUT.write_text(
+        f"""# Navigation benchmark
+
+Written by `scripts/bench_navigation.py` (`make bench`) on {now}.
+
+One evaluation call = {N_PARTICLES} particles x {problem.horizon} steps x
+{problem.n_agents} agents = {agent_steps:.0e} agent-steps, default layout, 10 hidden
+tanh units, particles U(-1, 1). A trial = {ITERATIONS} such calls plus the PSO
+updates (paper setting w=0.4, c1=0.8, c2=0.6). Both paths run in one process, one
+thread. "best" is the fastest of the repeats; "median CPU" uses process CPU time,
+which is less disturbed when other jobs share the cores.
+
+{table}
+
+{summary}
+
+Machine: {cpu_name()}, {os.cpu_count()} cores (nproc),
+Python {platform.python_version()}, numpy {np.__version__}, numba {numba.__version__}.
+Load average (1 min) {load_before:.2f} before and {load_after:.2f} after the run: the cores are shared with other jobs, so
+figures taken under load understate both paths.
+
+The numpy path is `Navigation.simulate_numpy`, the readable batched version (generic
+`MLPPolicy.act_heading` and the broadcasting touch test of `geometry.segments_touch`).
+The fast path is `navigation_kernel.simulate_kernel`: one compiled call over
+particles x agents x steps with SIMD polynomial tanh/sin/cos (see its docstring).
+"""
+    )
+    print(f"wrote {OUT}")
+
+
+if __name__ == "__main__":
+    main()
