@@ -117,8 +117,8 @@ which is less disturbed when other jobs share the cores.
 
 Machine: {cpu_name()}, {os.cpu_count()} cores (nproc),
 Python {platform.python_version()}, numpy {np.__version__}, numba {numba.__version__}.
-Load average (1 min) {load_before:.2f} before and {load_after:.2f} after the run: the cores are shared with other jobs, so
-figures taken under load understate both paths.
+Load average (1 min) {load_before:.2f} before and {load_after:.2f} after the run: the
+cores are shared with other jobs, so figures taken under load understate both paths.
 
 The numpy path is `Navigation.simulate_numpy`, the readable batched version (generic
 `MLPPolicy.act_heading` and the broadcasting touch test of `geometry.segments_touch`).
