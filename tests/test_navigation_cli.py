@@ -66,9 +66,11 @@ def run_cli(tmp_path: Path, *overrides: str) -> subprocess.CompletedProcess:
     )
 
 
-def test_cli_run_writes_paths_and_layout_that_obey_the_physics(tmp_path):
+@pytest.mark.parametrize("optimizer", ["pso", "random"])
+def test_cli_run_writes_paths_and_layout_that_obey_the_physics(tmp_path, optimizer):
     done = run_cli(
         tmp_path,
+        f"optimizer={optimizer}",
         "trials=2",
         "iterations=11",
         "n_particles=16",

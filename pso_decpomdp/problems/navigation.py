@@ -8,7 +8,7 @@ an obstacle (a wall segment or an axis-aligned rectangle) is not made: that agen
 stays. Fitness is deterministic: the decrease of the mean pairwise distance between
 the agents from the start to the end of the horizon (for two agents, d(start) -
 d(end), the paper's reward), Euclidean by default or geodesic around the obstacles.
-Mazurowski & Zurada (2007), Sec. 4.2; the default layout is SPEC's reconstruction.
+Mazurowski & Zurada (2007); the default layout is SPEC's reconstruction of its Fig. 3.
 """
 
 from __future__ import annotations
