@@ -72,6 +72,14 @@ def main() -> None:
         result = run_trial(0, 0, variant, policy, optimizer, ITERATIONS)
         trial = time.perf_counter() - start
         rows[backend] = (best, median, cpu, trial, result.best_fitness)
+    # The optimizer's own share of a trial: ask/tell without any rollout.
+    optimizer, rng = PSO(n_particles=N_PARTICLES), np.random.default_rng(1)
+    state = optimizer.init(policy.n_params, rng)
+    start = time.perf_counter()
+    for _ in range(ITERATIONS):
+        candidates, state = optimizer.ask(state, rng)
+        state = optimizer.tell(state, candidates, rng.random(N_PARTICLES))
+    pso_only = time.perf_counter() - start
     load_after = os.getloadavg()[0]
 
     lines = [
@@ -92,8 +100,10 @@ def main() -> None:
     table = "\n".join(lines)
     summary = (
         f"numba / numpy speed-up: {speedup:.1f}x; fast path {fast:.3g} agent-steps/s, "
-        f"target {TARGET:.0e}: {verdict}; one trial {rows['numba'][3]:.2f} s "
-        f"(target <= 0.7 s)."
+        f"target {TARGET:.0e}: {verdict}. One trial {rows['numba'][3]:.2f} s (target "
+        f"<= 0.7 s): {ITERATIONS} evaluations take about "
+        f"{ITERATIONS * rows['numba'][1]:.2f} s, and the PSO ask/tell alone "
+        f"(2000 x 82 weights, numpy) takes {pso_only:.2f} s of it."
     )
     print(table)
     print(summary)

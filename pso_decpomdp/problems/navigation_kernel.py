@@ -8,12 +8,14 @@ version is ``Navigation.simulate_numpy``; the loop reference is in
 
 Why it is fast: particles are the innermost loop, in blocks of ``BLOCK`` that stay in
 cache, and every inner loop is plain arithmetic, so LLVM turns it into SIMD code.
-Three details make that possible. (1) tanh, sin and cos are written out as
+Four details make that possible. (1) tanh, sin and cos are written out as
 polynomials (``_tanh``, ``_sincos_pi``) because calls into libm are scalar; they agree
 with numpy's to 4e-16. (2) ``error_model="numpy"`` drops Python's zero-division
 check, which would add a branch to every division. (3) fastmath is limited to
-"contract" (fused multiply-add) and kept out of the blocked-move test. No threads
-(``parallel=False``): a result never depends on the machine's thread count.
+"contract" (fused multiply-add) and kept out of the blocked-move test. (4) The hot
+loops ask for 512-bit vectors (``_wide_vectors``), about 25% faster on AVX-512
+machines. No threads (``parallel=False``): a result never depends on the machine's
+thread count.
 """
 
 # Ternaries, not min/max, spell out each select the SIMD loops compile to.
@@ -28,7 +30,7 @@ from llvmlite import ir
 from numba import njit, types
 from numba.extending import intrinsic
 
-BLOCK = 256  # particles simulated together; their state and weights stay in L1/L2
+BLOCK = 1024  # particles simulated together; their state and weights stay in L1/L2
 
 ACTIVATION_CODES = {"tanh": 0, "relu": 1, "sigmoid": 2, "identity": 3}
 
@@ -58,6 +60,23 @@ def _float_from_bits(typingctx, bits):
         return builder.bitcast(args[0], ir.DoubleType())
 
     return types.float64(types.int64), codegen
+
+
+@intrinsic
+def _wide_vectors(typingctx):
+    """Ask LLVM for 512-bit vectors in the calling function (where AVX-512 exists).
+
+    LLVM's default tuning for recent Intel cores prefers 256-bit vectors; the string
+    attribute "prefer-vector-width" overrides it per function. llvmlite's attribute
+    set checks names against a list of flag attributes, so the key-value string is
+    added to the underlying set directly. On CPUs without AVX-512 it has no effect.
+    """
+
+    def codegen(context, builder, signature, args):
+        set.add(builder.function.attributes, '"prefer-vector-width"="512"')
+        return context.get_dummy_value()
+
+    return types.none(), codegen
 
 
 @njit(inline="always", **_JIT)
@@ -116,12 +135,14 @@ def _activate(z, activation):
 
 @njit(**_JIT)
 def _hidden_tanh(in0, in1, w_x, w_y, b1, w2, out, n):
+    _wide_vectors()
     for i in range(n):
         out[i] += _tanh(in0[i] * w_x[i] + in1[i] * w_y[i] + b1[i]) * w2[i]
 
 
 @njit(**_JIT)
 def _hidden_other(in0, in1, w_x, w_y, b1, w2, out, n, activation):
+    _wide_vectors()
     for i in range(n):
         z = in0[i] * w_x[i] + in1[i] * w_y[i] + b1[i]
         out[i] += _activate(z, activation) * w2[i]
@@ -129,6 +150,7 @@ def _hidden_other(in0, in1, w_x, w_y, b1, w2, out, n, activation):
 
 @njit(**_JIT)
 def _inputs(x, y, cx, cy, hx, hy, in0, in1, out, n):
+    _wide_vectors()
     for i in range(n):
         in0[i] = (x[i] - cx) / hx
         in1[i] = (y[i] - cy) / hy
@@ -138,6 +160,7 @@ def _inputs(x, y, cx, cy, hx, hy, in0, in1, out, n):
 @njit(**_JIT)
 def _propose(x, y, out, b2, length, x0, y0, x1, y1, nx, ny, n):
     """Heading pi * tanh(o), one step along it, clipped into the world."""
+    _wide_vectors()
     for i in range(n):
         s, c = _sincos_pi(_tanh(out[i] + b2[i]))
         px = x[i] + length * c
@@ -153,6 +176,7 @@ def _propose(x, y, out, b2, length, x0, y0, x1, y1, nx, ny, n):
 @njit(**_JIT_EXACT)
 def _block(x, y, nx, ny, ax, ay, bx, by, blocked, n):
     """blocked |= move touches segment a-b; the formulas of geometry.segments_touch."""
+    _wide_vectors()
     for i in range(n):
         d1 = (bx - ax) * (y[i] - ay) - (by - ay) * (x[i] - ax)
         d2 = (bx - ax) * (ny[i] - ay) - (by - ay) * (nx[i] - ax)
@@ -182,6 +206,7 @@ def _block(x, y, nx, ny, ax, ay, bx, by, blocked, n):
 
 @njit(**_JIT)
 def _commit(x, y, nx, ny, blocked, n):
+    _wide_vectors()
     for i in range(n):
         x[i] = x[i] if blocked[i] else nx[i]
         y[i] = y[i] if blocked[i] else ny[i]
