@@ -98,10 +98,12 @@ def main() -> None:
     fast = agent_steps / rows["numba"][0]
     verdict = "met" if fast >= TARGET else f"missed by {TARGET / fast:.2f}x"
     table = "\n".join(lines)
+    trial = rows["numba"][3]
+    trial_verdict = "met" if trial <= 0.7 else f"missed by {trial - 0.7:.2f} s"
     summary = (
         f"numba / numpy speed-up: {speedup:.1f}x; fast path {fast:.3g} agent-steps/s, "
-        f"target {TARGET:.0e}: {verdict}. One trial {rows['numba'][3]:.2f} s (target "
-        f"<= 0.7 s): {ITERATIONS} evaluations take about "
+        f"target {TARGET:.0e}: {verdict}. One trial {trial:.2f} s (target "
+        f"<= 0.7 s: {trial_verdict}): {ITERATIONS} evaluations take about "
         f"{ITERATIONS * rows['numba'][1]:.2f} s, and the PSO ask/tell alone "
         f"(2000 x 82 weights, numpy) takes {pso_only:.2f} s of it."
     )
