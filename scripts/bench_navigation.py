@@ -5,7 +5,8 @@ the paper's sizes: 2000 particles, 50 steps, 2 agents, 10 hidden units, the defa
 layout. Each path is warmed up first (numba compiles, or loads its cache), then one
 evaluation call is timed repeatedly; the best repeat is reported (the machine is
 shared, so the best is the least disturbed), with the median beside it. Then one full
-PSO trial (100 iterations) per path. Writes benchmarks/navigation.md.
+PSO trial (100 iterations) per path, best of 3 runs for numba, and the PSO
+ask/tell alone. Writes benchmarks/navigation.md.
 
 Run: ``make bench`` or ``.venv/bin/python scripts/bench_navigation.py``.
 """
@@ -61,25 +62,29 @@ def main() -> None:
     params = np.random.default_rng(0).uniform(-1, 1, (N_PARTICLES, policy.n_params))
     agent_steps = N_PARTICLES * problem.horizon * problem.n_agents
     rows = {}
-    for backend, repeats in (("numpy", 7), ("numba", 40)):
+    for backend, repeats, trials in (("numpy", 7, 1), ("numba", 100, 3)):
         variant = replace(problem, backend=backend)
         variant.evaluate(policy, params, None)  # warm-up: compile or load the cache
         best, median, cpu = time_calls(
             partial(variant.evaluate, policy, params, None), repeats
         )
         optimizer = PSO(n_particles=N_PARTICLES)
-        start = time.perf_counter()
-        result = run_trial(0, 0, variant, policy, optimizer, ITERATIONS)
-        trial = time.perf_counter() - start
+        trial = np.inf
+        for _ in range(trials):  # the same trial; keep the least disturbed run
+            start = time.perf_counter()
+            result = run_trial(0, 0, variant, policy, optimizer, ITERATIONS)
+            trial = min(trial, time.perf_counter() - start)
         rows[backend] = (best, median, cpu, trial, result.best_fitness)
     # The optimizer's own share of a trial: ask/tell without any rollout.
-    optimizer, rng = PSO(n_particles=N_PARTICLES), np.random.default_rng(1)
-    state = optimizer.init(policy.n_params, rng)
-    start = time.perf_counter()
-    for _ in range(ITERATIONS):
-        candidates, state = optimizer.ask(state, rng)
-        state = optimizer.tell(state, candidates, rng.random(N_PARTICLES))
-    pso_only = time.perf_counter() - start
+    pso_only = np.inf
+    for _ in range(3):
+        optimizer, rng = PSO(n_particles=N_PARTICLES), np.random.default_rng(1)
+        state = optimizer.init(policy.n_params, rng)
+        start = time.perf_counter()
+        for _ in range(ITERATIONS):
+            candidates, state = optimizer.ask(state, rng)
+            state = optimizer.tell(state, candidates, rng.random(N_PARTICLES))
+        pso_only = min(pso_only, time.perf_counter() - start)
     load_after = os.getloadavg()[0]
 
     lines = [
@@ -120,8 +125,9 @@ One evaluation call = {N_PARTICLES} particles x {problem.horizon} steps x
 {problem.n_agents} agents = {agent_steps:.0e} agent-steps, default layout, 10 hidden
 tanh units, particles U(-1, 1). A trial = {ITERATIONS} such calls plus the PSO
 updates (paper setting w=0.4, c1=0.8, c2=0.6). Both paths run in one process, one
-thread. "best" is the fastest of the repeats; "median CPU" uses process CPU time,
-which is less disturbed when other jobs share the cores.
+thread. "best" is the fastest of the repeats (7 numpy, 100 numba); "median CPU" uses
+process CPU time, which is less disturbed when other jobs share the cores; s / trial
+is the best of 3 runs of the same trial for numba (1 for numpy).
 
 {table}
 
