@@ -109,3 +109,14 @@ def test_geodesic_agrees_with_the_floyd_warshall_reference():
     slow = [geodesic_reference(problem, a, b) for a, b in zip(p, q)]
     np.testing.assert_allclose(fast, slow, rtol=0, atol=1e-12)
     assert np.all(fast >= np.linalg.norm(p - q, axis=1) - 1e-12)
+
+
+def test_geodesic_cannot_slip_along_a_rectangle_flush_with_the_world_edge():
+    # The box spans x = 0..4: round its right corners (4, 4) and (4, 6).
+    expected = 2 * math.hypot(3, 1) + 2
+    assert geodesic((1.0, 3.0), (1.0, 7.0), rectangles=[(0.0, 4.0, 4.0, 6.0)]) == (
+        pytest.approx(expected, abs=1e-8)
+    )
+    assert geodesic((0.0, 3.0), (0.0, 7.0), rectangles=[(0.0, 4.0, 4.0, 6.0)]) == (
+        pytest.approx(2 * math.hypot(4, 1) + 2, abs=1e-8)
+    )
