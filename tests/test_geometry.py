@@ -3,12 +3,19 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
 
-from pso_decpomdp.problems.geometry import GeodesicGraph, obstacle_edges, segments_touch
+from pso_decpomdp.problems.geometry import (
+    GeodesicGraph,
+    moves_blocked,
+    obstacle_edges,
+    segments_touch,
+)
 from pso_decpomdp.problems.navigation import Navigation
+from pso_decpomdp.problems.navigation_kernel import moves_blocked_compiled
 from pso_decpomdp.problems.navigation_reference import (
     geodesic_reference,
     touches_reference,
@@ -119,4 +126,20 @@ def test_geodesic_cannot_slip_along_a_rectangle_flush_with_the_world_edge():
     )
     assert geodesic((0.0, 3.0), (0.0, 7.0), rectangles=[(0.0, 4.0, 4.0, 6.0)]) == (
         pytest.approx(2 * math.hypot(4, 1) + 2, abs=1e-8)
+    )
+
+
+def test_compiled_blocked_test_gives_the_same_answers():
+    rng = np.random.default_rng(4)
+    # Half-unit grid: many exact touches, collinear moves and zero-length moves.
+    points = rng.integers(0, 21, size=(5000, 2, 2)) / 2.0
+    edges = Navigation(rectangles=[[6.0, 6.0, 8.0, 8.5]]).edges
+    expected = moves_blocked(points[:, 0], points[:, 1], edges)
+    np.testing.assert_array_equal(
+        moves_blocked_compiled(points[:, 0], points[:, 1], edges), expected
+    )
+    problem = Navigation(distance="geodesic", rectangles=[[6.0, 6.0, 8.0, 8.5]])
+    positions = rng.uniform(0, 10, (300, 2, 2))
+    np.testing.assert_array_equal(
+        problem.spread(positions), replace(problem, backend="numpy").spread(positions)
     )

@@ -160,9 +160,14 @@ class GeodesicGraph:
         edges: (S, 4) obstacle segments.
         rectangles: the rectangles (xmin, ymin, xmax, ymax), to keep nodes outside.
         world: (x0, y0, x1, y1).
+        blocked: the visibility test, ``moves_blocked`` or a compiled twin with the
+            same formulas (``navigation_kernel.moves_blocked_compiled``).
     """
 
-    def __init__(self, edges: np.ndarray, rectangles, world) -> None:
+    def __init__(
+        self, edges: np.ndarray, rectangles, world, blocked=moves_blocked
+    ) -> None:
+        self.blocked = blocked
         self.edges = np.asarray(edges, dtype=np.float64).reshape(-1, 4)
         self.nodes = corner_nodes(self.edges, rectangles, world)
         n = len(self.nodes)
@@ -180,7 +185,7 @@ class GeodesicGraph:
         p = np.asarray(p, dtype=np.float64).reshape(-1, 2)
         q = np.asarray(q, dtype=np.float64).reshape(-1, 2)
         straight = np.linalg.norm(p - q, axis=-1)
-        direct = ~moves_blocked(p, q, self.edges)
+        direct = ~self.blocked(p, q, self.edges)
         if len(self.nodes) == 0:
             return np.where(direct, straight, np.inf)
         to_p = self._reach(p)  # (N, V)
@@ -195,5 +200,5 @@ class GeodesicGraph:
         n, v = len(p), len(self.nodes)
         a = np.broadcast_to(p[:, None, :], (n, v, 2))
         b = np.broadcast_to(self.nodes[None, :, :], (n, v, 2))
-        blocked = moves_blocked(a, b, self.edges)
+        blocked = self.blocked(a, b, self.edges)
         return np.where(blocked, np.inf, np.linalg.norm(a - b, axis=-1))

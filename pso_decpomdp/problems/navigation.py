@@ -22,7 +22,11 @@ import pandas as pd
 
 from pso_decpomdp.policies.mlp import MLPPolicy
 from pso_decpomdp.problems import geometry
-from pso_decpomdp.problems.navigation_kernel import ACTIVATION_CODES, simulate_kernel
+from pso_decpomdp.problems.navigation_kernel import (
+    ACTIVATION_CODES,
+    moves_blocked_compiled,
+    simulate_kernel,
+)
 
 DISTANCES = ("euclidean", "geodesic")
 INPUT_SCALINGS = ("scaled", "raw")
@@ -158,7 +162,13 @@ class Navigation:
         set_(self, "_edges", geometry.obstacle_edges(segments, rectangles))
         graph = None
         if self.distance == "geodesic":
-            graph = geometry.GeodesicGraph(self._edges, rectangles, self.world)
+            # The numba backend also runs the geodesic's visibility tests compiled.
+            blocked = geometry.moves_blocked
+            if self.backend == "numba":
+                blocked = moves_blocked_compiled
+            graph = geometry.GeodesicGraph(
+                self._edges, rectangles, self.world, blocked=blocked
+            )
             for i, j in combinations(range(len(starts)), 2):
                 if not np.isfinite(graph.distance(starts[i], starts[j])[0]):
                     raise ValueError(

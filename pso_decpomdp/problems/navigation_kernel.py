@@ -307,3 +307,29 @@ def simulate_kernel(
             final[first:last, a, 0] = xs[a, :n]
             final[first:last, a, 1] = ys[a, :n]
     return final
+
+
+@njit(**_JIT_EXACT)
+def _blocked_flat(x, y, nx, ny, edges):
+    blocked = np.zeros(x.size, dtype=np.bool_)
+    for k in range(edges.shape[0]):
+        ax, ay, bx, by = edges[k, 0], edges[k, 1], edges[k, 2], edges[k, 3]
+        _block(x, y, nx, ny, ax, ay, bx, by, blocked, x.size)
+    return blocked
+
+
+def moves_blocked_compiled(
+    old: np.ndarray, new: np.ndarray, edges: np.ndarray
+) -> np.ndarray:
+    """``geometry.moves_blocked`` through ``_block``: same formulas, same answers.
+
+    Args:
+        old, new: (..., 2) positions; edges: (S, 4).
+
+    Returns:
+        (...) bool.
+    """
+    old, new = np.broadcast_arrays(np.asarray(old, float), np.asarray(new, float))
+    shape = old.shape[:-1]
+    flat = [np.ascontiguousarray(a[..., i]).ravel() for a in (old, new) for i in (0, 1)]
+    return _blocked_flat(*flat, np.ascontiguousarray(edges, dtype=float)).reshape(shape)
