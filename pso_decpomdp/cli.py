@@ -25,7 +25,9 @@ from pso_decpomdp.runner import results_frames, run_trials
 
 log = logging.getLogger("pso_decpomdp")
 
-RESULT_FILES = ("trials.csv", "iterations.csv", "paths.csv", "best_params.npz")
+RESULT_FILES = (
+    "trials.csv", "iterations.csv", "paths.csv", "best_params.npz", "layout.csv"
+)
 
 
 class ConfigError(ValueError):
@@ -105,12 +107,16 @@ def sigterm_as_interrupt():
         signal.signal(signal.SIGTERM, previous)
 
 
-def write_results(out_dir: Path, results: list, labels: dict, seed: int) -> None:
+def write_results(
+    out_dir: Path, problem, results: list, labels: dict, seed: int
+) -> None:
     """Rebuild every result file of ``out_dir`` from the finished trials, atomically."""
     if not results:
         return
     for name, frame in results_frames(results, labels, seed).items():
         atomic_write_csv(frame, out_dir / f"{name}.csv")
+    if hasattr(problem, "layout"):  # obstacles and starts, for the path figures
+        atomic_write_csv(problem.layout(), out_dir / "layout.csv")
     atomic_write_npz(
         out_dir / "best_params.npz",
         trial=np.array([r.trial for r in results]),
@@ -163,8 +169,8 @@ def run(cfg: DictConfig, out_dir: Path) -> float:
         )
         raise SystemExit(130) from None
     finally:
-        write_results(out_dir, [finished[t] for t in trial_ids if t in finished],
-                      labels, cfg.seed)
+        write_results(out_dir, problem,
+                      [finished[t] for t in trial_ids if t in finished], labels, cfg.seed)
     results = [finished[t] for t in trial_ids]
     failed = [r for r in results if r.status != "ok"]
     best = np.array([r.best_fitness for r in results if r.status == "ok"])

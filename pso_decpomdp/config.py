@@ -20,6 +20,24 @@ class TigerConfig:
 
 
 @dataclass
+class NavigationConfig:
+    _target_: str = "pso_decpomdp.problems.navigation.Navigation"
+    # Lists of points as list[Any]: OmegaConf would refuse 3 for 3.0 in nested lists;
+    # Navigation checks every number itself.
+    starts: list[Any] = field(default_factory=lambda: [[5.0, 0.2], [5.0, 7.5]])
+    step_lengths: list[float] = field(default_factory=lambda: [0.1, 0.12])
+    horizon: int = 50
+    world: list[float] = field(default_factory=lambda: [0.0, 0.0, 10.0, 10.0])
+    segments: list[Any] = field(
+        default_factory=lambda: [[0.0, 2.5, 7.0, 2.5], [3.0, 5.0, 10.0, 5.0]]
+    )
+    rectangles: list[Any] = field(default_factory=list)
+    distance: str = "euclidean"
+    input_scaling: str = "scaled"
+    backend: str = "numba"
+
+
+@dataclass
 class MLPConfig:
     hidden: int = 10
     activation: str = "tanh"
@@ -67,6 +85,7 @@ class RunConfig:
 SCHEMAS: dict[tuple[str | None, str], type] = {
     (None, "run_schema"): RunConfig,
     ("problem", "tiger_schema"): TigerConfig,
+    ("problem", "navigation_schema"): NavigationConfig,
     ("policy", "mlp_schema"): MLPConfig,
     ("optimizer", "pso_schema"): PSOConfig,
     ("optimizer", "random_schema"): RandomSearchConfig,
