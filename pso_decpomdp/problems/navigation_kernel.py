@@ -73,7 +73,10 @@ def _wide_vectors(typingctx):
     """
 
     def codegen(context, builder, signature, args):
-        set.add(builder.function.attributes, '"prefer-vector-width"="512"')
+        try:
+            set.add(builder.function.attributes, '"prefer-vector-width"="512"')
+        except TypeError:  # llvmlite changed its attribute set: keep LLVM's default
+            pass
         return context.get_dummy_value()
 
     return types.none(), codegen
