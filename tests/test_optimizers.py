@@ -156,3 +156,16 @@ def test_random_search_draws_from_pso_initial_distribution(rng):
     candidates, _ = opt.ask(opt.init(6, rng), rng)
     assert np.all(np.abs(candidates) <= 1.0)
     assert abs(candidates.mean()) < 0.02 and abs(candidates.var() - 1 / 3) < 0.02
+
+
+def test_fused_kernel_equals_the_numpy_step_bit_for_bit(rng):
+    from pso_decpomdp.optimizers.pso_kernel import pso_move
+
+    shape = (13, 7)
+    x, v, pbest = (rng.normal(size=shape) for _ in range(3))
+    nbest = np.broadcast_to(rng.normal(size=7), shape)  # gbest, as ask() passes it
+    draws = rng.random((2, *shape))
+    fused = pso_move(x, v, pbest, nbest, 0.7, 1.5, 0.6, draws)
+    numpy = pso_step(x, v, pbest, nbest, 0.7, 1.5 * draws[0], 0.6 * draws[1])
+    for a, b in zip(fused, numpy):
+        np.testing.assert_array_equal(a, b)

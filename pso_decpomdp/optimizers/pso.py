@@ -17,6 +17,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from pso_decpomdp.optimizers.base import better, check_positive
+from pso_decpomdp.optimizers.pso_kernel import pso_move
 from pso_decpomdp.optimizers.topologies import neighbourhood_best
 
 
@@ -124,10 +125,10 @@ class PSO:
         nbest = neighbourhood_best(
             self.topology, state.pbest, state.pbest_fitness, self.ring_radius
         )
-        phi1 = rng.uniform(0.0, self.c1, shape)
-        phi2 = rng.uniform(0.0, self.c2, shape)
-        velocity, position = pso_step(
-            state.position, state.velocity, state.pbest, nbest, self.w, phi1, phi2
+        draws = rng.random((2, *shape))  # phi1 = c1 * draws[0], phi2 = c2 * draws[1]
+        velocity, position = pso_move(
+            state.position, state.velocity, state.pbest, nbest,
+            self.w, self.c1, self.c2, draws,
         )
         if self.velocity_clamp is not None:
             velocity = np.clip(velocity, -self.velocity_clamp, self.velocity_clamp)
