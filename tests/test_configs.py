@@ -69,3 +69,16 @@ def test_every_config_directory_ships_in_the_wheel():
     for directory in {p.parent for p in CONF.rglob("*.yaml")}:
         dotted = ".".join(("pso_decpomdp", "conf", *directory.relative_to(CONF).parts))
         assert dotted in packages and data[dotted] == ["*.yaml"], dotted
+
+
+@pytest.mark.parametrize("group, option", [(g, o) for g in ("problem", "optimizer")
+                                           for o in options(g)])
+def test_schema_fields_are_the_constructor_arguments(group, option):
+    import inspect
+
+    from hydra.utils import get_class
+
+    text, schema = schema_of(group, option)
+    target = get_class(text["_target_"])
+    arguments = set(inspect.signature(target).parameters) - {"n_particles"}
+    assert {f.name for f in fields(schema)} - {"_target_"} == arguments

@@ -79,19 +79,26 @@ class MLPPolicy:
         blocks = 1 if self.shared else self.n_agents
         return blocks * self.single_n_params
 
-    def unflatten(
-        self, params: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """Split (P, n_params) into W1 (P,A,in,h), b1 (P,A,h), W2 (P,A,h,out), b2 (P,A,out)."""
+    def weight_blocks(self, params: np.ndarray) -> np.ndarray:
+        """Check (P, n_params) and view it as (P, blocks, single_n_params) float64.
+
+        ``blocks`` is 1 with shared weights, else one per agent.
+        """
         params = np.asarray(params, dtype=np.float64)
         if params.ndim != 2 or params.shape[1] != self.n_params:
             raise ValueError(
                 f"params must have shape (n_particles, {self.n_params}), "
                 f"got {params.shape}"
             )
-        n_particles = params.shape[0]
         blocks = 1 if self.shared else self.n_agents
-        per_agent = params.reshape(n_particles, blocks, self.single_n_params)
+        return params.reshape(params.shape[0], blocks, self.single_n_params)
+
+    def unflatten(
+        self, params: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Split (P, n_params) into W1 (P,A,in,h), b1 (P,A,h), W2 (P,A,h,out), b2 (P,A,out)."""
+        per_agent = self.weight_blocks(params)
+        n_particles = per_agent.shape[0]
         if self.shared:
             per_agent = np.broadcast_to(
                 per_agent, (n_particles, self.n_agents, self.single_n_params)

@@ -243,20 +243,10 @@ class Navigation:
     ) -> tuple[np.ndarray, np.ndarray | None]:
         """The same rollout in the fused kernel; same returns as ``simulate_numpy``."""
         self._check_policy(policy)
-        params = np.asarray(params, dtype=np.float64)
-        if params.ndim != 2 or params.shape[1] != policy.n_params:
-            raise ValueError(
-                f"params must have shape (n_particles, {policy.n_params}), "
-                f"got {params.shape}"
-            )
-        n_particles = params.shape[0]
-        blocks = 1 if policy.shared else self.n_agents
+        per_agent = policy.weight_blocks(params)  # (P, blocks, n_weights)
+        n_particles = per_agent.shape[0]
         # (blocks, n_weights, P): the particle axis innermost for SIMD.
-        weights = np.ascontiguousarray(
-            params.reshape(n_particles, blocks, policy.single_n_params).transpose(
-                1, 2, 0
-            )
-        )
+        weights = np.ascontiguousarray(per_agent.transpose(1, 2, 0))
         agent_block = np.zeros(self.n_agents, dtype=np.int64)
         if not policy.shared:
             agent_block = np.arange(self.n_agents, dtype=np.int64)
