@@ -47,7 +47,7 @@ def _build(group: str, node: DictConfig, **extra):
     """Instantiate one config group, turning a ValueError into one that names the group."""
     try:
         return instantiate(node, _convert_="all", **extra)
-    except Exception as err:  # Hydra wraps constructor errors in InstantiationException
+    except Exception as err:  # noqa: BLE001 (Hydra wraps every constructor error)
         message = str(err.__cause__ or err)
         # Library messages start with the offending field: make it a full config key.
         key = message.split(" ", 1)[0].split("[", 1)[0]

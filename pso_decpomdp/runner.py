@@ -8,9 +8,10 @@ on neither the number of parallel jobs nor which other trials run.
 from __future__ import annotations
 
 import time
-from functools import partial
+from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass
-from typing import Any, Iterable, Iterator, Sequence
+from functools import partial
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -68,7 +69,7 @@ def run_trial(
     start = time.perf_counter()
     try:
         return optimize(trial, seed, problem, policy, optimizer, iterations, record_iterations)
-    except Exception as err:  # one bad trial must not take the others down
+    except Exception as err:  # noqa: BLE001 (one bad trial must not stop the rest)
         return TrialResult(
             trial=trial, best_fitness=float("nan"), n_evaluations=0, n_nonfinite=0,
             wall_time_s=time.perf_counter() - start, best_params=np.zeros(policy.n_params),
@@ -186,7 +187,7 @@ def results_frames(
     if path_frames:
         paths = pd.concat(path_frames, ignore_index=True)
         frames["paths"] = paths[["trial", "iteration", "agent", "t", "x", "y"]]
-    for name, frame in frames.items():
+    for frame in frames.values():
         for i, (key, value) in enumerate(labels.items()):
             frame.insert(i, key, value)
     return frames

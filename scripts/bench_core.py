@@ -9,7 +9,7 @@ from __future__ import annotations
 import os
 import platform
 import time
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 from pathlib import Path
 
 import numpy as np
@@ -71,7 +71,7 @@ def main() -> None:
     OUT.parent.mkdir(exist_ok=True)
     OUT.write_text(
         "# Core benchmarks (`make bench`, scripts/bench_core.py)\n\n"
-        f"{datetime.now(timezone.utc):%Y-%m-%d %H:%M} UTC, {platform.processor() or platform.machine()}, "
+        f"{datetime.now(UTC):%Y-%m-%d %H:%M} UTC, {platform.processor() or platform.machine()}, "
         f"{os.cpu_count()} cores, numpy {np.__version__}, load average {load:.2f}. "
         "Single process; best of several runs. The reference columns time the "
         "plain-loop implementations on a subset and report the same unit.\n\n"

@@ -27,7 +27,7 @@ def run_cli(*overrides: str, cwd: Path, timeout: float = 300) -> subprocess.Comp
     rest = [o for o in overrides if not o.startswith("-")]
     return subprocess.run(
         [str(CLI), *flags, f"output_root={cwd / 'outputs'}", "quiet=true", *rest],
-        cwd=cwd, capture_output=True, text=True, timeout=timeout, env=env,
+        check=False, cwd=cwd, capture_output=True, text=True, timeout=timeout, env=env,
     )
 
 

@@ -7,7 +7,6 @@ import numpy as np
 import pandas as pd
 import pytest
 import yaml
-
 from conftest import CLI, REPO, run_cli, run_dirs
 
 TINY = ("trials=3", "iterations=4", "n_particles=5")
@@ -110,7 +109,7 @@ def test_sweep_command_merges_the_jobs_that_finished(tmp_path):
     for name in ("trials.csv", "iterations.csv", "sweep.csv"):  # job 1 "died" early
         (sweep_dir / ("1" if name != "sweep.csv" else "") / name).unlink()
     report = CLI.parent / "decpomdp-pso-report"
-    merged = subprocess.run([str(report), "sweep", str(sweep_dir)],
+    merged = subprocess.run([str(report), "sweep", str(sweep_dir)], check=False,
                             capture_output=True, text=True, timeout=120)
     assert merged.returncode == 0, merged.stderr
     assert "jobs 1 wrote no trials.csv" in merged.stderr
@@ -150,7 +149,7 @@ def test_regular_install_finds_its_configs_from_another_directory(tmp_path):
             "from pso_decpomdp.cli import main; sys.argv[0] = 'decpomdp-pso'; main()")
     done = subprocess.run(
         [sys.executable, "-c", code, f"output_root={work / 'out'}", "quiet=true", *TINY],
-        cwd=work, capture_output=True, text=True, timeout=300,
+        check=False, cwd=work, capture_output=True, text=True, timeout=300,
         env={"PYTHONPATH": str(target), "PATH": "/usr/bin:/bin"},
     )
     assert done.returncode == 0, done.stderr

@@ -7,7 +7,6 @@ import time
 
 import pandas as pd
 import pytest
-
 from conftest import CLI, REPO, run_cli
 
 TINY = ("trials=4", "iterations=4", "n_particles=5")
@@ -114,7 +113,7 @@ def test_failed_trials_are_recorded_and_the_rest_kept(tmp_path):
         [str(CLI), "problem._target_=faulty_problem.FaultyTiger", "trials=6",
          "iterations=4", "n_particles=5", "seed=1", "quiet=true", "n_jobs=2",
          f"hydra.run.dir={out}"],
-        cwd=tmp_path, capture_output=True, text=True, env=env, timeout=120,
+        check=False, cwd=tmp_path, capture_output=True, text=True, env=env, timeout=120,
     )
     assert done.returncode == 1
     trials = pd.read_csv(out / "trials.csv", keep_default_na=False)
@@ -147,7 +146,7 @@ def test_a_failed_job_does_not_stop_the_rest_of_the_sweep(tmp_path):
         [str(CLI), "-m", "problem._target_=faulty_problem.FaultyTiger", "trials=3",
          "iterations=4", "n_particles=5", "seed=1,2", "quiet=true",
          f"hydra.sweep.dir={sweep}"],
-        cwd=tmp_path, capture_output=True, text=True, env=env, timeout=120,
+        check=False, cwd=tmp_path, capture_output=True, text=True, env=env, timeout=120,
     )
     assert done.returncode == 1 and "trials failed" in done.stderr
     assert (sweep / "0" / "trials.csv").exists() and (sweep / "1" / "trials.csv").exists()

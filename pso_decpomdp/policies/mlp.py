@@ -7,8 +7,9 @@ continuous heading is beta = pi * tanh(o).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable, Literal
+from typing import Literal
 
 import numpy as np
 

@@ -5,7 +5,6 @@ They read like the model and exist so tests can check the fast paths against the
 
 from __future__ import annotations
 
-
 import numpy as np
 
 from pso_decpomdp.policies.mlp import ACTIVATIONS, MLPPolicy
@@ -55,7 +54,7 @@ def tiger_evaluate_reference(policy: MLPPolicy, params: np.ndarray, obs_codes=(-
     fitness = []
     for flat in params:
 
-        def act(agent: int, history: tuple[int, ...]) -> int:
+        def act(agent: int, history: tuple[int, ...], flat=flat) -> int:
             slots = [obs_codes[o] for o in history] + [0.0] * (2 - len(history))
             return argmax_reference(mlp_outputs_reference(policy, flat, agent, slots))
 
