@@ -1,0 +1,1 @@
+"""Finite Dec-POMDPs from MADP ``.dpomdp`` files: model, loader, exact evaluation."""
