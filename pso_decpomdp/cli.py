@@ -11,7 +11,7 @@ from pathlib import Path
 import hydra
 import numpy as np
 from hydra.core.hydra_config import HydraConfig
-from hydra.utils import instantiate
+from hydra.utils import get_class, instantiate
 from omegaconf import DictConfig, OmegaConf
 
 from pso_decpomdp.config import register_schemas
@@ -61,9 +61,27 @@ def build(cfg: DictConfig):
     """(problem, policy, optimizer) from a composed config; raises ConfigError."""
     check_run_options(cfg)
     problem = _build("problem", cfg.problem)
+    policy = _build_policy(cfg, problem)
+    optimizer = _build("optimizer", cfg.optimizer, n_particles=cfg.n_particles,
+                       **_table_options(cfg, policy))
+    return problem, policy, optimizer
+
+
+def _build_policy(cfg: DictConfig, problem):
+    """The MLP (no ``_target_`` in its config) or a ``_target_`` policy (tabular)."""
+    if "_target_" in cfg.policy:
+        if not hasattr(problem, "n_histories"):
+            raise ConfigError(
+                "policy: tabular needs a problem with finite observation histories "
+                "(problem=dpomdp or problem=dectiger)"
+            )
+        return _build(
+            "policy", cfg.policy, n_agents=problem.n_agents,
+            n_histories=list(problem.n_histories), n_actions=list(problem.n_actions),
+        )
     policy_options = OmegaConf.to_container(cfg.policy, resolve=True)
     try:
-        policy = MLPPolicy(
+        return MLPPolicy(
             n_agents=problem.n_agents,
             n_inputs=problem.single_observation_size,
             n_outputs=problem.single_action_size,
@@ -71,8 +89,26 @@ def build(cfg: DictConfig):
         )
     except ValueError as err:
         raise ConfigError(f"policy: {err}") from None
-    optimizer = _build("optimizer", cfg.optimizer, n_particles=cfg.n_particles)
-    return problem, policy, optimizer
+
+
+def _table_options(cfg: DictConfig, policy) -> dict:
+    """Table shapes for optimizers that search action tables; refuse mismatches."""
+    try:
+        needs_tables = getattr(get_class(cfg.optimizer._target_), "needs_tables", False)
+    except Exception as err:
+        raise ConfigError(f"optimizer: {err}") from None
+    tabular = hasattr(policy, "table_shapes")
+    if needs_tables and not tabular:
+        raise ConfigError(
+            f"optimizer: {cfg.optimizer._target_.rsplit('.', 1)[-1]} searches action "
+            "tables; use policy=tabular"
+        )
+    if tabular and not needs_tables:
+        raise ConfigError(
+            "policy: tabular is searched by optimizer=brute_force or optimizer=jesp; "
+            "this optimizer searches network weights (use policy=mlp)"
+        )
+    return {"table_shapes": [list(s) for s in policy.table_shapes]} if tabular else {}
 
 
 def refuse_overwrite(out_dir: Path) -> None:
@@ -94,15 +130,19 @@ def run(cfg: DictConfig, out_dir: Path) -> float:
         "problem": choices.get("problem", type(problem).__name__),
         "optimizer": choices.get("optimizer", type(optimizer).__name__),
     }
+    # Finite Dec-POMDPs add instance, horizon and evaluation (exact | montecarlo:N).
+    labels.update(getattr(problem, "labels", {}))
+    # Brute force knows how many iterations enumerate everything; others use the config.
+    iterations = getattr(optimizer, "n_iterations", None) or cfg.iterations
     log.info(
         "%s with %s: %d trials x %d iterations x %d particles, %d weights, into %s",
-        labels["problem"], labels["optimizer"], cfg.trials, cfg.iterations,
+        labels["problem"], labels["optimizer"], cfg.trials, iterations,
         cfg.n_particles, policy.n_params, out_dir,
     )
     results = list(
         run_trials(
             problem, policy, optimizer,
-            trial_ids=range(cfg.trials), iterations=cfg.iterations, seed=cfg.seed,
+            trial_ids=range(cfg.trials), iterations=iterations, seed=cfg.seed,
             n_jobs=cfg.n_jobs, record_iterations=list(cfg.record_iterations),
             quiet=cfg.quiet,
         )

@@ -20,6 +20,47 @@ class TigerConfig:
 
 
 @dataclass
+class DPOMDPConfig:
+    _target_: str = "pso_decpomdp.problems.dpomdp.DPOMDP"
+    file: str = MISSING
+    horizon: int = 3
+    discount: str = "one"
+    evaluation: str = "exact"
+    n_episodes: int = 1000
+    encoding: str = "auto"
+    max_exact_cells: int = 4194304
+
+
+@dataclass
+class DecTigerConfig:
+    _target_: str = "pso_decpomdp.problems.dec_tiger.DecTiger"
+    horizon: int = 3
+    evaluation: str = "exact"
+    n_episodes: int = 1000
+    encoding: str = "auto"
+    max_exact_cells: int = 4194304
+
+
+@dataclass
+class TabularConfig:
+    _target_: str = "pso_decpomdp.policies.tabular.TabularPolicy"
+
+
+@dataclass
+class BruteForceConfig:
+    _target_: str = "pso_decpomdp.optimizers.brute_force.BruteForce"
+    batch_size: int = 65536
+    max_count: int = 20000000
+
+
+@dataclass
+class JESPConfig:
+    _target_: str = "pso_decpomdp.optimizers.jesp.JESP"
+    batch_size: int = 65536
+    max_candidates: int = 20000000
+
+
+@dataclass
 class MLPConfig:
     hidden: int = 10
     activation: str = "tanh"
@@ -69,6 +110,11 @@ SCHEMAS: dict[tuple[str | None, str], type] = {
     ("policy", "mlp_schema"): MLPConfig,
     ("optimizer", "pso_schema"): PSOConfig,
     ("optimizer", "random_schema"): RandomSearchConfig,
+    ("problem", "dpomdp_schema"): DPOMDPConfig,
+    ("problem", "dectiger_schema"): DecTigerConfig,
+    ("policy", "tabular_schema"): TabularConfig,
+    ("optimizer", "brute_force_schema"): BruteForceConfig,
+    ("optimizer", "jesp_schema"): JESPConfig,
 }
 
 

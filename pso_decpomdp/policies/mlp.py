@@ -138,3 +138,29 @@ class MLPPolicy:
     def act_heading(self, params: np.ndarray, obs: np.ndarray) -> np.ndarray:
         """Heading angle beta = pi * tanh(o) of every agent, (P, B, A) in (-pi, pi)."""
         return np.pi * np.tanh(self.forward(params, obs)[..., 0])
+
+    def action_tables(
+        self,
+        params: np.ndarray,
+        history_inputs: list[np.ndarray],
+        n_actions: tuple[int, ...],
+    ) -> list[np.ndarray]:
+        """Each agent's action after each of its histories, in one forward call.
+
+        Args:
+            params: (P, n_params).
+            history_inputs: per agent, (H_i, n_inputs) network inputs of its histories.
+            n_actions: per agent, how many of the first outputs are its actions.
+
+        Returns:
+            Per agent, (P, H_i) int64 argmax action (ties to the lowest index).
+        """
+        rows = max(x.shape[0] for x in history_inputs)
+        obs = np.zeros((rows, self.n_agents, self.n_inputs))  # (B, A, in), padded
+        for i, x in enumerate(history_inputs):
+            obs[: x.shape[0], i, :] = x
+        out = self.forward(params, obs)  # (P, B, A, out)
+        return [
+            np.argmax(out[:, : x.shape[0], i, : n_actions[i]], axis=-1)
+            for i, x in enumerate(history_inputs)
+        ]

@@ -1,0 +1,9 @@
+# Exhaustive search over joint policy tables (needs policy=tabular); iterations are
+# computed (ceil(count / batch_size)) and n_particles is not used.
+defaults:
+  - brute_force_schema
+  - _self_
+
+_target_: pso_decpomdp.optimizers.brute_force.BruteForce
+batch_size: 65536      # joint policies evaluated per iteration
+max_count: 20000000    # refuse to enumerate more joint policies than this

@@ -1,0 +1,9 @@
+# Exhaustive JESP with random restarts (Nair et al. 2003; needs policy=tabular).
+# The budget is `iterations` batches of candidates; n_particles is not used.
+defaults:
+  - jesp_schema
+  - _self_
+
+_target_: pso_decpomdp.optimizers.jesp.JESP
+batch_size: 65536          # candidate tables evaluated per iteration
+max_candidates: 20000000   # refuse a best response over more tables than this

@@ -1,0 +1,13 @@
+# A finite Dec-POMDP from a MADP .dpomdp file at horizon h (README, "Finite Dec-POMDPs").
+defaults:
+  - dpomdp_schema
+  - _self_
+
+_target_: pso_decpomdp.problems.dpomdp.DPOMDP
+file: ???                 # e.g. ../shared/benchmarks/dpomdp/GridSmall.dpomdp (from the cwd)
+horizon: 3                # decision steps h
+discount: one             # one (gamma = 1, published values) | file (the file's own)
+evaluation: exact         # exact | montecarlo (CRN episodes shared by the swarm)
+n_episodes: 1000          # episodes per montecarlo evaluation
+encoding: auto            # auto | code (-1/+1 per slot) | onehot (|Omega| inputs per slot)
+max_exact_cells: 4194304  # refuse exact above this many cells per joint policy; chunk size

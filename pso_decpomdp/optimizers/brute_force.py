@@ -1,0 +1,98 @@
+"""Exhaustive search over deterministic joint policy tables (the exact optimum).
+
+Joint policy k (0 <= k < prod_i A_i^H_i) is the mixed-radix number whose digits are
+the table entries, the last entry least significant. Each ``ask`` hands out the next
+``batch_size`` tables, so a trial needs ``n_iterations = ceil(count / batch_size)``
+iterations; the CLI runs exactly that many. It refuses when the count exceeds
+``max_count``. Needs ``policy=tabular``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+from math import ceil, prod
+
+import numpy as np
+
+from pso_decpomdp.optimizers.base import check_positive
+
+
+@dataclass(frozen=True)
+class BruteForceState:
+    next_index: int
+    best_position: np.ndarray
+    best_fitness: float
+    iteration: int
+
+
+def decode(indices: np.ndarray, radices: np.ndarray) -> np.ndarray:
+    """(N,) int64 indices -> (N, len(radices)) digits, the last digit least significant."""
+    places = np.concatenate([np.cumprod(radices[::-1])[::-1][1:], [1]]).astype(np.int64)
+    return (indices[:, None] // places[None, :]) % radices[None, :]
+
+
+@dataclass(frozen=True)
+class BruteForce:
+    """Args: n_particles (unused: the batch is ``batch_size``), batch_size, max_count,
+    table_shapes: per agent (histories, actions), passed in by the CLI."""
+
+    n_particles: int
+    batch_size: int = 65536
+    max_count: int = 20_000_000
+    table_shapes: tuple[tuple[int, int], ...] = ()
+
+    needs_tables = True  # the CLI passes table_shapes and requires policy=tabular
+
+    def __post_init__(self) -> None:
+        shapes = tuple((int(h), int(a)) for h, a in self.table_shapes)
+        object.__setattr__(self, "table_shapes", shapes)  # lists from the CLI
+        check_positive("batch_size", self.batch_size, integer=True)
+        check_positive("max_count", self.max_count, integer=True)
+        if not self.table_shapes:
+            raise ValueError("table_shapes is empty: brute_force needs policy=tabular")
+        if self.count > self.max_count:
+            sizes = " x ".join(f"{a}^{h}" for h, a in self.table_shapes)
+            raise ValueError(
+                f"brute force would enumerate {sizes} = {self.count:.4g} joint policies, "
+                f"more than max_count={self.max_count:,}; lower the horizon or use jesp"
+            )
+
+    @property
+    def radices(self) -> np.ndarray:
+        return np.concatenate([np.full(h, a) for h, a in self.table_shapes]).astype(np.int64)
+
+    @property
+    def count(self) -> int:
+        """Joint policies: prod_i A_i^H_i (a Python int, no overflow)."""
+        return prod(a**h for h, a in self.table_shapes)
+
+    @property
+    def n_iterations(self) -> int:
+        """Iterations that enumerate every joint policy once."""
+        return ceil(self.count / self.batch_size)
+
+    def init(self, n_params: int, rng: np.random.Generator) -> BruteForceState:
+        if n_params != len(self.radices):
+            raise ValueError(f"n_params {n_params} != table entries {len(self.radices)}")
+        return BruteForceState(0, np.zeros(n_params), -np.inf, 0)
+
+    def ask(
+        self, state: BruteForceState, rng: np.random.Generator
+    ) -> tuple[np.ndarray, BruteForceState]:
+        """The next batch of tables; after the last one, the best table again."""
+        if state.next_index >= self.count:
+            return state.best_position[None, :].copy(), state
+        stop = min(state.next_index + self.batch_size, self.count)
+        indices = np.arange(state.next_index, stop, dtype=np.int64)
+        candidates = decode(indices, self.radices).astype(np.float64)
+        return candidates, replace(state, next_index=stop)
+
+    def tell(
+        self, state: BruteForceState, candidates: np.ndarray, fitness: np.ndarray
+    ) -> BruteForceState:
+        best = int(np.argmax(fitness))  # first maximum: the lowest index on ties
+        if fitness[best] > state.best_fitness:
+            state = replace(
+                state, best_position=candidates[best].copy(), best_fitness=float(fitness[best])
+            )
+        return replace(state, iteration=state.iteration + 1)

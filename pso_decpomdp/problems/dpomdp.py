@@ -1,0 +1,161 @@
+"""Finite Dec-POMDPs at horizon h, from a MADP ``.dpomdp`` file (problem=dpomdp).
+
+Each agent's policy maps its observation history (length 0..h-1; no observation
+precedes the first action) to an action. A network policy is read as a table through
+one batched forward over every history of every agent (SPEC §2 inputs); a tabular
+policy is a table already. Fitness is the expected return sum_t gamma^t R(s_t, a_t),
+exact by default (``evaluation: exact``) or a Monte-Carlo mean over ``n_episodes``
+common-random-number episodes (``evaluation: montecarlo``). gamma = 1 by default
+(``discount: one``, the convention of published finite-horizon values) or the file's.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from pso_decpomdp.dpomdp.evaluation import Evaluator
+from pso_decpomdp.dpomdp.histories import history_count, history_inputs
+from pso_decpomdp.dpomdp.model import TabularDecPOMDP
+from pso_decpomdp.dpomdp.parser import load_dpomdp
+
+EVALUATIONS = ("exact", "montecarlo")
+ENCODINGS = ("auto", "code", "onehot")
+
+
+@dataclass(frozen=True, kw_only=True)
+class FiniteDecPOMDP:
+    """A tabular Dec-POMDP at a finite horizon; subclasses say where the model comes from.
+
+    Args:
+        horizon: decision steps h >= 1.
+        evaluation: ``exact`` or ``montecarlo``.
+        n_episodes: episodes per Monte-Carlo evaluation (shared by all particles).
+        encoding: network inputs per history slot: ``code`` (one input, -1/+1 for two
+            observations), ``onehot`` (|Omega| inputs), or ``auto`` (code when every
+            agent has two observations, onehot otherwise).
+        max_exact_cells: exact evaluation refuses when one joint policy needs more
+            than this many (joint history, state) cells, and chunks the swarm so one
+            chunk stays below it.
+    """
+
+    horizon: int = 3
+    evaluation: str = "exact"
+    n_episodes: int = 1000
+    encoding: str = "auto"
+    max_exact_cells: int = 1 << 22
+
+    action_head = "argmax"
+    model: TabularDecPOMDP = field(init=False, repr=False, compare=False)
+    gamma: float = field(init=False, compare=False)
+    resolved_encoding: str = field(init=False, compare=False)
+    n_agents: int = field(init=False, compare=False)
+    n_histories: tuple[int, ...] = field(init=False, compare=False)
+    n_actions: tuple[int, ...] = field(init=False, compare=False)
+    single_observation_size: int = field(init=False, compare=False)
+    single_action_size: int = field(init=False, compare=False)
+    evaluator: Evaluator = field(init=False, repr=False, compare=False)
+    history_inputs: list = field(init=False, repr=False, compare=False)
+
+    def _load(self) -> tuple[TabularDecPOMDP, float]:
+        """(model, discount used)."""
+        raise NotImplementedError
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.horizon, int) or self.horizon < 1:
+            raise ValueError(f"horizon must be an integer >= 1, got {self.horizon!r}")
+        if self.evaluation not in EVALUATIONS:
+            raise ValueError(f"evaluation must be one of {EVALUATIONS}, got {self.evaluation!r}")
+        if self.encoding not in ENCODINGS:
+            raise ValueError(f"encoding must be one of {ENCODINGS}, got {self.encoding!r}")
+        if self.n_episodes < 1:
+            raise ValueError(f"n_episodes must be >= 1, got {self.n_episodes!r}")
+        model, gamma = self._load()
+        encoding = self.encoding
+        if encoding == "auto":
+            encoding = "code" if set(model.n_observations) == {2} else "onehot"
+        evaluator = Evaluator(model, self.horizon, gamma, self.max_exact_cells)
+        if self.evaluation == "exact" and evaluator.exact_cells() > self.max_exact_cells:
+            raise ValueError(
+                f"exact evaluation at horizon {self.horizon} needs "
+                f"{evaluator.exact_cells():,} (joint history, state) cells per joint "
+                f"policy, more than max_exact_cells={self.max_exact_cells:,}; use "
+                "evaluation=montecarlo or raise max_exact_cells"
+            )
+        inputs = history_inputs(model.n_observations, self.horizon, encoding)
+        derived: dict[str, Any] = dict(
+            model=model,
+            gamma=gamma,
+            resolved_encoding=encoding,
+            n_agents=model.n_agents,
+            n_histories=tuple(history_count(m, self.horizon) for m in model.n_observations),
+            n_actions=model.n_actions,
+            single_observation_size=inputs[0].shape[1],
+            single_action_size=max(model.n_actions),
+            evaluator=evaluator,
+            history_inputs=inputs,
+        )
+        for name, value in derived.items():
+            object.__setattr__(self, name, value)
+
+    @property
+    def instance(self) -> str:
+        """Name of the model in result tables."""
+        return type(self).__name__
+
+    @property
+    def labels(self) -> dict[str, Any]:
+        """Constant columns of the result CSVs: which model, horizon and evaluation."""
+        evaluation = "exact" if self.evaluation == "exact" else f"montecarlo:{self.n_episodes}"
+        return {"instance": self.instance, "horizon": self.horizon, "evaluation": evaluation}
+
+    def action_tables(self, policy: Any, params: np.ndarray) -> list[np.ndarray]:
+        """Per agent, (P, H_i) int action tables of every particle."""
+        return policy.action_tables(params, self.history_inputs, self.n_actions)
+
+    def evaluate(self, policy: Any, params: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+        """Expected return of every particle, (P,) float64, higher is better.
+
+        ``rng`` is used only by Monte-Carlo evaluation (one set of draws per call,
+        shared by the whole swarm).
+        """
+        tables = self.action_tables(policy, params)
+        if self.evaluation == "exact":
+            return self.evaluator.exact(tables)
+        return self.evaluator.montecarlo(tables, self.n_episodes, rng)
+
+    def exact_value(self, policy: Any, params: np.ndarray) -> np.ndarray:
+        """Exact expected return whatever ``evaluation`` says (for reporting)."""
+        return self.evaluator.exact(self.action_tables(policy, params))
+
+
+@dataclass(frozen=True, kw_only=True)
+class DPOMDP(FiniteDecPOMDP):
+    """A ``.dpomdp`` benchmark (problem=dpomdp).
+
+    Args:
+        file: path to the file; a relative path is taken from the working directory.
+        discount: ``one`` (gamma = 1, published finite-horizon values) or ``file``.
+    """
+
+    file: str
+    discount: str = "one"
+
+    @property
+    def instance(self) -> str:
+        return Path(self.file).stem
+
+    def _load(self) -> tuple[TabularDecPOMDP, float]:
+        if self.discount not in ("one", "file"):
+            raise ValueError(f"discount must be 'one' or 'file', got {self.discount!r}")
+        path = Path(self.file).expanduser()
+        if not path.is_file():
+            raise ValueError(
+                f"file {self.file!r} not found (resolved to {path.resolve()}; relative "
+                "paths start at the working directory)"
+            )
+        model = load_dpomdp(path)
+        return model, 1.0 if self.discount == "one" else float(model.discount)
