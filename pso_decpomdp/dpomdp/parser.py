@@ -46,6 +46,7 @@ class _Lines:
             if line:
                 self.items.append((number, line))
         self.pos = 0
+        self.check = True
         self.last_line = len(text.splitlines())
 
     def error(self, line: int | None, token: str | None, message: str) -> DpomdpError:
@@ -220,6 +221,8 @@ def _start(lines: _Lines, states: _Index) -> np.ndarray:
 
 
 def _check_distribution(lines, line, token, p: np.ndarray, what: str) -> None:
+    if not lines.check:
+        return
     if np.any(p < -PROBABILITY_TOLERANCE) or np.any(p > 1 + PROBABILITY_TOLERANCE):
         raise lines.error(line, token, f"{what} has a probability outside [0, 1]")
     total = float(p.sum())
@@ -227,9 +230,16 @@ def _check_distribution(lines, line, token, p: np.ndarray, what: str) -> None:
         raise lines.error(line, token, f"{what} sums to {total:.9g}, not 1")
 
 
-def parse_dpomdp(text: str, source: str = "<string>") -> TabularDecPOMDP:
-    """Parse the text of a ``.dpomdp`` file; raises DpomdpError naming line and token."""
+def parse_dpomdp(
+    text: str, source: str = "<string>", check_probabilities: bool = True
+) -> TabularDecPOMDP:
+    """Parse the text of a ``.dpomdp`` file; raises DpomdpError naming line and token.
+
+    ``check_probabilities=False`` skips the sums-to-one checks of start, T and O (for
+    syntax tests on example.dpomdp, which is not a valid model).
+    """
     lines = _Lines(text, source)
+    lines.check = check_probabilities
     line, rest, _ = _preamble_entry(lines, "agents")
     count, agent_names = _elements(rest)
     if not agent_names or count == 0:
@@ -470,6 +480,8 @@ class _Body:
         for key in range(self.n_ja * n):
             row = self.T.get(key)
             a, s = divmod(key, n)
+            if row is None and not lines.check:
+                continue
             if row is None:
                 raise lines.error(
                     None, None,
@@ -484,14 +496,14 @@ class _Body:
             rows.extend([key] * len(row))
             cols.extend(row.keys())
             data.append(values)
-        values = np.concatenate(data)
+        values = np.concatenate(data) if data else np.zeros(0)
         keep = values != 0.0
         T = sp.csr_array(
             (values[keep], (np.array(rows)[keep], np.array(cols)[keep])),
             shape=(self.n_ja * n, n),
         )
         sums = self.O.sum(axis=-1)
-        bad = np.argwhere(
+        bad = np.zeros((0, 2)) if not lines.check else np.argwhere(
             (np.abs(sums - 1.0) > PROBABILITY_TOLERANCE)
             | (self.O < -PROBABILITY_TOLERANCE).any(axis=-1)
         )

@@ -1,0 +1,71 @@
+"""End to end: problem=dpomdp / dectiger with pso, jesp and brute_force write the CSVs."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+BENCHMARKS = Path(__file__).resolve().parents[1].parent / "shared" / "benchmarks" / "dpomdp"
+GRID = BENCHMARKS / "GridSmall.dpomdp"
+
+
+def cli(tmp_path: Path, *overrides: str) -> subprocess.CompletedProcess:
+    command = [
+        sys.executable, "-m", "pso_decpomdp.cli", "quiet=true",
+        f"hydra.run.dir={tmp_path}", *overrides,
+    ]
+    return subprocess.run(command, capture_output=True, text=True, timeout=300)
+
+
+@pytest.mark.parametrize(
+    "overrides",
+    [
+        ("optimizer=pso", "trials=2", "iterations=3", "n_particles=10"),
+        ("optimizer=jesp", "policy=tabular", "trials=1", "iterations=4"),
+        ("optimizer=brute_force", "policy=tabular", "trials=1", "problem.horizon=2"),
+    ],
+    ids=["pso", "jesp", "brute_force"],
+)
+def test_gridsmall_runs_with_every_optimizer(tmp_path, overrides):
+    result = cli(tmp_path, "problem=dpomdp", f"problem.file={GRID}", "problem.horizon=3",
+                 *overrides)
+    assert result.returncode == 0, result.stderr
+    trials = pd.read_csv(tmp_path / "trials.csv")
+    assert set(trials.columns) >= {"problem", "optimizer", "instance", "horizon",
+                                   "evaluation", "best_fitness"}
+    assert (trials.evaluation == "exact").all() and (trials.instance == "GridSmall").all()
+    assert (tmp_path / "iterations.csv").exists()
+    if "optimizer=brute_force" in overrides:
+        assert trials.best_fitness.iloc[0] == pytest.approx(0.91)
+        assert trials.n_evaluations.iloc[0] == 5**6
+
+
+def test_dectiger_montecarlo_records_its_evaluation(tmp_path):
+    result = cli(tmp_path, "problem=dectiger", "problem.horizon=2",
+                 "problem.evaluation=montecarlo", "problem.n_episodes=20",
+                 "trials=1", "iterations=2", "n_particles=4")
+    assert result.returncode == 0, result.stderr
+    assert (pd.read_csv(tmp_path / "trials.csv").evaluation == "montecarlo:20").all()
+
+
+@pytest.mark.parametrize(
+    "overrides, message",
+    [
+        (("optimizer=jesp",), "JESP searches action tables; use policy=tabular"),
+        (("policy=tabular",), "policy: tabular is searched by optimizer=brute_force"),
+        (("problem=tiger", "policy=tabular", "optimizer=jesp"), "finite observation"),
+        (("optimizer=brute_force", "policy=tabular", "problem.horizon=4"),
+         "more than max_count"),
+        (("problem.file=missing.dpomdp",), "not found"),
+    ],
+)
+def test_mismatched_or_impossible_configs_fail_clearly(tmp_path, overrides, message):
+    chosen = any(o.startswith("problem=") for o in overrides)
+    base = [] if chosen else ["problem=dpomdp", f"problem.file={GRID}"]
+    result = cli(tmp_path, *base, *overrides)
+    assert result.returncode == 2
+    assert message in result.stderr
