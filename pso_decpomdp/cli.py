@@ -95,7 +95,7 @@ def _table_options(cfg: DictConfig, policy) -> dict:
     """Table shapes for optimizers that search action tables; refuse mismatches."""
     try:
         needs_tables = getattr(get_class(cfg.optimizer._target_), "needs_tables", False)
-    except Exception as err:
+    except (ImportError, AttributeError, ValueError) as err:
         raise ConfigError(f"optimizer: {err}") from None
     tabular = hasattr(policy, "table_shapes")
     if needs_tables and not tabular:

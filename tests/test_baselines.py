@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from itertools import product
+from itertools import pairwise, product
 
 import numpy as np
 import pytest
@@ -62,7 +62,7 @@ def test_jesp_best_never_worsens_and_ends_in_equilibria():
     policy = TabularPolicy(2, problem.n_histories, problem.n_actions)
     optimizer = JESP(1, batch_size=1000, table_shapes=policy.table_shapes)
     state, _, bests = run(optimizer, problem, policy, 40)
-    assert all(b2 >= b1 for b1, b2 in zip(bests, bests[1:]))
+    assert all(b2 >= b1 for b1, b2 in pairwise(bests))
     assert state.restarts >= 1
     # The best table is a Nash equilibrium: no agent's best response improves it.
     best = state.best_position

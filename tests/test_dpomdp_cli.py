@@ -9,16 +9,24 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-BENCHMARKS = Path(__file__).resolve().parents[1].parent / "shared" / "benchmarks" / "dpomdp"
+BENCHMARKS = (
+    Path(__file__).resolve().parents[1].parent / "shared" / "benchmarks" / "dpomdp"
+)
 GRID = BENCHMARKS / "GridSmall.dpomdp"
 
 
 def cli(tmp_path: Path, *overrides: str) -> subprocess.CompletedProcess:
     command = [
-        sys.executable, "-m", "pso_decpomdp.cli", "quiet=true",
-        f"hydra.run.dir={tmp_path}", *overrides,
+        sys.executable,
+        "-m",
+        "pso_decpomdp.cli",
+        "quiet=true",
+        f"hydra.run.dir={tmp_path}",
+        *overrides,
     ]
-    return subprocess.run(command, capture_output=True, text=True, timeout=300)
+    return subprocess.run(
+        command, capture_output=True, text=True, timeout=300, check=False
+    )
 
 
 @pytest.mark.parametrize(
@@ -31,13 +39,26 @@ def cli(tmp_path: Path, *overrides: str) -> subprocess.CompletedProcess:
     ids=["pso", "jesp", "brute_force"],
 )
 def test_gridsmall_runs_with_every_optimizer(tmp_path, overrides):
-    result = cli(tmp_path, "problem=dpomdp", f"problem.file={GRID}", "problem.horizon=3",
-                 *overrides)
+    result = cli(
+        tmp_path,
+        "problem=dpomdp",
+        f"problem.file={GRID}",
+        "problem.horizon=3",
+        *overrides,
+    )
     assert result.returncode == 0, result.stderr
     trials = pd.read_csv(tmp_path / "trials.csv")
-    assert set(trials.columns) >= {"problem", "optimizer", "instance", "horizon",
-                                   "evaluation", "best_fitness"}
-    assert (trials.evaluation == "exact").all() and (trials.instance == "GridSmall").all()
+    assert set(trials.columns) >= {
+        "problem",
+        "optimizer",
+        "instance",
+        "horizon",
+        "evaluation",
+        "best_fitness",
+    }
+    assert (trials.evaluation == "exact").all() and (
+        trials.instance == "GridSmall"
+    ).all()
     assert (tmp_path / "iterations.csv").exists()
     if "optimizer=brute_force" in overrides:
         assert trials.best_fitness.iloc[0] == pytest.approx(0.91)
@@ -45,9 +66,16 @@ def test_gridsmall_runs_with_every_optimizer(tmp_path, overrides):
 
 
 def test_dectiger_montecarlo_records_its_evaluation(tmp_path):
-    result = cli(tmp_path, "problem=dectiger", "problem.horizon=2",
-                 "problem.evaluation=montecarlo", "problem.n_episodes=20",
-                 "trials=1", "iterations=2", "n_particles=4")
+    result = cli(
+        tmp_path,
+        "problem=dectiger",
+        "problem.horizon=2",
+        "problem.evaluation=montecarlo",
+        "problem.n_episodes=20",
+        "trials=1",
+        "iterations=2",
+        "n_particles=4",
+    )
     assert result.returncode == 0, result.stderr
     assert (pd.read_csv(tmp_path / "trials.csv").evaluation == "montecarlo:20").all()
 
@@ -58,8 +86,10 @@ def test_dectiger_montecarlo_records_its_evaluation(tmp_path):
         (("optimizer=jesp",), "JESP searches action tables; use policy=tabular"),
         (("policy=tabular",), "policy: tabular is searched by optimizer=brute_force"),
         (("problem=tiger", "policy=tabular", "optimizer=jesp"), "finite observation"),
-        (("optimizer=brute_force", "policy=tabular", "problem.horizon=4"),
-         "more than max_count"),
+        (
+            ("optimizer=brute_force", "policy=tabular", "problem.horizon=4"),
+            "more than max_count",
+        ),
         (("problem.file=missing.dpomdp",), "not found"),
     ],
 )

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from pso_decpomdp.dpomdp.evaluation import Evaluator
-from pso_decpomdp.dpomdp.histories import history_count, histories, history_inputs
+from pso_decpomdp.dpomdp.histories import histories, history_count, history_inputs
 from pso_decpomdp.dpomdp.parser import load_dpomdp
 from pso_decpomdp.dpomdp.reference import (
     history_index,
@@ -18,7 +18,9 @@ from pso_decpomdp.dpomdp.reference import (
     simulate_reference,
 )
 
-BENCHMARKS = Path(__file__).resolve().parents[1].parent / "shared" / "benchmarks" / "dpomdp"
+BENCHMARKS = (
+    Path(__file__).resolve().parents[1].parent / "shared" / "benchmarks" / "dpomdp"
+)
 
 
 @cache
@@ -73,7 +75,9 @@ def test_exact_equals_recursion_over_joint_histories(name, horizon, discount):
     m = model(name)
     rng = np.random.default_rng(3)
     tables = random_tables(m, horizon, 12, rng)
-    fast = Evaluator(m, horizon, discount, max_cells=200).exact(tables)  # several chunks
+    fast = Evaluator(m, horizon, discount, max_cells=200).exact(
+        tables
+    )  # several chunks
     slow = [
         joint_policy_value_reference(m, [t[p] for t in tables], horizon, discount)
         for p in range(12)
@@ -89,7 +93,9 @@ def test_sparse_transitions_give_the_same_values(monkeypatch):
     np.testing.assert_allclose(Evaluator(m, 3).exact(tables), dense, atol=1e-12)
 
 
-@pytest.mark.parametrize("name, horizon", [("dectiger", 4), ("GridSmall", 3), ("relay4", 3)])
+@pytest.mark.parametrize(
+    "name, horizon", [("dectiger", 4), ("GridSmall", 3), ("relay4", 3)]
+)
 def test_montecarlo_equals_episode_loop_on_the_same_draws(name, horizon):
     m = model(name)
     evaluator = Evaluator(m, horizon, 1.0)
@@ -107,7 +113,9 @@ def test_montecarlo_is_unbiased_and_shares_draws_across_the_swarm():
     m = model("dectiger")
     evaluator = Evaluator(m, 3, 1.0)
     tables = random_tables(m, 3, 4, np.random.default_rng(5))
-    tables = [np.concatenate([t, t[:1]]) for t in tables]  # particle 4 copies particle 0
+    tables = [
+        np.concatenate([t, t[:1]]) for t in tables
+    ]  # particle 4 copies particle 0
     estimate = evaluator.montecarlo(tables, 100_000, np.random.default_rng(0))
     np.testing.assert_allclose(estimate, evaluator.exact(tables), atol=1.5)
     assert estimate[4] == estimate[0]  # common random numbers

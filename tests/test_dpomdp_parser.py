@@ -10,7 +10,9 @@ import pytest
 
 from pso_decpomdp.dpomdp.parser import DpomdpError, load_dpomdp, parse_dpomdp
 
-BENCHMARKS = Path(__file__).resolve().parents[1].parent / "shared" / "benchmarks" / "dpomdp"
+BENCHMARKS = (
+    Path(__file__).resolve().parents[1].parent / "shared" / "benchmarks" / "dpomdp"
+)
 
 # file: (|S|, |A_i|, |Omega_i|, discount in file), from SOURCES.md
 EXPECTED = {
@@ -39,7 +41,9 @@ def dectiger_text() -> str:
 def test_every_benchmark_loads_with_its_declared_sizes(name):
     start = time.perf_counter()
     model = load_dpomdp(BENCHMARKS / f"{name}.dpomdp")
-    assert time.perf_counter() - start < 30.0  # "within seconds"; about 1 s for the largest
+    assert (
+        time.perf_counter() - start < 30.0
+    )  # "within seconds"; about 1 s for the largest
     n_states, n_actions, n_obs, discount = EXPECTED[name]
     assert model.n_states == n_states
     assert model.n_actions == n_actions and model.n_observations == n_obs
@@ -83,17 +87,23 @@ def test_example_syntax_parses_every_form():
     # Give agent 1 three actions and keep R's state in range; then every construct of
     # the documentation file parses (its rows do not sum to 1, so checks are off).
     text = (BENCHMARKS / "example.dpomdp").read_text()
-    text = text.replace("a13\n2\n", "a13\n3\n").replace("R: * : 1 : 3 :", "R: * : 1 : 1 :")
+    text = text.replace("a13\n2\n", "a13\n3\n").replace(
+        "R: * : 1 : 3 :", "R: * : 1 : 1 :"
+    )
     model = parse_dpomdp(text, check_probabilities=False)
     T = model.dense_T()
     assert model.start.tolist() == [1.0, 0.0]  # start exclude: s2
-    np.testing.assert_allclose(T[0], [[0.11111, 0.88888], [0.5, 0.5]])  # T: 0 0 : 0 : row
+    np.testing.assert_allclose(
+        T[0], [[0.11111, 0.88888], [0.5, 0.5]]
+    )  # T: 0 0 : 0 : row
     np.testing.assert_allclose(T[1, 0], [0.123, 0.876])  # one joint index: T: 1 : 0 :
     np.testing.assert_allclose(T[2], np.eye(2))  # T: 2 : identity
     np.testing.assert_allclose(T[3], [[0.2222, 0.2233], [0.2244, 0.2255]])  # matrix
     np.testing.assert_allclose(T[4, 0], [0.66666, 0.33333])  # scalar overrides
     np.testing.assert_allclose(T[5], 0.5)  # T: * * : * : * : 0.5 overwrote the matrix
-    np.testing.assert_allclose(model.O[5], [[0.1, 0.8, 0.05, 0.05], [0.6, 0.3, 0.06, 0.04]])
+    np.testing.assert_allclose(
+        model.O[5], [[0.1, 0.8, 0.05, 0.05], [0.6, 0.3, 0.06, 0.04]]
+    )
     assert model.R[0, 3] == -100 and model.R[1, 3] == -2  # set, then set again
 
 

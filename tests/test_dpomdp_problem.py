@@ -14,7 +14,9 @@ from pso_decpomdp.problems.dec_tiger import DecTiger, dec_tiger_model
 from pso_decpomdp.problems.dpomdp import DPOMDP
 from pso_decpomdp.problems.reference import argmax_reference, mlp_outputs_reference
 
-BENCHMARKS = Path(__file__).resolve().parents[1].parent / "shared" / "benchmarks" / "dpomdp"
+BENCHMARKS = (
+    Path(__file__).resolve().parents[1].parent / "shared" / "benchmarks" / "dpomdp"
+)
 GRID = str(BENCHMARKS / "GridSmall.dpomdp")
 
 
@@ -38,10 +40,14 @@ def problems():
     ]
 
 
-@pytest.mark.parametrize("problem", problems(), ids=lambda p: f"{p.instance}-{p.evaluation}")
+@pytest.mark.parametrize(
+    "problem", problems(), ids=lambda p: f"{p.instance}-{p.evaluation}"
+)
 def test_contract_shapes_determinism_and_decentralization(problem):
     policy = MLPPolicy(
-        problem.n_agents, problem.single_observation_size, problem.single_action_size,
+        problem.n_agents,
+        problem.single_observation_size,
+        problem.single_action_size,
         hidden=4,
     )
     params = np.random.default_rng(0).uniform(-1, 1, (8, policy.n_params))
@@ -53,14 +59,21 @@ def test_contract_shapes_determinism_and_decentralization(problem):
     # Changing agent 1's weights leaves agent 0's action table alone.
     changed = params.copy()
     changed[:, policy.single_n_params :] += 0.5
-    before, after = problem.action_tables(policy, params), problem.action_tables(policy, changed)
+    before, after = (
+        problem.action_tables(policy, params),
+        problem.action_tables(policy, changed),
+    )
     np.testing.assert_array_equal(before[0], after[0])
 
 
 def test_network_tables_match_neuron_by_neuron_reference():
     problem = DPOMDP(file=str(BENCHMARKS / "relay4.dpomdp"), horizon=3)
-    assert problem.resolved_encoding == "onehot" and problem.single_observation_size == 9
-    policy = MLPPolicy(2, problem.single_observation_size, problem.single_action_size, hidden=3)
+    assert (
+        problem.resolved_encoding == "onehot" and problem.single_observation_size == 9
+    )
+    policy = MLPPolicy(
+        2, problem.single_observation_size, problem.single_action_size, hidden=3
+    )
     params = np.random.default_rng(4).uniform(-1, 1, (3, policy.n_params))
     tables = problem.action_tables(policy, params)
     for p in range(3):
@@ -92,18 +105,25 @@ def test_discount_file_uses_the_files_gamma():
 
 def test_labels_record_the_evaluation():
     labels = DPOMDP(file=GRID, horizon=2, evaluation="montecarlo", n_episodes=7).labels
-    assert labels == {"instance": "GridSmall", "horizon": 2, "evaluation": "montecarlo:7"}
+    assert labels == {
+        "instance": "GridSmall",
+        "horizon": 2,
+        "evaluation": "montecarlo:7",
+    }
 
 
 @pytest.mark.parametrize(
     "kwargs, message",
     [
-        (dict(file="no/such.dpomdp"), "not found"),
-        (dict(file=GRID, horizon=0), "horizon must be"),
-        (dict(file=GRID, evaluation="sampled"), "evaluation must be"),
-        (dict(file=GRID, discount="0.9"), "discount must be"),
-        (dict(file=GRID, encoding="binary"), "encoding must be"),
-        (dict(file=str(BENCHMARKS / "Mars.dpomdp"), horizon=4), "use evaluation=montecarlo"),
+        ({"file": "no/such.dpomdp"}, "not found"),
+        ({"file": GRID, "horizon": 0}, "horizon must be"),
+        ({"file": GRID, "evaluation": "sampled"}, "evaluation must be"),
+        ({"file": GRID, "discount": "0.9"}, "discount must be"),
+        ({"file": GRID, "encoding": "binary"}, "encoding must be"),
+        (
+            {"file": str(BENCHMARKS / "Mars.dpomdp"), "horizon": 4},
+            "use evaluation=montecarlo",
+        ),
     ],
 )
 def test_bad_options_are_refused_clearly(kwargs, message):

@@ -41,7 +41,9 @@ class Evaluator:
 
     def exact_cells(self) -> int:
         """Cells per particle at the last step: |S| * JO^(h-1)."""
-        return self.model.n_states * self.model.n_joint_observations ** (self.horizon - 1)
+        return self.model.n_states * self.model.n_joint_observations ** (
+            self.horizon - 1
+        )
 
     @cached_property
     def joint_histories(self) -> list[np.ndarray]:
@@ -89,9 +91,15 @@ class Evaluator:
 
     def _exact_chunk(self, tables: list[np.ndarray]) -> np.ndarray:
         m = self.model
-        n_particles, n_states, n_jo = tables[0].shape[0], m.n_states, m.n_joint_observations
+        n_particles, n_states, n_jo = (
+            tables[0].shape[0],
+            m.n_states,
+            m.n_joint_observations,
+        )
         reward_by_action = np.ascontiguousarray(m.R.T)  # (JA, S)
-        weight = np.broadcast_to(m.start, (n_particles, 1, n_states)).copy()  # (P, JH, S)
+        weight = np.broadcast_to(
+            m.start, (n_particles, 1, n_states)
+        ).copy()  # (P, JH, S)
         value = np.zeros(n_particles)
         for t in range(self.horizon):
             ja = self.joint_actions(tables, self.joint_histories[t])  # (P, JH)
@@ -181,7 +189,9 @@ class Evaluator:
             u_t = np.broadcast_to(u_transition[t], state.shape)
             u_o = np.broadcast_to(u_observation[t], state.shape)
             state = self.sample_next_state(ja, state, u_t)
-            obs = m.joint_observation_components[self.sample_observation(ja, state, u_o)]
+            obs = m.joint_observation_components[
+                self.sample_observation(ja, state, u_o)
+            ]
             for i in range(m.n_agents):
                 code = hist[i] - offsets[i][t]
                 hist[i] = offsets[i][t + 1] + code * m.n_observations[i] + obs[..., i]

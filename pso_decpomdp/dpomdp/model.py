@@ -47,7 +47,7 @@ class TabularDecPOMDP:
     discount: float
     start: np.ndarray
     T: sp.csr_array
-    O: np.ndarray  # noqa: E741 - the model's own letter
+    O: np.ndarray
     R: np.ndarray
     values: str = "reward"
 
@@ -101,4 +101,6 @@ class TabularDecPOMDP:
 
     def dense_T(self) -> np.ndarray:
         """(JA, S, S') dense transition table; only for models small enough."""
-        return self.T.toarray().reshape(self.n_joint_actions, self.n_states, self.n_states)
+        return self.T.toarray().reshape(
+            self.n_joint_actions, self.n_states, self.n_states
+        )

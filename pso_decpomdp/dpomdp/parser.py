@@ -103,7 +103,8 @@ class _Index:
             i = int(token)
             if i >= len(self.names):
                 raise self.lines.error(
-                    line, token,
+                    line,
+                    token,
                     f"{self.kind} index {i} out of range (0..{len(self.names) - 1})",
                 )
             return [i]
@@ -141,14 +142,16 @@ class _Joint:
             i = int(tokens[0])
             if i >= self.total:
                 raise self.lines.error(
-                    line, tokens[0],
+                    line,
+                    tokens[0],
                     f"joint {self.kind} index {i} out of range ({self.total} joint "
                     f"{self.kind}s)",
                 )
             result = [i]
         else:
             raise self.lines.error(
-                line, text.strip(),
+                line,
+                text.strip(),
                 f"joint {self.kind} has {len(tokens)} components, expected {n} "
                 f"(one per agent), one joint index or '*'",
             )
@@ -165,8 +168,12 @@ def _preamble_entry(lines: _Lines, key: str) -> tuple[int, str, str | None]:
     match = _KEYWORD.match(text)
     if match is None or match.group(1) != key:
         token = match.group(1) if match else text.split()[0]
-        raise lines.error(line, token, f"expected '{key}:' here (the preamble order is "
-                          "agents, discount, values, states, start, actions, observations)")
+        raise lines.error(
+            line,
+            token,
+            f"expected '{key}:' here (the preamble order is "
+            "agents, discount, values, states, start, actions, observations)",
+        )
     lines.pos += 1
     return line, match.group(3).strip(), match.group(2)
 
@@ -174,13 +181,18 @@ def _preamble_entry(lines: _Lines, key: str) -> tuple[int, str, str | None]:
 def _per_agent_lines(lines: _Lines, key: str, n_agents: int) -> list[tuple[str, ...]]:
     line, rest, _ = _preamble_entry(lines, key)
     if rest:
-        raise lines.error(line, rest, f"'{key}:' must be followed by one line per agent")
+        raise lines.error(
+            line, rest, f"'{key}:' must be followed by one line per agent"
+        )
     out = []
     for agent in range(n_agents):
-        number, text = lines.next(f"'{key}' of agent {agent} ({n_agents} lines expected)")
+        number, text = lines.next(
+            f"'{key}' of agent {agent} ({n_agents} lines expected)"
+        )
         if _KEYWORD.match(text):
             raise lines.error(
-                number, text.split()[0],
+                number,
+                text.split()[0],
                 f"'{key}' needs one line per agent ({n_agents}), got {agent}",
             )
         count, names = _elements(text)
@@ -265,13 +277,15 @@ def parse_dpomdp(
     )
     joint_obs = _Joint(
         "observation",
-        [_Index(f"observation of agent {i}", n, lines)
-         for i, n in enumerate(observation_names)],
+        [
+            _Index(f"observation of agent {i}", n, lines)
+            for i, n in enumerate(observation_names)
+        ],
         lines,
     )
     body = _Body(lines, states, joint_actions, joint_obs)
     body.parse()
-    T, O, R = body.finish()  # noqa: E741
+    T, O, R = body.finish()
     return TabularDecPOMDP(
         agent_names=agent_names,
         state_names=state_names,
@@ -344,9 +358,14 @@ class _Body:
             head = head.strip()
             if head not in ("T", "O", "R"):
                 raise lines.error(
-                    line, text.split()[0],
+                    line,
+                    text.split()[0],
                     "expected a T:, O: or R: entry"
-                    + (" (the preamble is already complete)" if head in _RESERVED else ""),
+                    + (
+                        " (the preamble is already complete)"
+                        if head in _RESERVED
+                        else ""
+                    ),
                 )
             fields = [f.strip() for f in rest.split(":")]
             if len(fields) > 1 and fields[-1] == "":
@@ -357,8 +376,12 @@ class _Body:
     def _T(self, line: int, fields: list[str]) -> None:
         lines, n = self.lines, self.n_s
         if len(fields) not in (1, 2, 4):
-            raise lines.error(line, fields[-1], "a T entry is 'T: ja : s : s2 : p', "
-                              "'T: ja : s :' + row or 'T: ja :' + matrix")
+            raise lines.error(
+                line,
+                fields[-1],
+                "a T entry is 'T: ja : s : s2 : p', "
+                "'T: ja : s :' + row or 'T: ja :' + matrix",
+            )
         actions = self.ja.resolve(line, fields[0])
         self._columns = None
         if len(fields) == 4:
@@ -402,8 +425,12 @@ class _Body:
     def _O(self, line: int, fields: list[str]) -> None:
         lines, n, m = self.lines, self.n_s, self.n_jo
         if len(fields) not in (1, 2, 4):
-            raise lines.error(line, fields[-1], "an O entry is 'O: ja : s2 : jo : p', "
-                              "'O: ja : s2 :' + row or 'O: ja :' + matrix")
+            raise lines.error(
+                line,
+                fields[-1],
+                "an O entry is 'O: ja : s2 : jo : p', "
+                "'O: ja : s2 :' + row or 'O: ja :' + matrix",
+            )
         actions = self.ja.resolve(line, fields[0])
         if len(fields) == 4:
             p = _number(lines, line, fields[3])
@@ -442,8 +469,12 @@ class _Body:
     def _R(self, line: int, fields: list[str]) -> None:
         lines, n, m = self.lines, self.n_s, self.n_jo
         if len(fields) not in (2, 3, 5):
-            raise lines.error(line, fields[-1], "an R entry is 'R: ja : s : s2 : jo : r', "
-                              "'R: ja : s : s2 :' + row or 'R: ja : s :' + matrix")
+            raise lines.error(
+                line,
+                fields[-1],
+                "an R entry is 'R: ja : s : s2 : jo : r', "
+                "'R: ja : s : s2 :' + row or 'R: ja : s :' + matrix",
+            )
         actions = self.ja.resolve(line, fields[0])
         froms = self.states.resolve(line, fields[1])
         if len(fields) == 5:
@@ -452,7 +483,9 @@ class _Body:
                 self.R[np.ix_(froms, actions)] = r
                 return
             tos = self.states.resolve(line, fields[2])
-            observations = None if fields[3] == "*" else self.jo.resolve(line, fields[3])
+            observations = (
+                None if fields[3] == "*" else self.jo.resolve(line, fields[3])
+            )
             self._add_expected_reward(actions, froms, tos, observations, r)
             return
         if len(fields) == 3:
@@ -484,14 +517,18 @@ class _Body:
                 continue
             if row is None:
                 raise lines.error(
-                    None, None,
+                    None,
+                    None,
                     f"T(. | s={self.states.names[s]}, ja={a}) is never given "
                     "(every transition row must sum to 1)",
                 )
             values = np.fromiter(row.values(), dtype=np.float64, count=len(row))
             _check_distribution(
-                lines, self.T_line[key], f"T row ja={a} s={self.states.names[s]}",
-                values, "transition row",
+                lines,
+                self.T_line[key],
+                f"T row ja={a} s={self.states.names[s]}",
+                values,
+                "transition row",
             )
             rows.extend([key] * len(row))
             cols.extend(row.keys())
@@ -503,15 +540,20 @@ class _Body:
             shape=(self.n_ja * n, n),
         )
         sums = self.O.sum(axis=-1)
-        bad = np.zeros((0, 2)) if not lines.check else np.argwhere(
-            (np.abs(sums - 1.0) > PROBABILITY_TOLERANCE)
-            | (self.O < -PROBABILITY_TOLERANCE).any(axis=-1)
+        bad = (
+            np.zeros((0, 2))
+            if not lines.check
+            else np.argwhere(
+                (np.abs(sums - 1.0) > PROBABILITY_TOLERANCE)
+                | (self.O < -PROBABILITY_TOLERANCE).any(axis=-1)
+            )
         )
         if bad.size:
             a, s2 = (int(v) for v in bad[0])
             line = int(self.O_line[a, s2]) or None
             raise lines.error(
-                line, f"O row ja={a} s'={self.states.names[s2]}",
+                line,
+                f"O row ja={a} s'={self.states.names[s2]}",
                 f"observation row sums to {sums[a, s2]:.9g}, not 1"
                 + ("" if line else " (never given)"),
             )
@@ -522,5 +564,7 @@ def load_dpomdp(path: str | Path) -> TabularDecPOMDP:
     """Load a ``.dpomdp`` file; raises FileNotFoundError or DpomdpError."""
     path = Path(path)
     if not path.is_file():
-        raise FileNotFoundError(f"no .dpomdp file at {path} (resolved {path.resolve()})")
+        raise FileNotFoundError(
+            f"no .dpomdp file at {path} (resolved {path.resolve()})"
+        )
     return parse_dpomdp(path.read_text(), source=str(path))

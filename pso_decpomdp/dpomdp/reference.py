@@ -30,7 +30,7 @@ def joint_policy_value_reference(
     Args:
         tables: per agent, the action of every history index.
     """
-    T, O, R = model.dense_T(), model.O, model.R  # noqa: E741
+    T, O, R = model.dense_T(), model.O, model.R
     n = model.n_agents
 
     def joint_action(histories: tuple[tuple[int, ...], ...]) -> int:
@@ -76,7 +76,7 @@ def simulate_reference(
     u_observation: np.ndarray,
 ) -> float:
     """Mean return of one joint policy on given draws, episode by episode."""
-    T, O, R = model.dense_T(), model.O, model.R  # noqa: E741
+    T, O, R = model.dense_T(), model.O, model.R
     returns = []
     for e in range(len(start)):
         s = int(start[e])

@@ -59,7 +59,9 @@ class BruteForce:
 
     @property
     def radices(self) -> np.ndarray:
-        return np.concatenate([np.full(h, a) for h, a in self.table_shapes]).astype(np.int64)
+        return np.concatenate([np.full(h, a) for h, a in self.table_shapes]).astype(
+            np.int64
+        )
 
     @property
     def count(self) -> int:
@@ -73,7 +75,9 @@ class BruteForce:
 
     def init(self, n_params: int, rng: np.random.Generator) -> BruteForceState:
         if n_params != len(self.radices):
-            raise ValueError(f"n_params {n_params} != table entries {len(self.radices)}")
+            raise ValueError(
+                f"n_params {n_params} != table entries {len(self.radices)}"
+            )
         return BruteForceState(0, np.zeros(n_params), -np.inf, 0)
 
     def ask(
@@ -93,6 +97,8 @@ class BruteForce:
         best = int(np.argmax(fitness))  # first maximum: the lowest index on ties
         if fitness[best] > state.best_fitness:
             state = replace(
-                state, best_position=candidates[best].copy(), best_fitness=float(fitness[best])
+                state,
+                best_position=candidates[best].copy(),
+                best_fitness=float(fitness[best]),
             )
         return replace(state, iteration=state.iteration + 1)

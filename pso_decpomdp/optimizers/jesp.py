@@ -84,32 +84,47 @@ class JESP:
             current, -np.inf, 0, 0, current, -np.inf, 0, 0, current.copy(), -np.inf, 0
         )
 
-    def ask(self, state: JESPState, rng: np.random.Generator) -> tuple[np.ndarray, JESPState]:
+    def ask(
+        self, state: JESPState, rng: np.random.Generator
+    ) -> tuple[np.ndarray, JESPState]:
         """The next batch of agent ``state.agent``'s tables, others fixed at current."""
         if state.unimproved >= len(self.table_shapes):  # converged: restart
             current = self._random_tables(rng)
             state = replace(
-                state, current=current, current_fitness=-np.inf, agent=0, next_index=0,
-                sweep_best=current, sweep_best_fitness=-np.inf, unimproved=0,
+                state,
+                current=current,
+                current_fitness=-np.inf,
+                agent=0,
+                next_index=0,
+                sweep_best=current,
+                sweep_best_fitness=-np.inf,
+                unimproved=0,
                 restarts=state.restarts + 1,
             )
         h, a = self.table_shapes[state.agent]
         stop = min(state.next_index + self.batch_size, a**h)
-        digits = decode(np.arange(state.next_index, stop, dtype=np.int64), np.full(h, a))
+        digits = decode(
+            np.arange(state.next_index, stop, dtype=np.int64), np.full(h, a)
+        )
         candidates = np.repeat(state.current[None, :], stop - state.next_index, axis=0)
         candidates[:, self.blocks[state.agent]] = digits
         return candidates, replace(state, next_index=stop)
 
-    def tell(self, state: JESPState, candidates: np.ndarray, fitness: np.ndarray) -> JESPState:
+    def tell(
+        self, state: JESPState, candidates: np.ndarray, fitness: np.ndarray
+    ) -> JESPState:
         """Fold a batch into the sweep; at the sweep's end adopt the best response."""
         best = int(np.argmax(fitness))
         if fitness[best] > state.best_fitness:
             state = replace(
-                state, best_position=candidates[best].copy(), best_fitness=float(fitness[best])
+                state,
+                best_position=candidates[best].copy(),
+                best_fitness=float(fitness[best]),
             )
         if fitness[best] > state.sweep_best_fitness:
             state = replace(
-                state, sweep_best=candidates[best].copy(),
+                state,
+                sweep_best=candidates[best].copy(),
                 sweep_best_fitness=float(fitness[best]),
             )
         state = replace(state, iteration=state.iteration + 1)
@@ -120,9 +135,18 @@ class JESP:
         if improved:
             current, value, unimproved = state.sweep_best, state.sweep_best_fitness, 1
         else:  # a tie keeps the incumbent, so JESP terminates
-            current, value, unimproved = state.current, state.current_fitness, state.unimproved + 1
+            current, value, unimproved = (
+                state.current,
+                state.current_fitness,
+                state.unimproved + 1,
+            )
         return replace(
-            state, current=current, current_fitness=value,
-            agent=(state.agent + 1) % len(self.table_shapes), next_index=0,
-            sweep_best=current, sweep_best_fitness=value, unimproved=unimproved,
+            state,
+            current=current,
+            current_fitness=value,
+            agent=(state.agent + 1) % len(self.table_shapes),
+            next_index=0,
+            sweep_best=current,
+            sweep_best_fitness=value,
+            unimproved=unimproved,
         )

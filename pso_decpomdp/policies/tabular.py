@@ -30,7 +30,10 @@ class TabularPolicy:
     def __post_init__(self) -> None:
         object.__setattr__(self, "n_histories", tuple(int(h) for h in self.n_histories))
         object.__setattr__(self, "n_actions", tuple(int(a) for a in self.n_actions))
-        if len(self.n_histories) != self.n_agents or len(self.n_actions) != self.n_agents:
+        if (
+            len(self.n_histories) != self.n_agents
+            or len(self.n_actions) != self.n_agents
+        ):
             raise ValueError("n_histories and n_actions need one entry per agent")
         if min(self.n_histories) < 1 or min(self.n_actions) < 1:
             raise ValueError("every agent needs >= 1 history and >= 1 action")
@@ -58,7 +61,9 @@ class TabularPolicy:
                 f"params must have shape (n_particles, {self.n_params}), got {params.shape}"
             )
         if n_actions is not None and tuple(n_actions) != self.n_actions:
-            raise ValueError(f"policy has {self.n_actions} actions, problem {n_actions}")
+            raise ValueError(
+                f"policy has {self.n_actions} actions, problem {n_actions}"
+            )
         tables, start = [], 0
         for h, a in zip(self.n_histories, self.n_actions):
             block = np.rint(params[:, start : start + h]).astype(np.int64)

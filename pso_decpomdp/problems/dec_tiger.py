@@ -40,7 +40,7 @@ def reward(state: int, a1: int, a2: int) -> float:
 def dec_tiger_model() -> TabularDecPOMDP:
     """The Dec-Tiger model as arrays (joint index = 3 * a1 + a2, 2 * o1 + o2)."""
     T = np.zeros((9, 2, 2))
-    O = np.zeros((9, 2, 4))  # noqa: E741
+    O = np.zeros((9, 2, 4))
     R = np.zeros((2, 9))
     for a1 in range(3):
         for a2 in range(3):

@@ -68,9 +68,13 @@ class FiniteDecPOMDP:
         if not isinstance(self.horizon, int) or self.horizon < 1:
             raise ValueError(f"horizon must be an integer >= 1, got {self.horizon!r}")
         if self.evaluation not in EVALUATIONS:
-            raise ValueError(f"evaluation must be one of {EVALUATIONS}, got {self.evaluation!r}")
+            raise ValueError(
+                f"evaluation must be one of {EVALUATIONS}, got {self.evaluation!r}"
+            )
         if self.encoding not in ENCODINGS:
-            raise ValueError(f"encoding must be one of {ENCODINGS}, got {self.encoding!r}")
+            raise ValueError(
+                f"encoding must be one of {ENCODINGS}, got {self.encoding!r}"
+            )
         if self.n_episodes < 1:
             raise ValueError(f"n_episodes must be >= 1, got {self.n_episodes!r}")
         model, gamma = self._load()
@@ -78,7 +82,10 @@ class FiniteDecPOMDP:
         if encoding == "auto":
             encoding = "code" if set(model.n_observations) == {2} else "onehot"
         evaluator = Evaluator(model, self.horizon, gamma, self.max_exact_cells)
-        if self.evaluation == "exact" and evaluator.exact_cells() > self.max_exact_cells:
+        if (
+            self.evaluation == "exact"
+            and evaluator.exact_cells() > self.max_exact_cells
+        ):
             raise ValueError(
                 f"exact evaluation at horizon {self.horizon} needs "
                 f"{evaluator.exact_cells():,} (joint history, state) cells per joint "
@@ -86,18 +93,20 @@ class FiniteDecPOMDP:
                 "evaluation=montecarlo or raise max_exact_cells"
             )
         inputs = history_inputs(model.n_observations, self.horizon, encoding)
-        derived: dict[str, Any] = dict(
-            model=model,
-            gamma=gamma,
-            resolved_encoding=encoding,
-            n_agents=model.n_agents,
-            n_histories=tuple(history_count(m, self.horizon) for m in model.n_observations),
-            n_actions=model.n_actions,
-            single_observation_size=inputs[0].shape[1],
-            single_action_size=max(model.n_actions),
-            evaluator=evaluator,
-            history_inputs=inputs,
-        )
+        derived: dict[str, Any] = {
+            "model": model,
+            "gamma": gamma,
+            "resolved_encoding": encoding,
+            "n_agents": model.n_agents,
+            "n_histories": tuple(
+                history_count(m, self.horizon) for m in model.n_observations
+            ),
+            "n_actions": model.n_actions,
+            "single_observation_size": inputs[0].shape[1],
+            "single_action_size": max(model.n_actions),
+            "evaluator": evaluator,
+            "history_inputs": inputs,
+        }
         for name, value in derived.items():
             object.__setattr__(self, name, value)
 
@@ -109,14 +118,22 @@ class FiniteDecPOMDP:
     @property
     def labels(self) -> dict[str, Any]:
         """Constant columns of the result CSVs: which model, horizon and evaluation."""
-        evaluation = "exact" if self.evaluation == "exact" else f"montecarlo:{self.n_episodes}"
-        return {"instance": self.instance, "horizon": self.horizon, "evaluation": evaluation}
+        evaluation = (
+            "exact" if self.evaluation == "exact" else f"montecarlo:{self.n_episodes}"
+        )
+        return {
+            "instance": self.instance,
+            "horizon": self.horizon,
+            "evaluation": evaluation,
+        }
 
     def action_tables(self, policy: Any, params: np.ndarray) -> list[np.ndarray]:
         """Per agent, (P, H_i) int action tables of every particle."""
         return policy.action_tables(params, self.history_inputs, self.n_actions)
 
-    def evaluate(self, policy: Any, params: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    def evaluate(
+        self, policy: Any, params: np.ndarray, rng: np.random.Generator
+    ) -> np.ndarray:
         """Expected return of every particle, (P,) float64, higher is better.
 
         ``rng`` is used only by Monte-Carlo evaluation (one set of draws per call,
