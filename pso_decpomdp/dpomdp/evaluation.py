@@ -53,23 +53,31 @@ class Evaluator:
         )
 
     @cached_property
-    def transitions(self) -> tuple[np.ndarray | sp.csr_array, ...]:
-        """Per joint action, P(s'|s,a)^T as (S', S): dense when small, CSR otherwise."""
+    def step_matrices(self) -> tuple[np.ndarray | sp.csr_array, ...]:
+        """Per joint action a, M_a (S, JO * S') with M_a[s, jo*S + s'] =
+        T(s'|s,a) O(jo|a,s'): one product maps a history's state weights to those of
+        all its JO extensions. Dense when small, CSR otherwise."""
         m = self.model
-        if m.n_joint_actions * m.n_states**2 <= DENSE_TRANSITION_LIMIT:
-            return tuple(np.ascontiguousarray(t.T) for t in m.dense_T())
-        return tuple(sp.csr_array(block.T) for block in m.T_blocks)
-
-    @cached_property
-    def observations_T(self) -> np.ndarray:
-        """(JA, JO, S') view of O for broadcasting against (rows, 1, S')."""
-        return np.ascontiguousarray(self.model.O.transpose(0, 2, 1))
+        n, n_jo = m.n_states, m.n_joint_observations
+        if m.n_joint_actions * n * n * n_jo <= DENSE_TRANSITION_LIMIT:
+            T = m.dense_T()  # (JA, S, S')
+            M = T[:, :, None, :] * m.O.transpose(0, 2, 1)[:, None, :, :]
+            return tuple(M.reshape(m.n_joint_actions, n, n_jo * n))
+        out = []
+        for a, block in enumerate(m.T_blocks):
+            coo = block.tocoo()
+            probs = coo.data[:, None] * m.O[a, coo.col, :]  # (nnz, JO)
+            rows = np.repeat(coo.row, n_jo)
+            cols = (np.arange(n_jo)[None, :] * n + coo.col[:, None]).ravel()
+            out.append(sp.csr_array((probs.ravel(), (rows, cols)), shape=(n, n_jo * n)))
+        return tuple(out)
 
     def joint_actions(self, tables: list[np.ndarray], agent_histories: np.ndarray):
         """(P, n) joint action of each particle after each row of agent histories."""
-        ja = 0
+        ja = np.zeros((tables[0].shape[0], agent_histories.shape[0]), dtype=np.intp)
         for i, stride in enumerate(strides(self.model.n_actions)):
-            ja = ja + tables[i][:, agent_histories[:, i]] * stride
+            # np.take along axis 1 is much faster than tables[i][:, index].
+            ja += np.take(tables[i], agent_histories[:, i], axis=1) * stride
         return ja
 
     def exact(self, tables: list[np.ndarray]) -> np.ndarray:
@@ -90,32 +98,49 @@ class Evaluator:
         return out
 
     def _exact_chunk(self, tables: list[np.ndarray]) -> np.ndarray:
+        """Forward over the live (particle, joint history) rows of one chunk.
+
+        Each row holds the joint probability of its history with every state, (S,).
+        Rows are grouped by the joint action they select, so each group advances with
+        one matrix product by that action's M_a; rows of probability 0 are dropped.
+        """
         m = self.model
-        n_particles, n_states, n_jo = (
-            tables[0].shape[0],
-            m.n_states,
-            m.n_joint_observations,
-        )
+        n_particles, n_states, n_jo = tables[0].shape[0], m.n_states, m.n_joint_observations
         reward_by_action = np.ascontiguousarray(m.R.T)  # (JA, S)
-        weight = np.broadcast_to(
-            m.start, (n_particles, 1, n_states)
-        ).copy()  # (P, JH, S)
+        flat_tables = [np.ascontiguousarray(t, dtype=np.intp).ravel() for t in tables]
+        n_hist = [t.shape[1] for t in tables]
+        stride = strides(m.n_actions)
+        particle = np.arange(n_particles)  # (n,) the particle of each row
+        history = np.zeros(n_particles, dtype=np.intp)  # (n,) its joint history at t
+        weight = np.broadcast_to(m.start, (n_particles, n_states)).copy()  # (n, S)
         value = np.zeros(n_particles)
+        sort_dtype = np.int16 if m.n_joint_actions < 2**15 else np.int64
         for t in range(self.horizon):
-            ja = self.joint_actions(tables, self.joint_histories[t])  # (P, JH)
-            step = np.einsum("phs,phs->p", weight, reward_by_action[ja])
-            value += self.discount**t * step
+            agents = self.joint_histories[t][history]  # (n, n_agents)
+            ja = np.zeros(len(particle), dtype=np.intp)
+            for i in range(m.n_agents):
+                ja += flat_tables[i][particle * n_hist[i] + agents[:, i]] * stride[i]
+            reward = np.einsum("ns,ns->n", weight, reward_by_action[ja])
+            value += self.discount**t * np.bincount(
+                particle, reward, minlength=n_particles
+            )
             if t == self.horizon - 1:
                 break
-            flat = weight.reshape(-1, n_states)  # (P*JH, S)
-            flat_ja = ja.reshape(-1)
-            alive = flat.any(axis=1)  # prune histories of probability 0
-            nxt = np.zeros((flat.shape[0], n_jo, n_states))
-            for a in np.unique(flat_ja[alive]):
-                rows = np.flatnonzero((flat_ja == a) & alive)
-                after = self.transitions[a] @ flat[rows].T  # (S', rows)
-                nxt[rows] = after.T[:, None, :] * self.observations_T[a][None, :, :]
-            weight = nxt.reshape(n_particles, -1, n_states)  # (P, JH*JO, S)
+            # Group rows by joint action (a stable radix sort on small integers).
+            order = np.argsort(ja.astype(sort_dtype), kind="stable")
+            ja, weight = ja[order], weight[order]
+            particle, history = particle[order], history[order]
+            bounds = np.searchsorted(ja, np.arange(m.n_joint_actions + 1))
+            after = np.empty((len(ja), n_jo * n_states))
+            for a in np.flatnonzero(np.diff(bounds)):
+                lo, hi = bounds[a], bounds[a + 1]
+                after[lo:hi] = weight[lo:hi] @ self.step_matrices[a]
+            weight = after.reshape(-1, n_states)  # (n * JO, S): row extended by jo
+            particle = np.repeat(particle, n_jo)
+            history = (history[:, None] * n_jo + np.arange(n_jo)).ravel()
+            live = weight.any(axis=1)
+            if not live.all():
+                weight, particle, history = weight[live], particle[live], history[live]
         return value
 
     # -- Monte Carlo ---------------------------------------------------------------
