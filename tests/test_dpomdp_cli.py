@@ -1,4 +1,4 @@
-"""End to end: problem=dpomdp / dectiger with pso, jesp and brute_force write the CSVs."""
+"""End to end: dpomdp / dectiger with pso, jesp and brute_force write the CSVs."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""The .dpomdp loader: every benchmark loads, example syntax, errors name line and token."""
+"""The .dpomdp loader: benchmarks load, example syntax, errors name line and token."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""problem=dpomdp and problem=dectiger: the contract, Dec-Tiger in code equals the file."""
+"""problem=dpomdp and dectiger: the contract; Dec-Tiger in code equals the file."""
 
 from __future__ import annotations
 

@@ -84,7 +84,8 @@ class Evaluator:
         """Exact expected return of each joint policy.
 
         Args:
-            tables: per agent, (P, H_i) int action of every history (histories.py order).
+            tables: per agent, (P, H_i) int action of every history (histories.py
+                order).
 
         Returns:
             (P,) float64, sum_t gamma^t E[R(s_t, a_t)].
@@ -105,7 +106,11 @@ class Evaluator:
         one matrix product by that action's M_a; rows of probability 0 are dropped.
         """
         m = self.model
-        n_particles, n_states, n_jo = tables[0].shape[0], m.n_states, m.n_joint_observations
+        n_particles, n_states, n_jo = (
+            tables[0].shape[0],
+            m.n_states,
+            m.n_joint_observations,
+        )
         reward_by_action = np.ascontiguousarray(m.R.T)  # (JA, S)
         flat_tables = [np.ascontiguousarray(t, dtype=np.intp).ravel() for t in tables]
         n_hist = [t.shape[1] for t in tables]
@@ -195,7 +200,7 @@ class Evaluator:
         return self.simulate(tables, *self.draw_episodes(n_episodes, rng))
 
     def simulate(self, tables, start, u_transition, u_observation) -> np.ndarray:
-        """Deterministic rollout of every particle on the given draws; (P,) mean return."""
+        """Deterministic rollout of every particle on given draws; (P,) mean return."""
         m = self.model
         n_particles, n_episodes = tables[0].shape[0], start.shape[0]
         offsets = [history_offsets(k, self.horizon + 1) for k in m.n_observations]

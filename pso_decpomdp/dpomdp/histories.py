@@ -16,7 +16,7 @@ Encoding = str  # "code" | "onehot"
 
 
 def history_offsets(n_observations: int, horizon: int) -> np.ndarray:
-    """(horizon + 1,) index of the first history of each length; the last is the count."""
+    """(horizon + 1,) index of the first history of each length; last = count."""
     sizes = [n_observations**t for t in range(horizon)]
     return np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64)
 

@@ -89,7 +89,7 @@ def _elements(text: str) -> tuple[int | None, tuple[str, ...]]:
 
 
 class _Index:
-    """Resolves one kind of element (states, or one agent's actions) by name or index."""
+    """Resolves one kind of element (states, one agent's actions) by name or index."""
 
     def __init__(self, kind: str, names: tuple[str, ...], lines: _Lines):
         self.kind, self.names, self.lines = kind, names, lines
@@ -326,7 +326,7 @@ class _Body:
         return self._columns
 
     def _add_expected_reward(self, actions, froms, tos, observations, r: float) -> None:
-        """R(s, a) += sum_s' T(s'|s,a) [sum_jo O(jo|a,s')] r over the matched entries."""
+        """R(s, a) += sum_s' T(s'|s,a) [sum_jo O(jo|a,s')] r over matched entries."""
         n = self.n_s
         csc = self._T_by_next_state()
         if len(tos) == n:

@@ -26,7 +26,7 @@ class BruteForceState:
 
 
 def decode(indices: np.ndarray, radices: np.ndarray) -> np.ndarray:
-    """(N,) int64 indices -> (N, len(radices)) digits, the last digit least significant."""
+    """(N,) int64 indices -> (N, len(radices)) digits, last digit least significant."""
     places = np.concatenate([np.cumprod(radices[::-1])[::-1][1:], [1]]).astype(np.int64)
     return (indices[:, None] // places[None, :]) % radices[None, :]
 
@@ -53,7 +53,8 @@ class BruteForce:
         if self.count > self.max_count:
             sizes = " x ".join(f"{a}^{h}" for h, a in self.table_shapes)
             raise ValueError(
-                f"brute force would enumerate {sizes} = {self.count:.4g} joint policies, "
+                f"brute force would enumerate {sizes} = {self.count:.4g} joint "
+                f"policies, "
                 f"more than max_count={self.max_count:,}; lower the horizon or use jesp"
             )
 

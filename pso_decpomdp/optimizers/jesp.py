@@ -60,7 +60,8 @@ class JESP:
             if a**h > self.max_candidates:
                 raise ValueError(
                     f"agent {i}'s best response would try {a}^{h} = {a**h:.4g} tables, "
-                    f"more than max_candidates={self.max_candidates:,}; lower the horizon"
+                    f"more than max_candidates={self.max_candidates:,}; "
+                    "lower the horizon"
                 )
 
     @property

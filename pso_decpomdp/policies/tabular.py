@@ -58,7 +58,8 @@ class TabularPolicy:
         params = np.asarray(params, dtype=np.float64)
         if params.ndim != 2 or params.shape[1] != self.n_params:
             raise ValueError(
-                f"params must have shape (n_particles, {self.n_params}), got {params.shape}"
+                f"params must have shape (n_particles, {self.n_params}), "
+                f"got {params.shape}"
             )
         if n_actions is not None and tuple(n_actions) != self.n_actions:
             raise ValueError(

@@ -28,7 +28,7 @@ ENCODINGS = ("auto", "code", "onehot")
 
 @dataclass(frozen=True, kw_only=True)
 class FiniteDecPOMDP:
-    """A tabular Dec-POMDP at a finite horizon; subclasses say where the model comes from.
+    """A tabular Dec-POMDP at a finite horizon; subclasses say where the model is from.
 
     Args:
         horizon: decision steps h >= 1.
