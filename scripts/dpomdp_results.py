@@ -20,12 +20,10 @@ import pandas as pd
 
 ROOT = Path(__file__).resolve().parents[1]
 BENCHMARKS = ROOT.parent / "shared" / "benchmarks" / "dpomdp"
-sys.path.insert(0, str(ROOT))
-
-from pso_decpomdp.dpomdp.histories import history_count  # noqa: E402
-from pso_decpomdp.dpomdp.parser import load_dpomdp  # noqa: E402
-from pso_decpomdp.policies.mlp import MLPPolicy  # noqa: E402
-from pso_decpomdp.problems.dpomdp import DPOMDP  # noqa: E402
+from pso_decpomdp.dpomdp.histories import history_count
+from pso_decpomdp.dpomdp.parser import load_dpomdp
+from pso_decpomdp.policies.mlp import MLPPolicy
+from pso_decpomdp.problems.dpomdp import DPOMDP
 
 HORIZONS = {
     "dectiger": (2, 3, 4, 5),
@@ -40,7 +38,9 @@ HORIZONS = {
 PSO_SMALL = {"trials": 10, "n_particles": 200, "iterations": 50}
 PSO_LARGE = {"trials": 5, "n_particles": 100, "iterations": 30}
 EXACT_CELLS = 1 << 22
+PUBLISHED = {("dectiger", 4): 4.802755, ("dectiger", 5): 7.026451}  # SPEC §5
 BRUTE_FORCE_LIMIT = 5_000_000  # joint policies we are willing to enumerate here
+BRUTE_FORCE_CELLS = 2 * 10**8  # and joint policies x cells per policy
 JESP_LIMIT = 100_000  # tables per best response we are willing to enumerate here
 
 
@@ -143,7 +143,9 @@ def main() -> None:
                 )
                 values = pd.read_csv(jesp / "trials.csv").best_fitness
                 row.update(jesp_mean=values.mean(), jesp_best=values.max())
-            if count <= BRUTE_FORCE_LIMIT and exact:
+            done = (options.out / f"{name}_h{h}_brute_force" / "trials.csv").exists()
+            small = count <= BRUTE_FORCE_LIMIT and count * cells <= BRUTE_FORCE_CELLS
+            if small or done:
                 brute = run(
                     options.out,
                     f"{name}_h{h}_brute_force",
@@ -168,9 +170,17 @@ def markdown(table: pd.DataFrame) -> str:
     def fmt(v) -> str:
         return "—" if pd.isna(v) else f"{v:.4f}"
 
+    def optimum(r) -> str:
+        if not pd.isna(r.get("optimum", np.nan)):
+            return f"{r['optimum']:.4f}"
+        published = PUBLISHED.get((r["benchmark"], r["horizon"]))
+        return "—" if published is None else f"{published:.4f} (published)"
+
     lines = [
-        "| benchmark | h | PSO mean | PSO best | PSO trials, swarm x iters | fitness "
-        "| JESP mean | JESP best | exact optimum (brute force) |",
+        (
+            "| benchmark | h | PSO mean | PSO best | PSO trials, swarm x iters | "
+            "fitness | JESP mean | JESP best | exact optimum |"
+        ),
         "|---|---|---|---|---|---|---|---|---|",
     ]
     for r in table.to_dict("records"):
@@ -178,7 +188,7 @@ def markdown(table: pd.DataFrame) -> str:
             f"| {r['benchmark']} | {r['horizon']} | {fmt(r['pso_mean'])} | "
             f"{fmt(r['pso_best'])} | {r['pso_trials']}, {r['pso_budget']} | "
             f"{r['evaluation']} | {fmt(r.get('jesp_mean'))} | {fmt(r.get('jesp_best'))} "
-            f"| {fmt(r.get('optimum'))} |"
+            f"| {optimum(r)} |"
         )
     return "\n".join(lines) + "\n"
 
