@@ -75,7 +75,7 @@ def test_exact_equals_recursion_over_joint_histories(name, horizon, discount):
     m = model(name)
     rng = np.random.default_rng(3)
     tables = random_tables(m, horizon, 12, rng)
-    fast = Evaluator(m, horizon, discount, max_cells=200).exact(
+    fast = Evaluator(m, horizon, discount, chunk_cells=200).exact(
         tables
     )  # several chunks
     slow = [

@@ -8,4 +8,4 @@ horizon: 3                # decision steps h (published optima for h = 2..6 in S
 evaluation: exact         # exact | montecarlo
 n_episodes: 1000          # episodes per montecarlo evaluation
 encoding: auto            # auto | code | onehot
-max_exact_cells: 4194304  # refuse exact above this many cells per joint policy; chunk size
+max_exact_cells: 4194304  # refuse exact above this many cells per joint policy

@@ -10,4 +10,4 @@ discount: one             # one (gamma = 1, published values) | file (the file's
 evaluation: exact         # exact | montecarlo (CRN episodes shared by the swarm)
 n_episodes: 1000          # episodes per montecarlo evaluation
 encoding: auto            # auto | code (-1/+1 per slot) | onehot (|Omega| inputs per slot)
-max_exact_cells: 4194304  # refuse exact above this many cells per joint policy; chunk size
+max_exact_cells: 4194304  # refuse exact above this many cells per joint policy

@@ -30,14 +30,14 @@ class Evaluator:
         model: the Dec-POMDP.
         horizon: steps h >= 1.
         discount: gamma applied as gamma^t to the reward of step t (0-based).
-        max_cells: exact evaluation processes at most this many (particle, joint
+        chunk_cells: exact evaluation processes about this many (particle, joint
             history, state) cells at once.
     """
 
     model: TabularDecPOMDP
     horizon: int
     discount: float = 1.0
-    max_cells: int = 1 << 22
+    chunk_cells: int = 1 << 18  # fastest on the benchmarks: arrays stay in cache
 
     def exact_cells(self) -> int:
         """Cells per particle at the last step: |S| * JO^(h-1)."""
@@ -91,7 +91,7 @@ class Evaluator:
             (P,) float64, sum_t gamma^t E[R(s_t, a_t)].
         """
         n_particles = tables[0].shape[0]
-        chunk = max(1, self.max_cells // max(1, self.exact_cells()))
+        chunk = max(1, self.chunk_cells // max(1, self.exact_cells()))
         out = np.empty(n_particles)
         for lo in range(0, n_particles, chunk):
             part = [t[lo : lo + chunk] for t in tables]

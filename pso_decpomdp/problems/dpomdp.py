@@ -38,8 +38,7 @@ class FiniteDecPOMDP:
             observations), ``onehot`` (|Omega| inputs), or ``auto`` (code when every
             agent has two observations, onehot otherwise).
         max_exact_cells: exact evaluation refuses when one joint policy needs more
-            than this many (joint history, state) cells, and chunks the swarm so one
-            chunk stays below it.
+            than this many (joint history, state) cells at the last step.
     """
 
     horizon: int = 3
@@ -81,7 +80,7 @@ class FiniteDecPOMDP:
         encoding = self.encoding
         if encoding == "auto":
             encoding = "code" if set(model.n_observations) == {2} else "onehot"
-        evaluator = Evaluator(model, self.horizon, gamma, self.max_exact_cells)
+        evaluator = Evaluator(model, self.horizon, gamma)
         if (
             self.evaluation == "exact"
             and evaluator.exact_cells() > self.max_exact_cells
