@@ -38,7 +38,8 @@ HORIZONS = {
 PSO_SMALL = {"trials": 10, "n_particles": 200, "iterations": 50}
 PSO_LARGE = {"trials": 5, "n_particles": 100, "iterations": 30}
 EXACT_CELLS = 1 << 22
-PUBLISHED = {("dectiger", 4): 4.802755, ("dectiger", 5): 7.026451}  # SPEC §5
+DEC_TIGER_OPTIMA = {2: -4.0, 3: 5.190812, 4: 4.802755, 5: 7.026451}  # SPEC §5
+PUBLISHED = {("dectiger", h): DEC_TIGER_OPTIMA[h] for h in (4, 5)}
 BRUTE_FORCE_LIMIT = 5_000_000  # joint policies we are willing to enumerate here
 BRUTE_FORCE_CELLS = 2 * 10**8  # and joint policies x cells per policy
 JESP_LIMIT = 100_000  # tables per best response we are willing to enumerate here
@@ -162,8 +163,32 @@ def main() -> None:
     table = pd.DataFrame(rows)
     (ROOT / "benchmarks").mkdir(exist_ok=True)
     table.to_csv(ROOT / "benchmarks" / "dpomdp_results.csv", index=False)
-    (ROOT / "benchmarks" / "dpomdp_results.md").write_text(markdown(table))
-    print(markdown(table))
+    text = markdown(table) + large_budget(options.out)
+    (ROOT / "benchmarks" / "dpomdp_results.md").write_text(text)
+    print(text)
+
+
+def large_budget(out: Path) -> str:
+    """Dec-Tiger PSO with 1000 particles x 100 iterations, if those runs exist."""
+    lines = []
+    for h in HORIZONS["dectiger"]:
+        path = out / f"dectiger_h{h}_pso_large" / "trials.csv"
+        if not path.exists():
+            continue
+        best = pd.read_csv(path).best_fitness
+        lines.append(
+            f"| dectiger | {h} | {best.mean():.4f} | {best.max():.4f} | "
+            f"{(best > DEC_TIGER_OPTIMA[h] - 1e-6).sum()}"
+            f"/{len(best)} |"
+        )
+    if not lines:
+        return ""
+    header = [
+        "",
+        "| benchmark | h | PSO mean | PSO best | trials at the optimum |",
+        "|---|---|---|---|---|",
+    ]
+    return "\n".join(header + lines) + "\n"
 
 
 def markdown(table: pd.DataFrame) -> str:
