@@ -89,7 +89,7 @@ def test_sparse_transitions_give_the_same_values(monkeypatch):
     m = model("GridSmall")
     tables = random_tables(m, 3, 10, np.random.default_rng(0))
     dense = Evaluator(m, 3).exact(tables)
-    monkeypatch.setattr("pso_decpomdp.dpomdp.evaluation.DENSE_TRANSITION_LIMIT", 0)
+    monkeypatch.setattr("pso_decpomdp.dpomdp.evaluation.DENSE_STEP_LIMIT", 0)
     np.testing.assert_allclose(Evaluator(m, 3).exact(tables), dense, atol=1e-12)
 
 

@@ -1,11 +1,12 @@
 """Values of a batch of deterministic joint policies of a finite Dec-POMDP.
 
-``evaluate_exact`` runs forward over joint observation histories: per particle it keeps
-the probability of every (joint history, state) pair at step t (JO^t x S numbers),
-adds the expected reward of the joint action each history selects, and branches on T
-and O. Work and memory grow as |S| * JO^(h-1); particles are processed in chunks so
-memory stays bounded. ``evaluate_montecarlo`` samples episodes with common random
-numbers: every particle faces the same start states and the same uniform draws.
+``Evaluator.exact`` runs forward over joint observation histories. For every particle
+and every joint history of length t it keeps the joint probability of the history
+with each state (S numbers), adds the expected reward of the joint action the
+history selects, and branches on T and O. Work and memory grow as |S| * JO^(h-1) per
+policy; histories of probability 0 are dropped and particles go in chunks.
+``Evaluator.montecarlo`` samples episodes with common random numbers: every particle
+faces the same start states and the same uniform draws.
 """
 
 from __future__ import annotations
@@ -19,7 +20,7 @@ import scipy.sparse as sp
 from pso_decpomdp.dpomdp.histories import history_offsets, joint_history_indices
 from pso_decpomdp.dpomdp.model import TabularDecPOMDP, strides
 
-DENSE_TRANSITION_LIMIT = 8_000_000  # JA * S * S entries (64 MB) kept dense
+DENSE_STEP_LIMIT = 8_000_000  # JA * S * JO * S' entries (64 MB) kept dense
 
 
 @dataclass(frozen=True, eq=False)
@@ -59,7 +60,7 @@ class Evaluator:
         all its JO extensions. Dense when small, CSR otherwise."""
         m = self.model
         n, n_jo = m.n_states, m.n_joint_observations
-        if m.n_joint_actions * n * n * n_jo <= DENSE_TRANSITION_LIMIT:
+        if m.n_joint_actions * n * n * n_jo <= DENSE_STEP_LIMIT:
             T = m.dense_T()  # (JA, S, S')
             M = T[:, :, None, :] * m.O.transpose(0, 2, 1)[:, None, :, :]
             return tuple(M.reshape(m.n_joint_actions, n, n_jo * n))
@@ -71,14 +72,6 @@ class Evaluator:
             cols = (np.arange(n_jo)[None, :] * n + coo.col[:, None]).ravel()
             out.append(sp.csr_array((probs.ravel(), (rows, cols)), shape=(n, n_jo * n)))
         return tuple(out)
-
-    def joint_actions(self, tables: list[np.ndarray], agent_histories: np.ndarray):
-        """(P, n) joint action of each particle after each row of agent histories."""
-        ja = np.zeros((tables[0].shape[0], agent_histories.shape[0]), dtype=np.intp)
-        for i, stride in enumerate(strides(self.model.n_actions)):
-            # np.take along axis 1 is much faster than tables[i][:, index].
-            ja += np.take(tables[i], agent_histories[:, i], axis=1) * stride
-        return ja
 
     def exact(self, tables: list[np.ndarray]) -> np.ndarray:
         """Exact expected return of each joint policy.
