@@ -11,6 +11,7 @@ common-random-number episodes (``evaluation: montecarlo``). gamma = 1 by default
 
 from __future__ import annotations
 
+import logging
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -22,6 +23,7 @@ from pso_decpomdp.dpomdp.histories import history_count, history_inputs
 from pso_decpomdp.dpomdp.model import TabularDecPOMDP
 from pso_decpomdp.dpomdp.parser import load_dpomdp
 
+log = logging.getLogger("pso_decpomdp")
 EVALUATIONS = ("exact", "montecarlo")
 ENCODINGS = ("auto", "code", "onehot")
 
@@ -34,9 +36,10 @@ class FiniteDecPOMDP:
         horizon: decision steps h >= 1.
         evaluation: ``exact`` or ``montecarlo``.
         n_episodes: episodes per Monte-Carlo evaluation (shared by all particles).
-        encoding: network inputs per history slot: ``code`` (one input, -1/+1 for two
-            observations), ``onehot`` (|Omega| inputs), or ``auto`` (code when every
-            agent has two observations, onehot otherwise).
+        encoding: network inputs per history slot: ``code`` (one input: -1/+1 for
+            two observations, evenly spaced in [-1, 1] for more), ``onehot``
+            (max |Omega_i| inputs), or ``auto`` (code when every agent has two
+            observations, onehot otherwise).
         max_exact_cells: exact evaluation refuses when one joint policy needs more
             than this many (joint history, state) cells at the last step.
     """
@@ -108,6 +111,16 @@ class FiniteDecPOMDP:
         }
         for name, value in derived.items():
             object.__setattr__(self, name, value)
+        log.info(
+            "%s: horizon %d, %s histories per agent, encoding %s, evaluation %s, "
+            "gamma %g",
+            self.instance,
+            self.horizon,
+            derived["n_histories"],
+            encoding,
+            self.evaluation,
+            gamma,
+        )
 
     @property
     def instance(self) -> str:
