@@ -33,7 +33,7 @@ def cli(tmp_path: Path, *overrides: str) -> subprocess.CompletedProcess:
     "overrides",
     [
         ("optimizer=pso", "trials=2", "iterations=3", "n_particles=10"),
-        ("optimizer=jesp", "policy=tabular", "trials=1", "iterations=4"),
+        ("optimizer=jesp", "trials=1", "iterations=4"),  # selects policy=tabular
         ("optimizer=brute_force", "policy=tabular", "trials=1", "problem.horizon=2"),
     ],
     ids=["pso", "jesp", "brute_force"],
@@ -83,7 +83,10 @@ def test_dectiger_montecarlo_records_its_evaluation(tmp_path):
 @pytest.mark.parametrize(
     "overrides, message",
     [
-        (("optimizer=jesp",), "JESP searches action tables; use policy=tabular"),
+        (
+            ("optimizer=jesp", "policy=mlp"),
+            "JESP searches action tables; use policy=tabular",
+        ),
         (("policy=tabular",), "policy: tabular is searched by optimizer=brute_force"),
         (("problem=tiger", "policy=tabular", "optimizer=jesp"), "finite observation"),
         (

@@ -67,6 +67,11 @@ def test_budget_of_the_new_problems_is_applied():
     assert (cfg.trials, cfg.iterations, cfg.n_particles) == (10, 50, 200)
 
 
+def test_baselines_select_the_tabular_policy():
+    cfg = composed("problem=dectiger", "optimizer=jesp")
+    assert cfg.policy._target_.endswith("TabularPolicy")
+
+
 def test_mismatch_is_a_config_error():
     with pytest.raises(ConfigError, match="use policy=tabular"):
-        build(composed("problem=dectiger", "optimizer=brute_force"))
+        build(composed("problem=dectiger", "optimizer=brute_force", "policy=mlp"))

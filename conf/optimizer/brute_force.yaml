@@ -1,7 +1,8 @@
-# Exhaustive search over joint policy tables (needs policy=tabular); iterations are
+# Exhaustive search over joint policy tables (it selects policy=tabular); iterations are
 # computed (ceil(count / batch_size)) and n_particles is not used.
 defaults:
   - brute_force_schema
+  - override /policy@_global_.policy: tabular
   - _self_
 
 _target_: pso_decpomdp.optimizers.brute_force.BruteForce

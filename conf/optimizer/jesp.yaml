@@ -1,7 +1,8 @@
-# Exhaustive JESP with random restarts (Nair et al. 2003; needs policy=tabular).
+# Exhaustive JESP with random restarts (Nair et al. 2003; selects policy=tabular).
 # The budget is `iterations` batches of candidates; n_particles is not used.
 defaults:
   - jesp_schema
+  - override /policy@_global_.policy: tabular
   - _self_
 
 _target_: pso_decpomdp.optimizers.jesp.JESP
