@@ -130,6 +130,7 @@ def test_montecarlo_is_unbiased_and_shares_draws_across_the_swarm():
         ("GridSmall", 2, 0.91),  # masplan.org
         ("broadcastChannel", 2, 2.0),
         ("recycling", 2, 7.0),
+        ("fireFighting_2_3_3", 2, -4.383496),
         ("dectiger", 3, 5.190812),  # SPEC §5: 3^7 x 3^7 = 4.8M joint policies
     ],
 )
