@@ -110,7 +110,7 @@ class _Index:
             return [i]
         if token in self.lookup:
             return [self.lookup[token]]
-        raise self.lines.error(line, token, f"unknown {self.kind} name")
+        raise self.lines.error(line, token, f"no {self.kind} is named {token!r}")
 
 
 class _Joint:
