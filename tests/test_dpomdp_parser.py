@@ -135,7 +135,9 @@ def test_observation_row_bad_sum_names_the_line(tmp_path):
 
 def test_unknown_name_is_named(tmp_path):
     text = dectiger_text().replace("R: listen listen:", "R: listen listne:")
-    with pytest.raises(DpomdpError, match="no action of agent 1 is named .listne.") as info:
+    with pytest.raises(
+        DpomdpError, match="no action of agent 1 is named .listne."
+    ) as info:
         load_dpomdp(_write(tmp_path, text))
     assert info.value.token == "listne"
     assert f"line {_line_of(text, 'listne')}" in str(info.value)
