@@ -7,6 +7,7 @@ import pytest
 import yaml
 from hydra import compose, initialize_config_module
 
+from conftest import SHARED
 from pso_decpomdp import cli  # registers resolvers and schemas
 from pso_decpomdp.config import SCHEMAS
 
@@ -20,7 +21,7 @@ def options(group):
 
 def schema_of(group, option):
     text = yaml.safe_load((CONF / group / f"{option}.yaml").read_text())
-    (name,) = [d for d in text["defaults"] if d != "_self_"]
+    (name,) = [d for d in text["defaults"] if isinstance(d, str) and d.endswith("_schema")]
     return text, SCHEMAS[(group, name)]
 
 
@@ -39,8 +40,13 @@ def compose_run(*overrides):
 
 
 @pytest.mark.parametrize("option", options("optimizer"))
-def test_every_optimizer_composes_and_builds_with_the_default_problem(option):
-    cfg = compose_run(f"optimizer={option}")
+def test_every_optimizer_composes_and_builds(option):
+    _, schema = schema_of("optimizer", option)
+    from hydra.utils import get_class
+
+    tables = getattr(get_class(schema._target_), "needs_tables", False)
+    # Table searches need finite histories: the paper's Tiger has none, Dec-Tiger has.
+    cfg = compose_run(f"optimizer={option}", *(["problem=dectiger"] if tables else []))
     problem, policy, optimizer = cli.build(cfg)
     assert optimizer.n_particles == cfg.n_particles
     assert policy.n_agents == problem.n_agents
@@ -49,7 +55,9 @@ def test_every_optimizer_composes_and_builds_with_the_default_problem(option):
 @pytest.mark.parametrize("option", options("problem"))
 def test_every_problem_has_a_budget_and_builds(option):
     assert (CONF / "budget" / f"{option}.yaml").exists()
-    cfg = compose_run(f"problem={option}")
+    # problem=dpomdp needs a file (mandatory): give it the smallest benchmark.
+    extra = [f"problem.file={SHARED / 'benchmarks/dpomdp/dectiger.dpomdp'}"]
+    cfg = compose_run(f"problem={option}", *(extra if option == "dpomdp" else []))
     problem, policy, _ = cli.build(cfg)
     assert policy.n_inputs == problem.single_observation_size
 
@@ -80,5 +88,6 @@ def test_schema_fields_are_the_constructor_arguments(group, option):
 
     text, schema = schema_of(group, option)
     target = get_class(text["_target_"])
-    arguments = set(inspect.signature(target).parameters) - {"n_particles"}
+    # n_particles and table_shapes come from the run and the policy, not the group.
+    arguments = set(inspect.signature(target).parameters) - {"n_particles", "table_shapes"}
     assert {f.name for f in fields(schema)} - {"_target_"} == arguments
