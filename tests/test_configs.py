@@ -5,9 +5,9 @@ from pathlib import Path
 
 import pytest
 import yaml
+from conftest import SHARED
 from hydra import compose, initialize_config_module
 
-from conftest import SHARED
 from pso_decpomdp import cli  # registers resolvers and schemas
 from pso_decpomdp.config import SCHEMAS
 
