@@ -16,6 +16,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from pso_decpomdp.dpomdp.model import TabularDecPOMDP
+from pso_decpomdp.problems import tiger
 from pso_decpomdp.problems.dpomdp import FiniteDecPOMDP
 
 LISTEN, OPEN_LEFT, OPEN_RIGHT = 0, 1, 2  # the file's action order
@@ -24,17 +25,13 @@ HEAR_LEFT, HEAR_RIGHT = 0, 1
 ACCURACY = 0.85
 
 
+# The file's action order mapped to the paper Tiger's (which owns the reward rule).
+TO_PAPER_ACTION = (tiger.LISTEN, tiger.OPEN_LEFT, tiger.OPEN_RIGHT)
+
+
 def reward(state: int, a1: int, a2: int) -> float:
-    """Joint reward of one step (Nair et al. 2003), as the SPEC table reads."""
-    opened = [a for a in (a1, a2) if a != LISTEN]
-    if not opened:
-        return -2.0
-    if len(opened) == 2 and a1 != a2:
-        return -100.0
-    tiger_door = OPEN_LEFT if state == TIGER_LEFT else OPEN_RIGHT
-    if len(opened) == 2:
-        return -50.0 if a1 == tiger_door else 20.0
-    return -101.0 if opened[0] == tiger_door else 9.0
+    """Joint reward of one step (Nair et al. 2003): the same table as the paper's Tiger."""
+    return tiger.joint_reward(state, TO_PAPER_ACTION[a1], TO_PAPER_ACTION[a2])
 
 
 def dec_tiger_model() -> TabularDecPOMDP:
