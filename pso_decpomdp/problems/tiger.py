@@ -119,9 +119,9 @@ class PaperTiger:
 
     def policy_tables(self, policy: MLPPolicy, params: np.ndarray) -> np.ndarray:
         """Each particle's action table, (P, 2, 6) int: one forward call for the swarm."""
-        inputs = history_inputs(tuple(self.obs_codes))  # (6, 2)
-        obs = np.broadcast_to(inputs[:, None, :], (N_HISTORIES, 2, 2))  # (B, A, in)
-        return policy.act_discrete(params, obs).transpose(0, 2, 1)  # (P, A, B)
+        inputs = history_inputs(tuple(self.obs_codes))  # (6, 2), both agents alike
+        tables = policy.action_tables(params, [inputs, inputs], (3, 3))
+        return np.stack(tables, axis=1)  # (P, A, 6)
 
     def evaluate(
         self, policy: MLPPolicy, params: np.ndarray, rng: np.random.Generator
