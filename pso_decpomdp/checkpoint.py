@@ -28,7 +28,7 @@ class ResumeError(ValueError):
 def fingerprint(config: dict[str, Any]) -> dict[str, Any]:
     """The part of a resolved config that determines the results, plus its hash."""
     relevant = {k: v for k, v in sorted(config.items()) if k not in EXECUTION_KEYS}
-    relevant.pop("trials", None)  # trial ids are keyed per trial; see TrialStore.check
+    relevant.pop("trials", None)  # results are stored per trial id: more trials extend
     text = json.dumps(relevant, sort_keys=True, default=str)
     return {"sha256": hashlib.sha256(text.encode()).hexdigest(), "config": relevant}
 

@@ -38,11 +38,10 @@ class NavigationConfig:
 
 
 @dataclass
-class DPOMDPConfig:
-    _target_: str = "pso_decpomdp.problems.dpomdp.DPOMDP"
-    file: str = MISSING
+class FiniteDecPOMDPConfig:
+    """Options every finite Dec-POMDP shares (mirrors problems.dpomdp.FiniteDecPOMDP)."""
+
     horizon: int = 3
-    discount: str = "one"
     evaluation: str = "exact"
     n_episodes: int = 1000
     encoding: str = "auto"
@@ -50,13 +49,15 @@ class DPOMDPConfig:
 
 
 @dataclass
-class DecTigerConfig:
+class DPOMDPConfig(FiniteDecPOMDPConfig):
+    _target_: str = "pso_decpomdp.problems.dpomdp.DPOMDP"
+    file: str = MISSING
+    discount: str = "one"
+
+
+@dataclass
+class DecTigerConfig(FiniteDecPOMDPConfig):
     _target_: str = "pso_decpomdp.problems.dec_tiger.DecTiger"
-    horizon: int = 3
-    evaluation: str = "exact"
-    n_episodes: int = 1000
-    encoding: str = "auto"
-    max_exact_cells: int = 4194304
 
 
 @dataclass

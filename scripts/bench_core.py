@@ -1,7 +1,7 @@
 """Benchmark the foundation's fast paths against their plain-loop references.
 
 Prints a table and writes benchmarks/core.md: paper-Tiger swarm evaluation (policies/s),
-one PSO step (particle-dimensions/s) and the Tiger brute force.
+one PSO step, numpy and fused (particle-dimensions/s), and the Tiger brute force.
 """
 
 from __future__ import annotations
@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from pso_decpomdp.optimizers.pso import pso_step
+from pso_decpomdp.optimizers.pso_kernel import pso_move
 from pso_decpomdp.optimizers.reference import pso_step_reference
 from pso_decpomdp.policies.mlp import MLPPolicy
 from pso_decpomdp.problems import reference, tiger
@@ -52,7 +53,11 @@ def main() -> None:
         lambda: pso_step_reference(x[cut], v[cut], p[cut], g[cut], 0.7, phi1[cut], phi2[cut]),
         repeat=2,
     )
-    rows.append(("PSO step (particle-dims/s)", 2000 * 126 / fast, 100 * 126 / slow))
+    rows.append(("PSO step, numpy (particle-dims/s)", 2000 * 126 / fast, 100 * 126 / slow))
+    draws = np.stack([phi1, phi2]) / 1.5
+    pso_move(x, v, p, g, 0.7, 1.5, 1.5, draws)  # compile outside the timing
+    fused = best_time(lambda: pso_move(x, v, p, g, 0.7, 1.5, 1.5, draws))
+    rows.append(("PSO step, fused numba (particle-dims/s)", 2000 * 126 / fused, 100 * 126 / slow))
 
     brute = best_time(tiger.brute_force_values, repeat=2)
     rows.append(("Tiger brute force, 531,441 tables (s)", brute, float("nan")))

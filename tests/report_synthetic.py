@@ -7,6 +7,12 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from pso_decpomdp.report.loading import (
+    ITERATIONS_COLUMNS,
+    LAYOUT_COLUMNS,
+    PATHS_COLUMNS,
+)
+
 NAV_LAYOUT = pd.DataFrame(
     [
         ("world", 0, 0.0, 0.0, 10.0, 10.0),
@@ -16,7 +22,7 @@ NAV_LAYOUT = pd.DataFrame(
         ("start", 0, 5.0, 0.2, np.nan, np.nan),
         ("start", 1, 5.0, 7.5, np.nan, np.nan),
     ],
-    columns=["kind", "index", "x0", "y0", "x1", "y1"],
+    columns=LAYOUT_COLUMNS,
 )
 
 
@@ -62,19 +68,9 @@ def write_job(
                     so_far,
                 )
             )
-    pd.DataFrame(
-        rows,
-        columns=[
-            "problem",
-            "optimizer",
-            "trial",
-            "iteration",
-            "n_evaluations",
-            "best_fitness",
-            "mean_fitness",
-            "best_so_far",
-        ],
-    ).to_csv(job / "iterations.csv", index=False)
+    pd.DataFrame(rows, columns=ITERATIONS_COLUMNS).to_csv(
+        job / "iterations.csv", index=False
+    )
     if paths:
         rows = []
         for trial in range(n):
@@ -94,19 +90,7 @@ def write_job(
                                 y0 + dy * t * frac,
                             )
                         )
-        pd.DataFrame(
-            rows,
-            columns=[
-                "problem",
-                "optimizer",
-                "trial",
-                "iteration",
-                "agent",
-                "t",
-                "x",
-                "y",
-            ],
-        ).to_csv(job / "paths.csv", index=False)
+        pd.DataFrame(rows, columns=PATHS_COLUMNS).to_csv(job / "paths.csv", index=False)
     if layout:
         NAV_LAYOUT.to_csv(job / "layout.csv", index=False)
     hydra = job / ".hydra"

@@ -146,3 +146,21 @@ def test_cli_names_the_bad_file_and_exits_2(tmp_path, capsys):
     assert main(["figures", str(tmp_path / "sweep")]) == 2
     err = capsys.readouterr().err
     assert err.startswith("error: ") and "0/trials.csv: missing column(s)" in err
+
+
+def test_failed_trials_are_left_out_of_figures_and_statistics(tmp_path):
+    from pso_decpomdp.report.stats import summarize
+
+    job = write_job(tmp_path / "run", "tiger", "pso", [144.0, 100.0, 100.0])
+    trials = pd.read_csv(job / "trials.csv")
+    trials["status"], trials["error"] = "ok", ""
+    trials.loc[1, ["best_fitness", "status", "error"]] = [float("nan"), "failed", "boom"]
+    trials.to_csv(job / "trials.csv", index=False)
+    run = load_run(job)
+    assert list(run.trials.best_fitness) == [144.0, 100.0]
+    summary = summarize(run.trials)
+    assert summary["mean"].iloc[0] == 122.0
+    trials["status"] = "failed"
+    trials.to_csv(job / "trials.csv", index=False)
+    with pytest.raises(ResultsError, match="every trial failed"):
+        load_run(job)

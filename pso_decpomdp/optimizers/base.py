@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from typing import Any, Protocol, runtime_checkable
+from dataclasses import replace
+from typing import Any, Protocol, TypeVar, runtime_checkable
 
 import numpy as np
 
@@ -37,3 +38,31 @@ def check_positive(name: str, value: Any, *, integer: bool = False) -> None:
 def better(new: np.ndarray, old: np.ndarray) -> np.ndarray:
     """Mask of strict improvement; a tie keeps the incumbent."""
     return new > old
+
+
+State = TypeVar("State")
+
+
+def keep_best(state: State, candidates: np.ndarray, fitness: np.ndarray) -> State:
+    """``state`` with the batch's best adopted as best so far if strictly better.
+
+    Ties keep the incumbent, and within a batch the first maximum wins.
+    """
+    best = int(np.argmax(fitness))
+    if fitness[best] > state.best_fitness:
+        return replace(
+            state, best_position=candidates[best].copy(), best_fitness=float(fitness[best])
+        )
+    return state
+
+
+def table_shapes_of(table_shapes, name: str) -> tuple[tuple[int, int], ...]:
+    """Per-agent (histories, actions) as int tuples (the CLI passes lists).
+
+    Raises:
+        ValueError: none given, i.e. the policy is not ``tabular``.
+    """
+    shapes = tuple((int(h), int(a)) for h, a in table_shapes)
+    if not shapes:
+        raise ValueError(f"table_shapes is empty: {name} needs policy=tabular")
+    return shapes

@@ -14,7 +14,7 @@ from math import ceil, prod
 
 import numpy as np
 
-from pso_decpomdp.optimizers.base import check_positive
+from pso_decpomdp.optimizers.base import check_positive, keep_best, table_shapes_of
 
 
 @dataclass(frozen=True)
@@ -44,12 +44,10 @@ class BruteForce:
     needs_tables = True  # the CLI passes table_shapes and requires policy=tabular
 
     def __post_init__(self) -> None:
-        shapes = tuple((int(h), int(a)) for h, a in self.table_shapes)
-        object.__setattr__(self, "table_shapes", shapes)  # lists from the CLI
+        shapes = table_shapes_of(self.table_shapes, "brute_force")
+        object.__setattr__(self, "table_shapes", shapes)
         check_positive("batch_size", self.batch_size, integer=True)
         check_positive("max_count", self.max_count, integer=True)
-        if not self.table_shapes:
-            raise ValueError("table_shapes is empty: brute_force needs policy=tabular")
         if self.count > self.max_count:
             sizes = " x ".join(f"{a}^{h}" for h, a in self.table_shapes)
             raise ValueError(
@@ -95,11 +93,5 @@ class BruteForce:
     def tell(
         self, state: BruteForceState, candidates: np.ndarray, fitness: np.ndarray
     ) -> BruteForceState:
-        best = int(np.argmax(fitness))  # first maximum: the lowest index on ties
-        if fitness[best] > state.best_fitness:
-            state = replace(
-                state,
-                best_position=candidates[best].copy(),
-                best_fitness=float(fitness[best]),
-            )
+        state = keep_best(state, candidates, fitness)  # ties: the lowest index
         return replace(state, iteration=state.iteration + 1)

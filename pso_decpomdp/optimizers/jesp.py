@@ -14,7 +14,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from pso_decpomdp.optimizers.base import check_positive
+from pso_decpomdp.optimizers.base import check_positive, keep_best, table_shapes_of
 from pso_decpomdp.optimizers.brute_force import decode
 
 IMPROVEMENT = 1e-9  # a best response must beat the current value by this much
@@ -50,12 +50,10 @@ class JESP:
     needs_tables = True
 
     def __post_init__(self) -> None:
-        shapes = tuple((int(h), int(a)) for h, a in self.table_shapes)
-        object.__setattr__(self, "table_shapes", shapes)  # lists from the CLI
+        shapes = table_shapes_of(self.table_shapes, "jesp")
+        object.__setattr__(self, "table_shapes", shapes)
         check_positive("batch_size", self.batch_size, integer=True)
         check_positive("max_candidates", self.max_candidates, integer=True)
-        if not self.table_shapes:
-            raise ValueError("table_shapes is empty: jesp needs policy=tabular")
         for i, (h, a) in enumerate(self.table_shapes):
             if a**h > self.max_candidates:
                 raise ValueError(
@@ -115,13 +113,8 @@ class JESP:
         self, state: JESPState, candidates: np.ndarray, fitness: np.ndarray
     ) -> JESPState:
         """Fold a batch into the sweep; at the sweep's end adopt the best response."""
+        state = keep_best(state, candidates, fitness)
         best = int(np.argmax(fitness))
-        if fitness[best] > state.best_fitness:
-            state = replace(
-                state,
-                best_position=candidates[best].copy(),
-                best_fitness=float(fitness[best]),
-            )
         if fitness[best] > state.sweep_best_fitness:
             state = replace(
                 state,

@@ -11,7 +11,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from pso_decpomdp.optimizers.base import check_positive
+from pso_decpomdp.optimizers.base import check_positive, keep_best
 
 
 @dataclass(frozen=True)
@@ -44,9 +44,5 @@ class RandomSearch:
     def tell(
         self, state: RandomSearchState, candidates: np.ndarray, fitness: np.ndarray
     ) -> RandomSearchState:
-        best = int(np.argmax(fitness))
-        if fitness[best] > state.best_fitness:
-            state = replace(
-                state, best_position=candidates[best].copy(), best_fitness=float(fitness[best])
-            )
+        state = keep_best(state, candidates, fitness)
         return replace(state, iteration=state.iteration + 1)

@@ -79,6 +79,7 @@ class Navigation:
     _geodesic: geometry.GeodesicGraph | None = field(
         init=False, repr=False, compare=False
     )
+    _start_spread: float = field(init=False, repr=False, compare=False)
 
     single_observation_size = 2  # own (x, y)
     single_action_size = 1  # heading output o
@@ -176,6 +177,8 @@ class Navigation:
                         "around the obstacles joins them"
                     )
         set_(self, "_geodesic", graph)
+        # Fixed by the layout: computed once, not on every evaluation.
+        set_(self, "_start_spread", float(self.spread(np.asarray(self.starts)[None])[0]))
 
     @property
     def n_agents(self) -> int:
@@ -296,7 +299,7 @@ class Navigation:
 
     def start_spread(self) -> float:
         """Mean pairwise distance at the start (7.3 / 10.967 for the default layout)."""
-        return float(self.spread(np.asarray(self.starts)[None])[0])
+        return self._start_spread
 
     def evaluate(
         self,

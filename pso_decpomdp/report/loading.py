@@ -108,6 +108,20 @@ def read_table(path: Path, columns: tuple[str, ...]) -> pd.DataFrame:
     return frame
 
 
+def read_finished_trials(path: Path) -> pd.DataFrame:
+    """trials.csv without the trials that failed (``status`` = failed, no fitness).
+
+    Failed trials have no iterations either, so every figure and statistic is over the
+    same finished trials. A file in which every trial failed is an error.
+    """
+    frame = read_table(path, TRIALS_COLUMNS)
+    if "status" in frame.columns:
+        frame = frame[frame["status"] != "failed"].reset_index(drop=True)
+        if frame.empty:
+            raise ResultsError(f"{path}: every trial failed (see its error column)")
+    return frame
+
+
 def read_layout(path: Path) -> pd.DataFrame:
     """layout.csv, its ``kind`` values checked (world | segment | rectangle | start)."""
     frame = read_table(path, LAYOUT_COLUMNS)
@@ -256,7 +270,7 @@ def load_run(directory: Path) -> RunData:
     }
     layout = None
     for job in jobs:
-        tables["trials"].append(read_table(job / "trials.csv", TRIALS_COLUMNS))
+        tables["trials"].append(read_finished_trials(job / "trials.csv"))
         tables["iterations"].append(
             read_table(job / "iterations.csv", ITERATIONS_COLUMNS)
         )
