@@ -51,7 +51,8 @@ class FiniteDecPOMDPConfig:
 @dataclass
 class DPOMDPConfig(FiniteDecPOMDPConfig):
     _target_: str = "pso_decpomdp.problems.dpomdp.DPOMDP"
-    file: str = MISSING
+    instance: Optional[str] = None
+    file: Optional[str] = None
     discount: str = "one"
 
 

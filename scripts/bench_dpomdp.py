@@ -22,14 +22,13 @@ from pso_decpomdp.problems.dec_tiger import DecTiger
 from pso_decpomdp.problems.dpomdp import DPOMDP
 
 ROOT = Path(__file__).resolve().parents[1]
-GRID = ROOT.parent / "shared" / "benchmarks" / "dpomdp" / "GridSmall.dpomdp"
 BATCH = 20000
 
 
 def problem(name: str, horizon: int, **options):
     if name == "dectiger":
         return DecTiger(horizon=horizon, **options)
-    return DPOMDP(file=str(GRID), horizon=horizon, **options)
+    return DPOMDP(instance="GridSmall", horizon=horizon, **options)
 
 
 def random_tables(p, n: int, rng: np.random.Generator) -> list[np.ndarray]:

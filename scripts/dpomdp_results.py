@@ -19,7 +19,7 @@ import numpy as np
 import pandas as pd
 
 ROOT = Path(__file__).resolve().parents[1]
-BENCHMARKS = ROOT.parent / "shared" / "benchmarks" / "dpomdp"
+from pso_decpomdp import benchmarks
 from pso_decpomdp.dpomdp.histories import history_count
 from pso_decpomdp.dpomdp.parser import load_dpomdp
 from pso_decpomdp.policies.mlp import MLPPolicy
@@ -47,7 +47,7 @@ JESP_LIMIT = 100_000  # tables per best response we are willing to enumerate her
 
 def sizes(name: str, horizon: int) -> tuple[int, int, int]:
     """(joint policies, largest best response, exact cells per policy)."""
-    m = load_dpomdp(BENCHMARKS / f"{name}.dpomdp")
+    m = load_dpomdp(benchmarks.instance_path(name))
     tables = [
         a ** history_count(o, horizon) for a, o in zip(m.n_actions, m.n_observations)
     ]
@@ -75,7 +75,7 @@ def run(out: Path, tag: str, args: list[str]) -> Path:
 def rescore(name: str, horizon: int, run_dir: Path) -> np.ndarray:
     """Independent 20000-episode Monte-Carlo value of each trial's best policy."""
     problem = DPOMDP(
-        file=str(BENCHMARKS / f"{name}.dpomdp"),
+        instance=name,
         horizon=horizon,
         evaluation="montecarlo",
         n_episodes=20000,
@@ -103,7 +103,7 @@ def main() -> None:
             else:
                 base = [
                     "problem=dpomdp",
-                    f"problem.file={BENCHMARKS / name}.dpomdp",
+                    f"problem.instance={name}",
                     f"problem.horizon={h}",
                 ]
             exact = cells <= EXACT_CELLS

@@ -5,7 +5,6 @@ from pathlib import Path
 
 import pytest
 import yaml
-from conftest import SHARED
 from hydra import compose, initialize_config_module
 
 from pso_decpomdp import cli  # registers resolvers and schemas
@@ -55,8 +54,8 @@ def test_every_optimizer_composes_and_builds(option):
 @pytest.mark.parametrize("option", options("problem"))
 def test_every_problem_has_a_budget_and_builds(option):
     assert (CONF / "budget" / f"{option}.yaml").exists()
-    # problem=dpomdp needs a file (mandatory): give it the smallest benchmark.
-    extra = [f"problem.file={SHARED / 'benchmarks/dpomdp/dectiger.dpomdp'}"]
+    # problem=dpomdp needs an instance or a file: give it the smallest benchmark.
+    extra = ["problem.instance=dectiger"]
     cfg = compose_run(f"problem={option}", *(extra if option == "dpomdp" else []))
     problem, policy, _ = cli.build(cfg)
     assert policy.n_inputs == problem.single_observation_size

@@ -9,10 +9,7 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-BENCHMARKS = (
-    Path(__file__).resolve().parents[1].parent / "shared" / "benchmarks" / "dpomdp"
-)
-GRID = BENCHMARKS / "GridSmall.dpomdp"
+from pso_decpomdp import benchmarks
 
 
 def cli(tmp_path: Path, *overrides: str) -> subprocess.CompletedProcess:
@@ -42,7 +39,7 @@ def test_gridsmall_runs_with_every_optimizer(tmp_path, overrides):
     result = cli(
         tmp_path,
         "problem=dpomdp",
-        f"problem.file={GRID}",
+        "problem.instance=GridSmall",
         "problem.horizon=3",
         *overrides,
     )
@@ -59,9 +56,13 @@ def test_gridsmall_runs_with_every_optimizer(tmp_path, overrides):
     assert (trials.evaluation == "exact").all() and (
         trials.instance == "GridSmall"
     ).all()
+    horizon = int(trials.horizon.iloc[0])  # the bundled table's optimum at that horizon
+    assert (trials.optimum == benchmarks.optimum("GridSmall", horizon).value).all()
     assert (tmp_path / "iterations.csv").exists()
     if "optimizer=brute_force" in overrides:
-        assert trials.best_fitness.iloc[0] == pytest.approx(0.91)
+        assert trials.best_fitness.iloc[0] == pytest.approx(
+            benchmarks.optimum("GridSmall", 2).value, abs=1e-6
+        )
         assert trials.n_evaluations.iloc[0] == 5**6
 
 
@@ -93,12 +94,33 @@ def test_dectiger_montecarlo_records_its_evaluation(tmp_path):
             ("optimizer=brute_force", "policy=tabular", "problem.horizon=4"),
             "more than max_count",
         ),
-        (("problem.file=missing.dpomdp",), "not found"),
+        (("problem.instance=null", "problem.file=missing.dpomdp"), "not found"),
+        (("problem.instance=GridBig",), "known: 2generals, Grid3x3corners, GridSmall"),
+        (("problem.instance=null",), "give exactly one of problem.instance"),
+        (
+            (f"problem.file={benchmarks.instance_path('GridSmall')}",),
+            "give exactly one of problem.instance",
+        ),
     ],
 )
 def test_mismatched_or_impossible_configs_fail_clearly(tmp_path, overrides, message):
     chosen = any(o.startswith("problem=") for o in overrides)
-    base = [] if chosen else ["problem=dpomdp", f"problem.file={GRID}"]
+    base = [] if chosen else ["problem=dpomdp", "problem.instance=GridSmall"]
     result = cli(tmp_path, *base, *overrides)
     assert result.returncode == 2
     assert message in result.stderr
+
+
+def test_a_file_by_path_runs(tmp_path):
+    result = cli(
+        tmp_path / "run",
+        "problem=dpomdp",
+        f"problem.file={benchmarks.instance_path('dectiger')}",
+        "problem.horizon=2",
+        "trials=1",
+        "iterations=2",
+        "n_particles=4",
+    )
+    assert result.returncode == 0, result.stderr
+    trials = pd.read_csv(tmp_path / "run" / "trials.csv")
+    assert (trials.instance == "dectiger").all() and (trials.optimum == -4.0).all()

@@ -9,14 +9,12 @@ import pytest
 import yaml
 from hydra import compose, initialize_config_module
 
+from pso_decpomdp import benchmarks
 from pso_decpomdp.cli import ConfigError, build
 from pso_decpomdp.config import SCHEMAS
 
 CONF = Path(__file__).resolve().parents[1] / "conf"
-GRID = (
-    Path(__file__).resolve().parents[1].parent
-    / "shared/benchmarks/dpomdp/GridSmall.dpomdp"
-)
+GRID = benchmarks.instance_path("GridSmall")
 OPTIONS = [
     ("problem", "dpomdp"),
     ("problem", "dectiger"),

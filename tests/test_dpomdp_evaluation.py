@@ -4,11 +4,11 @@ from __future__ import annotations
 
 from functools import cache
 from itertools import product
-from pathlib import Path
 
 import numpy as np
 import pytest
 
+from pso_decpomdp import benchmarks
 from pso_decpomdp.dpomdp.evaluation import Evaluator
 from pso_decpomdp.dpomdp.histories import histories, history_count, history_inputs
 from pso_decpomdp.dpomdp.parser import load_dpomdp
@@ -18,9 +18,7 @@ from pso_decpomdp.dpomdp.reference import (
     simulate_reference,
 )
 
-BENCHMARKS = (
-    Path(__file__).resolve().parents[1].parent / "shared" / "benchmarks" / "dpomdp"
-)
+BENCHMARKS = benchmarks.directory()
 
 
 @cache

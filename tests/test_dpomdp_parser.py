@@ -8,11 +8,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from pso_decpomdp import benchmarks
 from pso_decpomdp.dpomdp.parser import DpomdpError, load_dpomdp, parse_dpomdp
 
-BENCHMARKS = (
-    Path(__file__).resolve().parents[1].parent / "shared" / "benchmarks" / "dpomdp"
-)
+BENCHMARKS = benchmarks.directory()
 
 # file: (|S|, |A_i|, |Omega_i|, discount in file), from SOURCES.md
 EXPECTED = {

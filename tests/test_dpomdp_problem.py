@@ -2,11 +2,10 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 import pytest
 
+from pso_decpomdp import benchmarks
 from pso_decpomdp.dpomdp.parser import load_dpomdp
 from pso_decpomdp.policies.mlp import MLPPolicy
 from pso_decpomdp.policies.tabular import TabularPolicy
@@ -14,9 +13,7 @@ from pso_decpomdp.problems.dec_tiger import DecTiger, dec_tiger_model
 from pso_decpomdp.problems.dpomdp import DPOMDP
 from pso_decpomdp.problems.reference import argmax_reference, mlp_outputs_reference
 
-BENCHMARKS = (
-    Path(__file__).resolve().parents[1].parent / "shared" / "benchmarks" / "dpomdp"
-)
+BENCHMARKS = benchmarks.directory()
 GRID = str(BENCHMARKS / "GridSmall.dpomdp")
 
 
@@ -41,7 +38,7 @@ def problems():
 
 
 @pytest.mark.parametrize(
-    "problem", problems(), ids=lambda p: f"{p.instance}-{p.evaluation}"
+    "problem", problems(), ids=lambda p: f"{p.name}-{p.evaluation}"
 )
 def test_contract_shapes_determinism_and_decentralization(problem):
     policy = MLPPolicy(
@@ -109,6 +106,7 @@ def test_labels_record_the_evaluation():
         "instance": "GridSmall",
         "horizon": 2,
         "evaluation": "montecarlo:7",
+        "optimum": 0.91,
     }
 
 

@@ -4,7 +4,8 @@ defaults:
   - _self_
 
 _target_: pso_decpomdp.problems.dpomdp.DPOMDP
-file: ???                 # e.g. ../shared/benchmarks/dpomdp/GridSmall.dpomdp (from the cwd)
+instance: null            # a bundled benchmark by name, e.g. GridSmall (decpomdp-pso-report benchmarks)
+file: null                # or any other .dpomdp file by path (from the cwd); give exactly one
 horizon: 3                # decision steps h
 discount: one             # one (gamma = 1, published values) | file (the file's own)
 evaluation: exact         # exact | montecarlo (CRN episodes shared by the swarm)

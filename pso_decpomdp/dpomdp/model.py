@@ -2,7 +2,7 @@
 
 Joint actions and joint observations are numbered with the first agent as the most
 significant digit: ``ja = ((a0 * |A1| + a1) * |A2| + a2) ...`` (MADP's convention,
-see ../shared/benchmarks/dpomdp-format.md §3).
+see the MADP .dpomdp format notes, §3).
 """
 
 from __future__ import annotations

@@ -1,7 +1,7 @@
 """Loader of MADP ``.dpomdp`` files into a :class:`TabularDecPOMDP`.
 
 Follows the MADP toolbox grammar and semantics as summarized in
-../shared/benchmarks/dpomdp-format.md: a fixed-order preamble (agents, discount, values,
+the MADP toolbox documentation: a fixed-order preamble (agents, discount, values,
 states, start, actions, observations), then T/O/R entries in any order with names,
 indices and ``*`` wildcards. T and O entries assign (later lines overwrite); an R line
 ``R: ja : s : * : * : r`` sets R(s, ja), any other R form adds the expectation

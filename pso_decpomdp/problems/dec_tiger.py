@@ -4,8 +4,8 @@ Two agents, tiger behind the left or right door (uniform start), actions listen 
 open-left / open-right. Listening by both keeps the state and each agent hears the
 correct side with p = 0.85, independently; any other joint action resets the tiger
 uniformly and gives uniform observations. There is no observation before the first
-action. Rewards are the SPEC §4 table. The same model is dectiger.dpomdp in
-../shared/benchmarks/dpomdp/ (a test checks that they are equal).
+action. Rewards are the SPEC §4 table. The same model is the bundled
+dectiger.dpomdp (a test checks that they are equal), so its optima apply.
 """
 
 from __future__ import annotations
@@ -73,6 +73,10 @@ def dec_tiger_model() -> TabularDecPOMDP:
 @dataclass(frozen=True, kw_only=True)
 class DecTiger(FiniteDecPOMDP):
     """Classic Dec-Tiger at horizon h, undiscounted; options as FiniteDecPOMDP."""
+
+    @property
+    def benchmark(self) -> str:
+        return "dectiger"  # the same model as the bundled file (tested)
 
     def _load(self) -> tuple[TabularDecPOMDP, float]:
         return dec_tiger_model(), 1.0

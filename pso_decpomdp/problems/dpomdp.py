@@ -18,6 +18,7 @@ from typing import Any
 
 import numpy as np
 
+from pso_decpomdp import benchmarks
 from pso_decpomdp.dpomdp.evaluation import Evaluator
 from pso_decpomdp.dpomdp.histories import history_count, history_inputs
 from pso_decpomdp.dpomdp.model import TabularDecPOMDP
@@ -111,21 +112,34 @@ class FiniteDecPOMDP:
         }
         for name, value in derived.items():
             object.__setattr__(self, name, value)
+        known = self.optimum
         log.info(
             "%s: horizon %d, %s histories per agent, encoding %s, evaluation %s, "
-            "gamma %g",
-            self.instance,
+            "gamma %g, published optimum %s",
+            self.name,
             self.horizon,
             derived["n_histories"],
             encoding,
             self.evaluation,
             gamma,
+            "unknown" if known is None else f"{known.value:g} ({known.source})",
         )
 
     @property
-    def instance(self) -> str:
-        """Name of the model in result tables."""
+    def name(self) -> str:
+        """Name of the model in result tables (the ``instance`` column)."""
         return type(self).__name__
+
+    @property
+    def benchmark(self) -> str | None:
+        """The bundled benchmark this model is (its published optima apply), or None."""
+        return None
+
+    @property
+    def optimum(self) -> benchmarks.Optimum | None:
+        """The published optimum at this horizon and discount, where one is known."""
+        discount = "one" if self.gamma == 1.0 else "file"
+        return benchmarks.optimum(self.benchmark, self.horizon, discount)
 
     @property
     def labels(self) -> dict[str, Any]:
@@ -133,10 +147,12 @@ class FiniteDecPOMDP:
         evaluation = (
             "exact" if self.evaluation == "exact" else f"montecarlo:{self.n_episodes}"
         )
+        known = self.optimum
         return {
-            "instance": self.instance,
+            "instance": self.name,
             "horizon": self.horizon,
             "evaluation": evaluation,
+            "optimum": float("nan") if known is None else known.value,
         }
 
     def action_tables(self, policy: Any, params: np.ndarray) -> list[np.ndarray]:
@@ -163,28 +179,48 @@ class FiniteDecPOMDP:
 
 @dataclass(frozen=True, kw_only=True)
 class DPOMDP(FiniteDecPOMDP):
-    """A ``.dpomdp`` benchmark (problem=dpomdp).
+    """A ``.dpomdp`` model (problem=dpomdp): a bundled benchmark by name, or a file.
 
     Args:
-        file: path to the file; a relative path is taken from the working directory.
+        instance: name of a bundled benchmark (``pso_decpomdp.benchmarks``).
+        file: path to any other file; a relative path starts at the working directory.
+            Exactly one of ``instance`` and ``file`` is given.
         discount: ``one`` (gamma = 1, published finite-horizon values) or ``file``.
     """
 
-    file: str
+    instance: str | None = None
+    file: str | None = None
     discount: str = "one"
+    path: Path = field(init=False, repr=False, compare=False)
+    bundled: str | None = field(init=False, repr=False, compare=False)
 
     @property
-    def instance(self) -> str:
-        return Path(self.file).stem
+    def name(self) -> str:
+        return self.path.stem
+
+    @property
+    def benchmark(self) -> str | None:
+        return self.bundled
 
     def _load(self) -> tuple[TabularDecPOMDP, float]:
         if self.discount not in ("one", "file"):
             raise ValueError(f"discount must be 'one' or 'file', got {self.discount!r}")
-        path = Path(self.file).expanduser()
-        if not path.is_file():
+        if (self.instance is None) == (self.file is None):
             raise ValueError(
-                f"file {self.file!r} not found (resolved to {path.resolve()}; relative "
-                "paths start at the working directory)"
+                "instance: give exactly one of problem.instance=<name> (a bundled "
+                "benchmark) and problem.file=<path> (any other file), got "
+                f"instance={self.instance!r}, file={self.file!r}"
             )
+        if self.instance is not None:
+            path = benchmarks.instance_path(self.instance)
+        else:
+            path = Path(self.file).expanduser()
+            if not path.is_file():
+                raise ValueError(
+                    f"file {self.file!r} not found (resolved to {path.resolve()}; "
+                    "relative paths start at the working directory)"
+                )
         model = load_dpomdp(path)
+        object.__setattr__(self, "path", path)
+        object.__setattr__(self, "bundled", benchmarks.bundled_name_of(path))
         return model, 1.0 if self.discount == "one" else float(model.discount)
