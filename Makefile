@@ -26,7 +26,8 @@ bench: setup
 	@set -e; for script in scripts/bench_*.py; do $(PY) $$script; done
 
 # Figures and summary tables into <dir>/figures/ for each RUN directory (run or
-# multirun); without RUN, the newest multirun of each problem under outputs/.
+# multirun); without RUN, the newest results under outputs/ (`make run` then
+# `make figures` draws that run).
 RUN ?=
 figures: setup
 	$(PY) scripts/make_figures.py $(RUN)

@@ -22,6 +22,7 @@ from pso_decpomdp.config import register_schemas
 from pso_decpomdp.io import atomic_write_csv, atomic_write_npz
 from pso_decpomdp.policies.mlp import MLPPolicy
 from pso_decpomdp.runner import results_frames, run_trials
+from pso_decpomdp.summary import run_summary
 
 log = logging.getLogger("pso_decpomdp")
 
@@ -219,6 +220,8 @@ def run(cfg: DictConfig, out_dir: Path) -> float:
             "best fitness over %d trials: mean %.4g, std %.4g, max %.4g",
             len(best), best.mean(), best.std(), best.max(),
         )
+    print(run_summary(best, n_trials=len(results), out_dir=out_dir,
+                      optimum=getattr(problem, "known_optimum", None)), flush=True)
     if failed:
         raise TrialsFailed(
             f"{len(failed)} of {len(results)} trials failed (first: trial "

@@ -2,8 +2,8 @@
 
     python scripts/make_figures.py [DIR ...] [--out OUT]
 
-Without DIR, the newest multirun of each problem under outputs/ is used; figures go
-to DIR/figures/. See pso_decpomdp/report/cli.py.
+Without DIR, the newest results under outputs/ (a run or a multirun) are used;
+figures go to DIR/figures/. See pso_decpomdp/report/cli.py.
 """
 
 import sys

@@ -93,3 +93,21 @@ def test_a_copied_file_keeps_its_optimum_and_an_edited_one_loses_it(tmp_path):
 def test_instance_and_file_exclusive(options):
     with pytest.raises(ValueError, match="exactly one of problem.instance"):
         DPOMDP(horizon=2, **options)
+
+
+def test_report_lists_every_bundled_benchmark(capsys):
+    from pso_decpomdp.report.cli import main
+
+    assert main(["benchmarks", "--csv"]) == 0
+    import io
+
+    import pandas as pd
+
+    table = pd.read_csv(io.StringIO(capsys.readouterr().out))
+    assert list(table.instance) == list(benchmarks.instances())
+    row = table.set_index("instance").loc["GridSmall"]
+    assert (row.agents, row.states, row.actions, row.observations) == (2, 16, "5,5", "2,2")
+    assert row.discount == 0.9
+    assert "h4 2.241577" in row["published optima (γ = 1)"]
+    fire = table.set_index("instance").loc["fireFighting_2_3_3", "published optima (γ = 1)"]
+    assert "h15–h1000 (198 values)" in fire

@@ -147,14 +147,25 @@ def test_regular_install_finds_its_configs_from_another_directory(tmp_path):
     work.mkdir()
     code = ("import pso_decpomdp, sys; print(pso_decpomdp.__file__); "
             "from pso_decpomdp.cli import main; sys.argv[0] = 'decpomdp-pso'; main()")
-    done = subprocess.run(
-        [sys.executable, "-c", code, f"output_root={work / 'out'}", "quiet=true", *TINY],
-        check=False, cwd=work, capture_output=True, text=True, timeout=300,
-        env={"PYTHONPATH": str(target), "PATH": "/usr/bin:/bin"},
-    )
+    def installed(*args: str) -> subprocess.CompletedProcess:
+        return subprocess.run(
+            [sys.executable, "-c", code, *args], check=False, cwd=work,
+            capture_output=True, text=True, timeout=300,
+            env={"PYTHONPATH": str(target), "PATH": "/usr/bin:/bin"},
+        )
+
+    done = installed(f"output_root={work / 'out'}", "quiet=true", *TINY)
     assert done.returncode == 0, done.stderr
     assert done.stdout.startswith(str(target))  # the installed copy, not the repo
     assert len(run_dirs(work / "out")) == 1
+    # A bundled benchmark by name: the .dpomdp files and optima ship in the wheel.
+    done = installed(f"output_root={work / 'fin'}", "quiet=true", *TINY,
+                     "problem=dpomdp", "problem.instance=dectiger", "problem.horizon=2")
+    assert done.returncode == 0, done.stderr
+    (run,) = run_dirs(work / "fin")
+    trials = pd.read_csv(run / "trials.csv")
+    assert (trials.instance == "dectiger").all() and (trials.optimum == -4.0).all()
+    assert "known optimum -4: reached by" in done.stdout
 
 
 def test_progress_bar_is_quiet_off_a_terminal(tmp_path):

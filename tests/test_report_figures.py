@@ -16,7 +16,7 @@ from report_synthetic import (
 )
 
 from pso_decpomdp.report import load_run
-from pso_decpomdp.report.build import latest_multiruns, write_report
+from pso_decpomdp.report.build import latest_results, write_report
 from pso_decpomdp.report.cli import main
 from pso_decpomdp.report.figures import discrete_values, plot_paths
 from pso_decpomdp.report.paper import README_END, README_START, update_readme
@@ -95,25 +95,34 @@ def test_discrete_values_fill_the_tiger_grid():
     assert discrete_values(np.linspace(0, 1, 100)) is None
 
 
-def test_figures_command_uses_the_newest_multirun_per_problem(tmp_path, capsys):
+def _touch_results(directory: Path, stamp: int) -> None:
+    for trials in directory.glob("**/trials.csv"):
+        os.utime(trials, (stamp, stamp))
+
+
+def test_figures_command_uses_the_newest_results(tmp_path, capsys):
     root = tmp_path / "outputs"
     old = tiger_multirun(root / "multirun" / "2026-01-01" / "10-00-00_1")
-    new = tiger_multirun(root / "multirun" / "2026-01-02" / "10-00-00_2")
     nav = navigation_multirun(root / "multirun" / "2026-01-01" / "09-00-00_3")
-    for i, directory in enumerate((nav, old, new)):
-        for job in directory.glob("[0-9]"):
-            stamp = 1_700_000_000 + 100 * i
-            os.utime(job / "trials.csv", (stamp, stamp))
-    assert latest_multiruns(root) == sorted([nav, new])
+    rest = tiger_multirun(root / "multirun" / "2026-01-02" / "10-00-00_2")
+    run = root / "2026-01-02" / "11-00-00_4"
+    run.parent.mkdir(parents=True)
+    (rest / "0").rename(run)  # a single run: trials.csv in the directory itself
+    for i, directory in enumerate((old, nav, rest, run)):
+        _touch_results(directory, 1_700_000_000 + 100 * i)
+    assert latest_results(root) == run  # the single run, written last
     assert main(["figures", "--output-root", str(root)]) == 0
-    assert (new / "figures" / "tiger_fig1_histogram.png").exists()
-    assert not (old / "figures").exists()
+    assert (run / "figures" / "tiger_fig1_histogram.png").exists()
+    _touch_results(nav, 1_800_000_000)
+    assert latest_results(root) == nav  # a multirun is returned whole
+    assert main(["figures", "--output-root", str(root)]) == 0
     assert (nav / "figures" / "navigation_fig3_paths.png").exists()
+    assert not (old / "figures").exists()
 
 
 def test_figures_command_without_results_explains(tmp_path, capsys):
     assert main(["figures", "--output-root", str(tmp_path)]) == 2
-    assert "no multirun results found" in capsys.readouterr().err
+    assert "no results found; run `decpomdp-pso`" in capsys.readouterr().err
 
 
 def test_make_paper_reports_finished_studies(tmp_path):

@@ -142,6 +142,12 @@ class FiniteDecPOMDP:
         return benchmarks.optimum(self.benchmark, self.horizon, discount)
 
     @property
+    def known_optimum(self) -> float | None:
+        """The published optimum's value, for the end-of-run summary."""
+        known = self.optimum
+        return None if known is None else known.value
+
+    @property
     def labels(self) -> dict[str, Any]:
         """Constant columns of the result CSVs: which model, horizon and evaluation."""
         evaluation = (

@@ -110,6 +110,7 @@ class PaperTiger:
     single_observation_size = 2  # one slot per step of the horizon
     single_action_size = 3
     action_head = "argmax"
+    known_optimum = 144.0  # unique maximum, proven by brute force (tests/test_tiger.py)
 
     def __post_init__(self) -> None:
         if len(self.obs_codes) != 2 or self.obs_codes[0] == self.obs_codes[1]:

@@ -16,12 +16,10 @@ import pandas as pd
 from pso_decpomdp.io import atomic_write_csv
 from pso_decpomdp.report import figures, style
 from pso_decpomdp.report.loading import (
-    TRIALS_COLUMNS,
     ResultsError,
     RunData,
     job_dirs,
     load_runs,
-    read_table,
 )
 from pso_decpomdp.report.stats import compare, markdown_table, summarize
 from pso_decpomdp.report.sweep import collect_sweep, swept_columns
@@ -138,40 +136,27 @@ def write_report(
     return written
 
 
-def latest_multiruns(output_root: Path) -> list[Path]:
-    """The newest finished multirun directory of each problem under ``output_root``.
+def latest_results(output_root: Path) -> Path:
+    """The newest result directory under ``output_root``: a single run or a multirun.
 
-    Looks at <output_root>/multirun/<date>/<time>_<id>/ (Hydra's sweep layout) and
-    <output_root>/paper/... ; "newest" is by the time trials.csv was written.
+    A run directory holds trials.csv; a job of a multirun is a numbered subdirectory,
+    and then the whole multirun is returned. "Newest" is by when trials.csv was last
+    written, so a resumed run counts from its resume.
 
     Raises:
-        ResultsError: no multirun directory with results exists.
+        ResultsError: no results exist under ``output_root``.
     """
     output_root = Path(output_root)
-    candidates = {
-        p.parent.parent
-        for p in output_root.glob("**/trials.csv")
-        if p.parent.name.isdigit()
-    }
-    newest: dict[str, tuple[float, Path]] = {}
-    for sweep_dir in candidates:
-        jobs = job_dirs(sweep_dir)
-        try:
-            problems = {
-                str(problem)
-                for job in jobs
-                for problem in read_table(job / "trials.csv", TRIALS_COLUMNS)["problem"]
-            }
-        except ResultsError as err:  # e.g. a sweep still running
-            log.warning("skipping %s: %s", sweep_dir, err)
-            continue
-        stamp = max((job / "trials.csv").stat().st_mtime for job in jobs)
-        for problem in problems:
-            if problem not in newest or stamp > newest[problem][0]:
-                newest[problem] = (stamp, sweep_dir)
-    if not newest:
+    newest: tuple[float, Path] | None = None
+    for path in output_root.glob("**/trials.csv"):
+        run_dir = path.parent
+        directory = run_dir.parent if run_dir.name.isdigit() else run_dir
+        stamp = path.stat().st_mtime
+        if newest is None or stamp > newest[0]:
+            newest = (stamp, directory)
+    if newest is None:
         raise ResultsError(
-            f"{output_root}: no multirun results found; run `decpomdp-pso -m ...` "
+            f"{output_root}: no results found; run `decpomdp-pso` (make run) first, "
             "or give a directory (make figures RUN=<dir>)"
         )
-    return sorted({path for _, path in newest.values()})
+    return newest[1]

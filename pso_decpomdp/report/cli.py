@@ -3,6 +3,7 @@
     python -m pso_decpomdp.report figures [DIR ...] [--out OUT]
     python -m pso_decpomdp.report sweep DIR [--out FILE]
     python -m pso_decpomdp.report paper --study tiger=DIR [--study ...] --out OUT
+    python -m pso_decpomdp.report benchmarks [--csv]
 
 A missing or malformed CSV ends with one line naming the file and exit status 2.
 """
@@ -17,9 +18,9 @@ from pso_decpomdp.report.loading import ResultsError
 
 
 def _figures(args: argparse.Namespace) -> int:
-    from pso_decpomdp.report.build import latest_multiruns, write_report
+    from pso_decpomdp.report.build import latest_results, write_report
 
-    dirs = args.dirs or latest_multiruns(args.output_root)
+    dirs = args.dirs or [latest_results(args.output_root)]
     if args.out is not None and len(dirs) > 1:
         written = write_report(dirs, args.out)
         print(f"{len(written)} files into {args.out}")
@@ -52,6 +53,14 @@ def _paper(args: argparse.Namespace) -> int:
     return 0
 
 
+def _benchmarks(args: argparse.Namespace) -> int:
+    from pso_decpomdp.benchmarks.catalog import benchmark_table, markdown
+
+    table = benchmark_table()
+    print(table.to_csv(index=False) if args.csv else markdown(table), end="\n")
+    return 0
+
+
 def parser() -> argparse.ArgumentParser:
     """The argument parser (exposed for the scripts and tests)."""
     top = argparse.ArgumentParser(prog="python -m pso_decpomdp.report")
@@ -63,8 +72,8 @@ def parser() -> argparse.ArgumentParser:
         "dirs",
         nargs="*",
         type=Path,
-        help="run or multirun directories (default: the newest multirun of each "
-        "problem under --output-root)",
+        help="run or multirun directories (default: the newest results under "
+        "--output-root, a run or a multirun)",
     )
     figures.add_argument(
         "--out", type=Path, help="output directory (default DIR/figures)"
@@ -79,6 +88,11 @@ def parser() -> argparse.ArgumentParser:
     paper.add_argument("--study", action="append", required=True, metavar="PROBLEM=DIR")
     paper.add_argument("--out", type=Path, default=Path("reports/paper"))
     paper.set_defaults(func=_paper)
+    bench = sub.add_parser(
+        "benchmarks", help="the bundled .dpomdp benchmarks: sizes and published optima"
+    )
+    bench.add_argument("--csv", action="store_true", help="CSV instead of markdown")
+    bench.set_defaults(func=_benchmarks)
     return top
 
 

@@ -1,0 +1,56 @@
+"""The few lines a person reads at the end of a run: what came out, and where it is."""
+
+from __future__ import annotations
+
+from collections import Counter
+from pathlib import Path
+
+import numpy as np
+
+from pso_decpomdp.benchmarks import reaches_optimum
+
+# At most this many distinct final values are shown as counts (Tiger's plateaus).
+MAX_DISTINCT = 10
+
+
+def _distribution(best: np.ndarray) -> list[str]:
+    values = np.round(best, 9)
+    counts = Counter(values.tolist())
+    if len(counts) <= MAX_DISTINCT:
+        width = max(len(f"{v:g}") for v in counts)
+        return [
+            f"  {value:>{width}g}: {count} trial{'s' if count > 1 else ''}"
+            for value, count in sorted(counts.items(), reverse=True)
+        ]
+    std = best.std(ddof=1) if best.size > 1 else 0.0
+    line = (
+        f"  mean {best.mean():.6g} ± {std:.3g} (std, ddof 1), median "
+        f"{np.median(best):.6g}, min {best.min():.6g}, max {best.max():.6g}"
+    )
+    return [line]
+
+
+def run_summary(
+    best: np.ndarray,
+    *,
+    n_trials: int,
+    optimum: float | None,
+    out_dir: Path,
+) -> str:
+    """Final fitness of the finished trials, the known optimum, the files, the figures.
+
+    ``best`` holds the best fitness of every trial that finished (failed ones are
+    left out and counted); ``optimum`` is the published or proven optimum, if known.
+    """
+    best = np.asarray(best, dtype=np.float64)
+    lines = [f"final fitness of {best.size} of {n_trials} trials:"]
+    if best.size:
+        lines += _distribution(best)
+    if optimum is not None and np.isfinite(optimum):
+        reached = sum(reaches_optimum(v, optimum) for v in best)
+        lines.append(f"  known optimum {optimum:g}: reached by {reached} of {best.size}")
+    lines.append(f"results: {out_dir}")
+    lines.append(
+        f"figures: decpomdp-pso-report figures {out_dir}  (or make figures RUN={out_dir})"
+    )
+    return "\n".join(lines)
