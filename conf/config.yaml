@@ -24,6 +24,10 @@ output_root: outputs   # runs go to <output_root>/<date>/<time>_<id>
 hydra:
   job:
     chdir: false
+  # The run writes .hydra/ itself once it holds the directory (pso_decpomdp/rundir.py):
+  # Hydra's own writes would come before the checks, so a refused run would rewrite
+  # the snapshot of results that are not its own.
+  output_subdir: null
   callbacks:
     aggregate_sweep:   # <sweep dir>/sweep.csv after every multirun
       _target_: pso_decpomdp.callbacks.AggregateSweep

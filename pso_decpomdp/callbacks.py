@@ -1,26 +1,88 @@
-"""Hydra callbacks: merge a finished multirun into one sweep table."""
+"""Hydra callbacks: a multirun survives a bad job and ends with one sweep table.
+
+A job that fails (a config error, a refused resume, failed trials) does not raise into
+Hydra, which would cancel the jobs after it; it prints its line, reports itself under
+``<sweep dir>/.jobs/`` and returns. After the last job, ``AggregateSweep`` writes
+sweep.csv (failed jobs included, with their errors), names the failed jobs and exits
+with status 1. A job that failed in a fresh directory keeps its error there, in
+``job_error.json``, so ``decpomdp-pso-report sweep`` names it later too.
+"""
 
 from __future__ import annotations
 
+import json
 import logging
+import shutil
+import sys
 from pathlib import Path
 from typing import Any
 
 from hydra.experimental.callback import Callback
 from omegaconf import DictConfig
 
+from pso_decpomdp.io import atomic_write_bytes
+
 log = logging.getLogger("pso_decpomdp")
+STATUS_DIR = ".jobs"  # this multirun's job outcomes; removed when it ends
+JOB_ERROR = "job_error.json"
+_OWN_FILES = {".lock", "cli.log", JOB_ERROR}  # what a job that never claimed leaves
+
+
+def report_job(sweep_dir: Path, job_dir: Path, job: int, status: int, error: str,
+               overrides: list[str]) -> None:
+    """Record one job's outcome (status 0 = ok, 1 = trials failed, 2 = refused)."""
+    record = {"job": job, "status": status, "error": error, "overrides": overrides}
+    data = json.dumps(record).encode()
+    status_dir = Path(sweep_dir) / STATUS_DIR
+    status_dir.mkdir(parents=True, exist_ok=True)
+    atomic_write_bytes(status_dir / f"{job}.json", data)
+    fresh = {p.name for p in Path(job_dir).iterdir()} <= _OWN_FILES
+    if status and fresh:  # nothing of its own to keep: keep its error instead
+        atomic_write_bytes(Path(job_dir) / JOB_ERROR, data)
+
+
+def read_job_reports(sweep_dir: Path) -> list[dict[str, Any]]:
+    """The outcomes ``report_job`` recorded, in job order."""
+    status_dir = Path(sweep_dir) / STATUS_DIR
+    reports = [json.loads(p.read_text()) for p in status_dir.glob("*.json")]
+    return sorted(reports, key=lambda r: r["job"])
 
 
 class AggregateSweep(Callback):
-    """After a multirun, write <sweep dir>/sweep.csv: all trials, swept values as columns.
+    """After a multirun, write <sweep dir>/sweep.csv and exit 1 if a job failed.
 
-    Hydra skips this when a job fails; then run
-    ``python -m pso_decpomdp.report sweep <sweep dir>`` (it merges the jobs that finished).
+    If every job was refused (none touched its directory), the sweep directory is
+    left as it was: Hydra's multirun.yaml is put back and sweep.csv is not rewritten.
     """
 
+    def __init__(self) -> None:
+        self.previous_snapshot: bytes | None = None
+
+    def on_multirun_start(self, config: DictConfig, **kwargs: Any) -> None:
+        sweep_dir = Path(config.hydra.sweep.dir)
+        shutil.rmtree(sweep_dir / STATUS_DIR, ignore_errors=True)  # a killed sweep's
+        snapshot = sweep_dir / "multirun.yaml"
+        self.previous_snapshot = snapshot.read_bytes() if snapshot.is_file() else None
+
     def on_multirun_end(self, config: DictConfig, **kwargs: Any) -> None:
+        from pso_decpomdp.report.loading import ResultsError
         from pso_decpomdp.report.sweep import write_sweep_csv
 
-        path = write_sweep_csv(Path(config.hydra.sweep.dir))
-        log.info("sweep table: %s", path)
+        sweep_dir = Path(config.hydra.sweep.dir)
+        reports = read_job_reports(sweep_dir)
+        shutil.rmtree(sweep_dir / STATUS_DIR, ignore_errors=True)
+        failed = [r for r in reports if r["status"]]
+        if reports and self.previous_snapshot is not None and all(
+            r["status"] == 2 for r in reports
+        ):
+            atomic_write_bytes(sweep_dir / "multirun.yaml", self.previous_snapshot)
+        try:
+            path = write_sweep_csv(sweep_dir, warn=False)
+            log.info("sweep table: %s", path)
+        except ResultsError as err:
+            log.warning("no sweep table: %s", err)
+        if failed:
+            names = "; ".join(f"job {r['job']}: {r['error']}" for r in failed)
+            print(f"decpomdp-pso: error: {len(failed)} of {len(reports)} jobs failed "
+                  f"({names})", file=sys.stderr)
+            raise SystemExit(1)

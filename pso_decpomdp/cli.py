@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
+import dataclasses
+import difflib
 import logging
+import math
 import os
 import secrets
-import signal
 import sys
-from contextlib import contextmanager
 from pathlib import Path
 
 import hydra
@@ -17,11 +18,12 @@ from hydra.types import RunMode
 from hydra.utils import get_class, instantiate
 from omegaconf import DictConfig, OmegaConf
 
+from pso_decpomdp import callbacks, limits, rundir, signals
 from pso_decpomdp.checkpoint import ResumeError, TrialStore
 from pso_decpomdp.config import register_schemas
 from pso_decpomdp.io import atomic_write_csv, atomic_write_npz
 from pso_decpomdp.policies.mlp import MLPPolicy
-from pso_decpomdp.runner import results_frames, run_trials
+from pso_decpomdp.runner import results_frames, run_trials, worker_count
 
 log = logging.getLogger("pso_decpomdp")
 
@@ -54,17 +56,75 @@ def _build(group: str, node: DictConfig, **extra):
         raise ConfigError(f"{group}.{message}" if key in node else f"{group}: {message}") from None
 
 
+def check_known_keys(node: DictConfig, prefix: str = "") -> None:
+    """Refuse keys no schema declares (``+optimzer.w=0.9``, ``+policy.foo=1``).
+
+    Hydra lets ``+key=`` add to any node; a typo would otherwise be ignored silently.
+    """
+    schema = OmegaConf.get_type(node)
+    if not dataclasses.is_dataclass(schema):
+        return
+    fields = [f.name for f in dataclasses.fields(schema)]
+    for key in node.keys():
+        if key not in fields:
+            close = difflib.get_close_matches(str(key), fields, n=1)
+            hint = f" (did you mean {prefix}{close[0]}?)" if close else ""
+            raise ConfigError(f"{prefix}{key} is not a config key{hint}")
+        child = node._get_node(key)
+        if isinstance(child, DictConfig):
+            check_known_keys(child, f"{prefix}{key}.")
+
+
+def _check_finite(node, prefix: str = "") -> None:
+    """Every float in the config is finite (``optimizer.init_velocity=nan`` is not)."""
+    items = node.items() if isinstance(node, dict) else enumerate(node)
+    for key, value in items:
+        name = f"{prefix}{key}" if isinstance(node, dict) else f"{prefix[:-1]}[{key}]"
+        if isinstance(value, (dict, list)):
+            _check_finite(value, f"{name}.")
+        elif isinstance(value, float) and not math.isfinite(value):
+            raise ConfigError(f"{name} must be a finite number, got {value}")
+
+
 def check_run_options(cfg: DictConfig) -> None:
     """Reject impossible top-level values, naming the key."""
+    check_known_keys(cfg)
+    _check_finite(OmegaConf.to_container(cfg, resolve=True))
     for key in ("trials", "iterations", "n_particles"):
         if cfg[key] < 1:
             raise ConfigError(f"{key} must be >= 1, got {cfg[key]}")
     if cfg.trial_offset < 0:
         raise ConfigError(f"trial_offset must be >= 0, got {cfg.trial_offset}")
+    if cfg.seed < 0:
+        raise ConfigError(f"seed must be >= 0 (a SeedSequence entropy), got {cfg.seed}")
     if cfg.n_jobs == 0:
         raise ConfigError("n_jobs must be a positive count or negative (joblib), not 0")
     if any(i < 0 for i in cfg.record_iterations):
         raise ConfigError(f"record_iterations must be >= 0, got {list(cfg.record_iterations)}")
+    # Results of every trial stay in memory until the CSVs are written.
+    limits.check_size(f"trials={cfg.trials} x iterations={cfg.iterations} (the "
+                      "result tables)", 60.0 * cfg.trials * (cfg.iterations + 20))
+
+
+def check_budget(cfg: DictConfig, problem, policy) -> None:
+    """Refuse a run whose swarms, evaluations or stored parameters would not fit.
+
+    Estimates: each worker holds ~8 (particles x parameters) float64 arrays (positions,
+    velocities, personal bests, candidates, forward passes) plus what the problem says
+    one evaluation of the swarm takes; the run keeps every trial's best parameters.
+    """
+    n_params = policy.n_params
+    workers = worker_count(cfg.n_jobs, cfg.trials)
+    per_worker = 8.0 * 8 * cfg.n_particles * n_params
+    estimate = getattr(problem, "memory_estimate", None)
+    if estimate is not None:
+        per_worker += estimate(cfg.n_particles)
+    limits.check_size(
+        f"n_particles={cfg.n_particles} x {n_params} parameters x {workers} "
+        "worker(s), with one evaluation of the swarm each", workers * per_worker
+    )
+    limits.check_size(f"trials={cfg.trials} x {n_params} parameters (best_params.npz)",
+                      8.0 * 2 * cfg.trials * n_params)
 
 
 def build(cfg: DictConfig):
@@ -125,24 +185,6 @@ class TrialsFailed(RuntimeError):
     """Some trials raised; their errors are in trials.csv, the others are kept."""
 
 
-@contextmanager
-def sigterm_as_interrupt():
-    """Let SIGTERM (a killed job, a scheduler's preemption) unwind like Ctrl-C."""
-
-    def interrupt(signum, frame):
-        raise KeyboardInterrupt(f"signal {signum}")
-
-    try:
-        previous = signal.signal(signal.SIGTERM, interrupt)
-    except ValueError:  # not the main thread: leave signals alone
-        yield
-        return
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGTERM, previous)
-
-
 def write_results(
     out_dir: Path, problem, results: list, labels: dict, seed: int
 ) -> None:
@@ -161,13 +203,38 @@ def write_results(
     )
 
 
-def run(cfg: DictConfig, out_dir: Path) -> float:
+def run(cfg: DictConfig, out_dir: Path, overrides: list[str] | None = None) -> float:
     """Run (or resume) the configured study in ``out_dir``; returns the mean best fitness.
 
-    Every finished trial is stored at once; the CSVs are rebuilt from the stored trials
-    at the end, on Ctrl-C or SIGTERM, and on any error, so nothing finished is lost.
+    The directory is locked for the whole run and checked before anything is written
+    into it, so a refused run leaves it as it was. Every finished trial is stored at
+    once; the CSVs are rebuilt from all stored trials at the end, on Ctrl-C or SIGTERM,
+    and on any error, so nothing finished is lost or hidden.
     """
-    problem, policy, optimizer = build(cfg)
+    check_run_options(cfg)
+    config = OmegaConf.to_container(cfg, resolve=True)
+    with rundir.locked(out_dir):
+        store = TrialStore(out_dir)
+        try:
+            store.check(config, RESULT_FILES)
+            problem, policy, optimizer = build(cfg)
+            check_budget(cfg, problem, policy)
+            stored = store.load()
+        except (ResumeError, limits.SizeError) as err:
+            raise ConfigError(str(err)) from None
+        with signals.deferred():
+            stale = rundir.remove_stale_temporaries(out_dir)
+            store.claim(overrides if overrides is not None else [])
+            if HydraConfig.initialized():
+                rundir.write_hydra_snapshot(
+                    out_dir, cfg, HydraConfig.instance().cfg, store.meta["overrides"]
+                )
+        if stale:
+            log.info("removed %d stale temporary file(s) of an interrupted run", len(stale))
+        return _run_trials(cfg, out_dir, store, stored, problem, policy, optimizer)
+
+
+def _labels(cfg: DictConfig, problem, optimizer) -> dict:
     choices = HydraConfig.get().runtime.choices if HydraConfig.initialized() else {}
     labels = {
         "problem": choices.get("problem", type(problem).__name__),
@@ -175,45 +242,56 @@ def run(cfg: DictConfig, out_dir: Path) -> float:
     }
     # Finite Dec-POMDPs add instance, horizon and evaluation (exact | montecarlo:N).
     labels.update(getattr(problem, "labels", {}))
+    return labels
+
+
+def _run_trials(cfg, out_dir, store, stored, problem, policy, optimizer) -> float:
+    labels = _labels(cfg, problem, optimizer)
     # Brute force knows how many iterations enumerate everything; others use the config.
     iterations = getattr(optimizer, "n_iterations", None) or cfg.iterations
     trial_ids = list(range(cfg.trial_offset, cfg.trial_offset + cfg.trials))
-    store = TrialStore(out_dir)
-    try:
-        store.open(OmegaConf.to_container(cfg, resolve=True), RESULT_FILES)
-    except ResumeError as err:
-        raise ConfigError(str(err)) from None
-    finished = store.load(trial_ids)
-    todo = [t for t in trial_ids if t not in finished]
+    results = dict(stored)  # every stored trial stays visible, requested or not
+    todo = [t for t in trial_ids if t not in results or results[t].status != "ok"]
     log.info(
         "%s with %s: trials %d..%d x %d iterations x %d particles, %d weights, into %s",
         labels["problem"], labels["optimizer"], trial_ids[0], trial_ids[-1],
         iterations, cfg.n_particles, policy.n_params, out_dir,
     )
-    if finished:
-        log.info("resuming: %d of %d trials already finished", len(finished), len(trial_ids))
+    done = len(trial_ids) - len(todo)
+    if done:
+        log.info("resuming: %d of %d trials already finished", done, len(trial_ids))
+    beyond = sorted(set(results) - set(trial_ids))
+    if beyond:
+        log.warning(
+            "%s holds %d more finished trial(s) than trials=%d asks for (ids %d..%d); "
+            "they stay in the CSVs", out_dir, len(beyond), cfg.trials, beyond[0],
+            beyond[-1],
+        )
     try:
-        with sigterm_as_interrupt():
-            for result in run_trials(
-                problem, policy, optimizer,
-                trial_ids=todo, iterations=iterations, seed=cfg.seed,
-                n_jobs=cfg.n_jobs, record_iterations=list(cfg.record_iterations),
-                quiet=cfg.quiet,
-            ):
+        signals.check()  # a signal whose exception was lost during start-up
+        for result in run_trials(
+            problem, policy, optimizer,
+            trial_ids=todo, iterations=iterations, seed=cfg.seed,
+            n_jobs=cfg.n_jobs, record_iterations=list(cfg.record_iterations),
+            quiet=cfg.quiet,
+        ):
+            with signals.deferred():  # the trial file and run.json change together
                 store.save(result)
-                finished[result.trial] = result
+                results[result.trial] = result
     except KeyboardInterrupt:
+        finished = sum(results[t].status == "ok" for t in trial_ids if t in results)
         log.warning(
             "interrupted: %d of %d trials finished and kept; re-run with "
-            "hydra.run.dir=%s to continue", len(finished), len(trial_ids), out_dir,
+            "hydra.run.dir=%s to continue", finished, len(trial_ids), out_dir,
         )
         raise SystemExit(130) from None
     finally:
-        write_results(out_dir, problem,
-                      [finished[t] for t in trial_ids if t in finished], labels, cfg.seed)
-    results = [finished[t] for t in trial_ids]
-    failed = [r for r in results if r.status != "ok"]
-    best = np.array([r.best_fitness for r in results if r.status == "ok"])
+        with signals.deferred():  # all CSVs of one moment, or none changed
+            write_results(out_dir, problem, [results[t] for t in sorted(results)],
+                          labels, cfg.seed)
+    kept = [results[t] for t in sorted(results)]
+    failed = [r for r in kept if r.status != "ok"]
+    best = np.array([r.best_fitness for r in kept if r.status == "ok"])
     if best.size:
         log.info(
             "best fitness over %d trials: mean %.4g, std %.4g, max %.4g",
@@ -221,30 +299,49 @@ def run(cfg: DictConfig, out_dir: Path) -> float:
         )
     if failed:
         raise TrialsFailed(
-            f"{len(failed)} of {len(results)} trials failed (first: trial "
+            f"{len(failed)} of {len(kept)} trials failed (first: trial "
             f"{failed[0].trial}: {failed[0].error}); see {out_dir / 'trials.csv'}"
         )
     return float(best.mean())
 
 
+def _fail(err: Exception, status: int) -> float:
+    """End a single run with one line; in a multirun, record the job as failed and
+    return, so Hydra runs the sweep's other jobs (``callbacks.AggregateSweep``
+    then exits non-zero and names it)."""
+    line = f"decpomdp-pso: error: {err}"
+    hydra_cfg = HydraConfig.get()
+    if hydra_cfg.mode != RunMode.MULTIRUN:
+        print(line, file=sys.stderr)
+        raise SystemExit(status) from None
+    job = hydra_cfg.job.num
+    print(f"{line} (job {job})", file=sys.stderr)
+    callbacks.report_job(Path(hydra_cfg.sweep.dir), Path(hydra_cfg.runtime.output_dir),
+                         job, status, str(err), list(hydra_cfg.overrides.task))
+    return float("nan")
+
+
 @hydra.main(version_base="1.3", config_path="pkg://pso_decpomdp.conf", config_name="config")
 def _hydra_main(cfg: DictConfig) -> float:
-    out_dir = Path(HydraConfig.get().runtime.output_dir)
+    hydra_cfg = HydraConfig.get()
+    out_dir = Path(hydra_cfg.runtime.output_dir)
     try:
-        return run(cfg, out_dir)
-    except ConfigError as err:
-        # SystemExit passes through Hydra: one clear line and exit status 2.
-        print(f"decpomdp-pso: error: {err}", file=sys.stderr)
-        raise SystemExit(2) from None
+        value = run(cfg, out_dir, list(hydra_cfg.overrides.task))
+    except (ConfigError, rundir.LockError) as err:
+        return _fail(err, 2)  # SystemExit passes through Hydra: one line, status 2
     except TrialsFailed as err:
-        if HydraConfig.get().mode == RunMode.MULTIRUN:
-            raise  # Hydra marks this job failed, finishes the batch, then exits 1
-        print(f"decpomdp-pso: error: {err}", file=sys.stderr)
-        raise SystemExit(1) from None
+        return _fail(err, 1)
+    except OSError as err:  # a full disk, a directory made read-only mid-run
+        where = f"{err.filename}: " if err.filename else f"{out_dir}: "
+        return _fail(RuntimeError(f"{where}{err.strerror or err}"), 1)
+    if hydra_cfg.mode == RunMode.MULTIRUN:
+        callbacks.report_job(Path(hydra_cfg.sweep.dir), out_dir, hydra_cfg.job.num, 0,
+                             "", list(hydra_cfg.overrides.task))
+    return value
 
 
 def main() -> None:
-    """Console-script entry point (``decpomdp-pso``)."""
+    """Run the Hydra app (the console script is ``pso_decpomdp.entry.main``)."""
     _hydra_main()
 
 

@@ -7,9 +7,11 @@ on neither the number of parallel jobs nor which other trials run.
 
 from __future__ import annotations
 
+import logging
+import os
 import time
 from collections.abc import Iterable, Iterator, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import partial
 from typing import Any
 
@@ -21,6 +23,8 @@ from tqdm.auto import tqdm
 from pso_decpomdp.optimizers.base import Optimizer
 from pso_decpomdp.policies.mlp import MLPPolicy
 from pso_decpomdp.problems.base import Problem
+
+log = logging.getLogger("pso_decpomdp")
 
 
 @dataclass(frozen=True)
@@ -68,7 +72,9 @@ def run_trial(
     """``optimize`` one trial; an exception becomes a failed result, not a crash."""
     start = time.perf_counter()
     try:
-        return optimize(trial, seed, problem, policy, optimizer, iterations, record_iterations)
+        result = optimize(
+            trial, seed, problem, policy, optimizer, iterations, record_iterations
+        )
     except Exception as err:  # noqa: BLE001 (one bad trial must not stop the rest)
         return TrialResult(
             trial=trial, best_fitness=float("nan"), n_evaluations=0, n_nonfinite=0,
@@ -76,6 +82,14 @@ def run_trial(
             history=pd.DataFrame(columns=HISTORY_COLUMNS), paths=None,
             status="failed", error=f"{type(err).__name__}: {err}",
         )
+    if result.n_evaluations and result.n_nonfinite == result.n_evaluations:
+        # Not a result: every policy scored NaN or infinity (counted as -inf).
+        return replace(
+            result, status="failed",
+            error=f"every fitness was NaN or infinite ({result.n_nonfinite} of "
+            f"{result.n_evaluations} evaluations)",
+        )
+    return result
 
 
 def optimize(
@@ -141,6 +155,7 @@ def run_trials(
     The tqdm bar is hidden when ``quiet`` or when stderr is not a terminal.
     """
     trial_ids = list(trial_ids)
+    n_jobs = worker_count(n_jobs, len(trial_ids))
     one_trial = partial(
         run_trial, seed=seed, problem=problem, policy=policy, optimizer=optimizer,
         iterations=iterations, record_iterations=tuple(record_iterations),
@@ -154,7 +169,35 @@ def run_trials(
         results, total=len(trial_ids), desc="trials", unit="trial",
         disable=True if quiet else None,
     )
-    yield from bar
+    try:
+        yield from bar
+    finally:
+        if n_jobs != 1:
+            stop_workers()
+
+
+def worker_count(n_jobs: int, n_tasks: int) -> int:
+    """Processes to start: at most one per core and one per trial (warns if capped).
+
+    Negative counts follow joblib (-1 = every core, -2 = all but one).
+    """
+    cores = os.cpu_count() or 1
+    wanted = n_jobs if n_jobs > 0 else max(1, cores + 1 + n_jobs)
+    count = max(1, min(wanted, cores, n_tasks))
+    if n_jobs > cores:
+        log.warning("n_jobs=%d is more than the %d cores: using %d processes",
+                    n_jobs, cores, count)
+    return count
+
+
+def stop_workers() -> None:
+    """End joblib's reusable worker processes now, instead of after their idle timeout
+    (they would outlive an interrupted run by minutes)."""
+    from joblib.externals.loky import reusable_executor
+
+    executor = reusable_executor._executor
+    if executor is not None:
+        executor.shutdown(wait=False, kill_workers=True)
 
 
 def results_frames(

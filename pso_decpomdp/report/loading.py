@@ -11,6 +11,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import json
+
 import pandas as pd
 import yaml
 
@@ -197,22 +199,50 @@ def job_dirs(directory: Path) -> list[Path]:
     return jobs
 
 
-def read_overrides(job: Path) -> dict[str, Any]:
-    """A job's command-line overrides from Hydra's .hydra/overrides.yaml, typed.
+def _json_record(path: Path) -> dict[str, Any]:
+    try:
+        record = json.loads(path.read_bytes())
+    except (ValueError, UnicodeDecodeError) as err:
+        raise ResultsError(f"{path}: damaged ({str(err)[:80]})") from None
+    if not isinstance(record, dict):
+        raise ResultsError(f"{path}: expected a JSON mapping")
+    return record
 
-    ``optimizer.w=0.4`` becomes ``{"optimizer.w": 0.4}``; ``+``/``++``/``~`` prefixes
-    are dropped and ``hydra.*`` keys skipped. A run without the file has none.
+
+def read_job_error(job: Path) -> str | None:
+    """The error of a job that failed before running a trial (job_error.json), or None."""
+    path = Path(job) / "job_error.json"
+    if not path.is_file() or (Path(job) / "run.json").exists():
+        return None
+    return str(_json_record(path).get("error", "unknown error"))
+
+
+def read_overrides(job: Path) -> dict[str, Any]:
+    """A job's command-line overrides, typed, from the metadata the run vouches for.
+
+    That is the job's run.json (written only by the run that owns the directory), or
+    for a job that failed before its first trial its job_error.json. Hydra's
+    .hydra/overrides.yaml is read only for directories that have neither (runs made
+    by older versions). ``optimizer.w=0.4`` becomes ``{"optimizer.w": 0.4}``;
+    ``+``/``++``/``~`` prefixes are dropped and ``hydra.*`` keys skipped.
 
     Raises:
-        ResultsError: the file is not a YAML list of ``key=value`` strings.
+        ResultsError: the file is damaged or not a list of ``key=value`` strings.
     """
-    path = Path(job) / ".hydra" / "overrides.yaml"
-    if not path.is_file():
-        return {}
-    try:
-        lines = yaml.safe_load(path.read_text()) or []
-    except yaml.YAMLError as err:
-        raise ResultsError(f"{path}: not valid YAML ({err})") from None
+    job = Path(job)
+    for name in ("run.json", "job_error.json"):
+        path = job / name
+        if path.is_file():
+            lines = _json_record(path).get("overrides", [])
+            break
+    else:
+        path = job / ".hydra" / "overrides.yaml"
+        if not path.is_file():
+            return {}
+        try:
+            lines = yaml.safe_load(path.read_text()) or []
+        except yaml.YAMLError as err:
+            raise ResultsError(f"{path}: not valid YAML ({err})") from None
     if not isinstance(lines, list):
         raise ResultsError(f"{path}: expected a list of key=value overrides")
     overrides: dict[str, Any] = {}

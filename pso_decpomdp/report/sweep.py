@@ -1,8 +1,9 @@
 """One tidy table of a Hydra multirun: every job's trials with its swept values.
 
-Hydra writes each job of ``decpomdp-pso -m ...`` into a numbered subdirectory with
-its overrides in .hydra/overrides.yaml; ``collect_sweep`` joins those overrides onto
-the job's trials.csv (or iterations.csv), so a sweep reads as one DataFrame.
+Hydra writes each job of ``decpomdp-pso -m ...`` into a numbered subdirectory; the
+job records its overrides in its run.json (``read_overrides``); ``collect_sweep``
+joins those overrides onto the job's trials.csv (or iterations.csv), so a sweep reads
+as one DataFrame. A job that failed before running a trial is one row with its error.
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ from pso_decpomdp.report.loading import (
     TRIALS_COLUMNS,
     ResultsError,
     job_dirs,
+    read_job_error,
     read_overrides,
     read_table,
     varying_overrides,
@@ -40,7 +42,8 @@ def collect_sweep(
             instead of failing; their names go in ``frame.attrs["skipped_jobs"]``.
 
     Returns:
-        The table's own columns (problem and optimizer included), then ``job`` (the
+        The table's own columns (for trials, ``status`` and ``error`` too: a job that
+        failed before any trial is one row with status ``failed`` and its error) (problem and optimizer included), then ``job`` (the
         job subdirectory name, int; -1 for a single run), then one column per
         override key whose value differs between jobs, e.g. ``optimizer.w``, in the
         order Hydra lists them. A job that does not set a swept key has NaN there.
@@ -56,12 +59,19 @@ def collect_sweep(
     jobs = job_dirs(multirun_dir)
     overrides = [read_overrides(job) for job in jobs]
     swept = [k for k in varying_overrides(overrides) if k not in _TABLES[table]]
-    frames, skipped = [], []
+    frames, skipped, failed = [], [], []
     for job, job_overrides in zip(jobs, overrides):
-        if skip_unfinished and not (job / f"{table}.csv").exists():
+        error = None if (job / f"{table}.csv").exists() else read_job_error(job)
+        if error is not None:
+            failed.append((job.name, error))
+            if table != "trials":
+                continue
+            frame = pd.DataFrame({"status": ["failed"], "error": [error]})
+        elif skip_unfinished and not (job / f"{table}.csv").exists():
             skipped.append(job.name)
             continue
-        frame = read_table(job / f"{table}.csv", _TABLES[table])
+        else:
+            frame = read_table(job / f"{table}.csv", _TABLES[table])
         frame["job"] = -1 if job == multirun_dir else int(job.name)
         for key in swept:
             frame[key] = job_overrides.get(key)
@@ -69,7 +79,10 @@ def collect_sweep(
     if not frames:
         raise ResultsError(f"{multirun_dir}: no job has finished a {table}.csv yet")
     merged = pd.concat(frames, ignore_index=True)
+    merged = merged[[c for c in _TABLES[table] if c in merged]
+                    + [c for c in merged if c not in _TABLES[table]]]
     merged.attrs["skipped_jobs"] = skipped
+    merged.attrs["failed_jobs"] = failed
     return merged
 
 
@@ -79,23 +92,38 @@ def swept_columns(sweep: pd.DataFrame) -> list[str]:
 
 
 def write_sweep_csv(
-    multirun_dir: Path, out: Path | None = None, skip_unfinished: bool = True
+    multirun_dir: Path,
+    out: Path | None = None,
+    skip_unfinished: bool = True,
+    warn: bool = True,
 ) -> Path:
     """Write ``collect_sweep(multirun_dir)`` to ``out`` (default <dir>/sweep.csv).
 
-    Jobs that never wrote their CSV (a sweep that failed part-way) are left out and
-    named in a warning, so the finished jobs can still be merged.
+    Jobs that never wrote their CSV (a sweep that failed part-way) are left out, and
+    jobs that failed are rows with their error; with ``warn`` both are named in a
+    warning. An unchanged table is not rewritten.
+
+    Raises:
+        ResultsError: ``out`` is a directory or its parent does not exist.
     """
     multirun_dir = Path(multirun_dir)
     out = Path(out) if out is not None else multirun_dir / "sweep.csv"
+    if out.is_dir():
+        raise ResultsError(f"{out}: is a directory; --out takes a file name")
+    if not out.parent.is_dir():
+        raise ResultsError(f"{out.parent}: output directory does not exist")
     frame = collect_sweep(multirun_dir, skip_unfinished=skip_unfinished)
-    if frame.attrs.get("skipped_jobs"):
+    if warn and frame.attrs.get("skipped_jobs"):
         warnings.warn(
             f"{multirun_dir}: jobs {', '.join(frame.attrs['skipped_jobs'])} wrote no "
             "trials.csv and are not in the sweep table",
             stacklevel=2,
         )
-    if not out.parent.is_dir():
-        raise ResultsError(f"{out.parent}: output directory does not exist")
+    if warn:
+        for job, error in frame.attrs.get("failed_jobs", []):
+            warnings.warn(f"{multirun_dir}: job {job} failed: {error}", stacklevel=2)
+    text = frame.to_csv(index=False)
+    if out.is_file() and out.read_text() == text:
+        return out  # leave an unchanged table (and its timestamp) alone
     atomic_write_csv(frame, out)
     return out
