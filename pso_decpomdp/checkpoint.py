@@ -130,8 +130,8 @@ class TrialStore:
             meta = json.loads(self.meta_path.read_bytes())
             if not (isinstance(meta, dict) and isinstance(meta["sha256"], str)
                     and isinstance(meta["config"], dict)):
-                raise ValueError("not a run.json mapping")
-        except (ValueError, KeyError, UnicodeDecodeError) as err:
+                raise TypeError("not a run.json mapping")
+        except (ValueError, KeyError, TypeError, UnicodeDecodeError) as err:
             raise ResumeError(
                 f"{self.meta_path}: damaged (empty, truncated or not a run.json: "
                 f"{str(err)[:80]}); restore it or choose another hydra.run.dir"

@@ -65,7 +65,11 @@ def check_known_keys(node: DictConfig, prefix: str = "") -> None:
     if not dataclasses.is_dataclass(schema):
         return
     fields = [f.name for f in dataclasses.fields(schema)]
-    for key in node.keys():
+    missing = [f for f in fields if f not in node]
+    if missing:  # e.g. ``~trials``
+        raise ConfigError(f"{prefix}{missing[0]} is missing: it has no default to fall "
+                          "back on (was it deleted with ~?)")
+    for key in node:
         if key not in fields:
             close = difflib.get_close_matches(str(key), fields, n=1)
             hint = f" (did you mean {prefix}{close[0]}?)" if close else ""
@@ -101,9 +105,11 @@ def check_run_options(cfg: DictConfig) -> None:
         raise ConfigError("n_jobs must be a positive count or negative (joblib), not 0")
     if any(i < 0 for i in cfg.record_iterations):
         raise ConfigError(f"record_iterations must be >= 0, got {list(cfg.record_iterations)}")
-    # Results of every trial stay in memory until the CSVs are written.
-    limits.check_size(f"trials={cfg.trials} x iterations={cfg.iterations} (the "
-                      "result tables)", 60.0 * cfg.trials * (cfg.iterations + 20))
+    try:  # results of every trial stay in memory until the CSVs are written
+        limits.check_size(f"trials={cfg.trials} x iterations={cfg.iterations} (the "
+                          "result tables)", 60.0 * cfg.trials * (cfg.iterations + 20))
+    except limits.SizeError as err:
+        raise ConfigError(str(err)) from None
 
 
 def check_budget(cfg: DictConfig, problem, policy) -> None:
@@ -220,7 +226,7 @@ def run(cfg: DictConfig, out_dir: Path, overrides: list[str] | None = None) -> f
             problem, policy, optimizer = build(cfg)
             check_budget(cfg, problem, policy)
             stored = store.load()
-        except (ResumeError, limits.SizeError) as err:
+        except (ResumeError, limits.SizeError) as err:  # SizeError: check_budget
             raise ConfigError(str(err)) from None
         with signals.deferred():
             stale = rundir.remove_stale_temporaries(out_dir)

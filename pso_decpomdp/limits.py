@@ -62,6 +62,6 @@ def check_size(what: str, n_bytes: float) -> None:
     limit = memory_limit()
     if n_bytes > limit:
         raise SizeError(
-            f"{what} needs about {format_size(n_bytes)}, more than the memory limit "
+            f"{what} would take about {format_size(n_bytes)}, more than the memory limit "
             f"of {format_size(limit)} (half the machine's memory; {ENV_VAR} sets it)"
         )

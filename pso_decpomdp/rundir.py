@@ -37,9 +37,9 @@ def _lock_holders(path: Path) -> list[int]:
     for line in lines:
         fields = line.split()
         # "1: FLOCK  ADVISORY  WRITE 1234 08:01:5678 0 EOF" (blocked waiters have "->")
-        if len(fields) >= 6 and fields[1] == "FLOCK" and fields[4].isdigit():
-            if fields[5].rsplit(":", 1)[-1] == str(inode):
-                holders.append(int(fields[4]))
+        if (len(fields) >= 6 and fields[1] == "FLOCK" and fields[4].isdigit()
+                and fields[5].rsplit(":", 1)[-1] == str(inode)):
+            holders.append(int(fields[4]))
     return holders
 
 

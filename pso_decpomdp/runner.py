@@ -185,7 +185,7 @@ def worker_count(n_jobs: int, n_tasks: int) -> int:
     wanted = n_jobs if n_jobs > 0 else max(1, cores + 1 + n_jobs)
     count = max(1, min(wanted, cores, n_tasks))
     if n_jobs > cores:
-        log.warning("n_jobs=%d is more than the %d cores: using %d processes",
+        log.warning("n_jobs=%d is more than the %d cores: using %d process(es)",
                     n_jobs, cores, count)
     return count
 

@@ -51,6 +51,24 @@ class TabularDecPOMDP:
     R: np.ndarray
     values: str = "reward"
 
+    def __post_init__(self) -> None:
+        """Shapes agree and every number is finite; a discount lies in (0, 1].
+
+        (Whether distributions sum to 1 is the parser's check, with line numbers.)
+        """
+        n, ja, jo = self.n_states, self.n_joint_actions, self.n_joint_observations
+        shapes = {"start": (self.start.shape, (n,)), "T": (self.T.shape, (ja * n, n)),
+                  "O": (self.O.shape, (ja, n, jo)), "R": (self.R.shape, (n, ja))}
+        for name, (got, wanted) in shapes.items():
+            if tuple(got) != wanted:
+                raise ValueError(f"{name} has shape {tuple(got)}, expected {wanted}")
+        for name, values in (("start", self.start), ("T", self.T.data),
+                             ("O", self.O), ("R", self.R)):
+            if not np.isfinite(values).all():
+                raise ValueError(f"{name} holds NaN or infinite values")
+        if not 0.0 < self.discount <= 1.0:
+            raise ValueError(f"discount must lie in (0, 1], got {self.discount}")
+
     @property
     def n_agents(self) -> int:
         return len(self.agent_names)

@@ -7,6 +7,12 @@ indices and ``*`` wildcards. T and O entries assign (later lines overwrite); an 
 ``R: ja : s : * : * : r`` sets R(s, ja), any other R form adds the expectation
 T(s'|s,ja) [* O(jo|ja,s')] * r using T and O as parsed so far. Every error names the
 line and the offending token.
+
+Checks beyond the grammar: numbers are ASCII and finite, every probability lies in
+[0, 1] and every distribution (start, T rows, O rows) sums to 1 within
+``PROBABILITY_TOLERANCE``, the discount lies in (0, 1], names are unique, and the
+declared sizes are checked against the memory limit (``pso_decpomdp.limits``) before
+any table is allocated.
 """
 
 from __future__ import annotations
@@ -18,11 +24,24 @@ from pathlib import Path
 import numpy as np
 import scipy.sparse as sp
 
+from pso_decpomdp import limits
 from pso_decpomdp.dpomdp.model import TabularDecPOMDP, strides
 
 PROBABILITY_TOLERANCE = 1e-6
 _KEYWORD = re.compile(r"^([A-Za-z]+)\s*(include|exclude)?\s*:(.*)$")
 _RESERVED = {"agents", "discount", "values", "states", "actions", "observations"}
+_NUMBER = re.compile(r"[+-]?(?:[0-9]+\.?[0-9]*|\.[0-9]+)(?:[eE][+-]?[0-9]+)?")
+_COUNT = re.compile(r"[0-9]+")  # str.isdigit() also accepts '²' and other scripts
+_TOKEN_SHOWN = 60  # characters of an offending token quoted in a message
+_BYTES_PER_NAME = 120  # a name string and its index entry
+_BYTES_PER_T_ENTRY = 120  # one sparse transition entry while parsing (dict slot)
+_MAX_T_ENTRIES = 20_000_000  # beyond this, parsing alone takes minutes
+
+
+def _shown(token: str) -> str:
+    if len(token) <= _TOKEN_SHOWN:
+        return repr(token)
+    return f"{token[:_TOKEN_SHOWN]!r}... ({len(token):,} characters)"
 
 
 class DpomdpError(ValueError):
@@ -30,7 +49,7 @@ class DpomdpError(ValueError):
 
     def __init__(self, source: str, line: int | None, token: str | None, message: str):
         where = f"{source}, line {line}" if line is not None else source
-        at = f" (at {token!r})" if token is not None else ""
+        at = f" (at {_shown(token)})" if token is not None else ""
         super().__init__(f"{where}: {message}{at}")
         self.line, self.token = line, token
 
@@ -64,10 +83,12 @@ class _Lines:
 
 
 def _number(lines: _Lines, line: int, token: str) -> float:
-    try:
-        return float(token)
-    except ValueError:
-        raise lines.error(line, token, "expected a number") from None
+    if _NUMBER.fullmatch(token) is None:
+        raise lines.error(line, token, "expected a number")
+    value = float(token)
+    if not np.isfinite(value):
+        raise lines.error(line, token, "number out of float range")
+    return value
 
 
 def _numbers(lines: _Lines, line: int, text: str, count: int, what: str) -> np.ndarray:
@@ -79,12 +100,27 @@ def _numbers(lines: _Lines, line: int, text: str, count: int, what: str) -> np.n
     return np.array([_number(lines, line, t) for t in tokens])
 
 
-def _elements(text: str) -> tuple[int | None, tuple[str, ...]]:
-    """(count, names) of a declaration: ``5`` -> (5, '0'..'4'); names -> names."""
+def _elements(
+    lines: _Lines, line: int, text: str, what: str
+) -> tuple[int | None, tuple[str, ...]]:
+    """(count, names) of a declaration: ``5`` -> (5, '0'..'4'); names -> names.
+
+    Refuses a count too large to hold and a name given twice.
+    """
     tokens = text.split()
-    if len(tokens) == 1 and tokens[0].isdigit():
+    if len(tokens) == 1 and _COUNT.fullmatch(tokens[0]):
         n = int(tokens[0])
+        try:
+            limits.check_size(f"{n:,} {what}", n * _BYTES_PER_NAME)
+        except limits.SizeError as err:
+            raise lines.error(line, tokens[0], str(err)) from None
         return n, tuple(str(i) for i in range(n))
+    seen: set[str] = set()
+    for token in tokens:
+        if token in seen:
+            raise lines.error(line, token, f"{what}: the name {_shown(token)} is "
+                              "declared twice")
+        seen.add(token)
     return None, tuple(tokens)
 
 
@@ -99,7 +135,7 @@ class _Index:
     def resolve(self, line: int, token: str) -> list[int]:
         if token == "*":
             return self.all
-        if token.isdigit():
+        if _COUNT.fullmatch(token):
             i = int(token)
             if i >= len(self.names):
                 raise self.lines.error(
@@ -138,7 +174,7 @@ class _Joint:
                 sum(c * m for c, m in zip(combo, self.strides))
                 for combo in product(*choices)
             ]
-        elif len(tokens) == 1 and tokens[0].isdigit():  # one joint index
+        elif len(tokens) == 1 and _COUNT.fullmatch(tokens[0]):  # one joint index
             i = int(tokens[0])
             if i >= self.total:
                 raise self.lines.error(
@@ -195,7 +231,7 @@ def _per_agent_lines(lines: _Lines, key: str, n_agents: int) -> list[tuple[str, 
                 text.split()[0],
                 f"'{key}' needs one line per agent ({n_agents}), got {agent}",
             )
-        count, names = _elements(text)
+        count, names = _elements(lines, number, text, f"{key} of agent {agent}")
         if count == 0 or not names:
             raise lines.error(number, text, f"agent {agent} has no {key}")
         out.append(names)
@@ -232,6 +268,22 @@ def _start(lines: _Lines, states: _Index) -> np.ndarray:
     return start
 
 
+def _check_table_sizes(lines: _Lines, n_states: int, action_names, observation_names):
+    """Refuse, before allocating, models whose O (JA x S x JO) or R (S x JA) is too big."""
+    n_ja = int(np.prod([len(a) for a in action_names], dtype=object))
+    n_jo = int(np.prod([len(o) for o in observation_names], dtype=object))
+    item = lines.peek()
+    line = item[0] if item is not None else lines.last_line
+    try:
+        limits.check_size(
+            f"the model's tables (O: {n_ja:,} joint actions x {n_states:,} states x "
+            f"{n_jo:,} joint observations, and R)",
+            8.0 * n_ja * n_states * (n_jo + 1) + 24.0 * n_ja,
+        )
+    except limits.SizeError as err:
+        raise lines.error(line, None, str(err)) from None
+
+
 def _check_distribution(lines, line, token, p: np.ndarray, what: str) -> None:
     if not lines.check:
         return
@@ -253,23 +305,26 @@ def parse_dpomdp(
     lines = _Lines(text, source)
     lines.check = check_probabilities
     line, rest, _ = _preamble_entry(lines, "agents")
-    count, agent_names = _elements(rest)
+    count, agent_names = _elements(lines, line, rest, "agents")
     if not agent_names or count == 0:
         raise lines.error(line, rest or "agents", "no agents declared")
     n_agents = len(agent_names)
     line, rest, _ = _preamble_entry(lines, "discount")
     discount = _number(lines, line, rest)
+    if not 0.0 < discount <= 1.0:
+        raise lines.error(line, rest, "the discount must lie in (0, 1]")
     line, values, _ = _preamble_entry(lines, "values")
     if values not in ("reward", "cost"):
         raise lines.error(line, values, "values must be 'reward' or 'cost'")
     line, rest, _ = _preamble_entry(lines, "states")
-    count, state_names = _elements(rest)
+    count, state_names = _elements(lines, line, rest, "states")
     if not state_names or count == 0:
         raise lines.error(line, rest or "states", "no states declared")
     states = _Index("state", state_names, lines)
     start = _start(lines, states)
     action_names = _per_agent_lines(lines, "actions", n_agents)
     observation_names = _per_agent_lines(lines, "observations", n_agents)
+    _check_table_sizes(lines, len(state_names), action_names, observation_names)
     joint_actions = _Joint(
         "action",
         [_Index(f"action of agent {i}", n, lines) for i, n in enumerate(action_names)],
@@ -309,6 +364,10 @@ class _Body:
         # T rows keyed by ja * S + s, each a dict s' -> p (files are sparse).
         self.T: dict[int, dict[int, float]] = {}
         self.T_line: dict[int, int] = {}
+        self.n_T_entries = 0  # an upper bound of the entries held in self.T
+        self.max_T_entries = min(
+            _MAX_T_ENTRIES, limits.memory_limit() // _BYTES_PER_T_ENTRY
+        )
         self.O = np.zeros((self.n_ja, self.n_s, self.n_jo))
         self.O_line = np.zeros((self.n_ja, self.n_s), dtype=np.int64)
         self.R = np.zeros((self.n_s, self.n_ja))
@@ -372,6 +431,18 @@ class _Body:
                 fields.pop()  # a trailing colon: a row or matrix follows
             getattr(self, f"_{head}")(line, fields)
 
+    def _grow_T(self, line: int, token: str, entries: int) -> None:
+        """Refuse a T entry that could take the table past its size limit."""
+        self.n_T_entries += entries
+        if self.n_T_entries > self.max_T_entries:
+            raise self.lines.error(
+                line, token,
+                f"the transition table would hold up to {self.n_T_entries:,} entries, "
+                f"more than the limit of {self.max_T_entries:,} "
+                f"({limits.format_size(self.max_T_entries * _BYTES_PER_T_ENTRY)} "
+                f"while parsing; {limits.ENV_VAR} sets it)",
+            )
+
     # -- transitions ---------------------------------------------------------------
     def _T(self, line: int, fields: list[str]) -> None:
         lines, n = self.lines, self.n_s
@@ -388,6 +459,7 @@ class _Body:
             p = _number(lines, line, fields[3])
             froms = self.states.resolve(line, fields[1])
             tos = self.states.resolve(line, fields[2])
+            self._grow_T(line, fields[0], len(actions) * len(froms) * len(tos))
             for a in actions:
                 for s in froms:
                     key = a * n + s
@@ -415,6 +487,7 @@ class _Body:
                 for s in range(1, n):
                     number, text = lines.next(f"a T matrix ({n} rows expected)")
                     rows[s] = _numbers(lines, number, text, n, "a T matrix row")
+        self._grow_T(line, fields[0], len(actions) * len(rows) * n)
         for a in actions:
             for s, values in rows.items():
                 key = a * n + s
@@ -546,6 +619,7 @@ class _Body:
             else np.argwhere(
                 (np.abs(sums - 1.0) > PROBABILITY_TOLERANCE)
                 | (self.O < -PROBABILITY_TOLERANCE).any(axis=-1)
+                | (self.O > 1 + PROBABILITY_TOLERANCE).any(axis=-1)
             )
         )
         if bad.size:
@@ -554,10 +628,28 @@ class _Body:
             raise lines.error(
                 line,
                 f"O row ja={a} s'={self.states.names[s2]}",
-                f"observation row sums to {sums[a, s2]:.9g}, not 1"
-                + ("" if line else " (never given)"),
+                f"observation row sums to {sums[a, s2]:.9g} (must be 1, each "
+                "probability in [0, 1])" + ("" if line else " (never given)"),
+            )
+        if not np.isfinite(self.R).all():
+            a_s = np.argwhere(~np.isfinite(self.R))[0]
+            raise lines.error(
+                None, None, f"R(s={self.states.names[a_s[0]]}, ja={a_s[1]}) overflows "
+                "the float range (rewards too large)"
             )
         return T, self.O, self.R
+
+
+def decode_text(data: bytes, source: str) -> str:
+    """UTF-8 text of a file; a byte that is not UTF-8 is a DpomdpError naming its line."""
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as err:
+        line = data.count(b"\n", 0, err.start) + 1
+        bad = data[err.start : err.end]
+        raise DpomdpError(
+            source, line, None, f"not UTF-8 text (byte {bad!r} at offset {err.start})"
+        ) from None
 
 
 def load_dpomdp(path: str | Path) -> TabularDecPOMDP:
@@ -567,4 +659,4 @@ def load_dpomdp(path: str | Path) -> TabularDecPOMDP:
         raise FileNotFoundError(
             f"no .dpomdp file at {path} (resolved {path.resolve()})"
         )
-    return parse_dpomdp(path.read_text(), source=str(path))
+    return parse_dpomdp(decode_text(path.read_bytes(), str(path)), source=str(path))

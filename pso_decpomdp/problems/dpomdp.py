@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from pso_decpomdp import benchmarks
+from pso_decpomdp import benchmarks, limits
 from pso_decpomdp.dpomdp.evaluation import Evaluator
 from pso_decpomdp.dpomdp.histories import history_count, history_inputs
 from pso_decpomdp.dpomdp.model import TabularDecPOMDP
@@ -84,6 +84,13 @@ class FiniteDecPOMDP:
         encoding = self.encoding
         if encoding == "auto":
             encoding = "code" if set(model.n_observations) == {2} else "onehot"
+        # Every history of every agent gets an input row: refuse before allocating.
+        width = 1 if encoding == "code" else max(model.n_observations)
+        counts = [sum(m**t for t in range(self.horizon)) for m in model.n_observations]
+        limits.check_size(
+            f"horizon {self.horizon} ({max(counts):,} observation histories per agent):"
+            " the history tables", 8.0 * sum(counts) * (self.horizon * width + 4)
+        )
         evaluator = Evaluator(model, self.horizon, gamma)
         if (
             self.evaluation == "exact"
@@ -154,6 +161,16 @@ class FiniteDecPOMDP:
             "evaluation": evaluation,
             "optimum": float("nan") if known is None else known.value,
         }
+
+    def memory_estimate(self, n_particles: int) -> float:
+        """Rough bytes of one evaluation of ``n_particles``: their action tables and
+        network outputs over every history, plus Monte-Carlo's episode arrays (exact
+        evaluation works in bounded chunks)."""
+        per_history = 8.0 * (2 + max(self.n_actions))
+        total = n_particles * sum(self.n_histories) * per_history
+        if self.evaluation == "montecarlo":
+            total += 8.0 * n_particles * self.n_episodes * (self.n_agents + 6)
+        return total
 
     def action_tables(self, policy: Any, params: np.ndarray) -> list[np.ndarray]:
         """Per agent, (P, H_i) int action tables of every particle."""

@@ -23,6 +23,8 @@ import math
 import numpy as np
 from scipy.sparse.csgraph import shortest_path
 
+from pso_decpomdp import limits
+
 GEODESIC_OFFSET = 1e-10  # node distance from its corner, as a fraction of world size
 
 
@@ -169,10 +171,18 @@ class GeodesicGraph:
     ) -> None:
         self.blocked = blocked
         self.edges = np.asarray(edges, dtype=np.float64).reshape(-1, 4)
+        # At most one node per obstacle vertex (only one free angle can exceed 180
+        # degrees): bound the visibility test's memory before building anything.
+        corners = len({tuple(e[:2]) for e in self.edges} | {tuple(e[2:]) for e in self.edges})
+        per_pair = 48.0 * (len(self.edges) if blocked is moves_blocked else 1) + 40.0
+        limits.check_size(
+            f"distance geodesic: the visibility graph of {len(self.edges)} obstacle "
+            f"edges (up to {corners} corner nodes)", per_pair * corners**2,
+        )
         self.nodes = corner_nodes(self.edges, rectangles, world)
         n = len(self.nodes)
         a, b = self.nodes[:, None, :], self.nodes[None, :, :]
-        visible = ~moves_blocked(
+        visible = ~self.blocked(
             np.broadcast_to(a, (n, n, 2)), np.broadcast_to(b, (n, n, 2)), self.edges
         )
         length = np.linalg.norm(a - b, axis=-1)

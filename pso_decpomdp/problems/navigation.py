@@ -283,6 +283,14 @@ class Navigation:
             return self.simulate_numba(policy, params, record)
         return self.simulate_numpy(policy, params, record)
 
+    def memory_estimate(self, n_particles: int) -> float:
+        """Rough bytes of one evaluation of ``n_particles``: positions per step, and
+        for geodesic distance the (particles x nodes x nodes) paths via the graph."""
+        total = 64.0 * n_particles * self.n_agents
+        if self._geodesic is not None:
+            total += 24.0 * n_particles * len(self._geodesic.nodes) ** 2
+        return total
+
     def pair_distance(self, p: np.ndarray, q: np.ndarray) -> np.ndarray:
         """Distance (N,) between points p and q, (N, 2) each, by ``distance``."""
         if self._geodesic is not None:

@@ -7,11 +7,10 @@ Layout of the files: pso_decpomdp/runner.py ``results_frames`` and cli.py ``run`
 
 from __future__ import annotations
 
+import json
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
-
-import json
 
 import pandas as pd
 import yaml

@@ -81,6 +81,8 @@ def collect_sweep(
     merged = pd.concat(frames, ignore_index=True)
     merged = merged[[c for c in _TABLES[table] if c in merged]
                     + [c for c in merged if c not in _TABLES[table]]]
+    if failed and "trial" in merged:  # keep ids integers beside the failed jobs' rows
+        merged["trial"] = merged["trial"].astype("Int64")
     merged.attrs["skipped_jobs"] = skipped
     merged.attrs["failed_jobs"] = failed
     return merged
