@@ -208,6 +208,8 @@ class TrialStore:
         vouched = self.meta.get("trials", {})
         done = {}
         for path in sorted(self.trial_dir.iterdir()):
+            if path.name.startswith(".") and path.name.endswith(".tmp"):
+                continue  # a killed write's leftover, removed once the run claims
             match = _TRIAL_FILE.fullmatch(path.name)
             if match is None or str(int(match.group(1))) not in vouched:
                 raise ResumeError(

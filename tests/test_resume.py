@@ -10,8 +10,11 @@ import pytest
 from conftest import CLI, REPO, run_cli
 
 TINY = ("trials=4", "iterations=4", "n_particles=5")
-# Slow enough per trial (~0.1 s) that a kill lands mid-run.
-SLOW = ("trials=24", "iterations=120", "n_particles=400", "seed=3")
+# Trials stop at a gate after the third (tests/gated_problem.py), so a signal always
+# lands in trial 3, whatever the machine's load: exactly 3 trials are kept.
+GATED = ("problem._target_=gated_problem.GatedTiger", "trials=8", "iterations=5",
+         "n_particles=20", "seed=3")
+GATE = {"GATE_AFTER": str(3 * 5)}  # three trials of 5 evaluations
 
 
 def tables(run_dir):
@@ -28,13 +31,26 @@ def assert_same_results(a, b):
 
 
 def finished_trials(run_dir):
-    return list((run_dir / "trials.d").glob("trial_*.pkl"))
+    return list((run_dir / "trials.d").glob("trial_*.npz"))
 
 
-def start(out, *overrides, cwd):
+def cli_env(**extra):
+    return {**os.environ, "PYTHONPATH": str(REPO / "tests"), "HYDRA_FULL_ERROR": "0",
+            **extra}
+
+
+def start(out, *overrides, cwd, env=None):
     return subprocess.Popen(
         [str(CLI), f"hydra.run.dir={out}", "quiet=true", *overrides],
         cwd=cwd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+        env=env or cli_env(),
+    )
+
+
+def run_gated(out, cwd, **env):
+    return subprocess.run(
+        [str(CLI), f"hydra.run.dir={out}", "quiet=true", *GATED], check=False, cwd=cwd,
+        capture_output=True, text=True, timeout=300, env=cli_env(**env),
     )
 
 
@@ -49,26 +65,26 @@ def wait_for_trials(run_dir, count, proc, timeout=120):
 @pytest.mark.parametrize("sig", [signal.SIGKILL, signal.SIGTERM])
 def test_killed_run_resumes_to_the_uninterrupted_result(tmp_path, sig):
     reference = tmp_path / "reference"
-    assert run_cli(*SLOW, f"hydra.run.dir={reference}", cwd=tmp_path).returncode == 0
+    done = run_gated(reference, tmp_path)
+    assert done.returncode == 0, done.stderr
 
     out = tmp_path / "interrupted"
-    proc = start(out, *SLOW, cwd=tmp_path)
-    wait_for_trials(out, 3, proc)
+    proc = start(out, *GATED, cwd=tmp_path, env=cli_env(**GATE))
+    wait_for_trials(out, 3, proc)  # trial 3 cannot finish: it waits at the gate
     proc.send_signal(sig)
     code = proc.wait(timeout=60)
     kept = len(finished_trials(out))
-    assert 3 <= kept < 24
+    assert kept == 3
     if sig == signal.SIGTERM:
         assert code == 130  # unwound cleanly and wrote the finished trials
         assert len(pd.read_csv(out / "trials.csv")) == kept
     else:
         assert code == -signal.SIGKILL
-    leftovers = [p for p in out.rglob("*.tmp")]
-    assert len(leftovers) <= 1  # at most the one file being written at the kill
+    assert list(out.rglob("*.tmp")) == []  # killed at the gate, not mid-write
 
-    resumed = run_cli(*SLOW, f"hydra.run.dir={out}", cwd=tmp_path)
+    resumed = run_gated(out, tmp_path)
     assert resumed.returncode == 0, resumed.stderr
-    assert f"resuming: {kept} of 24 trials already finished" in resumed.stdout
+    assert f"resuming: {kept} of 8 trials already finished" in resumed.stdout
     assert_same_results(reference, out)
 
 
