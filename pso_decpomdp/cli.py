@@ -115,7 +115,7 @@ def check_run_options(cfg: DictConfig) -> None:
 def check_budget(cfg: DictConfig, problem, policy) -> None:
     """Refuse a run whose swarms, evaluations or stored parameters would not fit.
 
-    Estimates: each worker holds ~8 (particles x parameters) float64 arrays (positions,
+    Raises ConfigError. Estimates: each worker holds ~8 (particles x parameters) float64 arrays (positions,
     velocities, personal bests, candidates, forward passes) plus what the problem says
     one evaluation of the swarm takes; the run keeps every trial's best parameters.
     """
@@ -125,12 +125,17 @@ def check_budget(cfg: DictConfig, problem, policy) -> None:
     estimate = getattr(problem, "memory_estimate", None)
     if estimate is not None:
         per_worker += estimate(cfg.n_particles)
-    limits.check_size(
-        f"n_particles={cfg.n_particles} x {n_params} parameters x {workers} "
-        "worker(s), with one evaluation of the swarm each", workers * per_worker
-    )
-    limits.check_size(f"trials={cfg.trials} x {n_params} parameters (best_params.npz)",
-                      8.0 * 2 * cfg.trials * n_params)
+    try:
+        limits.check_size(
+            f"n_particles={cfg.n_particles} x {n_params} parameters x {workers} "
+            "worker(s), with one evaluation of the swarm each", workers * per_worker
+        )
+        limits.check_size(
+            f"trials={cfg.trials} x {n_params} parameters (best_params.npz)",
+            8.0 * 2 * cfg.trials * n_params,
+        )
+    except limits.SizeError as err:
+        raise ConfigError(str(err)) from None
 
 
 def build(cfg: DictConfig):
@@ -226,7 +231,7 @@ def run(cfg: DictConfig, out_dir: Path, overrides: list[str] | None = None) -> f
             problem, policy, optimizer = build(cfg)
             check_budget(cfg, problem, policy)
             stored = store.load()
-        except (ResumeError, limits.SizeError) as err:  # SizeError: check_budget
+        except ResumeError as err:
             raise ConfigError(str(err)) from None
         with signals.deferred():
             stale = rundir.remove_stale_temporaries(out_dir)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 import time
 from pathlib import Path
 
@@ -177,3 +178,91 @@ def test_preamble_out_of_order_is_named(tmp_path):
 def test_missing_file_is_a_clear_error(tmp_path):
     with pytest.raises(FileNotFoundError, match="no .dpomdp file"):
         load_dpomdp(tmp_path / "missing.dpomdp")
+
+
+# -- issue 14: non-finite and invalid models, encodings, long tokens ----------------
+LISTEN = "O: listen listen : tiger-left : hear-left hear-left : 0.7225"
+BAD_MODELS = {
+    "nan in T": ("T: * :\nuniform", "T: * :\nuniform\nT: listen listen : tiger-left : "
+                 "tiger-left : nan", "expected a number", "nan"),
+    "overflow in T": ("T: * :\nuniform", "T: * :\nuniform\nT: listen listen : "
+                      "tiger-left : tiger-left : 1e400", "out of float range", "1e400"),
+    "nan in O": (LISTEN, LISTEN.replace("0.7225", "NaN"), "expected a number", "NaN"),
+    "inf in R": ("R: listen listen: * : * : * : -2", "R: listen listen: * : * : * : inf",
+                 "expected a number", "inf"),
+    "overflow in R": ("R: listen listen: * : * : * : -2",
+                      "R: listen listen: * : * : * : -1e999", "out of float range",
+                      "-1e999"),
+    "nan in start": ("start: \nuniform", "start: \n0.5 nan", "expected a number", "nan"),
+    "T above 1": ("identity \n", "identity \nT: listen listen : tiger-left : "
+                  "tiger-left : 1.5\nT: listen listen : tiger-left : tiger-right : -0.5\n",
+                  "probability outside [0, 1]", None),
+    "start above 1": ("start: \nuniform", "start: \n1.5 -0.5",
+                      "probability outside [0, 1]", "1.5 -0.5"),
+    "discount 0": ("discount: 1 ", "discount: 0", "discount must lie in (0, 1]", "0"),
+    "discount above 1": ("discount: 1 ", "discount: 1.5", "discount must lie in (0, 1]",
+                         "1.5"),
+    "duplicate state": ("states: tiger-left tiger-right", "states: tiger-left tiger-left",
+                        "declared twice", "tiger-left"),
+    "duplicate action": ("listen open-left open-right\nlisten",
+                         "listen listen open-right\nlisten", "declared twice", "listen"),
+    "superscript digit": ("agents: 2 ", "agents: ²", "expected 'observations:'",
+                          "listen"),
+    "non-ASCII digits in a number": (LISTEN, LISTEN.replace("0.7225", "٠.٧٢٢٥"),
+                                     "expected a number", "٠.٧٢٢٥"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD_MODELS))
+def test_invalid_models_are_refused_naming_file_line_and_token(tmp_path, case):
+    old, new, message, token = BAD_MODELS[case]
+    text = dectiger_text()
+    assert old in text
+    text = text.replace(old, new, 1)
+    path = _write(tmp_path, text)
+    with pytest.raises(DpomdpError, match=re.escape(message)) as info:
+        load_dpomdp(path)
+    assert str(info.value).startswith(f"{path}, line ")
+    if token is not None:
+        assert info.value.token == token
+
+
+def test_a_superscript_digit_is_a_name_not_a_count():
+    # '²'.isdigit() is True but int('²') fails: counts are ASCII digits only, so
+    # 'states: ²' declares one state named '²'.
+    text = dectiger_text().replace("states: tiger-left tiger-right", "states: ²")
+    with pytest.raises(DpomdpError, match="no state is named 'tiger-left'"):
+        parse_dpomdp(text, source="x")
+
+
+def test_bytes_that_are_not_utf8_name_their_line(tmp_path):
+    data = dectiger_text().encode()
+    at = data.index(b"listen open-left")
+    path = tmp_path / "latin1.dpomdp"
+    path.write_bytes(data[:at] + b"\xe9" + data[at:])
+    with pytest.raises(DpomdpError, match=r"not UTF-8 text \(byte b'\\xe9'") as info:
+        load_dpomdp(path)
+    assert info.value.line == data[:at].count(b"\n") + 1
+    assert str(info.value).startswith(f"{path}, line ")
+
+
+def test_a_megabyte_token_is_not_echoed_whole():
+    text = dectiger_text().replace("listen listen :\nidentity", "x" * 1_000_000 + " :\n"
+                                   "identity")
+    with pytest.raises(DpomdpError) as info:
+        parse_dpomdp(text, source="long.dpomdp")
+    assert len(str(info.value)) < 500 and "1,000,000 characters" in str(info.value)
+
+
+def test_code_built_models_are_checked_too():
+    from dataclasses import replace
+
+    from pso_decpomdp.problems.dec_tiger import dec_tiger_model
+
+    model = dec_tiger_model()
+    R = model.R.copy()
+    R[0, 0] = np.nan
+    with pytest.raises(ValueError, match="R holds NaN or infinite values"):
+        replace(model, R=R)
+    with pytest.raises(ValueError, match="discount must lie in"):
+        replace(model, discount=0.0)

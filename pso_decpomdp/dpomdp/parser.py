@@ -50,6 +50,8 @@ class DpomdpError(ValueError):
     def __init__(self, source: str, line: int | None, token: str | None, message: str):
         where = f"{source}, line {line}" if line is not None else source
         at = f" (at {_shown(token)})" if token is not None else ""
+        if len(message) > 4 * _TOKEN_SHOWN:  # a message quoting file content
+            message = message[: 4 * _TOKEN_SHOWN] + "..."
         super().__init__(f"{where}: {message}{at}")
         self.line, self.token = line, token
 
@@ -60,13 +62,16 @@ class _Lines:
     def __init__(self, text: str, source: str):
         self.source = source
         self.items: list[tuple[int, str]] = []
-        for number, raw in enumerate(text.splitlines(), start=1):
+        # Lines end at "\n" only, as editors count them (splitlines() would also
+        # break at \x85, \u2028, form feeds, ...).
+        raw_lines = text.split("\n")
+        for number, raw in enumerate(raw_lines, start=1):
             line = raw.split("#", 1)[0].strip()
             if line:
                 self.items.append((number, line))
         self.pos = 0
         self.check = True
-        self.last_line = len(text.splitlines())
+        self.last_line = len(raw_lines) - (text.endswith("\n") and len(raw_lines) > 1)
 
     def error(self, line: int | None, token: str | None, message: str) -> DpomdpError:
         return DpomdpError(self.source, line, token, message)
@@ -146,7 +151,7 @@ class _Index:
             return [i]
         if token in self.lookup:
             return [self.lookup[token]]
-        raise self.lines.error(line, token, f"no {self.kind} is named {token!r}")
+        raise self.lines.error(line, token, f"no {self.kind} is named {_shown(token)}")
 
 
 class _Joint:
