@@ -2,6 +2,8 @@
 
 from dataclasses import dataclass
 
+import numpy as np
+
 from pso_decpomdp.problems.tiger import PaperTiger
 
 
@@ -13,3 +15,11 @@ class FaultyTiger(PaperTiger):
         if rng.random() < 0.2:
             raise RuntimeError("injected fault")
         return super().evaluate(policy, params, rng)
+
+
+@dataclass(frozen=True)
+class NonFiniteTiger(PaperTiger):
+    """Every policy scores NaN: a run of it has no result at all."""
+
+    def evaluate(self, policy, params, rng):
+        return np.full(len(params), np.nan)

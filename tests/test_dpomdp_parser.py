@@ -182,11 +182,12 @@ def test_missing_file_is_a_clear_error(tmp_path):
 
 # -- issue 14: non-finite and invalid models, encodings, long tokens ----------------
 LISTEN = "O: listen listen : tiger-left : hear-left hear-left : 0.7225"
+T_LL = "T: listen listen : tiger-left : "
 BAD_MODELS = {
-    "nan in T": ("T: * :\nuniform", "T: * :\nuniform\nT: listen listen : tiger-left : "
-                 "tiger-left : nan", "expected a number", "nan"),
-    "overflow in T": ("T: * :\nuniform", "T: * :\nuniform\nT: listen listen : "
-                      "tiger-left : tiger-left : 1e400", "out of float range", "1e400"),
+    "nan in T": ("T: * :\nuniform", f"T: * :\nuniform\n{T_LL}tiger-left : nan",
+                 "expected a number", "nan"),
+    "overflow in T": ("T: * :\nuniform", f"T: * :\nuniform\n{T_LL}tiger-left : 1e400",
+                      "out of float range", "1e400"),
     "nan in O": (LISTEN, LISTEN.replace("0.7225", "NaN"), "expected a number", "NaN"),
     "inf in R": ("R: listen listen: * : * : * : -2", "R: listen listen: * : * : * : inf",
                  "expected a number", "inf"),
@@ -194,8 +195,8 @@ BAD_MODELS = {
                       "R: listen listen: * : * : * : -1e999", "out of float range",
                       "-1e999"),
     "nan in start": ("start: \nuniform", "start: \n0.5 nan", "expected a number", "nan"),
-    "T above 1": ("identity \n", "identity \nT: listen listen : tiger-left : "
-                  "tiger-left : 1.5\nT: listen listen : tiger-left : tiger-right : -0.5\n",
+    "T above 1": ("identity \n",
+                  f"identity \n{T_LL}tiger-left : 1.5\n{T_LL}tiger-right : -0.5\n",
                   "probability outside [0, 1]", None),
     "start above 1": ("start: \nuniform", "start: \n1.5 -0.5",
                       "probability outside [0, 1]", "1.5 -0.5"),

@@ -348,3 +348,19 @@ def test_store_refuses_run_json_of_the_pickle_format(tmp_path):
     (tmp_path / "run.json").write_text(json.dumps({"sha256": "x", "config": {}}))
     with pytest.raises(ValueError, match="older version"):
         TrialStore(tmp_path).check({}, ())
+
+
+# -- 6. a run in which every fitness is -inf -------------------------------------------
+def test_a_run_where_every_fitness_is_nan_does_not_exit_0(tmp_path):
+    out = tmp_path / "run"
+    env = {**os.environ, "PYTHONPATH": str(REPO / "tests"), "HYDRA_FULL_ERROR": "0"}
+    done = subprocess.run(
+        [str(CLI), "problem._target_=faulty_problem.NonFiniteTiger", *TINY,
+         "quiet=true", f"hydra.run.dir={out}"],
+        check=False, cwd=tmp_path, capture_output=True, text=True, env=env, timeout=120,
+    )
+    assert done.returncode == 1
+    assert "3 of 3 trials failed" in one_error_line(done)
+    trials = pd.read_csv(out / "trials.csv")
+    assert set(trials.status) == {"failed"}
+    assert trials.error.str.startswith("every fitness was NaN or infinite (15 of 15").all()
