@@ -82,7 +82,9 @@ class AggregateSweep(Callback):
         except ResultsError as err:
             log.warning("no sweep table: %s", err)
         if failed:
-            names = "; ".join(f"job {r['job']}: {r['error']}" for r in failed)
+            names = "; ".join(f"job {r['job']}: {r['error']}" for r in failed[:5])
+            if len(failed) > 5:
+                names += f"; and {len(failed) - 5} more (see sweep.csv)"
             print(f"decpomdp-pso: error: {len(failed)} of {len(reports)} jobs failed "
                   f"({names})", file=sys.stderr)
             raise SystemExit(1)

@@ -357,4 +357,6 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    from pso_decpomdp.entry import main as entry_main
+
+    entry_main()

@@ -9,6 +9,8 @@ import pandas as pd
 import pytest
 from conftest import CLI, REPO, run_cli
 
+from pso_decpomdp.report.loading import load_run
+
 TINY = ("trials=2", "iterations=3", "n_particles=5")
 REPORT = CLI.parent / "decpomdp-pso-report"
 
@@ -33,6 +35,9 @@ def test_a_job_with_a_bad_config_does_not_stop_the_others(tmp_path, launcher):
     report = subprocess.run([str(REPORT), "sweep", str(sweep)], capture_output=True,
                             text=True, check=False, timeout=120)
     assert report.returncode == 0 and "job 0 failed: optimizer.w must be" in report.stderr
+    with pytest.warns(UserWarning, match="job failed, not in the figures: optimizer.w"):
+        data = load_run(sweep)
+    assert set(data.trials.job) == {"1", "2"}
 
 
 def test_a_job_whose_trials_failed_is_one_line_and_the_sweep_goes_on(tmp_path):

@@ -8,6 +8,7 @@ Layout of the files: pso_decpomdp/runner.py ``results_frames`` and cli.py ``run`
 from __future__ import annotations
 
 import json
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -288,10 +289,20 @@ def load_run(directory: Path) -> RunData:
     a ``label`` column: the optimizer name, plus the swept values when several jobs
     share one problem and optimizer. A job subdirectory without trials.csv (e.g. a
     job still running) is an error, not skipped, so a figure never silently drops
-    an optimizer.
+    an optimizer; a job that failed before its first trial (job_error.json) is left
+    out with a warning that names it and its error.
     """
     directory = Path(directory)
-    jobs = job_dirs(directory)
+    jobs = []
+    for job in job_dirs(directory):
+        error = None if (job / "trials.csv").exists() else read_job_error(job)
+        if error is None:
+            jobs.append(job)
+        else:  # a job that failed before any trial has nothing to draw: say so
+            warnings.warn(f"{job}: job failed, not in the figures: {error}",
+                          stacklevel=2)
+    if not jobs:
+        raise ResultsError(f"{directory}: every job failed before its first trial")
     tables: dict[str, list[pd.DataFrame]] = {
         "trials": [],
         "iterations": [],
