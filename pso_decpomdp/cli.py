@@ -125,6 +125,9 @@ def check_budget(cfg: DictConfig, problem, policy) -> None:
     estimate = getattr(problem, "memory_estimate", None)
     if estimate is not None:
         per_worker += estimate(cfg.n_particles)
+    if hasattr(problem, "n_histories"):  # a network's hidden layer over every history
+        per_worker += (8.0 * cfg.n_particles * sum(problem.n_histories)
+                       * getattr(policy, "hidden", 0))
     try:
         limits.check_size(
             f"n_particles={cfg.n_particles} x {n_params} parameters x {workers} "
