@@ -222,6 +222,12 @@ def _entry(code: str, *args: str, cwd: Path) -> subprocess.Popen:
     )
 
 
+def _finish(proc: subprocess.Popen) -> tuple[int, list[str]]:
+    """(exit status, stderr lines) of a finished ``_entry`` process."""
+    _, err = proc.communicate(timeout=120)
+    return proc.returncode, err.strip().splitlines()
+
+
 def test_sigterm_during_start_up_exits_130(tmp_path):
     proc = subprocess.Popen([str(CLI), *TINY, f"hydra.run.dir={tmp_path / 'run'}"],
                             cwd=tmp_path, stdout=subprocess.DEVNULL,
@@ -299,12 +305,10 @@ def test_a_full_disk_is_one_line_naming_the_file(tmp_path):
              "    raise OSError(errno.ENOSPC, 'No space left on device', "
              "'trials.d/trial_000000.npz')\n"
              "c.encode_trial = full")
-    proc = _entry(patch, *TINY, f"hydra.run.dir={tmp_path / 'run'}", cwd=tmp_path)
-    _, err = proc.communicate(timeout=120)
-    assert proc.returncode == 1
-    lines = err.strip().splitlines()
+    code, lines = _finish(_entry(patch, *TINY, f"hydra.run.dir={tmp_path / 'run'}",
+                                 cwd=tmp_path))
     expected = "decpomdp-pso: error: trials.d/trial_000000.npz: No space left on device"
-    assert lines == [expected], err
+    assert code == 1 and lines == [expected]
 
 
 @pytest.mark.parametrize("where", ["file", "read-only"])
@@ -323,11 +327,8 @@ def test_an_output_root_that_cannot_hold_runs_is_one_line(tmp_path, where):
                  "        raise PermissionError(13, 'Permission denied', str(self))\n"
                  "    return real(self, *a, **k)\n"
                  "pathlib.Path.mkdir = mkdir")
-    proc = _entry(patch, *TINY, f"output_root={root}", cwd=tmp_path)
-    _, err = proc.communicate(timeout=120)
-    assert proc.returncode == 2
-    lines = err.strip().splitlines()
-    assert len(lines) == 1 and f"cannot write {root}/" in lines[0], err
+    code, lines = _finish(_entry(patch, *TINY, f"output_root={root}", cwd=tmp_path))
+    assert code == 2 and len(lines) == 1 and f"cannot write {root}/" in lines[0]
 
 
 # -- 10. no silent shrinking ------------------------------------------------------------
