@@ -23,6 +23,9 @@ from numba import njit
 from pso_decpomdp.dpomdp.arrays import ModelArrays
 
 SMALL_CLASS = 16  # classes up to this size are sorted by insertion, not counting
+# Up to this many states a belief update costs about what reading the particle's
+# table does, so sharing it across particles does not pay; dense walk instead.
+DENSE_STATES = 16
 
 
 def pool_sizes(n_particles: int, n_joint_actions: int, horizon: int, n_states: int):
@@ -34,12 +37,16 @@ def pool_sizes(n_particles: int, n_joint_actions: int, horizon: int, n_states: i
     return sizes
 
 
-def exact_values(arrays: ModelArrays, tables: np.ndarray) -> np.ndarray:
+def exact_values(
+    arrays: ModelArrays, tables: np.ndarray, grouped: bool | None = None
+) -> np.ndarray:
     """Exact value of each joint policy.
 
     Args:
         arrays: the model (arrays.py).
         tables: (P, C) int64, every agent's action for every history (arrays.py).
+        grouped: the batched walk with shared sparse beliefs (True) or one particle
+            at a time with dense beliefs (False); None picks by the state count.
 
     Returns:
         (P,) float64 sum_t gamma^t E[R(s_t, a_t)].
@@ -49,7 +56,10 @@ def exact_values(arrays: ModelArrays, tables: np.ndarray) -> np.ndarray:
     """
     a = arrays
     out = np.zeros(tables.shape[0])
-    bad = _grouped_walk(
+    if grouped is None:
+        grouped = len(a.start) > DENSE_STATES
+    walk = _grouped_walk if grouped else _dense_walk
+    bad = walk(
         tables,
         a.root_columns,
         a.child_column,
@@ -83,35 +93,37 @@ def _check_tables(tables, column_actions):
     return -1
 
 
-@njit(cache=True)
-def _joint_action(tables, p, columns, action_stride):
+@njit(cache=True, inline="always")
+def _joint_action(tables, p, columns, row, action_stride):
+    """Joint action of particle p at the joint history held in columns[row]."""
     a = 0
-    for i in range(columns.shape[0]):
-        a += tables[p, columns[i]] * action_stride[i]
+    for i in range(columns.shape[1]):
+        a += tables[p, columns[row, i]] * action_stride[i]
     return a
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _split_by_action(
-    tables, columns, action_stride, members, lo, hi, into, key, count, bounds
+    tables, columns, d, action_stride, mem, lo, hi, key, count, bounds, n_ja
 ):
-    """Write members[lo:hi] into into[lo:hi] grouped by joint action (stable).
+    """Write mem[d, lo:hi] into mem[d + 1, lo:hi] grouped by joint action (stable).
 
     Returns the number of groups g; group k has action key[k] and members
-    into[bounds[k]:bounds[k + 1]].
+    mem[d + 1, bounds[k]:bounds[k + 1]]. (Rows are indexed, never sliced: a view
+    would cost a reference count update in the hot loop.)
     """
     n = hi - lo
     if n <= SMALL_CLASS:
         for k in range(n):  # insertion sort of (action, particle)
-            p = members[lo + k]
-            a = _joint_action(tables, p, columns, action_stride)
+            p = mem[d, lo + k]
+            a = _joint_action(tables, p, columns, d, action_stride)
             j = k
             while j > 0 and count[j - 1] > a:
                 count[j] = count[j - 1]
-                into[lo + j] = into[lo + j - 1]
+                mem[d + 1, lo + j] = mem[d + 1, lo + j - 1]
                 j -= 1
             count[j] = a
-            into[lo + j] = p
+            mem[d + 1, lo + j] = p
         g = 0
         for k in range(n):
             if k == 0 or count[k] != count[k - 1]:
@@ -120,11 +132,10 @@ def _split_by_action(
                 g += 1
         bounds[g] = hi
         return g
-    n_ja = count.shape[0]
     tally = np.zeros(n_ja + 1, dtype=np.int64)
     actions = np.empty(n, dtype=np.int64)
     for k in range(n):
-        a = _joint_action(tables, members[lo + k], columns, action_stride)
+        a = _joint_action(tables, mem[d, lo + k], columns, d, action_stride)
         actions[k] = a
         tally[a + 1] += 1
     g = 0
@@ -137,12 +148,12 @@ def _split_by_action(
     bounds[g] = hi
     for k in range(n):
         a = actions[k]
-        into[lo + tally[a]] = members[lo + k]
+        mem[d + 1, lo + tally[a]] = mem[d, lo + k]
         tally[a] += 1
     return g
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _step(
     b_idx, b_val, blo, bhi, a, n_states, t_indptr, t_indices, t_data, acc, seen, support
 ):
@@ -161,14 +172,15 @@ def _step(
     return m
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _fold_last_step(
     tables,
-    members,
+    mem,
+    f,
     glo,
     ghi,
     a,
-    parent_columns,
+    columns,
     child_column,
     observation_of,
     action_stride,
@@ -180,12 +192,11 @@ def _fold_last_step(
     m,
     leaf_idx,
     leaf_val,
-    leaf_columns,
     by_action,
     out,
 ):
-    """Add the last step's reward for members[glo:ghi], which took action a at the
-    second-to-last history and have T step acc (support[:m]) there."""
+    """Add the last step's reward for mem[f, glo:ghi], which took action a at the
+    second-to-last history (columns[f - 1]) and have T step acc (support[:m])."""
     n_ja = reward.shape[1]
     for jo in range(observation.shape[1]):
         n = 0
@@ -198,24 +209,23 @@ def _fold_last_step(
                 n += 1
         if n == 0:
             continue
-        for i in range(leaf_columns.shape[0]):
-            leaf_columns[i] = child_column[parent_columns[i], observation_of[jo, i]]
+        for i in range(columns.shape[1]):
+            columns[f, i] = child_column[columns[f - 1, i], observation_of[jo, i]]
         if ghi - glo > n_ja:  # many members: every action's reward once
-            by_action[:] = 0.0
+            for a2 in range(n_ja):
+                by_action[a2] = 0.0
             for e in range(n):
                 v = leaf_val[e] * disc
                 s2 = leaf_idx[e]
                 for a2 in range(n_ja):
                     by_action[a2] += v * reward[s2, a2]
             for j in range(glo, ghi):
-                p = members[j]
-                out[p] += by_action[
-                    _joint_action(tables, p, leaf_columns, action_stride)
-                ]
+                p = mem[f, j]
+                out[p] += by_action[_joint_action(tables, p, columns, f, action_stride)]
         else:
             for j in range(glo, ghi):
-                p = members[j]
-                a2 = _joint_action(tables, p, leaf_columns, action_stride)
+                p = mem[f, j]
+                a2 = _joint_action(tables, p, columns, f, action_stride)
                 r = 0.0
                 for e in range(n):
                     r += leaf_val[e] * reward[leaf_idx[e], a2]
@@ -250,9 +260,11 @@ def _grouped_walk(
     n_ja = reward.shape[1]
     if n_particles == 0:
         return -1
+    columns = np.empty((max(horizon, 2), n_agents), dtype=np.int64)
+    columns[0, :] = root_columns
     if horizon == 1:
         for p in range(n_particles):
-            a = _joint_action(tables, p, root_columns, action_stride)
+            a = _joint_action(tables, p, columns, 0, action_stride)
             r = 0.0
             for s in range(n_states):
                 r += start[s] * reward[s, a]
@@ -282,18 +294,15 @@ def _grouped_walk(
     u_ptr = np.empty((n_frames, n_particles + 1), dtype=np.int64)
     u_idx = np.empty(base[n_frames], dtype=np.int64)
     u_val = np.empty(base[n_frames], dtype=np.float64)
-    columns = np.empty((n_frames, n_agents), dtype=np.int64)
     next_jo = np.zeros(n_frames, dtype=np.int64)
     key = np.empty(n_particles + 1, dtype=np.int64)
     bounds = np.empty(n_particles + 2, dtype=np.int64)
-    count_small = np.empty(SMALL_CLASS + 1, dtype=np.int64)
-    count_ja = np.empty(n_ja, dtype=np.int64)
+    count = np.empty(SMALL_CLASS + 1, dtype=np.int64)
     acc = np.zeros(n_states)
     seen = np.zeros(n_states, dtype=np.bool_)
     support = np.empty(n_states, dtype=np.int64)
     leaf_idx = np.empty(n_states, dtype=np.int64)
     leaf_val = np.empty(n_states)
-    leaf_columns = np.empty(n_agents, dtype=np.int64)
     by_action = np.empty(n_ja)
 
     # Depth 0: one class of every particle, belief = start.
@@ -310,7 +319,6 @@ def _grouped_walk(
             m += 1
     bel_ptr[0, 0] = 0
     bel_ptr[0, 1] = m
-    columns[0, :] = root_columns
 
     d = 0
     expand = True
@@ -329,15 +337,16 @@ def _grouped_walk(
                 lo, hi = grp_lo[d, c], grp_hi[d, c]
                 k_groups = _split_by_action(
                     tables,
-                    columns[d],
+                    columns,
+                    d,
                     action_stride,
-                    mem[d],
+                    mem,
                     lo,
                     hi,
-                    mem[f],
                     key,
-                    count_small if hi - lo <= SMALL_CLASS else count_ja,
+                    count,
                     bounds,
+                    n_ja,
                 )
                 for k in range(k_groups):
                     a = key[k]
@@ -375,11 +384,12 @@ def _grouped_walk(
                     else:
                         _fold_last_step(
                             tables,
-                            mem[f],
+                            mem,
+                            f,
                             glo,
                             ghi,
                             a,
-                            columns[d],
+                            columns,
                             child_column,
                             observation_of,
                             action_stride,
@@ -391,7 +401,6 @@ def _grouped_walk(
                             m,
                             leaf_idx,
                             leaf_val,
-                            leaf_columns,
                             by_action,
                             out,
                         )
@@ -431,4 +440,105 @@ def _grouped_walk(
             columns[f, i] = child_column[columns[d, i], observation_of[jo, i]]
         d = f
         expand = True
+    return -1
+
+
+@njit(cache=True)
+def _dense_walk(
+    tables,
+    root_columns,
+    child_column,
+    column_actions,
+    observation_of,
+    action_stride,
+    start,
+    t_indptr,
+    t_indices,
+    t_data,
+    observation,
+    reward,
+    discounts,
+    out,
+):
+    """One particle at a time, dense beliefs, last step folded (few states)."""
+    bad = _check_tables(tables, column_actions)
+    if bad >= 0:
+        return bad
+    n_agents = root_columns.shape[0]
+    horizon = discounts.shape[0]
+    n_states = start.shape[0]
+    n_jo = observation.shape[1]
+    last = horizon - 2
+    belief = np.zeros((horizon, n_states))
+    after = np.zeros((horizon, n_states))
+    columns = np.empty((horizon + 1, n_agents), dtype=np.int64)
+    action = np.zeros(horizon, dtype=np.int64)
+    next_jo = np.zeros(horizon, dtype=np.int64)
+    n_obs_max = child_column.shape[1]
+    leaf_action = np.zeros((n_agents, n_obs_max), dtype=np.int64)
+    for p in range(tables.shape[0]):
+        value = 0.0
+        for s in range(n_states):
+            belief[0, s] = start[s]
+        for i in range(n_agents):
+            columns[0, i] = root_columns[i]
+        d = 0
+        entering = True
+        while d >= 0:
+            if entering:
+                entering = False
+                a = _joint_action(tables, p, columns, d, action_stride)
+                action[d] = a
+                r = 0.0
+                for s in range(n_states):
+                    r += belief[d, s] * reward[s, a]
+                value += discounts[d] * r
+                if d > last:  # horizon 1
+                    d -= 1
+                    continue
+                for s in range(n_states):
+                    after[d, s] = 0.0
+                for s in range(n_states):
+                    b = belief[d, s]
+                    if b == 0.0:
+                        continue
+                    row = a * n_states + s
+                    for k in range(t_indptr[row], t_indptr[row + 1]):
+                        after[d, t_indices[k]] += b * t_data[k]
+                if d == last:  # the last step's rewards, without its beliefs
+                    for i in range(n_agents):  # each agent's action after each o
+                        c = columns[d, i]
+                        for o in range(n_obs_max):
+                            k = child_column[c, o]
+                            if k >= 0:
+                                leaf_action[i, o] = tables[p, k] * action_stride[i]
+                    leaf = 0.0
+                    for jo in range(n_jo):
+                        a2 = 0
+                        for i in range(n_agents):
+                            a2 += leaf_action[i, observation_of[jo, i]]
+                        for s in range(n_states):
+                            leaf += after[d, s] * observation[a, jo, s] * reward[s, a2]
+                    value += discounts[d + 1] * leaf
+                    d -= 1
+                    continue
+                next_jo[d] = 0
+            if next_jo[d] == n_jo:
+                d -= 1
+                continue
+            jo = next_jo[d]
+            next_jo[d] += 1
+            a = action[d]
+            mass = 0.0
+            for s in range(n_states):
+                q = after[d, s] * observation[a, jo, s]
+                belief[d + 1, s] = q
+                mass += q
+            if mass == 0.0:
+                continue
+            for i in range(n_agents):
+                columns[d + 1, i] = child_column[columns[d, i], observation_of[jo, i]]
+            d += 1
+            entering = True
+        out[p] = value
     return -1
