@@ -1,12 +1,15 @@
 """Values of a batch of deterministic joint policies of a finite Dec-POMDP.
 
-``Evaluator.exact`` runs forward over joint observation histories. For every particle
-and every joint history of length t it keeps the joint probability of the history
-with each state (S numbers), adds the expected reward of the joint action the
-history selects, and branches on T and O. Work and memory grow as |S| * JO^(h-1) per
-policy; histories of probability 0 are dropped and particles go in chunks.
-``Evaluator.montecarlo`` samples episodes with common random numbers: every particle
-faces the same start states and the same uniform draws.
+``Evaluator.exact`` is the compiled walk over joint observation histories in
+exact_kernel.py: for every joint history it carries the joint probability of the
+history with each state, adds the expected reward of the joint action the history
+selects, and branches on T and O, pruning histories of probability 0.
+``Evaluator.montecarlo`` samples episodes with common random numbers (every particle
+faces the same start states and uniform draws) and rolls them out compiled
+(montecarlo_kernel.py). Everything model-dependent is built once per evaluator, so a
+call costs a few microseconds plus the walk. ``exact_vectorized`` and
+``simulate_vectorized`` are the earlier numpy paths (forward over every particle's
+live histories, grouped by joint action), kept for the benchmark and the tests.
 """
 
 from __future__ import annotations
@@ -17,10 +20,19 @@ from functools import cached_property
 import numpy as np
 import scipy.sparse as sp
 
+from pso_decpomdp.dpomdp.arrays import ModelArrays, model_arrays
+from pso_decpomdp.dpomdp.exact_kernel import (
+    bad_entry_message,
+    exact_values,
+    first_bad_column,
+    pool_sizes,
+)
 from pso_decpomdp.dpomdp.histories import history_offsets, joint_history_indices
 from pso_decpomdp.dpomdp.model import TabularDecPOMDP, strides
+from pso_decpomdp.dpomdp.montecarlo_kernel import simulated_means
 
 DENSE_STEP_LIMIT = 8_000_000  # JA * S * JO * S' entries (64 MB) kept dense
+POOL_LIMIT = 1 << 21  # belief entries per exact kernel call (about 32 MB)
 
 
 @dataclass(frozen=True, eq=False)
@@ -31,8 +43,8 @@ class Evaluator:
         model: the Dec-POMDP.
         horizon: steps h >= 1.
         discount: gamma applied as gamma^t to the reward of step t (0-based).
-        chunk_cells: exact evaluation processes about this many (particle, joint
-            history, state) cells at once.
+        chunk_cells: ``exact_vectorized`` processes about this many (particle,
+            joint history, state) cells at once.
     """
 
     model: TabularDecPOMDP
@@ -73,8 +85,41 @@ class Evaluator:
             out.append(sp.csr_array((probs.ravel(), (rows, cols)), shape=(n, n_jo * n)))
         return tuple(out)
 
+    @cached_property
+    def arrays(self) -> ModelArrays:
+        """The model as the compiled kernels read it (built on first use)."""
+        return model_arrays(self.model, self.horizon, self.discount)
+
+    @cached_property
+    def _particles_per_call(self) -> int:
+        """Largest batch whose belief pools stay within POOL_LIMIT entries."""
+        m, n = self.model, 1
+        while (
+            n < 1 << 30
+            and sum(pool_sizes(2 * n, m.n_joint_actions, self.horizon, m.n_states))
+            <= POOL_LIMIT
+        ):
+            n *= 2
+        return n
+
+    def joint_tables(self, tables: list[np.ndarray]) -> np.ndarray:
+        """Per-agent (P, H_i) tables side by side: (P, sum_i H_i) int64."""
+        if len(tables) != self.model.n_agents:
+            raise ValueError(
+                f"need one action table per agent ({self.model.n_agents}), "
+                f"got {len(tables)}"
+            )
+        counts = [np.shape(t)[-1] for t in tables]
+        need = np.diff([*self.arrays.root_columns, len(self.arrays.column_actions)])
+        if counts != need.tolist():
+            raise ValueError(
+                f"action tables have {counts} histories per agent, the model at "
+                f"horizon {self.horizon} has {need.tolist()}"
+            )
+        return np.concatenate(tables, axis=1, dtype=np.int64)
+
     def exact(self, tables: list[np.ndarray]) -> np.ndarray:
-        """Exact expected return of each joint policy.
+        """Exact expected return of each joint policy (compiled).
 
         Args:
             tables: per agent, (P, H_i) int action of every history (histories.py
@@ -82,7 +127,23 @@ class Evaluator:
 
         Returns:
             (P,) float64, sum_t gamma^t E[R(s_t, a_t)].
+
+        Raises:
+            ValueError: a table entry is not an action of its agent.
         """
+        joint = self.joint_tables(tables)
+        n = self._particles_per_call
+        if len(joint) <= n:
+            return exact_values(self.arrays, joint)
+        return np.concatenate(
+            [
+                exact_values(self.arrays, joint[lo : lo + n])
+                for lo in range(0, len(joint), n)
+            ]
+        )
+
+    def exact_vectorized(self, tables: list[np.ndarray]) -> np.ndarray:
+        """``exact`` by the earlier numpy forward pass (same values)."""
         n_particles = tables[0].shape[0]
         chunk = max(1, self.chunk_cells // max(1, self.exact_cells()))
         out = np.empty(n_particles)
@@ -193,7 +254,21 @@ class Evaluator:
         return self.simulate(tables, *self.draw_episodes(n_episodes, rng))
 
     def simulate(self, tables, start, u_transition, u_observation) -> np.ndarray:
-        """Deterministic rollout of every particle on given draws; (P,) mean return."""
+        """Deterministic rollout of every particle on given draws; (P,) mean return.
+
+        Compiled (montecarlo_kernel.py); raises ValueError on a table entry that is
+        not an action of its agent.
+        """
+        joint = self.joint_tables(tables)
+        bad = first_bad_column(joint, self.arrays.column_actions)
+        if bad >= 0:
+            raise ValueError(bad_entry_message(self.arrays, bad))
+        return simulated_means(self.arrays, joint, start, u_transition, u_observation)
+
+    def simulate_vectorized(
+        self, tables, start, u_transition, u_observation
+    ) -> np.ndarray:
+        """``simulate`` by the earlier numpy rollout (same values)."""
         m = self.model
         n_particles, n_episodes = tables[0].shape[0], start.shape[0]
         offsets = [history_offsets(k, self.horizon + 1) for k in m.n_observations]

@@ -76,14 +76,22 @@ def exact_values(
         out,
     )
     if bad >= 0:
-        raise ValueError(
-            f"action table column {bad} holds an entry outside 0..{a.column_actions[bad] - 1}"
-        )
+        raise ValueError(bad_entry_message(a, bad))
     return out
 
 
+def bad_entry_message(arrays: ModelArrays, column: int) -> str:
+    """Which agent's table holds an impossible action, for the error message."""
+    agent = int(np.searchsorted(arrays.root_columns, column, side="right")) - 1
+    history = column - int(arrays.root_columns[agent])
+    return (
+        f"action table of agent {agent}, history {history}: entry outside "
+        f"0..{arrays.column_actions[column] - 1}"
+    )
+
+
 @njit(cache=True)
-def _check_tables(tables, column_actions):
+def first_bad_column(tables, column_actions):
     """First column with an entry outside its agent's actions, or -1."""
     for p in range(tables.shape[0]):
         for c in range(tables.shape[1]):
@@ -249,7 +257,7 @@ def _grouped_walk(
     discounts,
     out,
 ):
-    bad = _check_tables(tables, column_actions)
+    bad = first_bad_column(tables, column_actions)
     if bad >= 0:
         return bad
     n_particles = tables.shape[0]
@@ -461,7 +469,7 @@ def _dense_walk(
     out,
 ):
     """One particle at a time, dense beliefs, last step folded (few states)."""
-    bad = _check_tables(tables, column_actions)
+    bad = first_bad_column(tables, column_actions)
     if bad >= 0:
         return bad
     n_agents = root_columns.shape[0]
