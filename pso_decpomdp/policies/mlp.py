@@ -7,11 +7,14 @@ continuous heading is beta = pi * tanh(o).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
+
+from pso_decpomdp.policies.mlp_kernel import CHUNK, argmax_layer, first_layer
 
 Activation = Literal["tanh", "relu", "sigmoid", "identity"]
 
@@ -72,7 +75,7 @@ class MLPPolicy:
     @property
     def single_n_params(self) -> int:
         """Weights of one agent's network."""
-        return sum(int(np.prod(s)) for s in self.layer_shapes)
+        return sum(math.prod(s) for s in self.layer_shapes)  # not np.prod: 3 us each
 
     @property
     def n_params(self) -> int:
@@ -107,7 +110,7 @@ class MLPPolicy:
         out = []
         start = 0
         for shape in self.layer_shapes:
-            size = int(np.prod(shape))
+            size = math.prod(shape)
             chunk = per_agent[:, :, start : start + size]
             out.append(chunk.reshape(n_particles, self.n_agents, *shape))
             start += size
@@ -162,7 +165,45 @@ class MLPPolicy:
 
         Returns:
             Per agent, (P, H_i) int64 argmax action (ties to the lowest index).
+            Compiled (mlp_kernel.py); equal to ``action_tables_vectorized``, the
+            plain ``forward`` + argmax, except on outputs tied to the last bit.
         """
+        params = self.weight_blocks(params).reshape(len(params), -1)  # checks shape
+        rows = max(x.shape[0] for x in history_inputs)
+        inputs = np.zeros((self.n_agents, rows, self.n_inputs))  # (A, B, in), padded
+        for i, x in enumerate(history_inputs):
+            inputs[i, : x.shape[0]] = x
+        n_rows = np.array([x.shape[0] for x in history_inputs], dtype=np.int64)
+        heads = np.minimum(np.asarray(n_actions, dtype=np.int64), self.n_outputs)
+        layout = (self.single_n_params, self.shared)
+        activation = ACTIVATIONS[self.activation]
+        chosen = np.empty((self.n_agents, rows, len(params)), dtype=np.int64)
+        for lo in range(0, len(params), CHUNK):  # chunks of the swarm, not particles
+            weights = np.ascontiguousarray(params[lo : lo + CHUNK].T)  # (n_params, n)
+            first = first_layer(
+                weights, inputs, n_rows, self.n_inputs, self.hidden, *layout
+            )  # (A, B, hidden, n)
+            chosen[:, :, lo : lo + CHUNK] = argmax_layer(
+                weights,
+                activation(first),  # numpy's, as in forward
+                n_rows,
+                self.n_inputs,
+                self.n_outputs,
+                heads,
+                *layout,
+            )
+        return [
+            np.ascontiguousarray(chosen[i, : x.shape[0]].T)
+            for i, x in enumerate(history_inputs)
+        ]
+
+    def action_tables_vectorized(
+        self,
+        params: np.ndarray,
+        history_inputs: list[np.ndarray],
+        n_actions: tuple[int, ...],
+    ) -> list[np.ndarray]:
+        """``action_tables`` through one numpy ``forward`` call (the reference)."""
         rows = max(x.shape[0] for x in history_inputs)
         obs = np.zeros((rows, self.n_agents, self.n_inputs))  # (B, A, in), padded
         for i, x in enumerate(history_inputs):
