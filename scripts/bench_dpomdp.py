@@ -1,110 +1,360 @@
-"""Evaluation throughput of finite Dec-POMDPs: joint policies per second.
+"""Evaluation throughput of finite Dec-POMDPs: joint policies per second (issue 13).
 
-Exact evaluation of random deterministic joint policy tables for Dec-Tiger (h = 2..6)
-and GridSmall (h = 2..4), the Monte-Carlo path, a swarm of networks (table extraction
-included), and the speed-up over the readable recursion in dpomdp/reference.py.
-Prints a table and writes benchmarks/dpomdp.md. The machine may be shared: the load
-average is recorded beside the numbers.
+For each cell (benchmark, horizon) and batch size 1, 40 and 2,000, exact evaluation
+of random deterministic joint policy tables by
+- new: ``Evaluator.exact`` (the compiled walk in dpomdp/exact_kernel.py),
+- old: ``Evaluator.exact_vectorized`` (the earlier numpy forward pass),
+- depth-first: the plain numba baseline of the issue (dpomdp/depth_first.py),
+- reference: the readable recursion of dpomdp/reference.py (one policy at a time);
+the same for MLP swarms (table extraction from the networks included), and the
+Monte-Carlo rollouts in episodes per second. Every rate is the best of three timed
+runs, each long enough to time (calls repeated); all paths run in one process, so
+the ratios hold even when the machine is shared. Also the arithmetic per policy and
+how close the new path gets to it. Writes benchmarks/dpomdp.md and the speed table
+of README.md.
 """
 
 from __future__ import annotations
 
 import os
 import time
-from functools import partial
 from pathlib import Path
 
 import numpy as np
+from numba import njit
 
+from pso_decpomdp.dpomdp.depth_first import depth_first_values
 from pso_decpomdp.dpomdp.reference import joint_policy_value_reference
 from pso_decpomdp.policies.mlp import MLPPolicy
 from pso_decpomdp.problems.dec_tiger import DecTiger
 from pso_decpomdp.problems.dpomdp import DPOMDP
 
 ROOT = Path(__file__).resolve().parents[1]
-BATCH = 20000
+CELLS = (
+    ("dectiger", 4),
+    ("dectiger", 5),
+    ("GridSmall", 4),
+    ("boxPushingUAI07", 3),
+    ("fireFighting_2_4_3", 3),
+)
+BATCHES = (1, 40, 2000)
+EPISODES = 1000
+REFERENCE_LIMIT = 1 << 22
+MIN_SECONDS = 0.05  # one timed run repeats the call until it lasts this long
+README_START = "<!-- make bench: dpomdp speed start -->"
+README_END = "<!-- make bench: dpomdp speed end -->"
 
 
 def problem(name: str, horizon: int, **options):
     if name == "dectiger":
         return DecTiger(horizon=horizon, **options)
-    return DPOMDP(instance="GridSmall", horizon=horizon, **options)
+    return DPOMDP(instance=name, horizon=horizon, **options)
 
 
 def random_tables(p, n: int, rng: np.random.Generator) -> list[np.ndarray]:
     return [rng.integers(0, a, (n, h)) for a, h in zip(p.n_actions, p.n_histories)]
 
 
-def rate(function, n: int, repeats: int = 3) -> float:
-    """Best-of-``repeats`` policies per second of ``function()`` on n policies."""
+def rate(function, n: int) -> float:
+    """Best-of-three items per second of ``function()``, which handles n items."""
+    function()  # compile and warm up outside the timing
+    start = time.perf_counter()
+    function()
+    once = time.perf_counter() - start
+    calls = max(1, int(MIN_SECONDS / max(once, 1e-7)))
     best = np.inf
-    for _ in range(repeats):
+    for _ in range(3):
         start = time.perf_counter()
-        function()
-        best = min(best, time.perf_counter() - start)
+        for _ in range(calls):
+            function()
+        best = min(best, (time.perf_counter() - start) / calls)
     return n / best
 
 
-def reference_values(p, tables: list, horizon: int) -> list[float]:
-    return [joint_policy_value_reference(p.model, t, horizon) for t in tables]
+def per_policy_work(p, tables: list[np.ndarray]) -> tuple[float, float]:
+    """Mean reachable (joint history, state) cells and multiply-adds per policy.
+
+    A plain walk spends, at a reachable cell (joint history, state s) of depth t,
+    one multiply-add for the reward, one per entry of T's row (s, a) for the step,
+    and one per (s', jo) to filter by O when t < h - 1.
+    """
+    m, h = p.model, p.horizon
+    O = m.O
+    stride = p.evaluator.arrays.action_stride
+    child, of = p.evaluator.arrays.child_column, p.evaluator.arrays.observation_of
+    roots = p.evaluator.arrays.root_columns
+    row_nnz = np.diff(m.T.indptr).reshape(m.n_joint_actions, m.n_states)
+    cells = work = 0.0
+    for k in range(len(tables[0])):
+        joint = np.concatenate([t[k] for t in tables])
+        stack = [(0, m.start.copy(), roots.copy())]
+        while stack:
+            t, belief, cols = stack.pop()
+            a = int(joint[cols] @ stride)
+            live = belief > 0
+            cells += live.sum()
+            work += live.sum()
+            if t == h - 1:
+                continue
+            work += row_nnz[a, live].sum()
+            after = m.T_blocks[a].T @ belief
+            work += (after > 0).sum() * m.n_joint_observations
+            for jo in range(m.n_joint_observations):
+                child_belief = after * O[a, :, jo]
+                if child_belief.any():
+                    stack.append((t + 1, child_belief, child[cols, of[jo]]))
+    return cells / len(tables[0]), work / len(tables[0])
+
+
+@njit(cache=True)
+def _scatter_madds(index, value, source, target, rounds):
+    for _ in range(rounds):
+        for k in range(index.shape[0]):
+            target[index[k]] += value[k] * source[k]
+
+
+def madd_rate() -> float:
+    """Indexed multiply-adds per second (y[i[k]] += v[k] * x[k], in cache), the
+    operation the walk is made of: the machine's single-thread ceiling."""
+    rng = np.random.default_rng(0)
+    n = 4096
+    index = rng.integers(0, 256, n)
+    value, source, target = rng.random(n), rng.random(n), np.zeros(256)
+    return rate(lambda: _scatter_madds(index, value, source, target, 100), 100 * n)
+
+
+def reference_rate(p, rng) -> float:
+    """Policies/s of the readable recursion (NaN where its dense T would not fit)."""
+    if p.model.n_joint_actions * p.model.n_states**2 > REFERENCE_LIMIT:
+        return np.nan
+    few = random_tables(p, 2, rng)
+    return rate(
+        lambda: [
+            joint_policy_value_reference(p.model, [t[k] for t in few], p.horizon)
+            for k in range(2)
+        ],
+        2,
+    )
+
+
+def measure(name: str, horizon: int, n: int, rng) -> dict:
+    """Every rate of one cell at batch size n."""
+    p = problem(name, horizon)
+    ev = p.evaluator
+    policy = MLPPolicy(2, p.single_observation_size, p.single_action_size)
+    tables = random_tables(p, n, rng)
+    joint = ev.joint_tables(tables)
+    params = rng.uniform(-1, 1, (n, policy.n_params))
+    inputs, actions = p.history_inputs, p.n_actions
+
+    def mlp_new():
+        return ev.exact(policy.action_tables(params, inputs, actions))
+
+    def mlp_old():
+        return ev.exact_vectorized(
+            policy.action_tables_vectorized(params, inputs, actions)
+        )
+
+    def mlp_depth_numpy():
+        found = policy.action_tables_vectorized(params, inputs, actions)
+        return depth_first_values(ev.arrays, ev.joint_tables(found))
+
+    def mlp_depth_compiled():
+        found = policy.action_tables(params, inputs, actions)
+        return depth_first_values(ev.arrays, ev.joint_tables(found))
+
+    mc = problem(name, horizon, evaluation="montecarlo", n_episodes=EPISODES)
+    draws = mc.evaluator.draw_episodes(EPISODES, rng)
+    return {
+        "cell": f"{name} h={horizon}",
+        "batch": n,
+        "new": rate(lambda: ev.exact(tables), n),
+        "old": rate(lambda: ev.exact_vectorized(tables), n),
+        "depth": rate(lambda: depth_first_values(ev.arrays, joint), n),
+        "mlp": [
+            rate(f, n) for f in (mlp_new, mlp_old, mlp_depth_numpy, mlp_depth_compiled)
+        ],
+        "mc": (
+            EPISODES * rate(lambda: mc.evaluator.simulate(tables, *draws), n),
+            EPISODES
+            * rate(lambda: mc.evaluator.simulate_vectorized(tables, *draws), n),
+        ),
+    }
+
+
+def exact_rows(rng, load_samples):
+    rows, work_rows = [], []
+    for name, h in CELLS:
+        p = problem(name, h)
+        reference = reference_rate(p, rng)
+        sample = random_tables(p, 20, rng)
+        work_rows.append(
+            (name, h, p.evaluator.exact_cells(), *per_policy_work(p, sample))
+        )
+        for n in BATCHES:
+            row = measure(name, h, n, rng)
+            row["reference"] = reference
+            rows.append(row)
+            load_samples.append(os.getloadavg()[0])
+            print(
+                f"{row['cell']} batch {n}: new {row['new']:,.0f}/s, old "
+                f"{row['old']:,.0f}/s, depth-first {row['depth']:,.0f}/s, "
+                f"MLP {row['mlp'][0]:,.0f}/s",
+                flush=True,
+            )
+    return rows, work_rows
+
+
+def fmt(x: float) -> str:
+    if np.isnan(x):
+        return "—"
+    return f"{x:,.0f}" if x >= 100 else f"{x:,.1f}"
+
+
+def tables_md(rows, work_rows, madds: float) -> dict[str, str]:
+    exact = [
+        (
+            "| cell | batch | new tables/s | old tables/s | depth-first tables/s | "
+            "reference tables/s | new / old | new / reference | "
+            "ratio: depth-first / new |"
+        ),
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        exact.append(
+            f"| {r['cell']} | {r['batch']:,} | {fmt(r['new'])} | {fmt(r['old'])} | "
+            f"{fmt(r['depth'])} | {fmt(r['reference'])} | {r['new'] / r['old']:,.1f}× "
+            f"| {fmt(r['new'] / r['reference'])}× | {r['depth'] / r['new']:.2f} |"
+        )
+    mlp = [
+        (
+            "| cell | batch | new MLP swarm/s | old MLP swarm/s | depth-first, numpy "
+            "forward /s | depth-first, compiled forward /s | new / old | ratio: "
+            "depth-first (numpy fwd) / new | ratio: depth-first (compiled fwd) / new |"
+        ),
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        new, old, dnum, dcomp = r["mlp"]
+        mlp.append(
+            f"| {r['cell']} | {r['batch']:,} | {fmt(new)} | {fmt(old)} | {fmt(dnum)} "
+            f"| {fmt(dcomp)} | {new / old:,.1f}× | {dnum / new:.2f} | {dcomp / new:.2f} |"
+        )
+    mc = [
+        "| cell | batch | new episodes/s | old episodes/s | new / old |",
+        "|---|---|---|---|---|",
+    ]
+    for r in rows:
+        new, old = r["mc"]
+        mc.append(
+            f"| {r['cell']} | {r['batch']:,} | {fmt(new)} | {fmt(old)} | "
+            f"{new / old:,.1f}× |"
+        )
+    best = {}
+    for r in rows:
+        best[r["cell"]] = max(best.get(r["cell"], 0.0), r["new"])
+    work = [
+        (
+            "| cell | cells at the last step (|S|·JO^(h-1)) | reachable cells/policy | "
+            "multiply-adds/policy | bound tables/s (one thread) | best new tables/s "
+            "| new / bound |"
+        ),
+        "|---|---|---|---|---|---|---|",
+    ]
+    for name, h, cells, reach, madd in work_rows:
+        bound = madds / madd
+        cell = f"{name} h={h}"
+        work.append(
+            f"| {cell} | {cells:,} | {reach:,.1f} | {madd:,.0f} | {fmt(bound)} | "
+            f"{fmt(best[cell])} | {best[cell] / bound:.2f} |"
+        )
+    return {
+        k: "\n".join(v)
+        for k, v in {"exact": exact, "mlp": mlp, "mc": mc, "work": work}.items()
+    }
 
 
 def main() -> None:
     rng = np.random.default_rng(0)
-    rows = []
-    for name, horizons in (("dectiger", (2, 3, 4, 5, 6)), ("GridSmall", (2, 3, 4))):
-        for h in horizons:
-            p = problem(name, h)
-            tables = random_tables(p, BATCH, rng)
-            exact = rate(partial(p.evaluator.exact, tables), BATCH)
-            few = [[t[i] for t in tables] for i in range(10)]
-            reference = rate(partial(reference_values, p, few, h), 10, repeats=1)
-            mc = problem(name, h, evaluation="montecarlo", n_episodes=1000)
-            n_mc = 2000
-            mc_tables = [t[:n_mc] for t in tables]
-            mc_rate = rate(partial(mc.evaluator.montecarlo, mc_tables, 1000, rng), n_mc)
-            policy = MLPPolicy(2, p.single_observation_size, p.single_action_size)
-            params = rng.uniform(-1, 1, (2000, policy.n_params))
-            mlp = rate(partial(p.evaluate, policy, params, rng), 2000)
-            rows.append(
-                (
-                    name,
-                    h,
-                    p.evaluator.exact_cells(),
-                    exact,
-                    mlp,
-                    mc_rate,
-                    reference,
-                    exact / reference,
-                )
-            )
-    load = os.getloadavg()
-    header = (
-        "| problem | h | cells/policy | exact tables/s | exact MLP swarm/s | "
-        "MC (1000 episodes)/s | reference/s | fast/reference |"
+    loads = [os.getloadavg()[0]]
+    madds = madd_rate()
+    rows, work_rows = exact_rows(rng, loads)
+    loads.append(os.getloadavg()[0])
+    end = os.getloadavg()
+    t = tables_md(rows, work_rows, madds)
+    load = (
+        f"Load average (1 min) sampled during the run: {min(loads):.2f} to "
+        f"{max(loads):.2f} (at the end: {end[0]:.2f} / {end[1]:.2f} / {end[2]:.2f}); "
+        f"{os.cpu_count()} cores, shared with other jobs."
     )
-    lines = [header, "|---|---|---|---|---|---|---|---|"]
-    for name, h, cells, exact, mlp, mc_rate, reference, ratio in rows:
-        lines.append(
-            f"| {name} | {h} | {cells} | {exact:,.0f} | {mlp:,.0f} | {mc_rate:,.0f} | "
-            f"{reference:,.1f} | {ratio:,.0f}x |"
-        )
-    table = "\n".join(lines)
-    print(table)
-    text = (
-        "# Finite Dec-POMDP evaluation throughput\n\n"
-        "Joint policies evaluated per second (best of 3), `scripts/bench_dpomdp.py`. "
-        f"Exact: batches of {BATCH} random deterministic policy tables. MLP: a swarm "
-        "of 2000 networks (10 tanh hidden units), table extraction included. MC: 2000 "
-        "tables x 1000 common-random-number episodes. Reference: the plain recursion "
-        "over joint histories (one policy at a time). cells/policy = |S| * JO^(h-1), "
-        "the size the exact forward pass reaches at the last step.\n\n"
-        f"Load average during the run (shared 2-core machine): "
-        f"{load[0]:.2f} / {load[1]:.2f} / {load[2]:.2f}.\n\n" + table + "\n"
-    )
+    text = f"""# Finite Dec-POMDP evaluation throughput
+
+`make bench` → `scripts/bench_dpomdp.py`. Random deterministic joint policies
+(uniform action tables), exact expected return (γ = 1). Every rate is the best of
+three timed runs of one call repeated for ≥ {MIN_SECONDS} s, all paths in one
+process, single thread.
+
+- **new**: `Evaluator.exact`, the compiled walk (`dpomdp/exact_kernel.py`). Up to
+  16 states it walks one policy at a time with dense beliefs and folds the last step
+  into the one before (its rewards come straight from the filtered T step, its
+  beliefs are never built); above 16 states it walks the whole batch at once and
+  shares sparse beliefs between particles that took the same actions so far.
+- **old**: `Evaluator.exact_vectorized`, the earlier numpy forward pass.
+- **depth-first**: the issue's baseline, a plain numba depth-first walk of one
+  policy at a time with dense beliefs, pruning probability-0 branches
+  (`dpomdp/depth_first.py`).
+- **reference**: the readable recursion (`dpomdp/reference.py`).
+
+{load}
+
+## Exact evaluation of action tables
+
+{t["exact"]}
+
+## MLP swarms (tables from the networks, then exact evaluation)
+
+Networks of 10 tanh hidden units, weights U(-1, 1). new = compiled
+`MLPPolicy.action_tables` + new evaluation; old = numpy `forward`
+(`action_tables_vectorized`) + old evaluation; depth-first with either forward.
+
+{t["mlp"]}
+
+## Monte-Carlo evaluation ({EPISODES} common-random-number episodes per call)
+
+`Evaluator.simulate` (compiled rollouts, `dpomdp/montecarlo_kernel.py`) against
+`simulate_vectorized` (numpy), on the same draws; episodes/s = policies × episodes
+per second.
+
+{t["mc"]}
+
+## Where the limit is
+
+The arithmetic a walk of one policy must do: at every reachable (joint history,
+state) cell one multiply-add for the reward and, before the last step, one per
+entry of T's row for the step and one per (next state, joint observation) to
+filter by O. Counted on 20 random policies per cell. The bound divides this
+machine's rate of indexed multiply-adds (`y[i[k]] += v[k] * x[k]` in cache, one
+thread: {madds / 1e9:.2f} G/s in this run) by the multiply-adds per policy. Up to
+16 states the new path is within a small factor of it: what is left is reading each
+particle's table (two table loads per joint history) and the loop around them,
+which cost as much as the arithmetic when a belief has two states. It beats the
+bound where the folded last step skips work the bound counts (the last step's T
+step and O filter are replaced by one multiply-add per next state) and, above 16
+states, because particles that took the same actions share one belief update: the
+bound is per policy, the shared walk is not.
+
+{t["work"]}
+"""
     out = ROOT / "benchmarks" / "dpomdp.md"
-    out.parent.mkdir(exist_ok=True)
     out.write_text(text)
+    print(text)
+    readme = ROOT / "README.md"
+    body = readme.read_text()
+    if README_START in body and README_END in body:
+        head, rest = body.split(README_START, 1)
+        _, tail = rest.split(README_END, 1)
+        block = f"{README_START}\n{load}\n\n{t['exact']}\n{README_END}"
+        readme.write_text(head + block + tail)
 
 
 if __name__ == "__main__":

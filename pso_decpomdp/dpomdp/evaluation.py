@@ -102,19 +102,20 @@ class Evaluator:
             n *= 2
         return n
 
+    @cached_property
+    def n_histories(self) -> list[int]:
+        """Histories of each agent at this horizon (its table's width)."""
+        return np.diff(
+            [*self.arrays.root_columns, len(self.arrays.column_actions)]
+        ).tolist()
+
     def joint_tables(self, tables: list[np.ndarray]) -> np.ndarray:
         """Per-agent (P, H_i) tables side by side: (P, sum_i H_i) int64."""
-        if len(tables) != self.model.n_agents:
+        if [np.shape(t)[-1] for t in tables] != self.n_histories:
             raise ValueError(
-                f"need one action table per agent ({self.model.n_agents}), "
-                f"got {len(tables)}"
-            )
-        counts = [np.shape(t)[-1] for t in tables]
-        need = np.diff([*self.arrays.root_columns, len(self.arrays.column_actions)])
-        if counts != need.tolist():
-            raise ValueError(
-                f"action tables have {counts} histories per agent, the model at "
-                f"horizon {self.horizon} has {need.tolist()}"
+                f"action tables have {[np.shape(t) for t in tables]} (particles, "
+                f"histories) per agent; the model at horizon {self.horizon} has "
+                f"{self.n_histories} histories per agent"
             )
         return np.concatenate(tables, axis=1, dtype=np.int64)
 

@@ -19,6 +19,15 @@ def history_index(n_observations: int, history: tuple[int, ...]) -> int:
     return index + code
 
 
+def transition_row(model: TabularDecPOMDP, a: int, s: int) -> np.ndarray:
+    """P(s' | s, a) for every s', (S,): one row of the sparse T, filled out."""
+    row = a * model.n_states + s
+    lo, hi = model.T.indptr[row], model.T.indptr[row + 1]
+    out = np.zeros(model.n_states)
+    out[model.T.indices[lo:hi]] = model.T.data[lo:hi]
+    return out
+
+
 def joint_policy_value_reference(
     model: TabularDecPOMDP,
     tables: list[list[int]],
@@ -30,7 +39,7 @@ def joint_policy_value_reference(
     Args:
         tables: per agent, the action of every history index.
     """
-    T, O, R = model.dense_T(), model.O, model.R
+    O, R = model.O, model.R
     n = model.n_agents
 
     def joint_action(histories: tuple[tuple[int, ...], ...]) -> int:
@@ -45,8 +54,9 @@ def joint_policy_value_reference(
         total = float(R[s, a])
         if t == horizon - 1:
             return total
+        T = transition_row(model, a, s)
         for s2 in range(model.n_states):
-            p = T[a, s, s2]
+            p = T[s2]
             if p == 0.0:
                 continue
             for jo in range(model.n_joint_observations):
@@ -76,7 +86,7 @@ def simulate_reference(
     u_observation: np.ndarray,
 ) -> float:
     """Mean return of one joint policy on given draws, episode by episode."""
-    T, O, R = model.dense_T(), model.O, model.R
+    O, R = model.O, model.R
     returns = []
     for e in range(len(start)):
         s = int(start[e])
@@ -91,7 +101,7 @@ def simulate_reference(
             total += discount**t * R[s, a]
             if t == horizon - 1:
                 break
-            s = _inverse_cdf(T[a, s], u_transition[t, e])
+            s = _inverse_cdf(transition_row(model, a, s), u_transition[t, e])
             jo = _inverse_cdf(O[a, s], u_observation[t, e])
             obs = model.joint_observation_components[jo]
             histories = [histories[i] + (int(obs[i]),) for i in range(model.n_agents)]
