@@ -55,28 +55,40 @@ def random_tables(p, n: int, rng: np.random.Generator) -> list[np.ndarray]:
     return [rng.integers(0, a, (n, h)) for a, h in zip(p.n_actions, p.n_histories)]
 
 
-def rate(function, n: int) -> float:
-    """Best-of-three items per second of ``function()``, which handles n items."""
-    function()  # compile and warm up outside the timing
-    start = time.perf_counter()
-    function()
-    once = time.perf_counter() - start
-    calls = max(1, int(MIN_SECONDS / max(once, 1e-7)))
-    best = np.inf
-    for _ in range(3):
+def rates(functions: dict, n: int) -> dict[str, float]:
+    """Best-of-three items per second of each ``function()``, which handles n items.
+
+    One timed run repeats the call for about MIN_SECONDS; the three rounds take the
+    functions in turn, so a burst of load on the shared machine hits them alike.
+    """
+    calls = {}
+    for name, function in functions.items():
+        function()  # compile and warm up outside the timing
         start = time.perf_counter()
-        for _ in range(calls):
-            function()
-        best = min(best, (time.perf_counter() - start) / calls)
-    return n / best
+        function()
+        calls[name] = max(1, int(MIN_SECONDS / max(time.perf_counter() - start, 1e-7)))
+    best = dict.fromkeys(functions, np.inf)
+    for _ in range(3):
+        for name, function in functions.items():
+            start = time.perf_counter()
+            for _ in range(calls[name]):
+                function()
+            best[name] = min(best[name], (time.perf_counter() - start) / calls[name])
+    return {name: n / seconds for name, seconds in best.items()}
 
 
-def per_policy_work(p, tables: list[np.ndarray]) -> tuple[float, float]:
-    """Mean reachable (joint history, state) cells and multiply-adds per policy.
+def rate(function, n: int) -> float:
+    return rates({"only": function}, n)["only"]
 
-    A plain walk spends, at a reachable cell (joint history, state s) of depth t,
-    one multiply-add for the reward, one per entry of T's row (s, a) for the step,
-    and one per (s', jo) to filter by O when t < h - 1.
+
+def per_policy_work(p, tables: list[np.ndarray]) -> tuple[float, float, float]:
+    """Mean reachable joint histories, (joint history, state) cells and indexed
+    operations per policy.
+
+    A plain walk reads one table entry per agent at every reachable joint history,
+    and spends, at a reachable cell (joint history, state s) of depth t, one
+    multiply-add for the reward, one per entry of T's row (s, a) for the step and
+    one per (s', jo) to filter by O when t < h - 1.
     """
     m, h = p.model, p.horizon
     O = m.O
@@ -84,7 +96,7 @@ def per_policy_work(p, tables: list[np.ndarray]) -> tuple[float, float]:
     child, of = p.evaluator.arrays.child_column, p.evaluator.arrays.observation_of
     roots = p.evaluator.arrays.root_columns
     row_nnz = np.diff(m.T.indptr).reshape(m.n_joint_actions, m.n_states)
-    cells = work = 0.0
+    nodes = cells = work = 0.0
     for k in range(len(tables[0])):
         joint = np.concatenate([t[k] for t in tables])
         stack = [(0, m.start.copy(), roots.copy())]
@@ -92,8 +104,9 @@ def per_policy_work(p, tables: list[np.ndarray]) -> tuple[float, float]:
             t, belief, cols = stack.pop()
             a = int(joint[cols] @ stride)
             live = belief > 0
+            nodes += 1
             cells += live.sum()
-            work += live.sum()
+            work += live.sum() + m.n_agents
             if t == h - 1:
                 continue
             work += row_nnz[a, live].sum()
@@ -103,7 +116,8 @@ def per_policy_work(p, tables: list[np.ndarray]) -> tuple[float, float]:
                 child_belief = after * O[a, :, jo]
                 if child_belief.any():
                     stack.append((t + 1, child_belief, child[cols, of[jo]]))
-    return cells / len(tables[0]), work / len(tables[0])
+    n = len(tables[0])
+    return nodes / n, cells / n, work / n
 
 
 @njit(cache=True)
@@ -143,7 +157,6 @@ def measure(name: str, horizon: int, n: int, rng) -> dict:
     ev = p.evaluator
     policy = MLPPolicy(2, p.single_observation_size, p.single_action_size)
     tables = random_tables(p, n, rng)
-    joint = ev.joint_tables(tables)
     params = rng.uniform(-1, 1, (n, policy.n_params))
     inputs, actions = p.history_inputs, p.n_actions
 
@@ -165,20 +178,37 @@ def measure(name: str, horizon: int, n: int, rng) -> dict:
 
     mc = problem(name, horizon, evaluation="montecarlo", n_episodes=EPISODES)
     draws = mc.evaluator.draw_episodes(EPISODES, rng)
+    exact = rates(
+        {
+            "new": lambda: ev.exact(tables),
+            "old": lambda: ev.exact_vectorized(tables),
+            # the baseline gets the same per-agent tables, side by side
+            "depth": lambda: depth_first_values(ev.arrays, ev.joint_tables(tables)),
+        },
+        n,
+    )
+    mlp = rates(
+        {
+            "new": mlp_new,
+            "old": mlp_old,
+            "depth numpy": mlp_depth_numpy,
+            "depth compiled": mlp_depth_compiled,
+        },
+        n,
+    )
+    sampled = rates(
+        {
+            "new": lambda: mc.evaluator.simulate(tables, *draws),
+            "old": lambda: mc.evaluator.simulate_vectorized(tables, *draws),
+        },
+        n,
+    )
     return {
         "cell": f"{name} h={horizon}",
         "batch": n,
-        "new": rate(lambda: ev.exact(tables), n),
-        "old": rate(lambda: ev.exact_vectorized(tables), n),
-        "depth": rate(lambda: depth_first_values(ev.arrays, joint), n),
-        "mlp": [
-            rate(f, n) for f in (mlp_new, mlp_old, mlp_depth_numpy, mlp_depth_compiled)
-        ],
-        "mc": (
-            EPISODES * rate(lambda: mc.evaluator.simulate(tables, *draws), n),
-            EPISODES
-            * rate(lambda: mc.evaluator.simulate_vectorized(tables, *draws), n),
-        ),
+        **exact,
+        "mlp": list(mlp.values()),
+        "mc": (EPISODES * sampled["new"], EPISODES * sampled["old"]),
     }
 
 
@@ -255,23 +285,26 @@ def tables_md(rows, work_rows, madds: float) -> dict[str, str]:
         best[r["cell"]] = max(best.get(r["cell"], 0.0), r["new"])
     work = [
         (
-            "| cell | cells at the last step (|S|·JO^(h-1)) | reachable cells/policy | "
-            "multiply-adds/policy | bound tables/s (one thread) | best new tables/s "
-            "| new / bound |"
+            "| cell | all cells at the last step (|S|·JO^(h-1)) | reachable joint "
+            "histories/policy | reachable cells/policy | operations/policy | bound "
+            "tables/s (one thread) | best new tables/s | new / bound |"
         ),
-        "|---|---|---|---|---|---|---|",
+        "|---|---|---|---|---|---|---|---|",
     ]
-    for name, h, cells, reach, madd in work_rows:
-        bound = madds / madd
+    for name, h, cells, nodes, reach, ops in work_rows:
+        bound = madds / ops
         cell = f"{name} h={h}"
         work.append(
-            f"| {cell} | {cells:,} | {reach:,.1f} | {madd:,.0f} | {fmt(bound)} | "
-            f"{fmt(best[cell])} | {best[cell] / bound:.2f} |"
+            f"| {cell} | {cells:,} | {nodes:,.1f} | {reach:,.1f} | {ops:,.0f} | "
+            f"{fmt(bound)} | {fmt(best[cell])} | {best[cell] / bound:.2f} |"
         )
-    return {
+    fractions = [best[f"{w[0]} h={w[1]}"] / (madds / w[-1]) for w in work_rows]
+    tables = {
         k: "\n".join(v)
         for k, v in {"exact": exact, "mlp": mlp, "mc": mc, "work": work}.items()
     }
+    tables["bound_range"] = f"{min(fractions):.2f} to {max(fractions):.2f}"
+    return tables
 
 
 def main() -> None:
@@ -329,19 +362,21 @@ per second.
 
 ## Where the limit is
 
-The arithmetic a walk of one policy must do: at every reachable (joint history,
-state) cell one multiply-add for the reward and, before the last step, one per
-entry of T's row for the step and one per (next state, joint observation) to
-filter by O. Counted on 20 random policies per cell. The bound divides this
-machine's rate of indexed multiply-adds (`y[i[k]] += v[k] * x[k]` in cache, one
-thread: {madds / 1e9:.2f} G/s in this run) by the multiply-adds per policy. Up to
-16 states the new path is within a small factor of it: what is left is reading each
-particle's table (two table loads per joint history) and the loop around them,
-which cost as much as the arithmetic when a belief has two states. It beats the
-bound where the folded last step skips work the bound counts (the last step's T
-step and O filter are replaced by one multiply-add per next state) and, above 16
-states, because particles that took the same actions share one belief update: the
-bound is per policy, the shared walk is not.
+The work a walk of one policy cannot avoid: at every reachable joint history one
+table read per agent, and at every reachable (joint history, state) cell one
+multiply-add for the reward and, before the last step, one per entry of T's row for
+the step and one per (next state, joint observation) to filter by O. Counted on 20
+random policies per cell. The bound divides this machine's rate of indexed
+multiply-adds (`y[i[k]] += v[k] * x[k]` in cache, one thread: {madds / 1e9:.2f} G/s in
+this run, itself slowed by the load) by the operations per policy: the rate a walk
+would reach if every operation cost one such multiply-add and nothing else. The new
+path reaches {t["bound_range"]} of it. What is left is the bookkeeping around the
+arithmetic: the walk's stack and the branch per joint observation (with two states,
+as in Dec-Tiger, a belief update is as cheap as the loop that drives it), and above
+16 states the per-class bookkeeping of the sparse beliefs. The folded last step does
+less than the bound counts (no T step or O filter at the last level), and the
+grouped walk shares one belief update between the particles of a class, so the
+bound is not a hard ceiling for either.
 
 {t["work"]}
 """

@@ -22,8 +22,8 @@ import scipy.sparse as sp
 
 from pso_decpomdp.dpomdp.arrays import ModelArrays, model_arrays
 from pso_decpomdp.dpomdp.exact_kernel import (
+    ExactWalk,
     bad_entry_message,
-    exact_values,
     first_bad_column,
     pool_sizes,
 )
@@ -91,6 +91,10 @@ class Evaluator:
         return model_arrays(self.model, self.horizon, self.discount)
 
     @cached_property
+    def _walk(self) -> ExactWalk:
+        return ExactWalk(self.arrays)
+
+    @cached_property
     def _particles_per_call(self) -> int:
         """Largest batch whose belief pools stay within POOL_LIMIT entries."""
         m, n = self.model, 1
@@ -135,12 +139,9 @@ class Evaluator:
         joint = self.joint_tables(tables)
         n = self._particles_per_call
         if len(joint) <= n:
-            return exact_values(self.arrays, joint)
+            return self._walk(joint)
         return np.concatenate(
-            [
-                exact_values(self.arrays, joint[lo : lo + n])
-                for lo in range(0, len(joint), n)
-            ]
+            [self._walk(joint[lo : lo + n]) for lo in range(0, len(joint), n)]
         )
 
     def exact_vectorized(self, tables: list[np.ndarray]) -> np.ndarray:

@@ -37,47 +37,61 @@ def pool_sizes(n_particles: int, n_joint_actions: int, horizon: int, n_states: i
     return sizes
 
 
-def exact_values(
-    arrays: ModelArrays, tables: np.ndarray, grouped: bool | None = None
-) -> np.ndarray:
-    """Exact value of each joint policy.
+class ExactWalk:
+    """The compiled walk bound to one model, so a call passes only the tables.
 
     Args:
         arrays: the model (arrays.py).
-        tables: (P, C) int64, every agent's action for every history (arrays.py).
         grouped: the batched walk with shared sparse beliefs (True) or one particle
             at a time with dense beliefs (False); None picks by the state count.
-
-    Returns:
-        (P,) float64 sum_t gamma^t E[R(s_t, a_t)].
-
-    Raises:
-        ValueError: a table entry is not an action of its agent.
     """
-    a = arrays
-    out = np.zeros(tables.shape[0])
-    if grouped is None:
-        grouped = len(a.start) > DENSE_STATES
-    walk = _grouped_walk if grouped else _dense_walk
-    bad = walk(
-        tables,
-        a.root_columns,
-        a.child_column,
-        a.column_actions,
-        a.observation_of,
-        a.action_stride,
-        a.start,
-        a.t_indptr,
-        a.t_indices,
-        a.t_data,
-        a.observation,
-        a.reward,
-        a.discounts,
-        out,
-    )
-    if bad >= 0:
-        raise ValueError(bad_entry_message(a, bad))
-    return out
+
+    def __init__(self, arrays: ModelArrays, grouped: bool | None = None):
+        self.arrays = arrays
+        if grouped is None:
+            grouped = len(arrays.start) > DENSE_STATES
+        self.grouped = grouped
+        self._walk = _grouped_walk if grouped else _dense_walk
+        a = arrays
+        self._model = (
+            a.root_columns,
+            a.child_column,
+            a.column_actions,
+            a.observation_of,
+            a.action_stride,
+            a.start,
+            a.t_indptr,
+            a.t_indices,
+            a.t_data,
+            a.observation,
+            a.reward,
+            a.discounts,
+        )
+
+    def __call__(self, tables: np.ndarray) -> np.ndarray:
+        """Exact value of each joint policy.
+
+        Args:
+            tables: (P, C) int64, every agent's action for every history (arrays.py).
+
+        Returns:
+            (P,) float64 sum_t gamma^t E[R(s_t, a_t)].
+
+        Raises:
+            ValueError: a table entry is not an action of its agent.
+        """
+        out = np.zeros(tables.shape[0])
+        bad = self._walk(tables, *self._model, out)
+        if bad >= 0:
+            raise ValueError(bad_entry_message(self.arrays, bad))
+        return out
+
+
+def exact_values(
+    arrays: ModelArrays, tables: np.ndarray, grouped: bool | None = None
+) -> np.ndarray:
+    """``ExactWalk(arrays, grouped)(tables)``: exact value of each joint policy."""
+    return ExactWalk(arrays, grouped)(tables)
 
 
 def bad_entry_message(arrays: ModelArrays, column: int) -> str:
