@@ -6,7 +6,8 @@ inputs that history encodings are mostly made of are skipped. The two affine lay
 run in numba, the activation in between stays numpy's (the function
 ``MLPPolicy.forward`` applies). Sums run in the order of ``forward``'s matrix
 products (inputs, then bias), so the tables agree with ``np.argmax(forward(...))``
-except where two outputs tie to the last bit (or weights are not finite).
+except where two outputs tie to the last bit (or weights are not finite). Loops
+index arrays and never take row views, which would cost a reference count each.
 """
 
 from __future__ import annotations
@@ -41,15 +42,13 @@ def first_layer(weights, inputs, n_rows, n_inputs, hidden, block_size, shared):
                 if x == 0.0:
                     continue
                 for j in range(hidden):
-                    w = weights[lo + k * hidden + j]
-                    z = out[i, b, j]
+                    w = lo + k * hidden + j
                     for q in range(n):
-                        z[q] += x * w[q]
+                        out[i, b, j, q] += x * weights[w, q]
             for j in range(hidden):
-                w = weights[lo + b1_at + j]
-                z = out[i, b, j]
+                w = lo + b1_at + j
                 for q in range(n):
-                    z[q] += w[q]
+                    out[i, b, j, q] += weights[w, q]
     return out
 
 
@@ -67,21 +66,20 @@ def argmax_layer(
     for i in range(n_agents):
         lo = 0 if shared else i * block_size
         for b in range(n_rows[i]):
-            chosen = out[i, b]
             for o in range(n_actions[i]):
-                value[:] = 0.0
-                for j in range(hidden):
-                    a = activations[i, b, j]
-                    w = weights[lo + w2_at + j * n_outputs + o]
-                    for q in range(n):
-                        value[q] += a[q] * w[q]
-                bias = weights[lo + b2_at + o]
                 for q in range(n):
-                    v = value[q] + bias[q]
+                    value[q] = 0.0
+                for j in range(hidden):
+                    w = lo + w2_at + j * n_outputs + o
+                    for q in range(n):
+                        value[q] += activations[i, b, j, q] * weights[w, q]
+                bias = lo + b2_at + o
+                for q in range(n):
+                    v = value[q] + weights[bias, q]
                     # np.argmax: the first maximum, and a NaN beats everything
                     if o == 0 or (
                         not np.isnan(best[q]) and (v > best[q] or np.isnan(v))
                     ):
                         best[q] = v
-                        chosen[q] = o
+                        out[i, b, q] = o
     return out
