@@ -96,10 +96,11 @@ class Evaluator:
 
     @cached_property
     def _particles_per_call(self) -> int:
-        """Largest batch whose belief pools stay within POOL_LIMIT entries."""
+        """Largest batch whose belief pools stay within POOL_LIMIT entries and
+        whose per-depth member lists stay small (65,536 particles)."""
         m, n = self.model, 1
         while (
-            n < 1 << 30
+            n < 1 << 16
             and sum(pool_sizes(2 * n, m.n_joint_actions, self.horizon, m.n_states))
             <= POOL_LIMIT
         ):

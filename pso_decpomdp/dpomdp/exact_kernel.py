@@ -1,21 +1,27 @@
 """Exact values of a batch of deterministic joint policies, compiled (numba).
 
-The walk is depth first over joint observation histories, for the whole batch at
-once. At a joint history, the particles fall into classes: those that took the same
-joint actions at every earlier history on its path share the joint probability of
-the history with each state (its "belief", kept sparse). Work on beliefs (reward,
-T step, O filter) is done once per class and action; each particle only reads its
-own table entry and adds its reward. Particles that share a policy prefix, or agents
-whose tables repeat, therefore cost one belief update between them, and a single
-policy costs what a plain depth-first walk costs. The last step is folded into the
-one before it: its reward is read straight from the filtered beliefs, so the last
-level's beliefs are never stored. Probability-0 branches are pruned.
+Two depth-first walks over joint observation histories, both pruning branches of
+probability 0 and both folding the last step into the one before it (its rewards
+are read straight from the T step filtered by O, so the last level's beliefs are
+never built):
 
-``evaluation.Evaluator.exact`` calls this; dpomdp/reference.py is the readable
-recursion it is tested against.
+- ``_dense_walk``, one particle at a time: the belief (joint probability of the
+  history with each state) is a dense array read through the list of its nonzero
+  states. Best for small batches.
+- ``_grouped_walk``, the whole batch at once. At a joint history the particles fall
+  into classes: those that took the same joint actions at every earlier history on
+  its path share the belief (kept sparse). Work on beliefs (reward, T step, O
+  filter) is done once per class and action; each particle only reads its own table
+  entry and adds its reward, so particles that share a policy prefix, or agents
+  whose tables repeat, cost one belief update between them. Best for large batches.
+
+``ExactWalk`` picks one per call by the batch size; ``evaluation.Evaluator.exact``
+calls it, and dpomdp/reference.py is the readable recursion both are tested against.
 """
 
 from __future__ import annotations
+
+from math import ceil
 
 import numpy as np
 from numba import njit
@@ -23,9 +29,9 @@ from numba import njit
 from pso_decpomdp.dpomdp.arrays import ModelArrays
 
 SMALL_CLASS = 16  # classes up to this size are sorted by insertion, not counting
-# Up to this many states a belief update costs about what reading the particle's
-# table does, so sharing it across particles does not pay; dense walk instead.
-DENSE_STATES = 16
+# The batched walk pays for its per-class bookkeeping once classes share enough
+# belief work (measured on the benchmark cells, scripts/bench_dpomdp.py).
+GROUP_GAIN = 16
 
 
 def pool_sizes(n_particles: int, n_joint_actions: int, horizon: int, n_states: int):
@@ -42,16 +48,20 @@ class ExactWalk:
 
     Args:
         arrays: the model (arrays.py).
-        grouped: the batched walk with shared sparse beliefs (True) or one particle
-            at a time with dense beliefs (False); None picks by the state count.
+        grouped: always the batched walk that shares beliefs between particles
+            (True), always one particle at a time (False), or (None) the batched
+            walk once the batch is large enough for classes to share work:
+            P * S >= GROUP_GAIN * JA^(h-2), the expected class size at the
+            second-to-last step weighted by the states a belief update touches.
     """
 
     def __init__(self, arrays: ModelArrays, grouped: bool | None = None):
         self.arrays = arrays
-        if grouped is None:
-            grouped = len(arrays.start) > DENSE_STATES
-        self.grouped = grouped
-        self._walk = _grouped_walk if grouped else _dense_walk
+        n_ja, horizon = arrays.reward.shape[1], len(arrays.discounts)
+        paths = float(n_ja) ** max(horizon - 2, 0)
+        self.min_grouped_batch = max(2, ceil(GROUP_GAIN * paths / len(arrays.start)))
+        if grouped is not None:
+            self.min_grouped_batch = 1 if grouped else 1 << 62
         a = arrays
         self._model = (
             a.root_columns,
@@ -81,7 +91,8 @@ class ExactWalk:
             ValueError: a table entry is not an action of its agent.
         """
         out = np.zeros(tables.shape[0])
-        bad = self._walk(tables, *self._model, out)
+        grouped = tables.shape[0] >= self.min_grouped_batch
+        bad = (_grouped_walk if grouped else _dense_walk)(tables, *self._model, out)
         if bad >= 0:
             raise ValueError(bad_entry_message(self.arrays, bad))
         return out
@@ -482,7 +493,8 @@ def _dense_walk(
     discounts,
     out,
 ):
-    """One particle at a time, dense beliefs, last step folded (few states)."""
+    """One particle at a time, last step folded (few states). Beliefs are dense
+    arrays read through the list of their nonzero states."""
     bad = first_bad_column(tables, column_actions)
     if bad >= 0:
         return bad
@@ -492,16 +504,26 @@ def _dense_walk(
     n_jo = observation.shape[1]
     last = horizon - 2
     belief = np.zeros((horizon, n_states))
-    after = np.zeros((horizon, n_states))
+    support = np.zeros((horizon, n_states), dtype=np.int64)  # belief's states
+    n_support = np.zeros(horizon, dtype=np.int64)
+    after = np.zeros((horizon, n_states))  # belief times T_a
+    after_support = np.zeros((horizon, n_states), dtype=np.int64)
+    n_after = np.zeros(horizon, dtype=np.int64)
+    seen = np.zeros((horizon, n_states), dtype=np.bool_)
     columns = np.empty((horizon + 1, n_agents), dtype=np.int64)
     action = np.zeros(horizon, dtype=np.int64)
     next_jo = np.zeros(horizon, dtype=np.int64)
     n_obs_max = child_column.shape[1]
     leaf_action = np.zeros((n_agents, n_obs_max), dtype=np.int64)
+    n0 = 0
+    for s in range(n_states):
+        if start[s] > 0.0:
+            belief[0, s] = start[s]
+            support[0, n0] = s
+            n0 += 1
     for p in range(tables.shape[0]):
         value = 0.0
-        for s in range(n_states):
-            belief[0, s] = start[s]
+        n_support[0] = n0
         for i in range(n_agents):
             columns[0, i] = root_columns[i]
         d = 0
@@ -512,21 +534,30 @@ def _dense_walk(
                 a = _joint_action(tables, p, columns, d, action_stride)
                 action[d] = a
                 r = 0.0
-                for s in range(n_states):
+                for k in range(n_support[d]):
+                    s = support[d, k]
                     r += belief[d, s] * reward[s, a]
                 value += discounts[d] * r
                 if d > last:  # horizon 1
                     d -= 1
                     continue
-                for s in range(n_states):
-                    after[d, s] = 0.0
-                for s in range(n_states):
+                for k in range(n_after[d]):  # clear the previous T step
+                    s2 = after_support[d, k]
+                    after[d, s2] = 0.0
+                    seen[d, s2] = False
+                m = 0
+                for k in range(n_support[d]):
+                    s = support[d, k]
                     b = belief[d, s]
-                    if b == 0.0:
-                        continue
                     row = a * n_states + s
-                    for k in range(t_indptr[row], t_indptr[row + 1]):
-                        after[d, t_indices[k]] += b * t_data[k]
+                    for e in range(t_indptr[row], t_indptr[row + 1]):
+                        s2 = t_indices[e]
+                        if not seen[d, s2]:
+                            seen[d, s2] = True
+                            after_support[d, m] = s2
+                            m += 1
+                        after[d, s2] += b * t_data[e]
+                n_after[d] = m
                 if d == last:  # the last step's rewards, without its beliefs
                     for i in range(n_agents):  # each agent's action after each o
                         c = columns[d, i]
@@ -539,8 +570,11 @@ def _dense_walk(
                         a2 = 0
                         for i in range(n_agents):
                             a2 += leaf_action[i, observation_of[jo, i]]
-                        for s in range(n_states):
-                            leaf += after[d, s] * observation[a, jo, s] * reward[s, a2]
+                        for k in range(m):
+                            s2 = after_support[d, k]
+                            leaf += (
+                                after[d, s2] * observation[a, jo, s2] * reward[s2, a2]
+                            )
                     value += discounts[d + 1] * leaf
                     d -= 1
                     continue
@@ -551,13 +585,17 @@ def _dense_walk(
             jo = next_jo[d]
             next_jo[d] += 1
             a = action[d]
-            mass = 0.0
-            for s in range(n_states):
-                q = after[d, s] * observation[a, jo, s]
-                belief[d + 1, s] = q
-                mass += q
-            if mass == 0.0:
+            n = 0
+            for k in range(n_after[d]):
+                s2 = after_support[d, k]
+                q = after[d, s2] * observation[a, jo, s2]
+                if q > 0.0:
+                    belief[d + 1, s2] = q
+                    support[d + 1, n] = s2
+                    n += 1
+            if n == 0:  # prune: this joint observation cannot happen
                 continue
+            n_support[d + 1] = n
             for i in range(n_agents):
                 columns[d + 1, i] = child_column[columns[d, i], observation_of[jo, i]]
             d += 1
