@@ -17,6 +17,10 @@ of README.md.
 from __future__ import annotations
 
 import os
+
+# Every path on one thread (the numpy ones call BLAS), as the issue's comparison.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
 import time
 from pathlib import Path
 
@@ -58,22 +62,24 @@ def random_tables(p, n: int, rng: np.random.Generator) -> list[np.ndarray]:
 def rates(functions: dict, n: int) -> dict[str, float]:
     """Best-of-three items per second of each ``function()``, which handles n items.
 
-    One timed run repeats the call for about MIN_SECONDS; the three rounds take the
-    functions in turn, so a burst of load on the shared machine hits them alike.
+    One timed run repeats the call for about MIN_SECONDS of the process's CPU time
+    (time.process_time: time spent waiting for a core on the shared machine is not
+    counted); the three rounds take the functions in turn, so a burst of load hits
+    them alike.
     """
     calls = {}
     for name, function in functions.items():
         function()  # compile and warm up outside the timing
-        start = time.perf_counter()
+        start = time.process_time()
         function()
-        calls[name] = max(1, int(MIN_SECONDS / max(time.perf_counter() - start, 1e-7)))
+        calls[name] = max(1, int(MIN_SECONDS / max(time.process_time() - start, 1e-7)))
     best = dict.fromkeys(functions, np.inf)
     for _ in range(3):
         for name, function in functions.items():
-            start = time.perf_counter()
+            start = time.process_time()
             for _ in range(calls[name]):
                 function()
-            best[name] = min(best[name], (time.perf_counter() - start) / calls[name])
+            best[name] = min(best[name], (time.process_time() - start) / calls[name])
     return {name: n / seconds for name, seconds in best.items()}
 
 
@@ -324,14 +330,16 @@ def main() -> None:
 
 `make bench` → `scripts/bench_dpomdp.py`. Random deterministic joint policies
 (uniform action tables), exact expected return (γ = 1). Every rate is the best of
-three timed runs of one call repeated for ≥ {MIN_SECONDS} s, all paths in one
-process, single thread.
+three timed runs of one call repeated for ≥ {MIN_SECONDS} s of the process's CPU time
+(`time.process_time`, so time spent waiting for a core on the shared machine is not
+counted), the paths taking turns, all in one process, single thread (BLAS too).
 
-- **new**: `Evaluator.exact`, the compiled walk (`dpomdp/exact_kernel.py`). Up to
-  16 states it walks one policy at a time with dense beliefs and folds the last step
-  into the one before (its rewards come straight from the filtered T step, its
-  beliefs are never built); above 16 states it walks the whole batch at once and
-  shares sparse beliefs between particles that took the same actions so far.
+- **new**: `Evaluator.exact`, the compiled walks (`dpomdp/exact_kernel.py`), both
+  folding the last step into the one before (its rewards come straight from the
+  filtered T step; its beliefs are never built). Small batches go one policy at a
+  time through sparse beliefs; once P·|S| ≥ 16·JA^(h-2) the whole batch goes at
+  once, sharing each belief update between the particles that took the same
+  actions so far.
 - **old**: `Evaluator.exact_vectorized`, the earlier numpy forward pass.
 - **depth-first**: the issue's baseline, a plain numba depth-first walk of one
   policy at a time with dense beliefs, pruning probability-0 branches
@@ -372,8 +380,8 @@ this run, itself slowed by the load) by the operations per policy: the rate a wa
 would reach if every operation cost one such multiply-add and nothing else. The new
 path reaches {t["bound_range"]} of it. What is left is the bookkeeping around the
 arithmetic: the walk's stack and the branch per joint observation (with two states,
-as in Dec-Tiger, a belief update is as cheap as the loop that drives it), and above
-16 states the per-class bookkeeping of the sparse beliefs. The folded last step does
+as in Dec-Tiger, a belief update is as cheap as the loop that drives it), and in the
+batched walk the per-class bookkeeping of the sparse beliefs. The folded last step does
 less than the bound counts (no T step or O filter at the last level), and the
 grouped walk shares one belief update between the particles of a class, so the
 bound is not a hard ceiling for either.
