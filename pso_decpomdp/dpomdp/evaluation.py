@@ -116,7 +116,7 @@ class Evaluator:
 
     def joint_tables(self, tables: list[np.ndarray]) -> np.ndarray:
         """Per-agent (P, H_i) tables side by side: (P, sum_i H_i) int64."""
-        if [np.shape(t)[-1] for t in tables] != self.n_histories:
+        if [t.shape[-1] for t in tables] != self.n_histories:
             raise ValueError(
                 f"action tables have {[np.shape(t) for t in tables]} (particles, "
                 f"histories) per agent; the model at horizon {self.horizon} has "

@@ -29,8 +29,9 @@ from numba import njit
 from pso_decpomdp.dpomdp.arrays import ModelArrays
 
 SMALL_CLASS = 16  # classes up to this size are sorted by insertion, not counting
-# The batched walk pays for its per-class bookkeeping once classes share enough
-# belief work (measured on the benchmark cells, scripts/bench_dpomdp.py).
+# When the batched walk pays for its per-class bookkeeping (see ExactWalk).
+FEW_STATES = 16
+MIN_CLASS = 8
 GROUP_GAIN = 16
 
 
@@ -50,16 +51,21 @@ class ExactWalk:
         arrays: the model (arrays.py).
         grouped: always the batched walk that shares beliefs between particles
             (True), always one particle at a time (False), or (None) the batched
-            walk once the batch is large enough for classes to share work:
-            P * S >= GROUP_GAIN * JA^(h-2), the expected class size at the
-            second-to-last step weighted by the states a belief update touches.
+            walk once the batch is large enough for its classes to share work. The
+            expected class size at the second-to-last step is P / JA^(h-2); it must
+            reach MIN_CLASS with few states, GROUP_GAIN / S with more (a belief
+            update then costs more than the class bookkeeping). Measured on the
+            cells of scripts/bench_dpomdp.py; the choice depends on P only, so a
+            run stays reproducible.
     """
 
     def __init__(self, arrays: ModelArrays, grouped: bool | None = None):
         self.arrays = arrays
         n_ja, horizon = arrays.reward.shape[1], len(arrays.discounts)
+        n_states = len(arrays.start)
         paths = float(n_ja) ** max(horizon - 2, 0)
-        self.min_grouped_batch = max(2, ceil(GROUP_GAIN * paths / len(arrays.start)))
+        size = MIN_CLASS if n_states <= FEW_STATES else GROUP_GAIN / n_states
+        self.min_grouped_batch = max(2, ceil(size * paths))
         if grouped is not None:
             self.min_grouped_batch = 1 if grouped else 1 << 62
         a = arrays
