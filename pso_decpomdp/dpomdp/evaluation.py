@@ -32,7 +32,7 @@ from pso_decpomdp.dpomdp.model import TabularDecPOMDP, strides
 from pso_decpomdp.dpomdp.montecarlo_kernel import simulated_means
 
 DENSE_STEP_LIMIT = 8_000_000  # JA * S * JO * S' entries (64 MB) kept dense
-POOL_LIMIT = 1 << 21  # belief entries per exact kernel call (about 32 MB)
+POOL_LIMIT = 1 << 21  # entries per belief pool and kernel call (2 pools: 64 MB)
 
 
 @dataclass(frozen=True, eq=False)

@@ -36,9 +36,10 @@ GROUP_GAIN = 16
 
 
 def pool_sizes(n_particles: int, n_joint_actions: int, horizon: int, n_states: int):
-    """Belief entries the kernel allocates per depth: min(P, JA^d) classes x S."""
+    """Entries of each belief pool the grouped walk allocates per depth d < h:
+    min(P, JA^d) classes x S (its ``cap`` times S)."""
     sizes, classes = [], 1
-    for _ in range(max(horizon - 1, 1)):
+    for _ in range(horizon):
         sizes.append(min(n_particles, classes) * n_states)
         classes = min(classes * n_joint_actions, n_particles)
     return sizes
