@@ -70,19 +70,18 @@ class ExactWalk:
         if grouped is not None:
             self.min_grouped_batch = 1 if grouped else 1 << 62
         a = arrays
+        # The 1-d arrays travel packed in two buffers: numba's dispatch costs about
+        # 50 ns per argument, a tenth of a one-policy call.
         self._model = (
-            a.root_columns,
+            np.concatenate(
+                [a.root_columns, a.column_actions, a.action_stride, a.t_indptr]
+                + [a.t_indices]
+            ),
+            np.concatenate([a.start, a.discounts, a.t_data]),
             a.child_column,
-            a.column_actions,
             a.observation_of,
-            a.action_stride,
-            a.start,
-            a.t_indptr,
-            a.t_indices,
-            a.t_data,
             a.observation,
             a.reward,
-            a.discounts,
         )
 
     def __call__(self, tables: np.ndarray) -> np.ndarray:
@@ -99,7 +98,7 @@ class ExactWalk:
         """
         out = np.zeros(tables.shape[0])
         grouped = tables.shape[0] >= self.min_grouped_batch
-        bad = (_grouped_walk if grouped else _dense_walk)(tables, *self._model, out)
+        bad = _walk(tables, *self._model, grouped, out)
         if bad >= 0:
             raise ValueError(bad_entry_message(self.arrays, bad))
         return out
@@ -120,6 +119,54 @@ def bad_entry_message(arrays: ModelArrays, column: int) -> str:
         f"action table of agent {agent}, history {history}: entry outside "
         f"0..{arrays.column_actions[column] - 1}"
     )
+
+
+@njit(cache=True)
+def _walk(
+    tables,
+    ints,
+    floats,
+    child_column,
+    observation_of,
+    observation,
+    reward,
+    grouped,
+    out,
+):
+    """Unpack ExactWalk's buffers and run one walk; returns the first bad column
+    of the tables or -1."""
+    n_agents, n_columns = observation_of.shape[1], child_column.shape[0]
+    n_states, n_ja = reward.shape
+    k = 0
+    root_columns = ints[k : k + n_agents]
+    k += n_agents
+    column_actions = ints[k : k + n_columns]
+    k += n_columns
+    action_stride = ints[k : k + n_agents]
+    k += n_agents
+    t_indptr = ints[k : k + n_ja * n_states + 1]
+    t_indices = ints[k + n_ja * n_states + 1 :]
+    horizon = floats.shape[0] - n_states - t_indices.shape[0]
+    start = floats[:n_states]
+    discounts = floats[n_states : n_states + horizon]
+    t_data = floats[n_states + horizon :]
+    model = (
+        root_columns,
+        child_column,
+        column_actions,
+        observation_of,
+        action_stride,
+        start,
+        t_indptr,
+        t_indices,
+        t_data,
+        observation,
+        reward,
+        discounts,
+    )
+    if grouped:
+        return _grouped_walk(tables, *model, out)
+    return _dense_walk(tables, *model, out)
 
 
 @njit(cache=True)
