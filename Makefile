@@ -5,7 +5,7 @@ VENV ?= .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed-stamp
 
-.PHONY: setup run test bench lint clean figures paper
+.PHONY: setup run test bench lint clean figures paper leaderboard tune
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -36,6 +36,20 @@ figures: setup
 PAPER_PROBLEMS ?= tiger navigation
 paper: setup
 	$(PY) scripts/make_paper.py --problems $(PAPER_PROBLEMS)
+
+# The benchmark leaderboard (conf/leaderboard/<size>.yaml): every searcher on every
+# cell at equal budgets into outputs/leaderboard/<size>/ (running again resumes), then
+# reports/leaderboard/ and the README summary (size=default); size=quick: about 1 min.
+size ?= default
+LEADERBOARD_ARGS ?=
+leaderboard: setup
+	$(PY) scripts/make_leaderboard.py size=$(size) $(LEADERBOARD_ARGS)
+
+# Tune one searcher of the leaderboard with Hydra's Optuna sweeper (TPE, SQLite study
+# in outputs/tune/optuna.db; running again extends it) into conf/tuned/leaderboard/.
+SEARCHER ?= $(if $(OPTIMIZER),$(OPTIMIZER),pso)
+tune: setup
+	$(PY) scripts/tune.py $(SEARCHER) size=$(size)
 
 lint: setup
 	$(VENV)/bin/ruff check pso_decpomdp scripts tests

@@ -1,0 +1,95 @@
+# The benchmark leaderboard (make leaderboard; README "The benchmark leaderboard").
+# Every searcher on every cell, at equal budgets of evaluated policies per trial.
+# Read by pso_decpomdp/leaderboard/study.py (schema: Study); not a decpomdp-pso group.
+version: 1            # bump when a change here should not resume older results
+name: default
+seed: 0               # root seed of every job (trial i: SeedSequence(seed, (i,)))
+trials: 10            # trials per (cell, searcher, budget)
+budgets: [10000, 100000]   # evaluated policies per trial
+n_jobs: 2             # jobs in parallel (joblib launcher; each job runs its trials in order)
+
+# Cells from the bundled finite benchmarks: every instance at every horizon below whose
+# exact evaluation costs at most max_work dense multiply-adds per joint policy,
+# |S|^2 JO (1 + JO + ... + JO^(h-2)) (about 1e9 of them run per second here), and
+# that has a published optimum.
+finite:
+  instances: all
+  horizons: [2, 3, 4, 5]
+  max_work: 300000
+  needs_optimum: true
+  policies: [mlp, tabular, fsc]
+
+# Further cells: decpomdp-pso overrides and their reference value. Long-horizon cells
+# for finite-state controllers join here once policy=fsc exists, e.g.
+#   - {name: broadcastChannel-h100, policies: [fsc],
+#      overrides: [problem=dpomdp, problem.instance=broadcastChannel, problem.horizon=100]}
+cells:
+  - name: tiger
+    overrides: [problem=tiger]
+    policies: [mlp]
+    optimum: 144.0
+    source: "SPEC section 4: brute force over all 3^12 joint tables"
+  - name: navigation-euclidean
+    overrides: [problem=navigation, problem.distance=euclidean]
+    policies: [mlp]
+    optimum: 7.3
+    optimum_kind: upper_bound
+    source: "start distance: the agents cannot end closer than 0"
+  - name: navigation-geodesic
+    overrides: [problem=navigation, problem.distance=geodesic]
+    policies: [mlp]
+    optimum: 10.966503
+    optimum_kind: upper_bound
+    source: "geodesic start distance (reachable: the agents can travel 11)"
+
+# Searchers. A run's population is `population` (or a tuned n_particles from
+# conf/tuned/leaderboard/<name>.yaml, applied when that file exists), iterations =
+# budget // population. max_joint_policies / max_best_response: "budget" or a number;
+# the searcher is not started on cells above it. search_space: make tune's Optuna space.
+searchers:
+  - name: pso
+    optimizer: pso
+    policy: mlp
+    population: 50
+    search_space:
+      n_particles: choice(20, 50, 100, 200)
+      optimizer.w: interval(0.2, 1.0)
+      optimizer.c1: interval(0.2, 2.5)
+      optimizer.c2: interval(0.2, 2.5)
+      optimizer.init_position: interval(0.25, 4.0)
+      optimizer.topology: choice(global, ring)
+  - name: random
+    optimizer: random
+    policy: mlp
+    population: 50
+    search_space:
+      optimizer.init_position: interval(0.1, 8.0)
+  - name: jesp
+    optimizer: jesp
+    policy: tabular
+    population: 500
+    population_keys: [optimizer.batch_size]
+    max_best_response: budget
+  - name: brute_force
+    optimizer: brute_force
+    policy: tabular
+    population: 500
+    population_keys: [optimizer.batch_size]
+    trials: 1             # deterministic: every trial is the same enumeration
+    max_joint_policies: budget
+  # After issues 10 and 12 are merged (check the option names against their YAMLs):
+  # - {name: cmaes, optimizer: cmaes, policy: mlp, population: 50,
+  #    search_space: {optimizer.sigma0: 'interval(0.1, 2.0)'}}
+  # - {name: dice, optimizer: dice, policy: tabular, population: 50,
+  #    population_keys: [optimizer.n_samples]}
+  # - {name: pso-fsc, optimizer: pso, policy: fsc, population: 50}
+  # - {name: cmaes-fsc, optimizer: cmaes, policy: fsc, population: 50}
+
+# make tune: every searcher gets the same effort on the same cells; the leaderboard
+# marks these cells (the values are fitted there) and reports on all the others too.
+tuning:
+  cells: [dectiger-h3, GridSmall-h3, recycling-h4]
+  budget: 10000
+  trials: 5
+  n_trials: 30
+  seed: 1

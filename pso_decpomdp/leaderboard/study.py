@@ -1,0 +1,239 @@
+"""A leaderboard study description (conf/leaderboard/<size>.yaml), read and checked.
+
+The file is data: the cells (a rule over the bundled finite benchmarks, plus named
+cells given as decpomdp-pso overrides), the searchers (an optimizer with its policy
+class and the rules that say where it can run), the budgets and the trial count.
+Every name is checked here, before anything runs, and a bad one is refused with one
+line naming it (``StudyError``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Any, Optional
+
+import yaml
+from omegaconf import MISSING, OmegaConf
+from omegaconf.errors import OmegaConfBaseException
+
+from pso_decpomdp import benchmarks
+
+# The top-level conf/ ships as the package pso_decpomdp.conf (see pyproject.toml).
+CONF = Path(str(resources.files("pso_decpomdp.conf")))
+STUDY_DIR = CONF / "leaderboard"
+TUNED_DIR = CONF / "tuned" / "leaderboard"
+# A size limit: "budget" means the trial's budget of evaluated policies.
+BUDGET = "budget"
+
+
+class StudyError(ValueError):
+    """A study description or results directory that cannot be used; one line."""
+
+
+@dataclass
+class FiniteCells:
+    """The rule that picks (instance, horizon) cells among the bundled benchmarks."""
+
+    instances: Any = "all"  # "all" or a list of bundled benchmark names
+    horizons: list[int] = field(default_factory=lambda: [2, 3, 4, 5])
+    max_work: int = 300_000  # dense multiply-adds of one exact evaluation, see plan
+    needs_optimum: bool = True  # only cells with a published optimum
+    policies: list[str] = field(default_factory=lambda: ["mlp", "tabular", "fsc"])
+
+
+@dataclass
+class Cell:
+    """A named cell: decpomdp-pso overrides and the reference value of its fitness."""
+
+    name: str = MISSING
+    overrides: list[str] = MISSING
+    policies: list[str] = field(default_factory=lambda: ["mlp"])
+    optimum: Optional[float] = None  # None: the runs' own optimum column
+    optimum_kind: str = "optimum"  # optimum | upper_bound
+    source: str = ""
+
+
+@dataclass
+class Searcher:
+    """An optimizer with its policy class, at the study's budgets."""
+
+    name: str = MISSING
+    optimizer: str = MISSING  # a conf/optimizer/<name>.yaml
+    policy: str = "mlp"  # a conf/policy/<name>.yaml
+    population: int = 50  # candidates per iteration (a tuned n_particles wins)
+    population_keys: list[str] = field(default_factory=lambda: ["n_particles"])
+    trials: Optional[int] = None  # e.g. 1 for a deterministic search
+    max_joint_policies: Optional[str] = None  # "budget" or a number: where it can finish
+    max_best_response: Optional[str] = None  # "budget" or a number (JESP-like)
+    overrides: list[str] = field(default_factory=list)
+    search_space: dict[str, str] = field(default_factory=dict)  # Optuna sweeper syntax
+
+
+@dataclass
+class Tuning:
+    """How make tune tunes every searcher: the same cells, budget and effort."""
+
+    cells: list[str] = field(default_factory=list)
+    budget: int = 10_000
+    trials: int = 4  # trials per cell for one Optuna trial
+    n_trials: int = 24  # Optuna trials per searcher
+    seed: int = 1  # not the leaderboard's seed: tuning never sees its trials
+
+
+@dataclass
+class Study:
+    version: int = MISSING
+    name: str = MISSING
+    seed: int = 0
+    trials: int = 10
+    budgets: list[int] = MISSING
+    n_jobs: int = 2  # parallel jobs of the joblib launcher
+    finite: FiniteCells = field(default_factory=FiniteCells)
+    cells: list[Cell] = field(default_factory=list)
+    searchers: list[Searcher] = MISSING
+    tuning: Tuning = field(default_factory=Tuning)
+
+
+def study_path(size: str) -> Path:
+    """conf/leaderboard/<size>.yaml; StudyError naming the sizes if there is none."""
+    path = STUDY_DIR / f"{size}.yaml"
+    if not path.is_file():
+        known = ", ".join(sorted(p.stem for p in STUDY_DIR.glob("*.yaml")))
+        raise StudyError(f"size={size}: no study conf/leaderboard/{size}.yaml (known: {known})")
+    return path
+
+
+def load_study(path: Path) -> Study:
+    """The study in ``path``, typed and checked; StudyError (one line) otherwise."""
+    path = Path(path)
+    try:
+        raw = yaml.safe_load(path.read_text())
+        merged = OmegaConf.merge(OmegaConf.structured(Study), raw)
+        study: Study = OmegaConf.to_object(merged)
+    except (OSError, yaml.YAMLError) as err:
+        raise StudyError(f"{path}: {err}".splitlines()[0]) from None
+    except OmegaConfBaseException as err:
+        detail = str(err).splitlines()[0]
+        raise StudyError(f"{path}: {detail}") from None
+    check_study(study, path)
+    return study
+
+
+def _options(group: str) -> list[str]:
+    return sorted(p.stem for p in (CONF / group).glob("*.yaml"))
+
+
+def size_limit(limit: str | None, budget: int) -> float:
+    """A searcher's size limit at ``budget``: inf for none, the budget, or a number."""
+    if limit is None:
+        return float("inf")
+    return float(budget) if str(limit) == BUDGET else float(limit)
+
+
+def check_study(study: Study, path: Path) -> None:
+    """Refuse unknown names and impossible numbers, naming the key."""
+    where = f"{path.name}:"
+    if not study.budgets or any(b < 1 for b in study.budgets):
+        raise StudyError(f"{where} budgets must be positive counts, got {study.budgets}")
+    if study.trials < 1:
+        raise StudyError(f"{where} trials must be >= 1, got {study.trials}")
+    known = benchmarks.instances()
+    if study.finite.instances != "all":
+        if not isinstance(study.finite.instances, list):
+            raise StudyError(f"{where} finite.instances must be 'all' or a list of names")
+        for name in study.finite.instances:
+            if name not in known:
+                raise StudyError(
+                    f"{where} finite.instances: unknown benchmark {name!r} "
+                    f"(known: {', '.join(known)})"
+                )
+    names = [c.name for c in study.cells]
+    for cell in study.cells:
+        if names.count(cell.name) > 1:
+            raise StudyError(f"{where} cells: the name {cell.name!r} is used twice")
+        if cell.optimum_kind not in ("optimum", "upper_bound"):
+            raise StudyError(
+                f"{where} cells.{cell.name}.optimum_kind must be optimum or "
+                f"upper_bound, got {cell.optimum_kind!r}"
+            )
+    optimizers, policies = _options("optimizer"), _options("policy")
+    seen: set[str] = set()
+    for s in study.searchers:
+        key = f"{where} searchers.{s.name}"
+        if s.name in seen:
+            raise StudyError(f"{key}: the name is used twice")
+        seen.add(s.name)
+        if s.optimizer not in optimizers:
+            raise StudyError(
+                f"{key}.optimizer: unknown searcher {s.optimizer!r} "
+                f"(conf/optimizer has: {', '.join(optimizers)})"
+            )
+        if s.policy not in policies:
+            raise StudyError(
+                f"{key}.policy: unknown policy {s.policy!r} "
+                f"(conf/policy has: {', '.join(policies)})"
+            )
+        for limit in ("max_joint_policies", "max_best_response"):
+            value = getattr(s, limit)
+            if value is not None and str(value) != BUDGET:
+                try:
+                    float(value)
+                except ValueError:
+                    raise StudyError(
+                        f"{key}.{limit} must be 'budget' or a number, got {value!r}"
+                    ) from None
+        population = searcher_population(s)
+        if population < 1:
+            raise StudyError(f"{key}.population must be >= 1, got {population}")
+        for budget in study.budgets:
+            if budget < population:
+                raise StudyError(
+                    f"{key}: budget {budget} is below one population "
+                    f"({population} candidates per iteration)"
+                )
+
+
+def tuned_path(searcher: str) -> Path:
+    """conf/tuned/leaderboard/<searcher>.yaml (used when it exists)."""
+    return TUNED_DIR / f"{searcher}.yaml"
+
+
+def tuned_values(searcher: str) -> dict[str, Any]:
+    """The tuned values of a searcher as dotted keys ({} when it has none)."""
+    path = tuned_path(searcher)
+    if not path.is_file():
+        return {}
+    data = yaml.safe_load(path.read_text()) or {}
+
+    def flat(node: Any, prefix: str) -> dict[str, Any]:
+        if not isinstance(node, dict):
+            return {prefix: node}
+        out: dict[str, Any] = {}
+        for k, v in node.items():
+            out.update(flat(v, f"{prefix}.{k}" if prefix else str(k)))
+        return out
+
+    return flat(data, "")
+
+
+def tuned_provenance(searcher: str) -> list[str]:
+    """The comment lines of a tuned file (command, budget, score), without '#'."""
+    path = tuned_path(searcher)
+    if not path.is_file():
+        return []
+    return [
+        line.lstrip("#").strip()
+        for line in path.read_text().splitlines()
+        if line.startswith("#") and not line.startswith("# @package")
+    ]
+
+
+def searcher_population(searcher: Searcher) -> int:
+    """Candidates per iteration: the tuned n_particles if any, else ``population``."""
+    tuned = tuned_values(searcher.name)
+    for key in searcher.population_keys:
+        if key in tuned:
+            return int(tuned[key])
+    return int(searcher.population)

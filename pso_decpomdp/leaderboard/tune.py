@@ -1,0 +1,95 @@
+"""One Optuna trial of make tune: a searcher's sampled hyperparameters on the tuning cells.
+
+A Hydra app (``python -m pso_decpomdp.leaderboard.tune -m ...``, config conf/tune.yaml)
+driven by Hydra's Optuna sweeper (TPE, study in SQLite). Each job composes the
+decpomdp-pso config of every tuning cell of the leaderboard study with the sampled
+values, runs ``tuning.trials`` trials of ``tuning.budget`` evaluated policies per cell
+(seed ``tuning.seed``, never the leaderboard's), and returns the objective to
+minimize: the mean relative gap to the optimum over cells and trials, the quantity
+the leaderboard reports (``results.gap_columns``).
+"""
+
+from __future__ import annotations
+
+import sys
+from typing import Any
+
+import hydra
+import numpy as np
+from hydra import compose
+from omegaconf import DictConfig, OmegaConf
+
+from pso_decpomdp import cli
+from pso_decpomdp.leaderboard.plan import make_plan
+from pso_decpomdp.leaderboard.study import StudyError, load_study, study_path
+from pso_decpomdp.runner import run_trials
+
+
+def _value(value: Any) -> str:
+    """An override's right-hand side for a plain config value."""
+    if value is None:
+        return "null"
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    return str(value)
+
+
+def cell_overrides(cfg: DictConfig, searcher, cell, budget: int, trials: int,
+                   seed: int) -> list[str]:
+    """decpomdp-pso overrides of one tuning cell with the job's sampled values."""
+    optimizer = OmegaConf.to_container(cfg.optimizer, resolve=True)
+    policy = OmegaConf.to_container(cfg.policy, resolve=True)
+    population = int(cfg.n_particles)
+    return [
+        *cell.overrides,
+        f"optimizer={searcher.optimizer}",
+        f"policy={searcher.policy}",
+        "~tuned",
+        *(f"optimizer.{k}={_value(v)}" for k, v in optimizer.items() if k != "_target_"),
+        *(f"policy.{k}={_value(v)}" for k, v in policy.items() if k != "_target_"),
+        *(f"{key}={population}" for key in searcher.population_keys),
+        f"iterations={budget // population}",
+        f"trials={trials}",
+        f"seed={seed}",
+        *searcher.overrides,
+    ]
+
+
+def objective(cfg: DictConfig) -> float:
+    """Mean relative gap to the optimum over the tuning cells and trials (minimize)."""
+    study = load_study(study_path(cfg.size))
+    plan = make_plan(study)
+    searcher = next((s for s in study.searchers if s.name == cfg.searcher), None)
+    if searcher is None:
+        raise StudyError(f"searcher={cfg.searcher}: not a searcher of study {cfg.size}")
+    tuning = study.tuning
+    gaps = []
+    for name in tuning.cells:
+        cell = plan.cell(name)
+        run_cfg = compose(
+            "config",
+            overrides=cell_overrides(cfg, searcher, cell, tuning.budget, tuning.trials,
+                                     tuning.seed),
+        )
+        problem, policy, optimizer = cli.build(run_cfg)
+        iterations = getattr(optimizer, "n_iterations", None) or run_cfg.iterations
+        for result in run_trials(problem, policy, optimizer,
+                                 trial_ids=range(tuning.trials), iterations=iterations,
+                                 seed=tuning.seed, quiet=True):
+            value = result.best_fitness if result.status == "ok" else -np.inf
+            scale = max(abs(cell.optimum), 1.0)
+            gaps.append(min((cell.optimum - value) / scale, 1e6))  # -inf: a large gap
+    return float(np.mean(gaps))
+
+
+@hydra.main(version_base="1.3", config_path="pkg://pso_decpomdp.conf", config_name="tune")
+def _main(cfg: DictConfig) -> float:
+    try:
+        return objective(cfg)
+    except (StudyError, cli.ConfigError) as err:
+        print(f"make tune: error: {err}", file=sys.stderr)
+        raise SystemExit(2) from None
+
+
+if __name__ == "__main__":
+    _main()

@@ -1,0 +1,279 @@
+"""Write a leaderboard study's report: CSVs, figures and README.md.
+
+``write_leaderboard(root, out)`` loads ``<root>`` (``results.load_leaderboard``),
+computes the tables and writes into ``out``:
+
+- results.csv: one row per trial with abs_gap, rel_gap, reached (failed trials kept);
+- summary.csv: per (cell, budget, searcher) the statistics, the test against the
+  cell's best searcher and the normalized score; headline.csv; excluded.csv;
+- leaderboard_heatmap, leaderboard_profile, leaderboard_anytime_<budget> (PNG + PDF);
+- README.md: settings, tuned values, the headline and one table per budget.
+"""
+
+from __future__ import annotations
+
+import os
+from datetime import UTC, datetime
+from pathlib import Path
+
+import matplotlib.pyplot as plt
+import numpy as np
+import pandas as pd
+
+from pso_decpomdp.io import atomic_write_csv
+from pso_decpomdp.report import style
+from pso_decpomdp.report.leaderboard import figures
+from pso_decpomdp.report.leaderboard.results import Leaderboard, load_leaderboard
+from pso_decpomdp.report.leaderboard.tables import (
+    ALPHA,
+    BASELINE,
+    best_and_tests,
+    cell_summary,
+    headline,
+    normalized_scores,
+)
+from pso_decpomdp.report.stats import markdown_table
+
+README_START = "<!-- make leaderboard: summary start -->"
+README_END = "<!-- make leaderboard: summary end -->"
+HEATMAP = "leaderboard_heatmap"
+
+
+def _num(value: float, digits: int = 4) -> str:
+    if value is None or not np.isfinite(value):
+        return "–"
+    return f"{value:.{digits}g}" if abs(value) >= 1e-3 or value == 0 else f"{value:.2e}"
+
+
+def _share(value: float) -> str:
+    return "–" if not np.isfinite(value) else f"{100 * value:.0f}%"
+
+
+def tables(board: Leaderboard) -> dict[str, pd.DataFrame]:
+    """summary (statistics + tests + scores) and headline of ``board``."""
+    summary = cell_summary(board.trials)
+    tests = best_and_tests(board.trials, summary)
+    scores = normalized_scores(summary)
+    merged = summary.merge(tests, on=["cell", "budget", "searcher"], how="left").merge(
+        scores, on=["cell", "budget", "searcher"], how="left"
+    )
+    return {"summary": merged, "headline": headline(summary, tests, scores),
+            "scores": scores, "stats": summary}
+
+
+def budget_table(summary: pd.DataFrame, budget: int, tuning: set[str]) -> str:
+    """Markdown: per cell and searcher the statistics, the best searcher in bold."""
+    part = summary[summary["budget"] == budget]
+    lines = [
+        "| cell | optimum | searcher | mean ± std | median | best | at optimum | "
+        "s / trial | p vs best |",
+        "|---|---:|---|---:|---:|---:|---:|---:|---:|",
+    ]
+    for cell, rows in part.groupby("cell", sort=False):
+        first = True
+        for r in rows.itertuples(index=False):
+            best = bool(r.is_best) or bool(r.tied_best)
+            mean = f"{_num(r.mean)} ± {_num(r.std, 2)}" if r.n_trials > 1 else _num(r.mean)
+            cells = [mean, _num(r.median), _num(r.best), _share(r.share_at_optimum)]
+            if best:
+                cells = [f"**{c}**" for c in cells]
+            failed = f" ({r.n_failed} failed)" if r.n_failed else ""
+            p = "best" if r.is_best else (
+                f"{r.p_value:.2g}" + ("" if r.differs else " (n.s.)")
+                if np.isfinite(r.p_value) else "–"
+            )
+            name = cell + (" †" if cell in tuning else "")
+            lines.append(
+                f"| {name if first else ''} | {_num(r.optimum, 7) if first else ''} | "
+                f"{figures.searcher_name(r.searcher)}{failed} | {' | '.join(cells)} | "
+                f"{r.wall_time_s:.2f} | {p} |"
+            )
+            first = False
+    return "\n".join(lines) + "\n"
+
+
+def headline_markdown(head: pd.DataFrame) -> str:
+    frame = head.assign(
+        searcher=head["searcher"].map(figures.searcher_name),
+        budget=head["budget"].map(lambda b: f"{b:,}"),
+    ).rename(
+        columns={
+            "best_on": "best on (cells)", "median_at_optimum": "median at optimum",
+            "failed_trials": "failed trials", "mean_score": "mean normalized score",
+            "median_rel_gap": "median relative gap",
+        }
+    )
+    return markdown_table(frame)
+
+
+def largest_gaps(summary: pd.DataFrame, budget: int, n: int = 5) -> pd.DataFrame:
+    """Cells where even the best trial of any searcher misses the optimum, worst first."""
+    part = summary[(summary["budget"] == budget) & summary["optimum"].notna()]
+    rows = []
+    for cell, rows_ in part.groupby("cell", sort=False):
+        top = rows_.loc[rows_["best"].idxmax()] if rows_["best"].notna().any() else None
+        if top is None:
+            continue
+        gap = (top["optimum"] - top["best"]) / max(abs(top["optimum"]), 1.0)
+        if gap > 1e-6:
+            rows.append({"cell": cell, "optimum": top["optimum"], "best found": top["best"],
+                         "by": figures.searcher_name(top["searcher"]),
+                         "relative gap": gap})
+    frame = pd.DataFrame(rows, columns=["cell", "optimum", "best found", "by",
+                                        "relative gap"])
+    return frame.sort_values("relative gap", ascending=False).head(n)
+
+
+def summary_markdown(board: Leaderboard, result: dict[str, pd.DataFrame]) -> str:
+    """The short text for the top-level README: headline and largest gaps."""
+    identity = board.plan["identity"]
+    n_cells = len(board.cells)
+    text = (
+        f"{n_cells} cells, {len(board.searchers)} searchers, "
+        f"{identity['trials']} trials per cell and budget, budgets "
+        f"{' and '.join(f'{b:,}' for b in board.budgets)} evaluated policies per "
+        "trial. Best on: cells where the searcher has the highest mean (ties count "
+        "for each). Normalized score: 0 = random search's mean, 1 = the optimum.\n\n"
+    )
+    text += headline_markdown(result["headline"])
+    gaps = largest_gaps(result["summary"], max(board.budgets))
+    if not gaps.empty:
+        text += (
+            f"\nLargest remaining gaps at {max(board.budgets):,} evaluations (the best "
+            "trial of any searcher):\n\n" + markdown_table(gaps)
+        )
+    return text
+
+
+def settings_markdown(board: Leaderboard) -> str:
+    plan = board.plan
+    identity = plan["identity"]
+    rule = plan.get("finite_rule", {})
+    lines = [
+        f"- Study `{identity['name']}` (version {identity['version']}), seed "
+        f"{identity['seed']}, {identity['trials']} trials per (cell, searcher, budget), "
+        f"budgets {', '.join(f'{b:,}' for b in board.budgets)} evaluated policies per "
+        "trial (iterations = budget // population).",
+        f"- Finite cells: bundled benchmarks {rule.get('instances')} at horizons "
+        f"{rule.get('horizons')} whose dense exact evaluation costs at most "
+        f"{rule.get('max_work', 0):,} multiply-adds per joint policy "
+        "(|S|² JO (1 + JO + … + JO^(h−2))), with a published optimum.",
+    ]
+    for name, s in plan["searchers"].items():
+        tuned = s.get("tuned") or {}
+        values = ", ".join(f"{k}={v}" for k, v in tuned.items()) or "defaults (not tuned)"
+        lines.append(
+            f"- **{figures.searcher_name(name)}**: optimizer={s['optimizer']}, "
+            f"policy={s['policy']}, {s['population']} candidates per iteration; "
+            f"{values}."
+        )
+        for line in s.get("tuned_provenance") or []:
+            lines.append(f"  - {line}")
+    tuning = plan.get("tuning_cells") or []
+    if tuning:
+        lines.append(
+            f"- Tuned values were fitted on the cells marked † ({', '.join(tuning)}); "
+            "every other cell is out of sample."
+        )
+    return "\n".join(lines) + "\n"
+
+
+def write_leaderboard(
+    root: Path, out: Path, seconds: float | None = None, command: str | None = None
+) -> list[Path]:
+    """Every table, figure and README.md of the study in ``root`` into ``out``."""
+    board = load_leaderboard(root)
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    result = tables(board)
+    written = []
+    for name, frame in (
+        ("results", board.trials),
+        ("summary", result["summary"]),
+        ("headline", result["headline"]),
+        ("excluded", pd.DataFrame(board.plan["excluded"],
+                                  columns=["searcher", "budget", "cell", "reason"])),
+    ):
+        atomic_write_csv(frame, out / f"{name}.csv")
+        written.append(out / f"{name}.csv")
+    with plt.rc_context(style.RC):  # savefig.bbox = tight: nothing is cut off
+        written += style.save(figures.plot_heatmap(board, result["scores"]), out,
+                              HEATMAP)
+        written += style.save(figures.plot_profile(board, result["summary"]), out,
+                              "leaderboard_profile")
+        for budget in board.budgets:
+            stem = f"leaderboard_anytime_{budget}"
+            written += style.save(figures.plot_anytime(board, budget), out, stem)
+    tuning = set(board.plan.get("tuning_cells") or [])
+    stamp = datetime.now(UTC).strftime("%Y-%m-%d %H:%M UTC")
+    took = f" The study took {seconds / 60:.1f} min." if seconds else ""
+    parts = [
+        "# The benchmark leaderboard\n",
+        f"Written by `make leaderboard` on {stamp} on a machine with {os.cpu_count()} "
+        f"cores, from the CSVs under `{root}` only.{took}\n",
+    ]
+    if command:
+        parts.append(f"Command: `{command}`\n")
+    parts += ["## Settings\n", settings_markdown(board), "## Headline\n",
+              summary_markdown(board, result)]
+    parts.append(f"![Normalized score per cell and searcher]({HEATMAP}.png)\n")
+    parts.append("![Performance profile](leaderboard_profile.png)\n")
+    for budget in board.budgets:
+        parts.append(
+            f"## {budget:,} evaluated policies per trial\n\n"
+            "Mean ± sample std, median and best of the final value over finished "
+            "trials; at optimum: share of trials within 1e-6 relative; s / trial: "
+            "mean wall time. Bold: the best searcher (highest mean, then median; ties "
+            f"bold too). p vs best: two-sided Mann-Whitney U of the best searcher "
+            f"against this one (n.s.: p ≥ {ALPHA}). † a tuning cell.\n"
+        )
+        parts.append(budget_table(result["summary"], budget, tuning))
+        parts.append(
+            f"![Anytime curves at {budget:,}](leaderboard_anytime_{budget}.png)\n"
+        )
+    failed = board.trials[board.trials["status"] != "ok"]
+    parts.append("## Failed trials\n")
+    if failed.empty:
+        parts.append("None.\n")
+    else:
+        parts.append(markdown_table(failed[["cell", "budget", "searcher", "trial",
+                                            "error"]]))
+    parts.append("## Not run (declared rules)\n")
+    excluded = pd.DataFrame(board.plan["excluded"])
+    if excluded.empty:
+        parts.append("Every searcher ran on every cell.\n")
+    else:
+        grouped = excluded.groupby(["searcher", "budget"], sort=False)["cell"].apply(
+            lambda cells: ", ".join(cells))
+        for (searcher, budget), cells in grouped.items():
+            reasons = excluded[(excluded["searcher"] == searcher)
+                               & (excluded["budget"] == budget)]["reason"]
+            kinds = sorted({r.split(":")[0] for r in reasons})
+            parts.append(f"- {figures.searcher_name(searcher)} at {budget:,} "
+                         f"({'; '.join(kinds)}): {cells}")
+        parts.append("")
+    parts.append(
+        f"Normalized score = (mean − {BASELINE} search's mean) / (optimum − "
+        f"{BASELINE} search's mean); – where {BASELINE} search is already at the "
+        "optimum. Navigation's reference values are upper bounds (the start "
+        "distance), not attained optima.\n"
+    )
+    readme = out / "README.md"
+    readme.write_text("\n".join(parts))
+    written.append(readme)
+    return written
+
+
+def update_readme(readme: Path, text: str) -> bool:
+    """Replace the text between the README's make-leaderboard markers; False if none."""
+    readme = Path(readme)
+    if not readme.is_file():
+        return False
+    content = readme.read_text()
+    start, end = content.find(README_START), content.find(README_END)
+    if start < 0 or end < start:
+        return False
+    readme.write_text(
+        content[: start + len(README_START)] + "\n" + text + "\n" + content[end:]
+    )
+    return True

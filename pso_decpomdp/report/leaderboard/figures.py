@@ -1,0 +1,202 @@
+"""The leaderboard's figures: score heat map, performance profile, anytime curves.
+
+Each function takes the tidy tables of ``results``/``tables`` and returns a Figure;
+``style.save`` writes it. Searcher colours are fixed by their order in the plan.
+"""
+
+from __future__ import annotations
+
+import warnings
+
+import matplotlib.pyplot as plt
+import numpy as np
+import pandas as pd
+from matplotlib.colors import ListedColormap
+
+from pso_decpomdp.report import style
+from pso_decpomdp.report.leaderboard.results import Leaderboard
+
+PROFILE_TAUS = np.geomspace(1e-6, 10.0, 400)
+NAMES = {"brute_force": "brute force", "jesp": "JESP", "dp_jesp": "DP-JESP",
+         "cmaes": "CMA-ES", "dice": "DICE"}
+
+
+def searcher_name(name: str) -> str:
+    return NAMES.get(name, style.display_name(name))
+
+
+def searcher_colours(searchers: list[str]) -> dict[str, str]:
+    return style.colours_for(list(searchers))
+
+
+def budget_name(budget: int) -> str:
+    exponent = int(round(np.log10(budget)))
+    return f"$10^{exponent}$" if 10**exponent == budget else f"{budget:,}"
+
+
+def plot_heatmap(board: Leaderboard, scores: pd.DataFrame) -> plt.Figure:
+    """Cells x searchers of the normalized score, one panel per budget.
+
+    0 = random search's mean, 1 = the optimum; the number is printed in every
+    square, "–" where it is undefined (random search at the optimum) and a blank
+    where the searcher did not run. Tuning cells are marked with a dagger.
+    """
+    cells, searchers, budgets = board.cells, board.searchers, board.budgets
+    tuning = set(board.plan.get("tuning_cells", []))
+    ran = board.trials.groupby(["cell", "budget", "searcher"]).size()
+    with plt.rc_context(style.RC):
+        fig, axes = plt.subplots(
+            1, len(budgets), figsize=(1.2 + 0.75 * len(searchers) * len(budgets) + 2.2,
+                                      0.8 + 0.32 * len(cells)),
+            sharey=True, squeeze=False,
+        )
+        cmap = plt.get_cmap("viridis").copy()
+        cmap.set_bad("#eeeeee")
+        image = None
+        for ax, budget in zip(axes[0], budgets):
+            grid = np.full((len(cells), len(searchers)), np.nan)
+            part = scores[scores["budget"] == budget].set_index(["cell", "searcher"])
+            for i, cell in enumerate(cells):
+                for j, s in enumerate(searchers):
+                    if (cell, s) in part.index:
+                        grid[i, j] = part.loc[(cell, s), "score"]
+            image = ax.imshow(np.clip(grid, 0, 1), cmap=cmap, vmin=0, vmax=1,
+                              aspect="auto")
+            for i, cell in enumerate(cells):
+                for j, s in enumerate(searchers):
+                    if (cell, budget, s) not in ran.index:
+                        continue
+                    value = grid[i, j]
+                    text = "–" if np.isnan(value) else f"{value:.2f}"
+                    dark = np.isnan(value) or np.clip(value, 0, 1) > 0.6
+                    ax.text(j, i, text, ha="center", va="center", fontsize=8,
+                            color="black" if dark else "white")
+            ax.set_xticks(range(len(searchers)),
+                          [searcher_name(s) for s in searchers], rotation=35,
+                          ha="right")
+            ax.set_title(f"{budget_name(budget)} evaluations per trial")
+            ax.grid(False)
+            ax.tick_params(length=0)
+        axes[0][0].set_yticks(
+            range(len(cells)), [c + (" †" if c in tuning else "") for c in cells]
+        )
+        bar = fig.colorbar(image, ax=axes[0].tolist(), fraction=0.04, pad=0.02)
+        bar.set_label("mean final value, normalized:\n0 = random search, 1 = optimum")
+    return fig
+
+
+def plot_profile(board: Leaderboard, summary: pd.DataFrame) -> plt.Figure:
+    """Share of cells whose median trial is within relative gap tau, per searcher.
+
+    One panel per budget. A searcher's share is over the cells it ran on (its
+    legend says how many), so a searcher limited to small cells is not penalized
+    for the cells it cannot attempt.
+    """
+    searchers, budgets = board.searchers, board.budgets
+    colours = searcher_colours(searchers)
+    with plt.rc_context(style.RC):
+        fig, axes = plt.subplots(1, len(budgets), figsize=(style.WIDTH * 1.5, 3.8),
+                                 sharey=True, squeeze=False)
+        for ax, budget in zip(axes[0], budgets):
+            part = summary[(summary["budget"] == budget) & summary["optimum"].notna()]
+            for s in searchers:
+                gaps = part.loc[part["searcher"] == s, "median_rel_gap"].to_numpy(float)
+                if gaps.size == 0:
+                    continue
+                gaps = np.where(np.isnan(gaps), np.inf, np.maximum(gaps, 1e-6))
+                share = (gaps[None, :] <= PROFILE_TAUS[:, None]).mean(axis=1)
+                ax.step(PROFILE_TAUS, share, where="post", color=colours[s], lw=2,
+                        label=f"{searcher_name(s)} ({gaps.size} cells)")
+            ax.set_xscale("log")
+            ax.set_xlim(PROFILE_TAUS[0], PROFILE_TAUS[-1])
+            ax.set_ylim(-0.02, 1.02)
+            ax.set_xlabel("relative gap to the optimum, τ (1e-6 = reached)")
+            ax.set_title(f"{budget_name(budget)} evaluations per trial")
+            ax.legend(loc="lower right", fontsize=8)
+        axes[0][0].set_ylabel("share of cells with median gap ≤ τ")
+        fig.suptitle("Performance profile: higher and further left is better", y=1.02)
+    return fig
+
+
+def anytime_curves(
+    iterations: pd.DataFrame, budget: int, n_points: int = 60
+) -> pd.DataFrame:
+    """Median and quartiles over trials of best so far on a log grid of evaluations.
+
+    Returns cell, searcher, n_evaluations, median, q25, q75 (a trial counts from
+    its first iteration on; before that it is left out).
+    """
+    part = iterations[iterations["budget"] == budget]
+    rows = []
+    for (cell, searcher), runs in part.groupby(["cell", "searcher"], sort=False):
+        first = max(1, int(runs["n_evaluations"].min()))
+        grid = np.unique(np.geomspace(first, max(first, budget), n_points).astype(int))
+        columns = []
+        for _, trial in runs.groupby("trial"):
+            trial = trial.sort_values("n_evaluations")
+            evals = trial["n_evaluations"].to_numpy()
+            so_far = trial["best_so_far"].to_numpy(float)
+            index = np.searchsorted(evals, grid, side="right") - 1
+            values = np.where(index >= 0, so_far[np.maximum(index, 0)], np.nan)
+            columns.append(values)
+        stack = np.vstack(columns)
+        with warnings.catch_warnings():  # all-NaN columns: before every trial began
+            warnings.simplefilter("ignore", RuntimeWarning)
+            median = np.nanmedian(stack, axis=0)
+            q25, q75 = np.nanpercentile(stack, [25, 75], axis=0)
+        rows.append(pd.DataFrame({"cell": cell, "searcher": searcher, "n_evaluations": grid,
+                                  "median": median, "q25": q25, "q75": q75}))
+    return pd.concat(rows, ignore_index=True) if rows else pd.DataFrame(
+        columns=["cell", "searcher", "n_evaluations", "median", "q25", "q75"]
+    )
+
+
+def plot_anytime(board: Leaderboard, budget: int, n_columns: int = 5) -> plt.Figure:
+    """Best so far against evaluated policies: median line and 25-75% band per
+    searcher, one panel per cell, the optimum dashed."""
+    curves = anytime_curves(board.iterations, budget)
+    cells = [c for c in board.cells if (curves["cell"] == c).any()]
+    searchers = board.searchers
+    colours = searcher_colours(searchers)
+    optimum = {c["name"]: c.get("optimum") for c in board.plan["cells"]}
+    n_rows = int(np.ceil(len(cells) / n_columns)) or 1
+    with plt.rc_context(style.RC):
+        fig, axes = plt.subplots(n_rows, n_columns,
+                                 figsize=(3.0 * n_columns, 2.3 * n_rows + 0.6),
+                                 squeeze=False)
+        for ax in axes.ravel()[len(cells):]:
+            ax.set_visible(False)
+        for ax, cell in zip(axes.ravel(), cells):
+            mine = curves[curves["cell"] == cell]
+            lows = []
+            for s in searchers:
+                c = mine[mine["searcher"] == s]
+                if c.empty:
+                    continue
+                ax.plot(c["n_evaluations"], c["median"], color=colours[s], lw=1.6,
+                        label=searcher_name(s))
+                ax.fill_between(c["n_evaluations"], c["q25"], c["q75"],
+                                color=colours[s], alpha=0.2, lw=0)
+                # The view starts where the medians are after 1% of the budget.
+                late = c[c["n_evaluations"] >= budget / 100]["median"]
+                lows.append(np.nanmin(late) if len(late) else np.nanmin(c["median"]))
+            top = optimum.get(cell)
+            if top is not None:
+                ax.axhline(top, color="black", ls="--", lw=1)
+            finite = [v for v in lows if np.isfinite(v)]
+            if finite and top is not None:
+                low = min(finite)
+                span = max(top - low, 1e-9)
+                ax.set_ylim(low - 0.05 * span, top + 0.08 * span)
+            ax.set_xscale("log")
+            ax.set_title(cell, fontsize=9)
+            ax.tick_params(labelsize=8)
+        handles = [plt.Line2D([], [], color=colours[s], lw=2) for s in searchers]
+        handles.append(plt.Line2D([], [], color="black", ls="--", lw=1))
+        fig.legend(handles, [searcher_name(s) for s in searchers] + ["optimum / bound"],
+                   loc="upper center", ncol=len(handles), frameon=False,
+                   bbox_to_anchor=(0.5, 1.0))
+        fig.supxlabel("evaluated policies (log)")
+        fig.supylabel("best so far (median, 25–75% band)")
+        fig.tight_layout(rect=(0, 0, 1, 0.97))
+    return fig

@@ -1,0 +1,166 @@
+"""A leaderboard study's results: every planned job's trials, with gaps to the optimum.
+
+Reads ``<root>/plan.json`` (written by the plan) and each job's trials.csv and
+iterations.csv; nothing here imports a problem or an optimizer. Every trial row gets:
+
+- ``abs_gap`` = optimum - value (>= 0 up to rounding);
+- ``rel_gap`` = abs_gap / max(|optimum|, 1), the scale of the published rounding,
+  so ``rel_gap <= 1e-6`` is exactly ``reached`` (``benchmarks.reaches_optimum``);
+- ``reached``: the trial is at the optimum within 1e-6 relative.
+
+A value above a published optimum (``benchmarks.exceeds_optimum``) stops the report:
+it means an evaluator bug. Failed trials stay in the table with ``status=failed``
+and are counted by every summary, never dropped.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from pso_decpomdp import benchmarks
+from pso_decpomdp.report.loading import (
+    ITERATIONS_COLUMNS,
+    TRIALS_COLUMNS,
+    ResultsError,
+    read_table,
+)
+
+ITERATION_TABLE = ["trial", "n_evaluations", "best_so_far", "cell", "searcher", "budget"]
+PLAN_KEYS = ("identity", "cells", "searchers", "jobs", "excluded", "tuning_cells")
+
+
+@dataclass(frozen=True)
+class Leaderboard:
+    """The plan (as written) and the tidy trial and iteration tables of a study."""
+
+    plan: dict[str, Any]
+    trials: pd.DataFrame  # one row per trial: cell, searcher, budget, value, gaps
+    iterations: pd.DataFrame  # cell, searcher, budget, trial, n_evaluations, best_so_far
+
+    @property
+    def budgets(self) -> list[int]:
+        return sorted(int(b) for b in self.plan["identity"]["budgets"])
+
+    @property
+    def cells(self) -> list[str]:
+        return [c["name"] for c in self.plan["cells"]]
+
+    @property
+    def searchers(self) -> list[str]:
+        return list(self.plan["searchers"])
+
+
+def read_plan(root: Path) -> dict[str, Any]:
+    """<root>/plan.json, checked for its keys; ResultsError naming the file."""
+    path = Path(root) / "plan.json"
+    if not path.is_file():
+        raise ResultsError(f"{path}: file not found (run make leaderboard first)")
+    try:
+        plan = json.loads(path.read_text())
+    except json.JSONDecodeError as err:
+        raise ResultsError(f"{path}: not valid JSON ({err})") from None
+    missing = [k for k in PLAN_KEYS if k not in plan]
+    if not isinstance(plan, dict) or missing:
+        raise ResultsError(f"{path}: missing key(s) {', '.join(missing)}")
+    return plan
+
+
+def gap_columns(values: np.ndarray, optimum: float | None) -> dict[str, np.ndarray]:
+    """abs_gap, rel_gap and reached of ``values`` against ``optimum`` (NaN if none)."""
+    values = np.asarray(values, dtype=np.float64)
+    if optimum is None or not np.isfinite(optimum):
+        nan = np.full(values.shape, np.nan)
+        return {"abs_gap": nan, "rel_gap": nan, "reached": np.zeros(values.shape, bool)}
+    abs_gap = optimum - values
+    rel_gap = abs_gap / max(abs(optimum), 1.0)
+    reached = np.array([benchmarks.reaches_optimum(v, optimum) for v in values])
+    return {"abs_gap": abs_gap, "rel_gap": rel_gap, "reached": reached}
+
+
+def check_not_above(trials: pd.DataFrame, path: Path, cell: dict[str, Any]) -> None:
+    """Stop on a value above the cell's optimum or upper bound: an evaluator bug."""
+    optimum = cell.get("optimum")
+    if optimum is None:
+        return
+    for row in trials.itertuples(index=False):
+        value = float(row.best_fitness)
+        if np.isfinite(value) and benchmarks.exceeds_optimum(value, optimum):
+            kind = "upper bound" if cell.get("optimum_kind") == "upper_bound" else (
+                "published optimum"
+            )
+            raise ResultsError(
+                f"{path}: trial {row.trial} reached {value:.9g}, above the {kind} "
+                f"{optimum:g} of {cell['name']}: an evaluator bug"
+            )
+
+
+def load_leaderboard(root: Path) -> Leaderboard:
+    """Every planned job's results under ``root``, with gap columns.
+
+    Raises:
+        ResultsError: plan.json or a job's CSV is missing or malformed, or a value
+            is above its cell's optimum (the message names the file).
+    """
+    root = Path(root)
+    plan = read_plan(root)
+    cells = {c["name"]: c for c in plan["cells"]}
+    trial_frames, iteration_frames = [], []
+    for job in plan["jobs"]:
+        directory = root / job["directory"]
+        cell = cells.get(job["cell"])
+        if cell is None:
+            raise ResultsError(f"{root / 'plan.json'}: job of unknown cell {job['cell']!r}")
+        trials_path = directory / "trials.csv"
+        trials = read_table(trials_path, (*TRIALS_COLUMNS, "status"))
+        if len(trials) != job["trials"]:
+            raise ResultsError(
+                f"{trials_path}: {len(trials)} trials, the plan has {job['trials']} "
+                "(an unfinished job: run make leaderboard again to resume)"
+            )
+        ok = trials["status"] == "ok"
+        check_not_above(trials[ok], trials_path, cell)
+        values = trials["best_fitness"].to_numpy(np.float64)
+        gaps = gap_columns(values, cell.get("optimum"))
+        trial_frames.append(
+            pd.DataFrame(
+                {
+                    "cell": job["cell"],
+                    "searcher": job["searcher"],
+                    "budget": int(job["budget"]),
+                    "trial": trials["trial"].astype(int),
+                    "status": trials["status"].astype(str),
+                    "error": trials.get("error", pd.Series([""] * len(trials))).fillna(""),
+                    "value": values,
+                    "optimum": np.nan if cell.get("optimum") is None else cell["optimum"],
+                    "optimum_kind": cell.get("optimum_kind", "optimum"),
+                    **{k: np.where(ok, v, np.nan) for k, v in gaps.items()
+                       if k != "reached"},
+                    "reached": gaps["reached"] & ok.to_numpy(),
+                    "n_evaluations": trials["n_evaluations"].astype(int),
+                    "wall_time_s": trials["wall_time_s"].astype(float),
+                }
+            )
+        )
+        if not ok.any():
+            continue  # every trial failed: there are no iterations to read
+        iterations = read_table(directory / "iterations.csv", ITERATIONS_COLUMNS)
+        iteration_frames.append(
+            iterations[["trial", "n_evaluations", "best_so_far"]].assign(
+                cell=job["cell"], searcher=job["searcher"], budget=int(job["budget"])
+            )
+        )
+    if not trial_frames:
+        raise ResultsError(f"{root / 'plan.json'}: the plan has no jobs")
+    return Leaderboard(
+        plan=plan,
+        trials=pd.concat(trial_frames, ignore_index=True),
+        iterations=pd.concat(iteration_frames, ignore_index=True)
+        if iteration_frames
+        else pd.DataFrame(columns=ITERATION_TABLE),
+    )

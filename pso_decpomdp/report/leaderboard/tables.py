@@ -1,0 +1,148 @@
+"""The leaderboard's tables: per cell and searcher, the winner, the tests, the scores.
+
+- ``cell_summary``: per (cell, budget, searcher) over finished trials: mean, sample
+  std, median, best, share at the optimum, mean relative gap of the mean, wall time
+  per trial, and the failed-trial count.
+- ``best_and_tests``: the best searcher of each (cell, budget) (highest mean, then
+  median), and a two-sided Mann-Whitney U test of it against every other searcher.
+- ``normalized_scores``: (mean - random's mean) / (optimum - random's mean): 0 is
+  random search, 1 the optimum; NaN where random search already sits at the optimum
+  or did not run.
+- ``headline``: per (budget, searcher): cells won, cells at the optimum, mean score.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from pso_decpomdp import benchmarks
+from pso_decpomdp.report.stats import mann_whitney
+
+BASELINE = "random"  # the searcher every normalized score is measured from
+ALPHA = 0.05  # significance level of the Mann-Whitney tests
+
+SUMMARY_COLUMNS = [
+    "cell", "budget", "searcher", "n_trials", "n_failed", "mean", "std", "median",
+    "best", "share_at_optimum", "optimum", "abs_gap_of_mean", "rel_gap_of_mean",
+    "median_rel_gap", "wall_time_s",
+]
+
+
+def cell_summary(trials: pd.DataFrame) -> pd.DataFrame:
+    """One row per (cell, budget, searcher), in the order the trials came."""
+    rows = []
+    for (cell, budget, searcher), part in trials.groupby(
+        ["cell", "budget", "searcher"], sort=False
+    ):
+        ok = part[part["status"] == "ok"]
+        values = ok["value"].to_numpy(np.float64)
+        optimum = float(part["optimum"].iloc[0])
+        n = values.size
+        with np.errstate(invalid="ignore"):
+            mean = values.mean() if n else np.nan
+            std = values.std(ddof=1) if n > 1 else np.nan
+        scale = max(abs(optimum), 1.0) if np.isfinite(optimum) else np.nan
+        rows.append(
+            {
+                "cell": cell, "budget": int(budget), "searcher": searcher,
+                "n_trials": n, "n_failed": int((part["status"] != "ok").sum()),
+                "mean": mean, "std": std,
+                "median": np.median(values) if n else np.nan,
+                "best": values.max() if n else np.nan,
+                "share_at_optimum": ok["reached"].mean() if n and np.isfinite(optimum)
+                else np.nan,
+                "optimum": optimum,
+                "abs_gap_of_mean": optimum - mean,
+                "rel_gap_of_mean": (optimum - mean) / scale,
+                "median_rel_gap": ok["rel_gap"].median() if n else np.nan,
+                "wall_time_s": part["wall_time_s"].mean(),
+            }
+        )
+    return pd.DataFrame(rows, columns=SUMMARY_COLUMNS)
+
+
+def _rank_key(row: pd.Series) -> tuple[float, float]:
+    mean = row["mean"] if np.isfinite(row["mean"]) else -np.inf
+    median = row["median"] if np.isfinite(row["median"]) else -np.inf
+    return (mean, median)
+
+
+def best_and_tests(trials: pd.DataFrame, summary: pd.DataFrame) -> pd.DataFrame:
+    """Per (cell, budget) and searcher: is it the best, and its test against the best.
+
+    Returns the summary's key columns plus ``is_best``, ``tied_best`` (the same mean
+    and median as the best, within the optimum's rounding), ``p_value``, ``a12`` (of
+    the best against this searcher: > 0.5 means the best tends higher) and
+    ``differs`` (p < ALPHA). The best's own row has NaN test columns.
+    """
+    out = []
+    for (cell, budget), part in summary.groupby(["cell", "budget"], sort=False):
+        ranked = part[part["n_trials"] > 0]
+        if ranked.empty:
+            continue
+        best = max(ranked.itertuples(index=False), key=lambda r: _rank_key(r._asdict()))
+        best_key = _rank_key(best._asdict())
+        mine = trials[(trials["cell"] == cell) & (trials["budget"] == budget)]
+        ok = mine[mine["status"] == "ok"]
+        best_values = ok.loc[ok["searcher"] == best.searcher, "value"].to_numpy()
+        for row in part.itertuples(index=False):
+            key = _rank_key(row._asdict())
+            tol = benchmarks.OPTIMUM_RTOL * max(1.0, abs(best_key[0]))
+            tied = bool(np.all(np.abs(np.subtract(key, best_key)) <= tol)) if all(
+                np.isfinite(key)
+            ) else False
+            record = {
+                "cell": cell, "budget": budget, "searcher": row.searcher,
+                "is_best": row.searcher == best.searcher, "tied_best": tied,
+                "p_value": np.nan, "a12": np.nan, "differs": False,
+            }
+            values = ok.loc[ok["searcher"] == row.searcher, "value"].to_numpy()
+            if row.searcher != best.searcher and values.size and best_values.size:
+                test = mann_whitney(best_values, values)
+                record |= {"p_value": test.p_value, "a12": test.a12,
+                           "differs": test.p_value < ALPHA}
+            out.append(record)
+    return pd.DataFrame(out)
+
+
+def normalized_scores(summary: pd.DataFrame, baseline: str = BASELINE) -> pd.DataFrame:
+    """``summary`` keys with ``score`` = (mean - baseline mean) / (optimum - baseline)."""
+    rows = []
+    for (cell, budget), part in summary.groupby(["cell", "budget"], sort=False):
+        base = part.loc[part["searcher"] == baseline, "mean"]
+        optimum = float(part["optimum"].iloc[0])
+        base_mean = float(base.iloc[0]) if len(base) else np.nan
+        span = optimum - base_mean
+        flat = not np.isfinite(span) or span <= benchmarks.OPTIMUM_RTOL * max(
+            1.0, abs(optimum)
+        )
+        for row in part.itertuples(index=False):
+            score = np.nan if flat else (row.mean - base_mean) / span
+            rows.append({"cell": cell, "budget": budget, "searcher": row.searcher,
+                         "score": score})
+    return pd.DataFrame(rows, columns=["cell", "budget", "searcher", "score"])
+
+
+def headline(
+    summary: pd.DataFrame, tests: pd.DataFrame, scores: pd.DataFrame
+) -> pd.DataFrame:
+    """Per (budget, searcher): cells run, cells won (ties count for each), cells where
+    the median trial reached the optimum, failed trials, mean normalized score."""
+    merged = summary.merge(tests, on=["cell", "budget", "searcher"], how="left").merge(
+        scores, on=["cell", "budget", "searcher"], how="left"
+    )
+    rows = []
+    for (budget, searcher), part in merged.groupby(["budget", "searcher"], sort=False):
+        rows.append(
+            {
+                "budget": budget, "searcher": searcher, "cells": len(part),
+                "best_on": int((part["is_best"].fillna(False) | part["tied_best"].fillna(
+                    False)).sum()),
+                "median_at_optimum": int((part["median_rel_gap"] <= 1e-6).sum()),
+                "failed_trials": int(part["n_failed"].sum()),
+                "mean_score": part["score"].mean(),
+                "median_rel_gap": part["median_rel_gap"].median(),
+            }
+        )
+    return pd.DataFrame(rows).sort_values(["budget", "best_on"], ascending=[True, False])
