@@ -38,12 +38,15 @@ def sweep_command(study, searcher, size: str, storage: Path, n_trials: int,
         f"searcher={searcher.name}",
         f"optimizer={searcher.optimizer}",
         f"policy={searcher.policy}",
-        f"n_particles={searcher_population(searcher)}",
+        # A searched population must not be pinned as well (the fixed value would win).
+        *(f"{key}={searcher_population(searcher)}" for key in searcher.population_keys
+          if key not in searcher.search_space),
         f"hydra.sweeper.storage=sqlite:///{storage.resolve()}",
         f"hydra.sweeper.study_name={size}-{searcher.name}",
         f"hydra.sweeper.n_trials={n_trials}",
         f"hydra.sweeper.n_jobs={n_jobs}",
         f"hydra.sweeper.sampler.seed={study.tuning.seed}",
+        f"hydra.sweep.dir={(storage.parent / f'{size}-{searcher.name}').resolve()}",
         *launcher,
         *(f"{key}={space}" for key, space in searcher.search_space.items()),
     ]
@@ -59,7 +62,7 @@ def default_score(size: str, searcher) -> float:
         cfg = compose("tune", overrides=[
             f"size={size}", f"searcher={searcher.name}",
             f"optimizer={searcher.optimizer}", f"policy={searcher.policy}",
-            f"n_particles={searcher.population}",
+            *(f"{key}={searcher.population}" for key in searcher.population_keys),
         ])
         return objective(cfg)
 
@@ -91,7 +94,12 @@ def main(argv: list[str] | None = None) -> int:
     os.chdir(REPO)
 
     from pso_decpomdp.leaderboard.plan import make_plan
-    from pso_decpomdp.leaderboard.study import StudyError, load_study, study_path, tuned_path
+    from pso_decpomdp.leaderboard.study import (
+        StudyError,
+        load_study,
+        study_path,
+        tuned_path,
+    )
 
     key, sep, size = args.size.partition("=")
     try:
@@ -138,15 +146,15 @@ def main(argv: list[str] | None = None) -> int:
     baseline = default_score(size, searcher)
     tuning = study.tuning
     lines = [
-        f"Tuned for the leaderboard on {datetime.now(UTC):%Y-%m-%d} by scripts/tune.py "
-        f"{searcher.name} size={size} (make tune SEARCHER={searcher.name}):",
+        (f"Tuned for the leaderboard on {datetime.now(UTC):%Y-%m-%d} by scripts/tune.py "
+         f"{searcher.name} size={size} (make tune SEARCHER={searcher.name}):"),
         f"  {printed}",
-        f"Optuna TPE (hydra-optuna-sweeper), {len(complete)} trials in study "
-        f"{size}-{searcher.name} of {args.storage}; best: trial {best.number}.",
-        f"Tuning cells: {', '.join(tuning.cells)}; {tuning.trials} trials x "
-        f"{tuning.budget:,} evaluated policies per cell, seed {tuning.seed}.",
-        f"Score (mean relative gap to the optimum, lower is better): {best.value:.4g}; "
-        f"the defaults score {baseline:.4g}.",
+        (f"Optuna TPE (hydra-optuna-sweeper), {len(complete)} trials in study "
+         f"{size}-{searcher.name} of {args.storage}; best: trial {best.number}."),
+        (f"Tuning cells: {', '.join(tuning.cells)}; {tuning.trials} trials x "
+         f"{tuning.budget:,} evaluated policies per cell, seed {tuning.seed}."),
+        (f"Score (mean relative gap to the optimum, lower is better): {best.value:.4g}; "
+         f"the defaults score {baseline:.4g}."),
     ]
     print("make tune: " + "\nmake tune: ".join(lines))
     if not args.no_write:

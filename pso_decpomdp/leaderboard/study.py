@@ -12,7 +12,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
-from typing import Any, Optional
+from typing import Any
 
 import yaml
 from omegaconf import MISSING, OmegaConf
@@ -50,7 +50,7 @@ class Cell:
     name: str = MISSING
     overrides: list[str] = MISSING
     policies: list[str] = field(default_factory=lambda: ["mlp"])
-    optimum: Optional[float] = None  # None: the runs' own optimum column
+    optimum: float | None = None  # None: the runs' own optimum column
     optimum_kind: str = "optimum"  # optimum | upper_bound
     source: str = ""
 
@@ -64,9 +64,9 @@ class Searcher:
     policy: str = "mlp"  # a conf/policy/<name>.yaml
     population: int = 50  # candidates per iteration (a tuned n_particles wins)
     population_keys: list[str] = field(default_factory=lambda: ["n_particles"])
-    trials: Optional[int] = None  # e.g. 1 for a deterministic search
-    max_joint_policies: Optional[str] = None  # "budget" or a number: where it can finish
-    max_best_response: Optional[str] = None  # "budget" or a number (JESP-like)
+    trials: int | None = None  # e.g. 1 for a deterministic search
+    max_joint_policies: str | None = None  # "budget" or a number: where it can finish
+    max_best_response: str | None = None  # "budget" or a number (JESP-like)
     overrides: list[str] = field(default_factory=list)
     search_space: dict[str, str] = field(default_factory=dict)  # Optuna sweeper syntax
 

@@ -39,7 +39,8 @@ def cell_overrides(cfg: DictConfig, searcher, cell, budget: int, trials: int,
     """decpomdp-pso overrides of one tuning cell with the job's sampled values."""
     optimizer = OmegaConf.to_container(cfg.optimizer, resolve=True)
     policy = OmegaConf.to_container(cfg.policy, resolve=True)
-    population = int(cfg.n_particles)
+    # The population is wherever the searcher keeps it (n_particles, a batch size).
+    population = int(OmegaConf.select(cfg, searcher.population_keys[0]))
     return [
         *cell.overrides,
         f"optimizer={searcher.optimizer}",
@@ -47,7 +48,7 @@ def cell_overrides(cfg: DictConfig, searcher, cell, budget: int, trials: int,
         "~tuned",
         *(f"optimizer.{k}={_value(v)}" for k, v in optimizer.items() if k != "_target_"),
         *(f"policy.{k}={_value(v)}" for k, v in policy.items() if k != "_target_"),
-        *(f"{key}={population}" for key in searcher.population_keys),
+        f"n_particles={cfg.n_particles}",
         f"iterations={budget // population}",
         f"trials={trials}",
         f"seed={seed}",

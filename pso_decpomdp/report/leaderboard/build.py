@@ -65,8 +65,8 @@ def budget_table(summary: pd.DataFrame, budget: int, tuning: set[str]) -> str:
     """Markdown: per cell and searcher the statistics, the best searcher in bold."""
     part = summary[summary["budget"] == budget]
     lines = [
-        "| cell | optimum | searcher | mean ± std | median | best | at optimum | "
-        "s / trial | p vs best |",
+        ("| cell | optimum | searcher | mean ± std | median | best | at optimum | "
+         "s / trial | p vs best |"),
         "|---|---:|---|---:|---:|---:|---:|---:|---:|",
     ]
     for cell, rows in part.groupby("cell", sort=False):
@@ -150,14 +150,14 @@ def settings_markdown(board: Leaderboard) -> str:
     identity = plan["identity"]
     rule = plan.get("finite_rule", {})
     lines = [
-        f"- Study `{identity['name']}` (version {identity['version']}), seed "
-        f"{identity['seed']}, {identity['trials']} trials per (cell, searcher, budget), "
-        f"budgets {', '.join(f'{b:,}' for b in board.budgets)} evaluated policies per "
-        "trial (iterations = budget // population).",
-        f"- Finite cells: bundled benchmarks {rule.get('instances')} at horizons "
-        f"{rule.get('horizons')} whose dense exact evaluation costs at most "
-        f"{rule.get('max_work', 0):,} multiply-adds per joint policy "
-        "(|S|² JO (1 + JO + … + JO^(h−2))), with a published optimum.",
+        (f"- Study `{identity['name']}` (version {identity['version']}), seed "
+         f"{identity['seed']}, {identity['trials']} trials per (cell, searcher, budget), "
+         f"budgets {', '.join(f'{b:,}' for b in board.budgets)} evaluated policies per "
+         "trial (iterations = budget // population)."),
+        (f"- Finite cells: bundled benchmarks {rule.get('instances')} at horizons "
+         f"{rule.get('horizons')} whose dense exact evaluation costs at most "
+         f"{rule.get('max_work', 0):,} multiply-adds per joint policy "
+         "(|S|² JO (1 + JO + … + JO^(h−2))), with a published optimum."),
     ]
     for name, s in plan["searchers"].items():
         tuned = s.get("tuned") or {}
@@ -209,8 +209,8 @@ def write_leaderboard(
     took = f" The study took {seconds / 60:.1f} min." if seconds else ""
     parts = [
         "# The benchmark leaderboard\n",
-        f"Written by `make leaderboard` on {stamp} on a machine with {os.cpu_count()} "
-        f"cores, from the CSVs under `{root}` only.{took}\n",
+        (f"Written by `make leaderboard` on {stamp} on a machine with {os.cpu_count()} "
+         f"cores, from the CSVs under `{root}` only.{took}\n"),
     ]
     if command:
         parts.append(f"Command: `{command}`\n")

@@ -11,7 +11,6 @@ import warnings
 import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
-from matplotlib.colors import ListedColormap
 
 from pso_decpomdp.report import style
 from pso_decpomdp.report.leaderboard.results import Leaderboard
@@ -30,7 +29,7 @@ def searcher_colours(searchers: list[str]) -> dict[str, str]:
 
 
 def budget_name(budget: int) -> str:
-    exponent = int(round(np.log10(budget)))
+    exponent = round(np.log10(budget))
     return f"$10^{exponent}$" if 10**exponent == budget else f"{budget:,}"
 
 
@@ -50,8 +49,7 @@ def plot_heatmap(board: Leaderboard, scores: pd.DataFrame) -> plt.Figure:
                                       0.8 + 0.32 * len(cells)),
             sharey=True, squeeze=False,
         )
-        cmap = plt.get_cmap("viridis").copy()
-        cmap.set_bad("#eeeeee")
+        cmap = plt.get_cmap("viridis").with_extremes(bad="#eeeeee")
         image = None
         for ax, budget in zip(axes[0], budgets):
             grid = np.full((len(cells), len(searchers)), np.nan)

@@ -135,7 +135,8 @@ def load_leaderboard(root: Path) -> Leaderboard:
                     "budget": int(job["budget"]),
                     "trial": trials["trial"].astype(int),
                     "status": trials["status"].astype(str),
-                    "error": trials.get("error", pd.Series([""] * len(trials))).fillna(""),
+                    "error": (trials["error"].astype(object).fillna("").astype(str)
+                              if "error" in trials else ""),
                     "value": values,
                     "optimum": np.nan if cell.get("optimum") is None else cell["optimum"],
                     "optimum_kind": cell.get("optimum_kind", "optimum"),

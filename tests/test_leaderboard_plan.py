@@ -1,0 +1,158 @@
+"""The leaderboard's study config, its cell and exclusion rules, and bad input."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+import yaml
+
+from pso_decpomdp.leaderboard.plan import (
+    budget_label,
+    cell_yaml,
+    claim_root,
+    exact_work,
+    make_plan,
+    multirun_overrides,
+)
+from pso_decpomdp.leaderboard.study import StudyError, load_study, study_path
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def study_file(tmp_path: Path, size: str = "quick", **changes) -> Path:
+    """A copy of conf/leaderboard/<size>.yaml with top-level keys changed."""
+    data = yaml.safe_load(study_path(size).read_text())
+    for key, value in changes.items():
+        node = data
+        *parents, leaf = key.split(".")
+        for part in parents:
+            node = node[int(part)] if isinstance(node, list) else node[part]
+        node[leaf] = value
+    path = tmp_path / f"{size}.yaml"
+    path.write_text(yaml.safe_dump(data))
+    return path
+
+
+def test_exact_work_by_hand():
+    # Dec-Tiger: |S| = 2, JO = 4. h=2: 2*2*4*1 = 16; h=3: 16 * (1 + 4) = 80.
+    assert exact_work(2, 4, 1) == 0
+    assert exact_work(2, 4, 2) == 16
+    assert exact_work(2, 4, 3) == 80
+    assert exact_work(16, 4, 5) == 16 * 16 * 4 * (1 + 4 + 16 + 64)
+
+
+def test_default_study_cells_follow_the_declared_rule():
+    study = load_study(study_path("default"))
+    plan = make_plan(study)
+    names = [c.name for c in plan.cells]
+    # Feasible: every Dec-Tiger, GridSmall, broadcast and recycling horizon up to 5.
+    for inst in ("dectiger", "GridSmall", "broadcastChannel", "recycling"):
+        assert [f"{inst}-h{h}" for h in (2, 3, 4, 5)] == [
+            n for n in names if n.startswith(inst + "-")]
+    # Too costly (work above 3e5) or no published optimum: left out.
+    assert "oneDoor_2_7_0.20_0.00_0_2-h4" not in names  # work 354,900
+    assert "fireFighting_2_3_3-h2" not in names  # work 746,496
+    assert not any(n.startswith(("relay4", "fireFighting_2_4_3")) for n in names)
+    assert "boxPushingUAI07-h2" in names  # work 250,000
+    assert {"tiger", "navigation-euclidean", "navigation-geodesic"} <= set(names)
+    assert study.trials >= 10 and len(study.budgets) == 2
+    for cell in plan.cells:
+        if cell.work is not None:
+            assert cell.work <= study.finite.max_work and cell.optimum is not None
+
+
+def test_exclusions_are_declared_rules_not_failed_jobs():
+    plan = make_plan(load_study(study_path("quick")))
+    jobs = {(j.searcher, j.budget, j.cell) for j in plan.jobs}
+    why = {(e["searcher"], e["budget"], e["cell"]): e["reason"] for e in plan.excluded}
+    # Brute force finishes Dec-Tiger h=2 (3^3 x 3^3 = 729 tables) within 2000, not 400.
+    assert ("brute_force", 2000, "dectiger-h2") in jobs
+    assert "max_joint_policies" in why[("brute_force", 400, "dectiger-h2")]
+    # JESP's best response at Dec-Tiger h=3 is 3^7 = 2187 tables > 2000.
+    assert "max_best_response" in why[("jesp", 2000, "dectiger-h3")]
+    # Table searchers never run on the paper's Tiger or on navigation.
+    assert "policy=tabular" in why[("jesp", 400, "tiger")]
+    assert ("pso", 400, "tiger") in jobs
+    # Every (searcher, budget, cell) is either a job or excluded, never both.
+    assert not jobs & set(why)
+    n = len(plan.study.searchers) * len(plan.study.budgets) * len(plan.cells)
+    assert len(jobs) + len(why) == n
+
+
+def test_multirun_has_equal_budgets_and_fixed_dirs(tmp_path):
+    plan = make_plan(load_study(study_path("quick")))
+    pso = next(s for s in plan.study.searchers if s.name == "pso")
+    args = multirun_overrides(plan, pso, 2000, tmp_path, ["hydra/launcher=joblib"])
+    assert "n_particles=40" in args and "iterations=50" in args  # 40 x 50 = 2000
+    assert any(a.startswith("+cell=dectiger-h2,") for a in args)
+    assert f"hydra.sweep.dir={(tmp_path / 'runs/pso-2000').resolve()}" in args
+    assert "hydra.sweep.subdir=${hydra:runtime.choices.cell}" in args
+    assert budget_label(100000) == "1e5" and budget_label(2000) == "2000"
+
+
+def test_cell_option_overrides_the_problem_group():
+    plan = make_plan(load_study(study_path("quick")))
+    text = cell_yaml(plan.cell("dectiger-h3"))
+    data = yaml.safe_load(text)
+    assert text.startswith("# @package _global_")
+    assert data["defaults"] == [{"override /problem": "dpomdp"}]
+    assert data["problem"] == {"instance": "dectiger", "horizon": 3}
+
+
+@pytest.mark.parametrize("changes, message", [
+    ({"finite.instances": ["dectiger", "NoSuchBench"]},
+     "finite.instances: unknown benchmark 'NoSuchBench'"),
+    ({"searchers.0.optimizer": "annealing"},
+     "searchers.pso.optimizer: unknown searcher 'annealing'"),
+    ({"searchers.0.policy": "lstm"}, "searchers.pso.policy: unknown policy 'lstm'"),
+    ({"budgets": [30, 2000]}, "searchers.pso: budget 30 is below one population"),
+    ({"trials": 0}, "trials must be >= 1"),
+    ({"finite.horizon": [2]}, "horizon"),
+    ({"tuning.cells": ["Mars-h9"]}, "tuning.cells: unknown cell 'Mars-h9'"),
+    ({"searchers.2.max_best_response": "lots"}, "must be 'budget' or a number"),
+])
+def test_bad_study_is_refused_with_one_line(tmp_path, changes, message):
+    path = study_file(tmp_path, **changes)
+    with pytest.raises(StudyError, match=message) as err:
+        make_plan(load_study(path))
+    assert "\n" not in str(err.value)
+
+
+def test_unknown_size_names_the_known_ones():
+    with pytest.raises(StudyError, match="size=huge: .*known: .*default.*quick"):
+        study_path("huge")
+
+
+def test_results_of_another_study_version_are_refused(tmp_path):
+    plan = make_plan(load_study(study_path("quick")))
+    claim_root(plan, tmp_path / "lb")
+    claim_root(plan, tmp_path / "lb")  # the same study: resumes
+    marker = tmp_path / "lb" / "study.json"
+    old = json.loads(marker.read_text()) | {"trials": 7}
+    marker.write_text(json.dumps(old))
+    with pytest.raises(StudyError, match=r"lb holds results of another study version "
+                       r"\(trials: 7, this study: 3\)"):
+        claim_root(plan, tmp_path / "lb")
+    (tmp_path / "other").mkdir()
+    (tmp_path / "other" / "something.csv").write_text("x\n")
+    with pytest.raises(StudyError, match="other is not empty and has no study.json"):
+        claim_root(plan, tmp_path / "other")
+
+
+def test_make_leaderboard_refuses_bad_input_with_exit_2(tmp_path, capsys):
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location(
+        "make_leaderboard", REPO / "scripts" / "make_leaderboard.py")
+    script = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(script)
+    assert script.main(["size=huge", "--results", str(tmp_path / "r")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("make leaderboard: error: size=huge") and "\n" not in err
+    assert script.main(["quick"]) == 2
+    # A report of a directory without results names the missing file.
+    assert script.main(["size=quick", "--results", str(tmp_path / "r"),
+                        "--report-only"]) == 2
+    assert "plan.json: file not found" in capsys.readouterr().err

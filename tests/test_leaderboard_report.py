@@ -1,0 +1,178 @@
+"""The leaderboard report on synthetic results: gaps, above-optimum error, failed
+trials, normalization, bad result files."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from pso_decpomdp.report.leaderboard import load_leaderboard, write_leaderboard
+from pso_decpomdp.report.leaderboard.build import tables
+from pso_decpomdp.report.leaderboard.results import gap_columns
+from pso_decpomdp.report.leaderboard.tables import normalized_scores
+from pso_decpomdp.report.loading import ResultsError
+
+OPT = 5.190812  # Dec-Tiger h=3
+
+
+def write_study(root: Path, values: dict[tuple[str, str], list[float]],
+                failed: dict[tuple[str, str], int] | None = None,
+                optimum: float = OPT) -> Path:
+    """A results root with plan.json and one job per (cell, searcher), budget 100."""
+    failed = failed or {}
+    cells = sorted({c for c, _ in values})
+    searchers = list(dict.fromkeys(s for _, s in values))
+    jobs = []
+    for (cell, searcher), finals in values.items():
+        n_failed = failed.get((cell, searcher), 0)
+        directory = f"runs/{searcher}-100/{cell}"
+        job = root / directory
+        job.mkdir(parents=True)
+        n = len(finals) + n_failed
+        trials = pd.DataFrame({
+            "problem": "dpomdp", "optimizer": searcher, "trial": range(n), "seed": 0,
+            "best_fitness": list(finals) + [np.nan] * n_failed,
+            "n_evaluations": 100, "n_nonfinite": 0, "wall_time_s": 0.5,
+            "status": ["ok"] * len(finals) + ["failed"] * n_failed,
+            "error": [""] * len(finals) + ["RuntimeError: boom"] * n_failed,
+        })
+        trials.to_csv(job / "trials.csv", index=False)
+        rows = [
+            ("dpomdp", searcher, t, it, 10 * (it + 1), v, v, v - (4 - it))
+            for t, v in enumerate(finals) for it in range(5)
+        ]
+        pd.DataFrame(rows, columns=["problem", "optimizer", "trial", "iteration",
+                                    "n_evaluations", "best_fitness", "mean_fitness",
+                                    "best_so_far"]).to_csv(job / "iterations.csv",
+                                                           index=False)
+        jobs.append({"searcher": searcher, "budget": 100, "cell": cell,
+                     "directory": directory, "trials": n})
+    plan = {
+        "identity": {"results_format": 1, "version": 1, "name": "synthetic", "seed": 0,
+                     "trials": 3, "budgets": [100]},
+        "cells": [{"name": c, "optimum": optimum, "optimum_kind": "optimum",
+                   "source": "test", "overrides": [], "policies": ["mlp"]} for c in cells],
+        "searchers": {s: {"optimizer": s, "policy": "mlp", "population": 10,
+                          "tuned": {}, "tuned_provenance": []} for s in searchers},
+        "jobs": jobs, "excluded": [], "tuning_cells": [],
+    }
+    (root / "plan.json").write_text(json.dumps(plan))
+    return root
+
+
+def test_gap_columns_against_the_published_rounding():
+    gaps = gap_columns(np.array([OPT, 4.0, OPT - 5e-7, OPT - 2e-6 * OPT]), OPT)
+    assert gaps["abs_gap"] == pytest.approx([0.0, OPT - 4.0, 5e-7, 2e-6 * OPT])
+    assert gaps["rel_gap"][1] == pytest.approx((OPT - 4.0) / OPT)
+    assert list(gaps["reached"]) == [True, False, True, False]
+    # Near zero the scale is 1, the tolerance benchmarks.reaches_optimum uses.
+    small = gap_columns(np.array([-0.5]), 0.0)
+    assert small["rel_gap"][0] == pytest.approx(0.5)
+    unknown = gap_columns(np.array([1.0]), None)
+    assert np.isnan(unknown["abs_gap"][0]) and not unknown["reached"][0]
+
+
+def test_every_trial_row_carries_its_gap(tmp_path):
+    root = write_study(tmp_path, {("c", "pso"): [OPT, 4.0, 3.0],
+                                  ("c", "random"): [1.0, 2.0, 3.0]})
+    board = load_leaderboard(root)
+    pso = board.trials[board.trials["searcher"] == "pso"]
+    assert list(pso["reached"]) == [True, False, False]
+    assert pso["abs_gap"].to_numpy() == pytest.approx([0.0, OPT - 4.0, OPT - 3.0])
+    assert pso["rel_gap"].to_numpy() == pytest.approx(pso["abs_gap"].to_numpy() / OPT)
+
+
+def test_a_value_above_the_optimum_stops_the_report(tmp_path):
+    root = write_study(tmp_path, {("c", "pso"): [OPT + 1e-3, 4.0],
+                                  ("c", "random"): [1.0, 2.0]})
+    with pytest.raises(ResultsError, match=r"pso-100/c/trials.csv: trial 0 .*above the "
+                       r"published optimum .*evaluator bug"):
+        load_leaderboard(root)
+
+
+def test_rounding_above_the_optimum_is_not_an_error(tmp_path):
+    root = write_study(tmp_path, {("c", "pso"): [OPT + 1e-7], ("c", "random"): [1.0]})
+    assert load_leaderboard(root).trials["reached"].iloc[0]
+
+
+def test_failed_trials_are_counted_and_shown(tmp_path):
+    root = write_study(tmp_path, {("c", "pso"): [OPT, 4.0], ("c", "random"): [1.0, 2.0]},
+                       failed={("c", "pso"): 1})
+    board = load_leaderboard(root)
+    assert (board.trials["status"] == "failed").sum() == 1
+    summary = tables(board)["summary"]
+    row = summary[summary["searcher"] == "pso"].iloc[0]
+    assert row["n_failed"] == 1 and row["n_trials"] == 2
+    out = tmp_path / "report"
+    write_leaderboard(root, out)
+    text = (out / "README.md").read_text()
+    assert "PSO (1 failed)" in text and "RuntimeError: boom" in text
+    results = pd.read_csv(out / "results.csv")
+    assert (results["status"] == "failed").sum() == 1  # kept, not dropped
+    head = pd.read_csv(out / "headline.csv")
+    assert head.loc[head["searcher"] == "pso", "failed_trials"].item() == 1
+
+
+def test_normalized_score_is_zero_for_random_and_one_at_the_optimum(tmp_path):
+    root = write_study(tmp_path, {("c", "pso"): [OPT, OPT], ("c", "random"): [1.0, 3.0],
+                                  ("c", "half"): [2.0 + (OPT - 2.0) / 2] * 2})
+    scores = tables(load_leaderboard(root))["scores"].set_index("searcher")["score"]
+    assert scores["random"] == pytest.approx(0.0)
+    assert scores["pso"] == pytest.approx(1.0)
+    assert scores["half"] == pytest.approx(0.5)
+
+
+def test_score_is_undefined_where_random_search_is_at_the_optimum():
+    summary = pd.DataFrame({"cell": "c", "budget": 100, "searcher": ["pso", "random"],
+                            "mean": [OPT, OPT], "optimum": OPT})
+    assert normalized_scores(summary)["score"].isna().all()
+
+
+def test_best_is_bold_and_tested_against_the_others(tmp_path):
+    root = write_study(tmp_path, {("c", "pso"): [OPT] * 6,
+                                  ("c", "random"): [1.0, 1.5, 2.0, 2.5, 3.0, 3.5]})
+    out = tmp_path / "report"
+    written = write_leaderboard(root, out)
+    summary = pd.read_csv(out / "summary.csv")
+    pso = summary[summary["searcher"] == "pso"].iloc[0]
+    rnd = summary[summary["searcher"] == "random"].iloc[0]
+    assert pso["is_best"] and not rnd["is_best"]
+    assert rnd["p_value"] < 0.01 and rnd["a12"] == 1.0
+    assert pso["share_at_optimum"] == 1.0
+    assert "**5.191 ± 0**" in (out / "README.md").read_text()
+    for stem in ("leaderboard_heatmap", "leaderboard_profile", "leaderboard_anytime_100"):
+        assert out / f"{stem}.png" in written
+
+
+@pytest.mark.parametrize("damage, message", [
+    (lambda job: (job / "trials.csv").unlink(), "trials.csv: file not found"),
+    (lambda job: (job / "iterations.csv").write_text("trial,x\n1,2\n"),
+     "iterations.csv: missing column"),
+    (lambda job: (job / "trials.csv").write_text(""), "trials.csv: file is empty"),
+])
+def test_a_missing_or_malformed_result_file_is_named(tmp_path, damage, message):
+    root = write_study(tmp_path, {("c", "pso"): [1.0, 2.0], ("c", "random"): [1.0, 2.0]})
+    damage(root / "runs/pso-100/c")
+    with pytest.raises(ResultsError, match=message):
+        load_leaderboard(root)
+
+
+def test_an_unfinished_job_is_named(tmp_path):
+    root = write_study(tmp_path, {("c", "pso"): [1.0, 2.0], ("c", "random"): [1.0, 2.0]})
+    plan = json.loads((root / "plan.json").read_text())
+    plan["jobs"][0]["trials"] = 5
+    (root / "plan.json").write_text(json.dumps(plan))
+    with pytest.raises(ResultsError, match="2 trials, the plan has 5"):
+        load_leaderboard(root)
+
+
+def test_a_missing_or_broken_plan_is_named(tmp_path):
+    with pytest.raises(ResultsError, match="plan.json: file not found"):
+        load_leaderboard(tmp_path)
+    (tmp_path / "plan.json").write_text("{")
+    with pytest.raises(ResultsError, match="plan.json: not valid JSON"):
+        load_leaderboard(tmp_path)
