@@ -51,24 +51,27 @@ def main(argv: list[str] | None = None) -> int:
         claim_root,
         make_plan,
         multirun_overrides,
+        worker_env,
         write_cells,
         write_plan,
     )
-    from pso_decpomdp.leaderboard.study import StudyError, load_study, study_path
+    from pso_decpomdp.leaderboard.study import (
+        StudyError,
+        load_study,
+        parse_size,
+        study_path,
+    )
     from pso_decpomdp.report.leaderboard import update_readme, write_leaderboard
     from pso_decpomdp.report.leaderboard.build import summary_markdown, tables
     from pso_decpomdp.report.leaderboard.results import load_leaderboard
     from pso_decpomdp.report.loading import ResultsError
 
-    key, sep, size = args.size.partition("=")
-    if not sep or key != "size":
-        print(f"make leaderboard: error: expected size=<name>, got {args.size!r}",
-              file=sys.stderr)
-        return 2
-    root = args.results or Path("outputs/leaderboard") / size
-    default_report = size == "default" and args.results is None
-    out = args.out or (Path("reports/leaderboard") if default_report else root / "report")
     try:
+        size = parse_size(args.size)
+        root = args.results or Path("outputs/leaderboard") / size
+        default_report = size == "default" and args.results is None
+        out = args.out or (
+            Path("reports/leaderboard") if default_report else root / "report")
         study = load_study(study_path(size))
         plan = make_plan(study)
         if not args.report_only:
@@ -79,9 +82,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"make leaderboard: error: {err}", file=sys.stderr)
         return 2
 
-    env = dict(os.environ)
-    for var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
-        env.setdefault(var, "1")  # 2 jobs on 2 cores: no BLAS threads on top
+    env = worker_env()
     launcher = launcher_overrides(args.launcher, study.n_jobs, args.hydra)
     start = time.perf_counter()
     failures = []

@@ -28,8 +28,6 @@ REPO = Path(__file__).resolve().parents[1]
 def sweep_command(study, searcher, size: str, storage: Path, n_trials: int,
                   n_jobs: int) -> list[str]:
     """Arguments of the tuning multirun (python -m pso_decpomdp.leaderboard.tune)."""
-    from pso_decpomdp.leaderboard.study import searcher_population
-
     launcher = (["hydra/launcher=joblib", f"hydra.launcher.n_jobs={n_jobs}"]
                 if n_jobs > 1 else [])
     return [
@@ -39,7 +37,7 @@ def sweep_command(study, searcher, size: str, storage: Path, n_trials: int,
         f"optimizer={searcher.optimizer}",
         f"policy={searcher.policy}",
         # A searched population must not be pinned as well (the fixed value would win).
-        *(f"{key}={searcher_population(searcher)}" for key in searcher.population_keys
+        *(f"{key}={searcher.population}" for key in searcher.population_keys
           if key not in searcher.search_space),
         f"hydra.sweeper.storage=sqlite:///{storage.resolve()}",
         f"hydra.sweeper.study_name={size}-{searcher.name}",
@@ -93,18 +91,17 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     os.chdir(REPO)
 
-    from pso_decpomdp.leaderboard.plan import make_plan
+    from pso_decpomdp.leaderboard.plan import make_plan, worker_env
     from pso_decpomdp.leaderboard.study import (
         StudyError,
         load_study,
+        parse_size,
         study_path,
         tuned_path,
     )
 
-    key, sep, size = args.size.partition("=")
     try:
-        if not sep or key != "size":
-            raise StudyError(f"expected size=<name>, got {args.size!r}")
+        size = parse_size(args.size)
         study = load_study(study_path(size))
         make_plan(study)  # the tuning cells exist
         searcher = next((s for s in study.searchers if s.name == args.searcher), None)
@@ -124,13 +121,12 @@ def main(argv: list[str] | None = None) -> int:
     n_trials = args.n_trials or study.tuning.n_trials
     args.storage.parent.mkdir(parents=True, exist_ok=True)
     command = sweep_command(study, searcher, size, args.storage, n_trials, args.n_jobs)
-    printed = "python -m pso_decpomdp.leaderboard.tune " + shlex.join(command)
+    # Printed (and recorded) with paths relative to the repository.
+    printed = ("python -m pso_decpomdp.leaderboard.tune " + shlex.join(command)).replace(
+        f"{REPO}/", "")
     print(f"make tune: {printed}", flush=True)
-    env = dict(os.environ)
-    for var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
-        env.setdefault(var, "1")
     done = subprocess.run([sys.executable, "-m", "pso_decpomdp.leaderboard.tune", *command],
-                          env=env, check=False)
+                          env=worker_env(), check=False)
     if done.returncode != 0:
         print(f"make tune: the tuning multirun failed (exit {done.returncode})",
               file=sys.stderr)
@@ -158,7 +154,7 @@ def main(argv: list[str] | None = None) -> int:
     ]
     print("make tune: " + "\nmake tune: ".join(lines))
     if not args.no_write:
-        path = tuned_path(searcher.name)
+        path = tuned_path(study.name, searcher.name)
         path.parent.mkdir(parents=True, exist_ok=True)
         path.write_text(tuned_yaml(dict(best.params), lines))
         print(f"make tune: wrote {path.relative_to(REPO)}")

@@ -51,11 +51,12 @@ def test_default_study_cells_follow_the_declared_rule():
     for inst in ("dectiger", "GridSmall", "broadcastChannel", "recycling"):
         assert [f"{inst}-h{h}" for h in (2, 3, 4, 5)] == [
             n for n in names if n.startswith(inst + "-")]
-    # Too costly (work above 3e5) or no published optimum: left out.
+    # Too costly (work above 1e5) or no published optimum: left out.
+    assert "oneDoor_2_7_0.20_0.00_0_2-h3" in names  # work 84,500
     assert "oneDoor_2_7_0.20_0.00_0_2-h4" not in names  # work 354,900
+    assert "boxPushingUAI07-h2" not in names  # work 250,000
     assert "fireFighting_2_3_3-h2" not in names  # work 746,496
     assert not any(n.startswith(("relay4", "fireFighting_2_4_3")) for n in names)
-    assert "boxPushingUAI07-h2" in names  # work 250,000
     assert {"tiger", "navigation-euclidean", "navigation-geodesic"} <= set(names)
     assert study.trials >= 10 and len(study.budgets) == 2
     for cell in plan.cells:
@@ -86,7 +87,9 @@ def test_multirun_has_equal_budgets_and_fixed_dirs(tmp_path):
     pso = next(s for s in plan.study.searchers if s.name == "pso")
     args = multirun_overrides(plan, pso, 2000, tmp_path, ["hydra/launcher=joblib"])
     assert "n_particles=40" in args and "iterations=50" in args  # 40 x 50 = 2000
-    assert any(a.startswith("+cell=dectiger-h2,") for a in args)
+    cells = next(a for a in args if a.startswith("+cell="))
+    assert cells == "+cell=broadcastChannel-h3,dectiger-h3,broadcastChannel-h2,dectiger-h2,"\
+        "tiger,navigation-euclidean"  # the costliest first
     assert f"hydra.sweep.dir={(tmp_path / 'runs/pso-2000').resolve()}" in args
     assert "hydra.sweep.subdir=${hydra:runtime.choices.cell}" in args
     assert budget_label(100000) == "1e5" and budget_label(2000) == "2000"

@@ -64,7 +64,7 @@ def test_make_tune_writes_a_tuned_file_with_its_provenance(tmp_path, monkeypatch
     storage = tmp_path / "optuna.db"
     assert script.main(["pso", "size=quick", "--storage", str(storage),
                         "--n-trials", "2", "--n-jobs", "1"]) == 0
-    path = tmp_path / "tuned" / "pso.yaml"
+    path = tmp_path / "tuned" / "quick_pso.yaml"
     text = path.read_text()
     values = yaml.safe_load(text)
     assert set(values) == {"n_particles", "optimizer"}

@@ -7,6 +7,7 @@ seed: 0               # root seed of every job (trial i: SeedSequence(seed, (i,)
 trials: 10            # trials per (cell, searcher, budget)
 budgets: [10000, 100000]   # evaluated policies per trial
 n_jobs: 2             # jobs in parallel (joblib launcher; each job runs its trials in order)
+tuned: default        # apply conf/tuned/leaderboard/default_<searcher>.yaml where it exists
 
 # Cells from the bundled finite benchmarks: every instance at every horizon below whose
 # exact evaluation costs at most max_work dense multiply-adds per joint policy,
@@ -15,7 +16,7 @@ n_jobs: 2             # jobs in parallel (joblib launcher; each job runs its tri
 finite:
   instances: all
   horizons: [2, 3, 4, 5]
-  max_work: 300000
+  max_work: 100000
   needs_optimum: true
   policies: [mlp, tabular, fsc]
 
@@ -43,7 +44,7 @@ cells:
     source: "geodesic start distance (reachable: the agents can travel 11)"
 
 # Searchers. A run's population is `population` (or a tuned n_particles from
-# conf/tuned/leaderboard/<name>.yaml, applied when that file exists), iterations =
+# conf/tuned/leaderboard/default_<name>.yaml, applied when that file exists), iterations =
 # budget // population. max_joint_policies / max_best_response: "budget" or a number;
 # the searcher is not started on cells above it. search_space: make tune's Optuna space.
 searchers:

@@ -6,6 +6,7 @@ seed: 0
 trials: 3
 budgets: [400, 2000]
 n_jobs: 2
+tuned: null   # the quick study never reads tuned files
 
 finite:
   instances: [dectiger, broadcastChannel]

@@ -16,6 +16,7 @@ resume: the runner reloads every finished trial of a job with the same config.
 from __future__ import annotations
 
 import json
+import os
 from dataclasses import asdict, dataclass, field
 from math import log10, prod
 from pathlib import Path
@@ -261,11 +262,14 @@ def multirun_overrides(
     cells = [j.cell for j in plan.jobs if j.searcher == searcher.name and j.budget == budget]
     if not cells:
         return []
-    population = searcher_population(searcher)
+    # The costliest first, so the launcher's last jobs are short ones.
+    cells.sort(key=lambda name: -(plan.cell(name).work or 0))
     study = plan.study
+    population = searcher_population(searcher, study.tuned)
+    path = tuned_path(study.tuned, searcher.name)
     tuned = (
-        [f"tuned=leaderboard/{searcher.name}"]
-        if tuned_path(searcher.name).is_file()
+        [f"tuned=leaderboard/{path.stem}"]
+        if path is not None and path.is_file()
         else ["~tuned"]  # no per-problem file either: the same settings on every cell
     )
     return [
@@ -287,6 +291,17 @@ def multirun_overrides(
         "~hydra.callbacks.aggregate_sweep",  # it expects numbered job directories
         *launcher,
     ]
+
+
+def worker_env() -> dict[str, str]:
+    """This process's environment with one BLAS thread per process (unless set).
+
+    Two jobs on two cores: BLAS threads on top of them only compete.
+    """
+    env = dict(os.environ)
+    for var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+        env.setdefault(var, "1")
+    return env
 
 
 def identity(study: Study) -> dict[str, Any]:
@@ -329,13 +344,14 @@ def claim_root(plan: Plan, root: Path) -> None:
 def write_plan(plan: Plan, root: Path) -> Path:
     """<root>/plan.json: cells, jobs, exclusions and tuned values, for the report."""
     searchers = {}
+    tuned = plan.study.tuned
     for s in plan.study.searchers:
         searchers[s.name] = {
             "optimizer": s.optimizer,
             "policy": s.policy,
-            "population": searcher_population(s),
-            "tuned": tuned_values(s.name),
-            "tuned_provenance": tuned_provenance(s.name),
+            "population": searcher_population(s, tuned),
+            "tuned": tuned_values(tuned, s.name),
+            "tuned_provenance": tuned_provenance(tuned, s.name),
         }
     data = {
         "identity": identity(plan.study),

@@ -90,10 +90,19 @@ class Study:
     trials: int = 10
     budgets: list[int] = MISSING
     n_jobs: int = 2  # parallel jobs of the joblib launcher
+    tuned: str | None = None  # conf/tuned/leaderboard/<tuned>_<searcher>.yaml, or none
     finite: FiniteCells = field(default_factory=FiniteCells)
     cells: list[Cell] = field(default_factory=list)
     searchers: list[Searcher] = MISSING
     tuning: Tuning = field(default_factory=Tuning)
+
+
+def parse_size(argument: str) -> str:
+    """'size=quick' -> 'quick'; StudyError for anything else."""
+    key, sep, size = argument.partition("=")
+    if not sep or key != "size" or not size:
+        raise StudyError(f"expected size=<name>, got {argument!r}")
+    return size
 
 
 def study_path(size: str) -> Path:
@@ -149,10 +158,7 @@ def check_study(study: Study, path: Path) -> None:
                     f"{where} finite.instances: unknown benchmark {name!r} "
                     f"(known: {', '.join(known)})"
                 )
-    names = [c.name for c in study.cells]
-    for cell in study.cells:
-        if names.count(cell.name) > 1:
-            raise StudyError(f"{where} cells: the name {cell.name!r} is used twice")
+    for cell in study.cells:  # duplicate names: make_plan, among all cells
         if cell.optimum_kind not in ("optimum", "upper_bound"):
             raise StudyError(
                 f"{where} cells.{cell.name}.optimum_kind must be optimum or "
@@ -184,7 +190,7 @@ def check_study(study: Study, path: Path) -> None:
                     raise StudyError(
                         f"{key}.{limit} must be 'budget' or a number, got {value!r}"
                     ) from None
-        population = searcher_population(s)
+        population = searcher_population(s, study.tuned)
         if population < 1:
             raise StudyError(f"{key}.population must be >= 1, got {population}")
         for budget in study.budgets:
@@ -195,15 +201,15 @@ def check_study(study: Study, path: Path) -> None:
                 )
 
 
-def tuned_path(searcher: str) -> Path:
-    """conf/tuned/leaderboard/<searcher>.yaml (used when it exists)."""
-    return TUNED_DIR / f"{searcher}.yaml"
+def tuned_path(tuned: str | None, searcher: str) -> Path | None:
+    """conf/tuned/leaderboard/<tuned>_<searcher>.yaml, or None without a tuned set."""
+    return None if tuned is None else TUNED_DIR / f"{tuned}_{searcher}.yaml"
 
 
-def tuned_values(searcher: str) -> dict[str, Any]:
+def tuned_values(tuned: str | None, searcher: str) -> dict[str, Any]:
     """The tuned values of a searcher as dotted keys ({} when it has none)."""
-    path = tuned_path(searcher)
-    if not path.is_file():
+    path = tuned_path(tuned, searcher)
+    if path is None or not path.is_file():
         return {}
     data = yaml.safe_load(path.read_text()) or {}
 
@@ -218,10 +224,10 @@ def tuned_values(searcher: str) -> dict[str, Any]:
     return flat(data, "")
 
 
-def tuned_provenance(searcher: str) -> list[str]:
+def tuned_provenance(tuned: str | None, searcher: str) -> list[str]:
     """The comment lines of a tuned file (command, budget, score), without '#'."""
-    path = tuned_path(searcher)
-    if not path.is_file():
+    path = tuned_path(tuned, searcher)
+    if path is None or not path.is_file():
         return []
     return [
         line.lstrip("#").strip()
@@ -230,9 +236,9 @@ def tuned_provenance(searcher: str) -> list[str]:
     ]
 
 
-def searcher_population(searcher: Searcher) -> int:
+def searcher_population(searcher: Searcher, tuned_set: str | None = None) -> int:
     """Candidates per iteration: the tuned n_particles if any, else ``population``."""
-    tuned = tuned_values(searcher.name)
+    tuned = tuned_values(tuned_set, searcher.name)
     for key in searcher.population_keys:
         if key in tuned:
             return int(tuned[key])
