@@ -157,7 +157,7 @@ def main(argv: list[str] | None = None) -> int:
         path = tuned_path(study.name, searcher.name)
         path.parent.mkdir(parents=True, exist_ok=True)
         path.write_text(tuned_yaml(dict(best.params), lines))
-        print(f"make tune: wrote {path.relative_to(REPO)}")
+        print(f"make tune: wrote {path}")
     return 0
 
 

@@ -5,7 +5,7 @@ version: 1            # bump when a change here should not resume older results
 name: default
 seed: 0               # root seed of every job (trial i: SeedSequence(seed, (i,)))
 trials: 10            # trials per (cell, searcher, budget)
-budgets: [10000, 100000]   # evaluated policies per trial
+budgets: [10000, 30000]    # evaluated policies per trial (1e5 did not fit: see README)
 n_jobs: 2             # jobs in parallel (joblib launcher; each job runs its trials in order)
 tuned: default        # apply conf/tuned/leaderboard/default_<searcher>.yaml where it exists
 
