@@ -159,3 +159,21 @@ def test_make_leaderboard_refuses_bad_input_with_exit_2(tmp_path, capsys):
     assert script.main(["size=quick", "--results", str(tmp_path / "r"),
                         "--report-only"]) == 2
     assert "plan.json: file not found" in capsys.readouterr().err
+
+
+def test_a_tuning_trial_keeps_the_budget_whatever_holds_the_population():
+    from omegaconf import OmegaConf
+
+    from pso_decpomdp.leaderboard.study import Searcher
+    from pso_decpomdp.leaderboard.tune import cell_overrides
+
+    plan = make_plan(load_study(study_path("quick")))
+    cfg = OmegaConf.create({"optimizer": {"_target_": "x", "n_samples": 25, "alpha": 0.3},
+                            "policy": {}, "n_particles": 50})
+    dice = Searcher(name="dice", optimizer="random", policy="tabular",
+                    population_keys=["optimizer.n_samples", "n_particles"])
+    args = cell_overrides(cfg, dice, plan.cell("dectiger-h2"), 1000, 3, 1)
+    # 25 per iteration x 40 iterations = the budget, in both population keys.
+    assert "iterations=40" in args
+    assert "optimizer.n_samples=25" in args and "n_particles=25" in args
+    assert "n_particles=50" not in args and "~tuned" in args

@@ -78,11 +78,16 @@ searchers:
     population_keys: [optimizer.batch_size]
     trials: 1             # deterministic: every trial is the same enumeration
     max_joint_policies: budget
-  # After issues 10 and 12 are merged (check the option names against their YAMLs):
+  # After issues 10 and 12 are merged (names as on their branches today; the budget
+  # is n_particles x iterations while `evaluations` stays null):
   # - {name: cmaes, optimizer: cmaes, policy: mlp, population: 50,
-  #    search_space: {optimizer.sigma0: 'interval(0.1, 2.0)'}}
+  #    search_space: {optimizer.sigma0: 'interval(0.1, 2.0)',
+  #                   optimizer.init_position: 'interval(0.25, 4.0)'}}
   # - {name: dice, optimizer: dice, policy: tabular, population: 50,
-  #    population_keys: [optimizer.n_samples]}
+  #    population_keys: [optimizer.n_samples, n_particles],
+  #    overrides: [optimizer.iterations=null],
+  #    search_space: {optimizer.n_best: 'choice(5, 10, 20)', optimizer.alpha: 'interval(0.05, 0.8)'}}
+  # - {name: dp_jesp, optimizer: dp_jesp, policy: tabular, population: 50}
   # - {name: pso-fsc, optimizer: pso, policy: fsc, population: 50}
   # - {name: cmaes-fsc, optimizer: cmaes, policy: fsc, population: 50}
 
