@@ -197,13 +197,14 @@ def write_leaderboard(
         atomic_write_csv(frame, out / f"{name}.csv")
         written.append(out / f"{name}.csv")
     with plt.rc_context(style.RC):  # savefig.bbox = tight: nothing is cut off
-        written += style.save(figures.plot_heatmap(board, result["scores"]), out,
+        written += style.save(figures.plot_heatmap(board, result["summary"]), out,
                               HEATMAP)
         written += style.save(figures.plot_profile(board, result["summary"]), out,
                               "leaderboard_profile")
         for budget in board.budgets:
             stem = f"leaderboard_anytime_{budget}"
-            written += style.save(figures.plot_anytime(board, budget), out, stem)
+            written += style.save(
+                figures.plot_anytime(board, result["summary"], budget), out, stem)
     tuning = set(board.plan.get("tuning_cells") or [])
     stamp = datetime.now(UTC).strftime("%Y-%m-%d %H:%M UTC")
     took = f" The study took {seconds / 60:.1f} min." if seconds else ""
@@ -228,8 +229,12 @@ def write_leaderboard(
             f"against this one (n.s.: p ≥ {ALPHA}). † a tuning cell.\n"
         )
         parts.append(budget_table(result["summary"], budget, tuning))
+        solved = figures.solved_cells(result["summary"], budget)
         parts.append(
-            f"![Anytime curves at {budget:,}](leaderboard_anytime_{budget}.png)\n"
+            f"![Anytime curves at {budget:,}](leaderboard_anytime_{budget}.png)\n\n"
+            "Anytime curves: best so far against evaluated policies, median and "
+            "25–75% band over trials. Left out, because every searcher's median "
+            f"reaches the optimum: {', '.join(solved) or 'none'}.\n"
         )
     failed = board.trials[board.trials["status"] != "ok"]
     parts.append("## Failed trials\n")

@@ -29,17 +29,27 @@ def searcher_colours(searchers: list[str]) -> dict[str, str]:
 
 
 def budget_name(budget: int) -> str:
-    exponent = round(np.log10(budget))
-    return f"$10^{exponent}$" if 10**exponent == budget else f"{budget:,}"
+    return f"{budget:,}"
 
 
-def plot_heatmap(board: Leaderboard, scores: pd.DataFrame) -> plt.Figure:
+def solved_cells(summary: pd.DataFrame, budget: int) -> list[str]:
+    """Cells where every searcher's median trial reaches the optimum at ``budget``."""
+    part = summary[summary["budget"] == budget]
+    solved = part.groupby("cell", sort=False)["median_rel_gap"].apply(
+        lambda gaps: bool((gaps <= 1e-6).all()))
+    return [cell for cell, done in solved.items() if done]
+
+
+def plot_heatmap(board: Leaderboard, summary: pd.DataFrame) -> plt.Figure:
     """Cells x searchers of the normalized score, one panel per budget.
 
     0 = random search's mean, 1 = the optimum; the number is printed in every
-    square, "–" where it is undefined (random search at the optimum) and a blank
-    where the searcher did not run. Tuning cells are marked with a dagger.
+    square and a blank is left where the searcher did not run. Where random search
+    is already at the optimum the score is undefined: "opt" (yellow) if the
+    searcher's mean is at the optimum too, "–" (grey) if not. Tuning cells are
+    marked with a dagger.
     """
+    scores = summary
     cells, searchers, budgets = board.cells, board.searchers, board.budgets
     tuning = set(board.plan.get("tuning_cells", []))
     ran = board.trials.groupby(["cell", "budget", "searcher"]).size()
@@ -54,19 +64,24 @@ def plot_heatmap(board: Leaderboard, scores: pd.DataFrame) -> plt.Figure:
         for ax, budget in zip(axes[0], budgets):
             grid = np.full((len(cells), len(searchers)), np.nan)
             part = scores[scores["budget"] == budget].set_index(["cell", "searcher"])
+            at_optimum = np.zeros_like(grid, dtype=bool)
             for i, cell in enumerate(cells):
                 for j, s in enumerate(searchers):
                     if (cell, s) in part.index:
                         grid[i, j] = part.loc[(cell, s), "score"]
-            image = ax.imshow(np.clip(grid, 0, 1), cmap=cmap, vmin=0, vmax=1,
-                              aspect="auto")
+                        at_optimum[i, j] = part.loc[(cell, s), "rel_gap_of_mean"] <= 1e-6
+            shown = np.where(np.isnan(grid) & at_optimum, 1.0, np.clip(grid, 0, 1))
+            image = ax.imshow(shown, cmap=cmap, vmin=0, vmax=1, aspect="auto")
             for i, cell in enumerate(cells):
                 for j, s in enumerate(searchers):
                     if (cell, budget, s) not in ran.index:
                         continue
                     value = grid[i, j]
-                    text = "–" if np.isnan(value) else f"{value:.2f}"
-                    dark = np.isnan(value) or np.clip(value, 0, 1) > 0.6
+                    if np.isnan(value):
+                        text = "opt" if at_optimum[i, j] else "–"
+                    else:
+                        text = f"{value:.2f}"
+                    dark = np.isnan(shown[i, j]) or shown[i, j] > 0.6
                     ax.text(j, i, text, ha="center", va="center", fontsize=8,
                             color="black" if dark else "white")
             ax.set_xticks(range(len(searchers)),
@@ -149,11 +164,15 @@ def anytime_curves(
     )
 
 
-def plot_anytime(board: Leaderboard, budget: int, n_columns: int = 5) -> plt.Figure:
+def plot_anytime(
+    board: Leaderboard, summary: pd.DataFrame, budget: int, n_columns: int = 5
+) -> plt.Figure:
     """Best so far against evaluated policies: median line and 25-75% band per
-    searcher, one panel per cell, the optimum dashed."""
+    searcher, one panel per cell, the optimum dashed. Cells that every searcher
+    solves (``solved_cells``) are left out: their curves only say "at once"."""
     curves = anytime_curves(board.iterations, budget)
-    cells = [c for c in board.cells if (curves["cell"] == c).any()]
+    skip = set(solved_cells(summary, budget))
+    cells = [c for c in board.cells if (curves["cell"] == c).any() and c not in skip]
     searchers = board.searchers
     colours = searcher_colours(searchers)
     optimum = {c["name"]: c.get("optimum") for c in board.plan["cells"]}
@@ -184,8 +203,9 @@ def plot_anytime(board: Leaderboard, budget: int, n_columns: int = 5) -> plt.Fig
             finite = [v for v in lows if np.isfinite(v)]
             if finite and top is not None:
                 low = min(finite)
-                span = max(top - low, 1e-9)
+                span = max(top - low, 1e-3 * max(1.0, abs(top)))
                 ax.set_ylim(low - 0.05 * span, top + 0.08 * span)
+            ax.ticklabel_format(axis="y", useOffset=False)
             ax.set_xscale("log")
             ax.set_title(cell, fontsize=9)
             ax.tick_params(labelsize=8)
