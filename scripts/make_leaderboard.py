@@ -16,6 +16,7 @@ and exit status 2.
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import shlex
 import subprocess
@@ -101,7 +102,12 @@ def main(argv: list[str] | None = None) -> int:
                   flush=True)
             if done.returncode != 0:
                 failures.append(f"{searcher.name} at {budget:,} (exit {done.returncode})")
-    seconds = None if args.report_only else time.perf_counter() - start
+    timing = root / "timing.json"  # the last run's wall time, for --report-only
+    if args.report_only:
+        seconds = json.loads(timing.read_text())["seconds"] if timing.is_file() else None
+    else:
+        seconds = time.perf_counter() - start
+        timing.write_text(json.dumps({"seconds": seconds}) + "\n")
     if failures:
         # Failed trials are in their trials.csv and in the report; a job that
         # wrote nothing stops the report below, naming its file.
@@ -121,7 +127,7 @@ def main(argv: list[str] | None = None) -> int:
     except ResultsError as err:
         print(f"make leaderboard: error: {err}", file=sys.stderr)
         return 2
-    took = f" (the runs took {seconds:.0f} s)" if seconds else ""
+    took = f" (the runs took {seconds:.0f} s)" if seconds and not args.report_only else ""
     print(f"make leaderboard: {len(written)} files into {out}{took}; report: {written[-1]}")
     return 1 if failures else 0
 

@@ -144,6 +144,8 @@ def test_best_is_bold_and_tested_against_the_others(tmp_path):
     assert rnd["p_value"] < 0.01 and rnd["a12"] == 1.0
     assert pso["share_at_optimum"] == 1.0
     assert "**5.191 ± 0**" in (out / "README.md").read_text()
+    head = pd.read_csv(out / "headline.csv").set_index("searcher")
+    assert head.loc["pso", "sole_best_on"] == 1 and head.loc["random", "best_on"] == 0
     for stem in ("leaderboard_heatmap", "leaderboard_profile", "leaderboard_anytime_100"):
         assert out / f"{stem}.png" in written
 

@@ -98,7 +98,8 @@ def headline_markdown(head: pd.DataFrame) -> str:
         budget=head["budget"].map(lambda b: f"{b:,}"),
     ).rename(
         columns={
-            "best_on": "best on (cells)", "median_at_optimum": "median at optimum",
+            "best_on": "best on (ties too)", "sole_best_on": "sole best on",
+            "median_at_optimum": "median at optimum",
             "failed_trials": "failed trials", "mean_score": "mean normalized score",
             "median_rel_gap": "median relative gap",
         }
@@ -132,8 +133,9 @@ def summary_markdown(board: Leaderboard, result: dict[str, pd.DataFrame]) -> str
         f"{n_cells} cells, {len(board.searchers)} searchers, "
         f"{identity['trials']} trials per cell and budget, budgets "
         f"{' and '.join(f'{b:,}' for b in board.budgets)} evaluated policies per "
-        "trial. Best on: cells where the searcher has the highest mean (ties count "
-        "for each). Normalized score: 0 = random search's mean, 1 = the optimum.\n\n"
+        "trial. Best on: cells where the searcher has the highest mean (ties, e.g. "
+        "everyone at the optimum, count for each; sole best: alone). Normalized "
+        "score: 0 = random search's mean, 1 = the optimum.\n\n"
     )
     text += headline_markdown(result["headline"])
     gaps = largest_gaps(result["summary"], max(board.budgets))
@@ -168,7 +170,8 @@ def settings_markdown(board: Leaderboard) -> str:
             f"{values}."
         )
         for line in s.get("tuned_provenance") or []:
-            lines.append(f"  - {line}")
+            text = f"`{line}`" if line.startswith("python ") else line
+            lines.append(f"  - {text}")
     tuning = plan.get("tuning_cells") or []
     if tuning:
         lines.append(

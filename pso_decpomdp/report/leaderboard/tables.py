@@ -127,22 +127,28 @@ def normalized_scores(summary: pd.DataFrame, baseline: str = BASELINE) -> pd.Dat
 def headline(
     summary: pd.DataFrame, tests: pd.DataFrame, scores: pd.DataFrame
 ) -> pd.DataFrame:
-    """Per (budget, searcher): cells run, cells won (ties count for each), cells where
-    the median trial reached the optimum, failed trials, mean normalized score."""
+    """Per (budget, searcher): cells run, cells won (ties count for each), cells won
+    alone, cells where the median trial reached the optimum, failed trials, mean
+    normalized score."""
     merged = summary.merge(tests, on=["cell", "budget", "searcher"], how="left").merge(
         scores, on=["cell", "budget", "searcher"], how="left"
     )
+    top = merged["is_best"].fillna(False) | merged["tied_best"].fillna(False)
+    merged = merged.assign(top=top)
+    n_top = merged.groupby(["cell", "budget"])["top"].transform("sum")
+    merged = merged.assign(sole=merged["top"] & (n_top == 1))
     rows = []
     for (budget, searcher), part in merged.groupby(["budget", "searcher"], sort=False):
         rows.append(
             {
                 "budget": budget, "searcher": searcher, "cells": len(part),
-                "best_on": int((part["is_best"].fillna(False) | part["tied_best"].fillna(
-                    False)).sum()),
+                "best_on": int(part["top"].sum()),
+                "sole_best_on": int(part["sole"].sum()),
                 "median_at_optimum": int((part["median_rel_gap"] <= 1e-6).sum()),
                 "failed_trials": int(part["n_failed"].sum()),
                 "mean_score": part["score"].mean(),
                 "median_rel_gap": part["median_rel_gap"].median(),
             }
         )
-    return pd.DataFrame(rows).sort_values(["budget", "best_on"], ascending=[True, False])
+    return pd.DataFrame(rows).sort_values(["budget", "sole_best_on", "best_on"],
+                                          ascending=[True, False, False])
