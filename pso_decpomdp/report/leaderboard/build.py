@@ -262,8 +262,9 @@ def write_leaderboard(
         parts.append("")
     parts.append(
         f"Normalized score = (mean − {BASELINE} search's mean) / (optimum − "
-        f"{BASELINE} search's mean); – where {BASELINE} search is already at the "
-        "optimum. Navigation's reference values are upper bounds (the start "
+        f"{BASELINE} search's mean); where {BASELINE} search is already at the "
+        "optimum the heat map says opt (this searcher too) or – (not this one). "
+        "Navigation's reference values are upper bounds (the start "
         "distance), not attained optima.\n"
     )
     readme = out / "README.md"
