@@ -20,7 +20,8 @@ from omegaconf import DictConfig, OmegaConf
 from pso_decpomdp.checkpoint import ResumeError, TrialStore
 from pso_decpomdp.config import register_schemas
 from pso_decpomdp.io import atomic_write_csv, atomic_write_npz
-from pso_decpomdp.policies.mlp import MLPPolicy
+from pso_decpomdp.policies.base import TABLES, searched_kind
+from pso_decpomdp.problems.base import policy_form
 from pso_decpomdp.runner import results_frames, run_trials
 
 log = logging.getLogger("pso_decpomdp")
@@ -68,57 +69,66 @@ def check_run_options(cfg: DictConfig) -> None:
 
 
 def build(cfg: DictConfig):
-    """(problem, policy, optimizer) from a composed config; raises ConfigError."""
+    """(problem, policy, optimizer) from a composed config; raises ConfigError.
+
+    The combination is checked from what each side declares (policies/base.py,
+    problems/base.py) before the policy and the optimizer are built.
+    """
     check_run_options(cfg)
     problem = _build("problem", cfg.problem)
-    policy = _build_policy(cfg, problem)
-    optimizer = _build("optimizer", cfg.optimizer, n_particles=cfg.n_particles,
-                       **_table_options(cfg, policy))
+    policy_class = _class_of("policy", cfg.policy)
+    optimizer_class = _class_of("optimizer", cfg.optimizer)
+    try:
+        form = policy_form(problem, policy_class)
+    except ValueError as err:
+        raise ConfigError(f"policy: {err}") from None
+    try:
+        problem.check_form(form)
+    except ValueError as err:
+        raise ConfigError(f"problem.{err}") from None
+    kind = searched_kind(optimizer_class)
+    if kind != policy_class.params_kind:
+        raise ConfigError(_kind_mismatch(optimizer_class, kind))
+    options = OmegaConf.to_container(cfg.policy, resolve=True)
+    options.pop("_target_")
+    policy = _build_with("policy", options, lambda: policy_class.for_problem(problem, **options))
+    extra = {}
+    if kind == TABLES:  # the CLI hands optimizers sizes, never the problem
+        extra["table_shapes"] = [list(s) for s in policy.table_shapes]
+    if getattr(optimizer_class, "needs_model", False):
+        if problem.model is None:
+            raise ConfigError("optimizer: this planner needs a finite model "
+                              "(problem=dectiger or problem=dpomdp)")
+        extra.update(model=problem.model, horizon=problem.horizon, discount=problem.gamma)
+    optimizer = _build("optimizer", cfg.optimizer, n_particles=cfg.n_particles, **extra)
     return problem, policy, optimizer
 
 
-def _build_policy(cfg: DictConfig, problem):
-    """The MLP (no ``_target_`` in its config) or a ``_target_`` policy (tabular)."""
-    if "_target_" in cfg.policy:
-        if not hasattr(problem, "n_histories"):
-            raise ConfigError(
-                "policy: tabular needs a problem with finite observation histories "
-                "(problem=dpomdp or problem=dectiger)"
-            )
-        return _build(
-            "policy", cfg.policy, n_agents=problem.n_agents,
-            n_histories=list(problem.n_histories), n_actions=list(problem.n_actions),
-        )
-    policy_options = OmegaConf.to_container(cfg.policy, resolve=True)
+def _class_of(group: str, node: DictConfig) -> type:
     try:
-        return MLPPolicy(
-            n_agents=problem.n_agents,
-            n_inputs=problem.single_observation_size,
-            n_outputs=problem.single_action_size,
-            **policy_options,
-        )
-    except ValueError as err:
-        raise ConfigError(f"policy.{err}") from None
-
-
-def _table_options(cfg: DictConfig, policy) -> dict:
-    """Table shapes for optimizers that search action tables; refuse mismatches."""
-    try:
-        needs_tables = getattr(get_class(cfg.optimizer._target_), "needs_tables", False)
+        return get_class(node._target_)
     except (ImportError, AttributeError, ValueError) as err:
-        raise ConfigError(f"optimizer: {err}") from None
-    tabular = hasattr(policy, "table_shapes")
-    if needs_tables and not tabular:
-        raise ConfigError(
-            f"optimizer: {cfg.optimizer._target_.rsplit('.', 1)[-1]} searches action "
-            "tables; use policy=tabular"
-        )
-    if tabular and not needs_tables:
-        raise ConfigError(
-            "policy: tabular is searched by optimizer=brute_force or optimizer=jesp; "
-            "this optimizer searches network weights (use policy=mlp)"
-        )
-    return {"table_shapes": [list(s) for s in policy.table_shapes]} if tabular else {}
+        raise ConfigError(f"{group}: {err}") from None
+
+
+def _build_with(group: str, node, make):
+    """``make()``, turning a ValueError into a ConfigError naming the group's key."""
+    try:
+        return make()
+    except ValueError as err:
+        message = str(err)
+        key = message.split(" ", 1)[0].split("[", 1)[0]
+        raise ConfigError(f"{group}.{message}" if key in node else f"{group}: {message}") from None
+
+
+def _kind_mismatch(optimizer_class: type, kind: str) -> str:
+    name = optimizer_class.__name__
+    if kind == TABLES:
+        return f"optimizer: {name} searches action tables; use policy=tabular"
+    return (
+        "policy: tabular is searched by optimizer=brute_force or optimizer=jesp; "
+        f"{name} searches real-valued parameters (use policy=mlp or policy=fsc)"
+    )
 
 
 class TrialsFailed(RuntimeError):

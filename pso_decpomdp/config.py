@@ -1,110 +1,72 @@
 """Structured-config schemas: Hydra checks types and keys against these before a run.
 
-Each group option's YAML lists exactly the fields of its schema here, keyed like the
-constructor arguments of the class its ``_target_`` names.
+Each schema is derived from the class its ``_target_`` names: one field per
+constructor argument the config sets, with that class's default, so a default is
+written once, in the library (the YAMLs repeat it for the reader, and
+tests/test_configs.py checks they agree). Arguments the CLI fills in from the
+problem or the run (sizes, ``n_particles``, ``table_shapes``) are left out.
 """
 
 from __future__ import annotations
 
+import dataclasses
+import types
+import typing
 from dataclasses import dataclass, field
 from typing import Any, Optional
 
 from hydra.core.config_store import ConfigStore
+from hydra.utils import get_class
 from omegaconf import MISSING
 
-
-@dataclass
-class TigerConfig:
-    _target_: str = "pso_decpomdp.problems.tiger.PaperTiger"
-    obs_codes: list[float] = field(default_factory=lambda: [-1.0, 1.0])
-
-
-@dataclass
-class NavigationConfig:
-    _target_: str = "pso_decpomdp.problems.navigation.Navigation"
-    # Lists of points as list[Any]: OmegaConf would refuse 3 for 3.0 in nested lists;
-    # Navigation checks every number itself.
-    starts: list[Any] = field(default_factory=lambda: [[5.0, 0.2], [5.0, 7.5]])
-    step_lengths: list[float] = field(default_factory=lambda: [0.1, 0.12])
-    horizon: int = 50
-    world: list[float] = field(default_factory=lambda: [0.0, 0.0, 10.0, 10.0])
-    segments: list[Any] = field(
-        default_factory=lambda: [[0.0, 2.5, 7.0, 2.5], [3.0, 5.0, 10.0, 5.0]]
-    )
-    rectangles: list[Any] = field(default_factory=list)
-    distance: str = "euclidean"
-    input_scaling: str = "scaled"
-    backend: str = "numba"
+# Constructor arguments that come from the problem, the policy or the run.
+FILLED_IN = {
+    "n_particles", "table_shapes", "n_agents", "n_inputs", "n_outputs",
+    "n_histories", "n_actions", "n_observations",
+}
 
 
-@dataclass
-class FiniteDecPOMDPConfig:
-    """Options every finite Dec-POMDP shares (mirrors problems.dpomdp.FiniteDecPOMDP)."""
-
-    horizon: int = 3
-    evaluation: str = "exact"
-    n_episodes: int = 1000
-    encoding: str = "auto"
-    max_exact_cells: int = 4194304
-
-
-@dataclass
-class DPOMDPConfig(FiniteDecPOMDPConfig):
-    _target_: str = "pso_decpomdp.problems.dpomdp.DPOMDP"
-    instance: Optional[str] = None
-    file: Optional[str] = None
-    discount: str = "one"
-
-
-@dataclass
-class DecTigerConfig(FiniteDecPOMDPConfig):
-    _target_: str = "pso_decpomdp.problems.dec_tiger.DecTiger"
+def _config_type(hint: Any) -> Any:
+    """An OmegaConf-friendly annotation for a dataclass field's type hint."""
+    origin = typing.get_origin(hint)
+    if origin in (typing.Union, types.UnionType):
+        args = [a for a in typing.get_args(hint) if a is not type(None)]
+        return Optional[_config_type(args[0])] if len(args) == 1 else Any
+    if origin is typing.Literal:
+        return str
+    args = set(typing.get_args(hint)) - {Ellipsis}
+    if origin in (tuple, list) and len(args) == 1 and args <= {int, float, str}:
+        return list[args.pop()]
+    if hint in (tuple, list) or origin in (tuple, list):
+        # Lists of points as list[Any]: OmegaConf would refuse 3 for 3.0 in nested
+        # lists; the constructors check every number themselves.
+        return list[Any]
+    return hint if hint in (int, float, str, bool) else Any
 
 
-@dataclass
-class TabularConfig:
-    _target_: str = "pso_decpomdp.policies.tabular.TabularPolicy"
+def schema(target: str) -> type:
+    """The schema of the class ``target`` names, derived from its dataclass fields."""
+    cls = get_class(target)
+    hints = typing.get_type_hints(cls)
+    specs: list[tuple] = [("_target_", str, field(default=target))]
+    for f in dataclasses.fields(cls):
+        if not f.init or f.name in FILLED_IN:
+            continue
+        default = f.default
+        if default is dataclasses.MISSING and f.default_factory is not dataclasses.MISSING:
+            default = f.default_factory()
+        if isinstance(default, tuple):
+            default = _as_lists(default)
+        kind = _config_type(hints[f.name])
+        if isinstance(default, list):
+            specs.append((f.name, kind, field(default_factory=lambda d=default: list(d))))
+        else:
+            specs.append((f.name, kind, field(default=default)))
+    return dataclasses.make_dataclass(f"{cls.__name__}Config", specs)
 
 
-@dataclass
-class BruteForceConfig:
-    _target_: str = "pso_decpomdp.optimizers.brute_force.BruteForce"
-    batch_size: int = 65536
-    max_count: int = 20000000
-
-
-@dataclass
-class JESPConfig:
-    _target_: str = "pso_decpomdp.optimizers.jesp.JESP"
-    batch_size: int = 65536
-    max_candidates: int = 20000000
-
-
-@dataclass
-class MLPConfig:
-    hidden: int = 10
-    activation: str = "tanh"
-    shared: bool = False
-
-
-@dataclass
-class PSOConfig:
-    _target_: str = "pso_decpomdp.optimizers.pso.PSO"
-    w: float = 0.4
-    c1: float = 0.8
-    c2: float = 0.6
-    topology: str = "global"
-    ring_radius: int = 1
-    init_position: float = 1.0
-    init_velocity: float = 0.1
-    velocity_clamp: Optional[float] = None
-    position_bound: Optional[float] = None
-
-
-@dataclass
-class RandomSearchConfig:
-    _target_: str = "pso_decpomdp.optimizers.random_search.RandomSearch"
-    init_position: float = 1.0
+def _as_lists(value: Any) -> Any:
+    return [_as_lists(v) for v in value] if isinstance(value, (tuple, list)) else value
 
 
 @dataclass
@@ -125,18 +87,23 @@ class RunConfig:
     output_root: str = "outputs"
 
 
+TARGETS: dict[tuple[str, str], str] = {
+    ("problem", "tiger_schema"): "pso_decpomdp.problems.tiger.PaperTiger",
+    ("problem", "navigation_schema"): "pso_decpomdp.problems.navigation.Navigation",
+    ("problem", "dpomdp_schema"): "pso_decpomdp.problems.dpomdp.DPOMDP",
+    ("problem", "dectiger_schema"): "pso_decpomdp.problems.dec_tiger.DecTiger",
+    ("policy", "mlp_schema"): "pso_decpomdp.policies.mlp.MLPPolicy",
+    ("policy", "tabular_schema"): "pso_decpomdp.policies.tabular.TabularPolicy",
+    ("policy", "fsc_schema"): "pso_decpomdp.policies.fsc.FSCPolicy",
+    ("optimizer", "pso_schema"): "pso_decpomdp.optimizers.pso.PSO",
+    ("optimizer", "random_schema"): "pso_decpomdp.optimizers.random_search.RandomSearch",
+    ("optimizer", "brute_force_schema"): "pso_decpomdp.optimizers.brute_force.BruteForce",
+    ("optimizer", "jesp_schema"): "pso_decpomdp.optimizers.jesp.JESP",
+}
+
 SCHEMAS: dict[tuple[str | None, str], type] = {
     (None, "run_schema"): RunConfig,
-    ("problem", "tiger_schema"): TigerConfig,
-    ("problem", "navigation_schema"): NavigationConfig,
-    ("policy", "mlp_schema"): MLPConfig,
-    ("optimizer", "pso_schema"): PSOConfig,
-    ("optimizer", "random_schema"): RandomSearchConfig,
-    ("problem", "dpomdp_schema"): DPOMDPConfig,
-    ("problem", "dectiger_schema"): DecTigerConfig,
-    ("policy", "tabular_schema"): TabularConfig,
-    ("optimizer", "brute_force_schema"): BruteForceConfig,
-    ("optimizer", "jesp_schema"): JESPConfig,
+    **{key: schema(target) for key, target in TARGETS.items()},
 }
 
 

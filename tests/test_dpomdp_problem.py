@@ -118,12 +118,27 @@ def test_labels_record_the_evaluation():
         ({"file": GRID, "evaluation": "sampled"}, "evaluation must be"),
         ({"file": GRID, "discount": "0.9"}, "discount must be"),
         ({"file": GRID, "encoding": "binary"}, "encoding must be"),
-        (
-            {"file": str(BENCHMARKS / "Mars.dpomdp"), "horizon": 4},
-            "use evaluation=montecarlo",
-        ),
+        ({"file": GRID, "horizon": 10_001}, "horizon must be an integer in 1..10,000"),
     ],
 )
 def test_bad_options_are_refused_clearly(kwargs, message):
     with pytest.raises(ValueError, match=message):
         DPOMDP(**kwargs)
+
+
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        ({"instance": "Mars", "horizon": 4}, "use evaluation=montecarlo"),
+        (
+            {"instance": "dectiger", "horizon": 30, "evaluation": "montecarlo"},
+            r"2\^29 observation histories",
+        ),
+    ],
+)
+def test_history_policies_refuse_what_they_cannot_hold_and_suggest_fsc(kwargs, message):
+    problem = DPOMDP(**kwargs)  # controllers still fit
+    problem.check_form("controllers")
+    with pytest.raises(ValueError, match=message) as err:
+        problem.check_form("action_tables")
+    assert "policy=fsc" in str(err.value)

@@ -3,14 +3,16 @@
 from __future__ import annotations
 
 import math
-from dataclasses import replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 import pytest
 
+from pso_decpomdp.policies.base import HEADINGS, WEIGHTS
 from pso_decpomdp.policies.mlp import MLPPolicy
 from pso_decpomdp.problems.geometry import moves_blocked
 from pso_decpomdp.problems.navigation import Navigation
+from pso_decpomdp.problems.navigation_kernel import BLOCK
 from pso_decpomdp.problems.navigation_reference import (
     evaluate_reference,
     simulate_reference,
@@ -92,13 +94,38 @@ def test_loop_numpy_and_numba_simulators_agree_on_random_particles(layout, activ
 def test_simulators_agree_with_shared_weights_and_many_particles():
     problem = Navigation(horizon=15, rectangles=[[6.0, 6.0, 8.0, 8.5]])
     policy = MLPPolicy(2, 2, 1, hidden=10, shared=True)
-    # More particles than one kernel block (256), to cover the block loop's tail.
-    params = np.random.default_rng(3).uniform(-1, 1, (300, policy.n_params))
+    # More particles than one kernel block, so a full block and the tail both run.
+    n_particles = BLOCK + BLOCK // 4 + 3
+    params = np.random.default_rng(3).uniform(-1, 1, (n_particles, policy.n_params))
     final_numpy, _ = problem.simulate_numpy(policy, params)
     final_numba, _ = problem.simulate_numba(policy, params)
     np.testing.assert_allclose(final_numba, final_numpy, rtol=0, atol=1e-9)
-    loops = simulate_reference(problem, policy, params[::37])
-    np.testing.assert_allclose(final_numba[::37], loops[:, -1], rtol=0, atol=1e-9)
+    loops = simulate_reference(problem, policy, params[::97])
+    np.testing.assert_allclose(final_numba[::97], loops[:, -1], rtol=0, atol=1e-9)
+
+
+@dataclass(frozen=True)
+class StraightLines:
+    """A heading policy that is not a network: each agent keeps one heading."""
+
+    n_agents: int
+    forms = (HEADINGS,)
+    params_kind = WEIGHTS
+
+    @property
+    def n_params(self) -> int:
+        return self.n_agents
+
+    def act_heading(self, params, obs):
+        return np.broadcast_to(params[:, None, :], obs.shape[:-1])
+
+
+def test_a_heading_policy_other_than_the_network_takes_the_generic_path():
+    problem = Navigation(horizon=5, backend="numba")
+    policy = StraightLines(2)
+    final, _ = problem.simulate(policy, np.array([[np.pi / 2, -np.pi / 2]]))
+    # Agent 0 goes up 5 x 0.1, agent 1 down 5 x 0.12; no wall in the way.
+    np.testing.assert_allclose(final[0], [[5.0, 0.7], [5.0, 6.9]], atol=1e-12)
 
 
 @pytest.mark.parametrize("distance", ["euclidean", "geodesic"])

@@ -14,7 +14,7 @@ from hydra import compose, initialize_config_module
 from hydra.utils import instantiate
 
 from pso_decpomdp.cli import build
-from pso_decpomdp.config import NavigationConfig
+from pso_decpomdp.config import SCHEMAS
 from pso_decpomdp.problems.geometry import moves_blocked
 from pso_decpomdp.problems.navigation import Navigation
 
@@ -31,7 +31,7 @@ def test_navigation_yaml_lists_every_constructor_argument():
     assert (
         keys
         == fields
-        == {f.name for f in dataclasses.fields(NavigationConfig)} - {"_target_"}
+        == {f.name for f in dataclasses.fields(SCHEMAS["problem", "navigation_schema"])} - {"_target_"}
     )
     assert instantiate(cfg.problem, _convert_="all") == Navigation()
 
@@ -47,7 +47,7 @@ def test_navigation_budget_is_the_papers_setting():
 def test_build_gives_a_heading_policy_with_two_inputs(optimizer):
     problem, policy, _ = build(composed(f"optimizer={optimizer}", "n_particles=8"))
     assert (policy.n_agents, policy.n_inputs, policy.n_outputs) == (2, 2, 1)
-    assert problem.action_head == "heading"
+    assert problem.policy_forms == ("headings",)
 
 
 def run_cli(tmp_path: Path, *overrides: str) -> subprocess.CompletedProcess:

@@ -49,14 +49,18 @@ def test_shared_observations_broadcast_over_particles(rng):
     )
 
 
-def test_heads_argmax_and_heading(rng):
+def test_action_tables_take_the_argmax_and_heading_is_pi_tanh(rng):
     policy = MLPPolicy(n_agents=2, n_inputs=2, n_outputs=3, hidden=4)
     params = rng.normal(size=(3, policy.n_params))
+    inputs = [rng.normal(size=(5, 2)), rng.normal(size=(4, 2))]
+    tables = policy.action_tables(params, inputs, (3, 2))  # agent 1: 2 actions
+    for agent, x in enumerate(inputs):
+        rows = np.zeros((x.shape[0], 2, 2))
+        rows[:, agent] = x
+        out = policy.forward(params, rows)[:, :, agent, : (3, 2)[agent]]
+        for index in np.ndindex(tables[agent].shape):
+            assert tables[agent][index] == argmax_reference(list(out[index]))
     obs = rng.normal(size=(3, 5, 2, 2))
-    out = policy.forward(params, obs)
-    actions = policy.act_discrete(params, obs)
-    for index in np.ndindex(actions.shape):
-        assert actions[index] == argmax_reference(list(out[index]))
     heading_policy = MLPPolicy(n_agents=2, n_inputs=2, n_outputs=1, hidden=4)
     hp = rng.normal(size=(3, heading_policy.n_params))
     heading = heading_policy.act_heading(hp, obs)
@@ -68,7 +72,8 @@ def test_heads_argmax_and_heading(rng):
 def test_argmax_ties_go_to_the_lowest_action():
     policy = MLPPolicy(n_agents=1, n_inputs=1, n_outputs=3, hidden=1)
     params = np.zeros((1, policy.n_params))  # every output is exactly 0
-    assert policy.act_discrete(params, np.zeros((1, 1, 1))).item() == 0
+    (table,) = policy.action_tables(params, [np.zeros((1, 1))], (3,))
+    assert table.item() == 0
 
 
 @pytest.mark.parametrize(

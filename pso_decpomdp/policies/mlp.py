@@ -9,9 +9,11 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Literal
+from typing import Any, ClassVar, Literal
 
 import numpy as np
+
+from pso_decpomdp.policies.base import ACTION_TABLES, HEADINGS, WEIGHTS, ParamKind
 
 Activation = Literal["tanh", "relu", "sigmoid", "identity"]
 
@@ -51,6 +53,19 @@ class MLPPolicy:
     hidden: int = 10
     activation: Activation = "tanh"
     shared: bool = False
+
+    forms: ClassVar[tuple[str, ...]] = (ACTION_TABLES, HEADINGS)
+    params_kind: ClassVar[ParamKind] = WEIGHTS
+
+    @classmethod
+    def for_problem(cls, problem: Any, **options: Any) -> MLPPolicy:
+        """Networks with the problem's inputs and outputs per agent."""
+        return cls(
+            n_agents=problem.n_agents,
+            n_inputs=problem.single_observation_size,
+            n_outputs=problem.single_action_size,
+            **options,
+        )
 
     def __post_init__(self) -> None:
         for name in ("n_agents", "n_inputs", "n_outputs", "hidden"):
@@ -138,10 +153,6 @@ class MLPPolicy:
         hidden = ACTIVATIONS[self.activation](x @ w1 + b1[:, :, None, :])
         out = hidden @ w2 + b2[:, :, None, :]  # (P, A, B, out)
         return out.transpose(0, 2, 1, 3)
-
-    def act_discrete(self, params: np.ndarray, obs: np.ndarray) -> np.ndarray:
-        """Argmax action of every agent, (P, B, A) int64; ties go to the lowest index."""
-        return np.argmax(self.forward(params, obs), axis=-1)
 
     def act_heading(self, params: np.ndarray, obs: np.ndarray) -> np.ndarray:
         """Heading angle beta = pi * tanh(o) of every agent, (P, B, A) in (-pi, pi)."""

@@ -9,8 +9,11 @@ passes around and rounded to the nearest valid action when read.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any, ClassVar
 
 import numpy as np
+
+from pso_decpomdp.policies.base import ACTION_TABLES, TABLES, ParamKind
 
 
 @dataclass(frozen=True)
@@ -26,6 +29,14 @@ class TabularPolicy:
     n_agents: int
     n_histories: tuple[int, ...]
     n_actions: tuple[int, ...]
+
+    forms: ClassVar[tuple[str, ...]] = (ACTION_TABLES,)
+    params_kind: ClassVar[ParamKind] = TABLES
+
+    @classmethod
+    def for_problem(cls, problem: Any, **options: Any) -> TabularPolicy:
+        """One table row per observation history of each agent of ``problem``."""
+        return cls(problem.n_agents, problem.n_histories, problem.n_actions, **options)
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "n_histories", tuple(int(h) for h in self.n_histories))

@@ -1,32 +1,45 @@
 """Finite Dec-POMDPs at horizon h, from a MADP ``.dpomdp`` file (problem=dpomdp).
 
-Each agent's policy maps its observation history (length 0..h-1; no observation
-precedes the first action) to an action. A network policy is read as a table through
-one batched forward over every history of every agent (SPEC §2 inputs); a tabular
-policy is a table already. Fitness is the expected return sum_t gamma^t R(s_t, a_t),
+Two kinds of policy are read. A history policy maps each agent's observation history
+(length 0..h-1; no observation precedes the first action) to an action: a network
+(read as a table through one batched forward over every history, SPEC §2 inputs) or
+a table. A finite-state controller per agent (policy=fsc) maps nodes to actions and
+(node, observation) to nodes. Fitness is the expected return sum_t gamma^t R(s_t, a_t),
 exact by default (``evaluation: exact``) or a Monte-Carlo mean over ``n_episodes``
 common-random-number episodes (``evaluation: montecarlo``). gamma = 1 by default
 (``discount: one``, the convention of published finite-horizon values) or the file's.
+
+History tables grow as |Omega|^h, so history policies refuse long horizons (with
+the size and a pointer to policy=fsc); controllers cost time linear in h and run up
+to ``MAX_HORIZON``.
 """
 
 from __future__ import annotations
 
 import logging
 from dataclasses import dataclass, field
+from functools import cached_property
 from pathlib import Path
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
 from pso_decpomdp import benchmarks
 from pso_decpomdp.dpomdp.evaluation import Evaluator
+from pso_decpomdp.dpomdp.fsc_evaluation import FSCEvaluator
 from pso_decpomdp.dpomdp.histories import history_count, history_inputs
 from pso_decpomdp.dpomdp.model import TabularDecPOMDP
 from pso_decpomdp.dpomdp.parser import load_dpomdp
+from pso_decpomdp.policies.base import ACTION_TABLES, CONTROLLERS
+from pso_decpomdp.problems.base import policy_form
 
 log = logging.getLogger("pso_decpomdp")
 EVALUATIONS = ("exact", "montecarlo")
 ENCODINGS = ("auto", "code", "onehot")
+MAX_EXACT_CELLS = 1 << 22  # (joint history, state) cells per joint policy: 32 MB
+MAX_HISTORIES = 1 << 20  # rows of one agent's action table a swarm can hold
+MAX_HORIZON = 10_000  # controllers: the time per evaluation grows linearly with h
+FSC_HINT = "policy=fsc (finite-state controllers, any horizon up to 10,000)"
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -34,42 +47,42 @@ class FiniteDecPOMDP:
     """A tabular Dec-POMDP at a finite horizon; subclasses say where the model is from.
 
     Args:
-        horizon: decision steps h >= 1.
+        horizon: decision steps, 1 <= h <= ``MAX_HORIZON``.
         evaluation: ``exact`` or ``montecarlo``.
         n_episodes: episodes per Monte-Carlo evaluation (shared by all particles).
         encoding: network inputs per history slot: ``code`` (one input: -1/+1 for
             two observations, evenly spaced in [-1, 1] for more), ``onehot``
             (max |Omega_i| inputs), or ``auto`` (code when every agent has two
             observations, onehot otherwise).
-        max_exact_cells: exact evaluation refuses when one joint policy needs more
-            than this many (joint history, state) cells at the last step.
+        max_exact_cells: exact evaluation of history policies refuses when one
+            joint policy needs more than this many (joint history, state) cells at
+            the last step.
     """
 
     horizon: int = 3
     evaluation: str = "exact"
     n_episodes: int = 1000
     encoding: str = "auto"
-    max_exact_cells: int = 1 << 22
+    max_exact_cells: int = MAX_EXACT_CELLS
 
-    action_head = "argmax"
+    policy_forms: ClassVar[tuple[str, ...]] = (ACTION_TABLES, CONTROLLERS)
     model: TabularDecPOMDP = field(init=False, repr=False, compare=False)
     gamma: float = field(init=False, compare=False)
     resolved_encoding: str = field(init=False, compare=False)
-    n_agents: int = field(init=False, compare=False)
-    n_histories: tuple[int, ...] = field(init=False, compare=False)
-    n_actions: tuple[int, ...] = field(init=False, compare=False)
-    single_observation_size: int = field(init=False, compare=False)
-    single_action_size: int = field(init=False, compare=False)
-    evaluator: Evaluator = field(init=False, repr=False, compare=False)
-    history_inputs: list = field(init=False, repr=False, compare=False)
 
     def _load(self) -> tuple[TabularDecPOMDP, float]:
         """(model, discount used)."""
         raise NotImplementedError
 
     def __post_init__(self) -> None:
-        if not isinstance(self.horizon, int) or self.horizon < 1:
-            raise ValueError(f"horizon must be an integer >= 1, got {self.horizon!r}")
+        if (
+            isinstance(self.horizon, bool)
+            or not isinstance(self.horizon, int)
+            or not 1 <= self.horizon <= MAX_HORIZON
+        ):
+            raise ValueError(
+                f"horizon must be an integer in 1..{MAX_HORIZON:,}, got {self.horizon!r}"
+            )
         if self.evaluation not in EVALUATIONS:
             raise ValueError(
                 f"evaluation must be one of {EVALUATIONS}, got {self.evaluation!r}"
@@ -84,46 +97,84 @@ class FiniteDecPOMDP:
         encoding = self.encoding
         if encoding == "auto":
             encoding = "code" if set(model.n_observations) == {2} else "onehot"
-        evaluator = Evaluator(model, self.horizon, gamma)
-        if (
-            self.evaluation == "exact"
-            and evaluator.exact_cells() > self.max_exact_cells
-        ):
-            raise ValueError(
-                f"exact evaluation at horizon {self.horizon} needs "
-                f"{evaluator.exact_cells():,} (joint history, state) cells per joint "
-                f"policy, more than max_exact_cells={self.max_exact_cells:,}; use "
-                "evaluation=montecarlo or raise max_exact_cells"
-            )
-        inputs = history_inputs(model.n_observations, self.horizon, encoding)
-        derived: dict[str, Any] = {
-            "model": model,
-            "gamma": gamma,
-            "resolved_encoding": encoding,
-            "n_agents": model.n_agents,
-            "n_histories": tuple(
-                history_count(m, self.horizon) for m in model.n_observations
-            ),
-            "n_actions": model.n_actions,
-            "single_observation_size": inputs[0].shape[1],
-            "single_action_size": max(model.n_actions),
-            "evaluator": evaluator,
-            "history_inputs": inputs,
-        }
-        for name, value in derived.items():
-            object.__setattr__(self, name, value)
+        object.__setattr__(self, "model", model)
+        object.__setattr__(self, "gamma", gamma)
+        object.__setattr__(self, "resolved_encoding", encoding)
         known = self.optimum
         log.info(
-            "%s: horizon %d, %s histories per agent, encoding %s, evaluation %s, "
-            "gamma %g, published optimum %s",
+            "%s: horizon %d, encoding %s, evaluation %s, gamma %g, published optimum %s",
             self.name,
             self.horizon,
-            derived["n_histories"],
             encoding,
             self.evaluation,
             gamma,
             "unknown" if known is None else f"{known.value:g} ({known.source})",
         )
+
+    # -- sizes every policy form reads ----------------------------------------------
+    @property
+    def n_agents(self) -> int:
+        return self.model.n_agents
+
+    @property
+    def n_actions(self) -> tuple[int, ...]:
+        return self.model.n_actions
+
+    @property
+    def n_observations(self) -> tuple[int, ...]:
+        return self.model.n_observations
+
+    @property
+    def n_histories(self) -> tuple[int, ...]:
+        """Per agent, the observation histories a history policy acts on."""
+        self.check_form(ACTION_TABLES)
+        return tuple(history_count(m, self.horizon) for m in self.n_observations)
+
+    @property
+    def single_observation_size(self) -> int:
+        """Network inputs per agent: one slot per step of the horizon."""
+        self.check_form(ACTION_TABLES)
+        width = 1 if self.resolved_encoding == "code" else max(self.n_observations)
+        return self.horizon * width
+
+    @property
+    def single_action_size(self) -> int:
+        return max(self.n_actions)
+
+    def check_form(self, form: str) -> None:
+        """Refuse history policies at sizes they cannot hold (controllers: any h)."""
+        if form != ACTION_TABLES:
+            return
+        width, steps = max(self.n_observations), self.horizon - 1
+        if width**steps > MAX_HISTORIES:
+            raise ValueError(
+                f"horizon {self.horizon} gives {width}^{steps} observation histories "
+                f"of length {steps} per agent, more than a history policy can hold "
+                f"({MAX_HISTORIES:,}); use {FSC_HINT}"
+            )
+        if self.evaluation == "exact" and self.evaluator.exact_cells() > self.max_exact_cells:
+            raise ValueError(
+                f"exact evaluation at horizon {self.horizon} needs "
+                f"{self.evaluator.exact_cells():,} (joint history, state) cells per "
+                f"joint policy, more than max_exact_cells={self.max_exact_cells:,}; "
+                f"use evaluation=montecarlo or raise max_exact_cells, or use {FSC_HINT}"
+            )
+
+    @cached_property
+    def evaluator(self) -> Evaluator:
+        """Evaluation of history policies (tables)."""
+        return Evaluator(self.model, self.horizon, self.gamma)
+
+    @cached_property
+    def controller_evaluator(self) -> FSCEvaluator:
+        """Evaluation of joint finite-state controllers."""
+        return FSCEvaluator(self.model, self.horizon, self.gamma)
+
+    @cached_property
+    def history_inputs(self) -> list[np.ndarray]:
+        """Per agent, (H_i, single_observation_size) network inputs of its histories."""
+        self.check_form(ACTION_TABLES)
+        return history_inputs(self.n_observations, self.horizon, self.resolved_encoding)
 
     @property
     def name(self) -> str:
@@ -167,13 +218,18 @@ class FiniteDecPOMDP:
         ``rng`` is used only by Monte-Carlo evaluation (one set of draws per call,
         shared by the whole swarm).
         """
-        tables = self.action_tables(policy, params)
         if self.evaluation == "exact":
-            return self.evaluator.exact(tables)
+            return self.exact_value(policy, params)
+        if policy_form(self, policy) == CONTROLLERS:
+            controllers = policy.controllers(params)
+            return self.controller_evaluator.montecarlo(controllers, self.n_episodes, rng)
+        tables = self.action_tables(policy, params)
         return self.evaluator.montecarlo(tables, self.n_episodes, rng)
 
     def exact_value(self, policy: Any, params: np.ndarray) -> np.ndarray:
         """Exact expected return whatever ``evaluation`` says (for reporting)."""
+        if policy_form(self, policy) == CONTROLLERS:
+            return self.controller_evaluator.exact(policy.controllers(params))
         return self.evaluator.exact(self.action_tables(policy, params))
 
 

@@ -16,10 +16,12 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from itertools import combinations
+from typing import Any, ClassVar
 
 import numpy as np
 import pandas as pd
 
+from pso_decpomdp.policies.base import HEADINGS
 from pso_decpomdp.policies.mlp import MLPPolicy
 from pso_decpomdp.problems import geometry
 from pso_decpomdp.problems.navigation_kernel import (
@@ -83,7 +85,8 @@ class Navigation:
 
     single_observation_size = 2  # own (x, y)
     single_action_size = 1  # heading output o
-    action_head = "heading"
+    policy_forms: ClassVar[tuple[str, ...]] = (HEADINGS,)
+    model = None  # no tabular model for planners
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__  # frozen: normalise once, here
@@ -199,22 +202,27 @@ class Navigation:
             np.array([(x1 - x0) / 2, (y1 - y0) / 2]),
         )
 
-    def _check_policy(self, policy: MLPPolicy) -> None:
-        if (policy.n_agents, policy.n_inputs, policy.n_outputs) != (
-            self.n_agents,
-            2,
-            1,
-        ):
+    def check_form(self, form: str) -> None:
+        """Every size fits: a heading per step from the agent's own position."""
+
+    def _check_policy(self, policy: Any) -> None:
+        if policy.n_agents != self.n_agents:
             raise ValueError(
-                f"navigation needs a policy with {self.n_agents} agents, 2 inputs and "
-                f"1 output, got {policy.n_agents}, {policy.n_inputs}, "
-                f"{policy.n_outputs}"
+                f"navigation needs a policy for {self.n_agents} agents, got "
+                f"{policy.n_agents}"
+            )
+        if isinstance(policy, MLPPolicy) and (policy.n_inputs, policy.n_outputs) != (2, 1):
+            raise ValueError(
+                "navigation needs networks with 2 inputs and 1 output, got "
+                f"{policy.n_inputs} and {policy.n_outputs}"
             )
 
     def simulate_numpy(
-        self, policy: MLPPolicy, params: np.ndarray, record: bool = False
+        self, policy: Any, params: np.ndarray, record: bool = False
     ) -> tuple[np.ndarray, np.ndarray | None]:
         """Batched rollout with numpy arrays, a loop over time steps only.
+
+        Serves any policy that reads headings (``act_heading``).
 
         Returns:
             final (P, A, 2) positions, and if ``record`` the trajectory
@@ -244,7 +252,10 @@ class Navigation:
     def simulate_numba(
         self, policy: MLPPolicy, params: np.ndarray, record: bool = False
     ) -> tuple[np.ndarray, np.ndarray | None]:
-        """The same rollout in the fused kernel; same returns as ``simulate_numpy``."""
+        """The same rollout in the fused kernel; same returns as ``simulate_numpy``.
+
+        The kernel computes the networks itself, so it needs ``MLPPolicy``'s layout.
+        """
         self._check_policy(policy)
         per_agent = policy.weight_blocks(params)  # (P, blocks, n_weights)
         n_particles = per_agent.shape[0]
@@ -276,10 +287,14 @@ class Navigation:
         return final, (trajectory.transpose(0, 3, 1, 2) if record else None)
 
     def simulate(
-        self, policy: MLPPolicy, params: np.ndarray, record: bool = False
+        self, policy: Any, params: np.ndarray, record: bool = False
     ) -> tuple[np.ndarray, np.ndarray | None]:
-        """Rollout with the configured ``backend``."""
-        if self.backend == "numba":
+        """Rollout with the configured ``backend``.
+
+        The numba kernel is the fast path of ``MLPPolicy``; other heading policies
+        take the numpy path whatever ``backend`` says.
+        """
+        if self.backend == "numba" and isinstance(policy, MLPPolicy):
             return self.simulate_numba(policy, params, record)
         return self.simulate_numpy(policy, params, record)
 
@@ -303,7 +318,7 @@ class Navigation:
 
     def evaluate(
         self,
-        policy: MLPPolicy,
+        policy: Any,
         params: np.ndarray,
         rng: np.random.Generator | None = None,
     ) -> np.ndarray:
@@ -314,7 +329,7 @@ class Navigation:
         final, _ = self.simulate(policy, params)
         return self.start_spread() - self.spread(final)
 
-    def paths(self, policy: MLPPolicy, params: np.ndarray) -> pd.DataFrame:
+    def paths(self, policy: Any, params: np.ndarray) -> pd.DataFrame:
         """Positions of every agent at t = 0..horizon under one joint policy.
 
         Args:

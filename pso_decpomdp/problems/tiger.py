@@ -12,10 +12,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from itertools import product
+from typing import Any, ClassVar
 
 import numpy as np
 
-from pso_decpomdp.policies.mlp import MLPPolicy
+from pso_decpomdp.policies.base import ACTION_TABLES
 
 OPEN_LEFT, OPEN_RIGHT, LISTEN = 0, 1, 2
 ACTIONS = ("OpenLeft", "OpenRight", "Listen")
@@ -109,7 +110,10 @@ class PaperTiger:
     horizon = 2
     single_observation_size = 2  # one slot per step of the horizon
     single_action_size = 3
-    action_head = "argmax"
+    n_histories = (N_HISTORIES, N_HISTORIES)
+    n_actions = (3, 3)
+    policy_forms: ClassVar[tuple[str, ...]] = (ACTION_TABLES,)
+    model = None  # no tabular model for planners
 
     def __post_init__(self) -> None:
         if len(self.obs_codes) != 2 or self.obs_codes[0] == self.obs_codes[1]:
@@ -117,14 +121,20 @@ class PaperTiger:
                 f"obs_codes must be two distinct numbers, got {self.obs_codes!r}"
             )
 
-    def policy_tables(self, policy: MLPPolicy, params: np.ndarray) -> np.ndarray:
-        """Each particle's action table, (P, 2, 6) int: one forward call for the swarm."""
+    def check_form(self, form: str) -> None:
+        """Every size fits: six histories per agent."""
+
+    def policy_tables(self, policy: Any, params: np.ndarray) -> np.ndarray:
+        """Each particle's action table, (P, 2, 6) int: one call for the swarm.
+
+        Rows follow ``history_index``, the order a tabular policy's entries take.
+        """
         inputs = history_inputs(tuple(self.obs_codes))  # (6, 2), both agents alike
-        tables = policy.action_tables(params, [inputs, inputs], (3, 3))
+        tables = policy.action_tables(params, [inputs, inputs], self.n_actions)
         return np.stack(tables, axis=1)  # (P, A, 6)
 
     def evaluate(
-        self, policy: MLPPolicy, params: np.ndarray, rng: np.random.Generator
+        self, policy: Any, params: np.ndarray, rng: np.random.Generator
     ) -> np.ndarray:
         """Exact fitness of each particle, (P,); ``rng`` is unused (no sampling)."""
         return tables_value(self.policy_tables(policy, params))

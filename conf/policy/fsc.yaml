@@ -1,0 +1,9 @@
+# A finite-state controller per agent: softmax logits for P(action | node) and
+# P(next node | node, observation), start in node 0 (finite Dec-POMDPs, any horizon).
+defaults:
+  - fsc_schema
+  - _self_
+
+_target_: pso_decpomdp.policies.fsc.FSCPolicy
+nodes: 2              # memory nodes K per agent (1: ignores its observations)
+deterministic: false  # true: act and move by the argmax of the same logits

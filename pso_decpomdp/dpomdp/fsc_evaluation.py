@@ -1,0 +1,216 @@
+"""Values of a batch of joint finite-state controllers of a finite Dec-POMDP.
+
+``FSCEvaluator.exact`` is exact at any horizon: it propagates the distribution over
+(state, node of every agent), |S| K^n numbers per controller, so the cost is linear in
+the horizon (the compiled kernel is in ``fsc_kernel``). ``montecarlo`` samples
+episodes with common random numbers: every particle faces the same uniform draws for
+the start state, every agent's action and node choice, the next state and the joint
+observation. The plain-loop references are in ``fsc_reference``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property
+from itertools import product
+
+import numpy as np
+
+from pso_decpomdp.dpomdp.fsc_kernel import controller_values
+from pso_decpomdp.dpomdp.model import TabularDecPOMDP, strides
+from pso_decpomdp.policies.fsc import Controllers
+
+
+@dataclass(frozen=True)
+class EpisodeDraws:
+    """Uniform draws of ``n_episodes`` episodes, shared by every particle.
+
+    Attributes:
+        start: (E,) for the start state.
+        action: (h, E, n) for each agent's action; node: (h - 1, E, n) for its node.
+        transition, observation: (h - 1, E) for s' and the joint observation.
+    """
+
+    start: np.ndarray
+    action: np.ndarray
+    node: np.ndarray
+    transition: np.ndarray
+    observation: np.ndarray
+
+
+def inverse_cdf(probabilities: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """Index drawn by u in [0, 1) from rows of ``probabilities`` (last axis).
+
+    u is scaled by the row total, so rounding never picks a zero-probability entry.
+    """
+    cumulative = np.cumsum(probabilities, axis=-1)
+    target = u * cumulative[..., -1]
+    return (cumulative <= target[..., None]).sum(axis=-1)
+
+
+def action_groups(model: TabularDecPOMDP) -> tuple[np.ndarray, ...]:
+    """Joint actions grouped by equal T(.|., a), the groups sorted by equal O(.|a, .).
+
+    Returns the kernel's ``groups``: per group a member (to read T), a member of its
+    O class (to read O), and the members as CSR (pointers, joint actions).
+    """
+    n = model.n_states
+    T = model.T.tocsr()
+    t_key, o_key = {}, {}
+    rows = []
+    for a in range(model.n_joint_actions):
+        block = T[a * n : (a + 1) * n]
+        key_t = (block.indptr.tobytes(), block.indices.tobytes(), block.data.tobytes())
+        key_o = model.O[a].tobytes()
+        rows.append((o_key.setdefault(key_o, len(o_key)),
+                     t_key.setdefault((key_o, key_t), len(t_key)), a))
+    rows.sort()
+    group_t, group_o, pointers, members = [], [], [0], []
+    for i, (o_class, t_class, a) in enumerate(rows):
+        if i == 0 or t_class != rows[i - 1][1]:
+            if i:
+                pointers.append(len(members))
+            group_t.append(a)
+            group_o.append(next(r[2] for r in rows if r[0] == o_class))
+        members.append(a)
+    pointers.append(len(members))
+    as_int = [np.array(x, dtype=np.int64) for x in (group_t, group_o, pointers, members)]
+    return tuple(as_int)
+
+
+@dataclass(frozen=True, eq=False)
+class FSCEvaluator:
+    """Precomputed model arrays for evaluating joint controllers of ``model``.
+
+    Args:
+        model: the Dec-POMDP.
+        horizon: steps h >= 1 (any size: the cost is linear in h).
+        discount: gamma applied as gamma^t to the reward of step t (0-based).
+    """
+
+    model: TabularDecPOMDP
+    horizon: int
+    discount: float = 1.0
+
+    @cached_property
+    def _model_arrays(self) -> tuple:
+        m = self.model
+        T = m.T.tocsr()
+        T.sort_indices()
+        return (
+            np.ascontiguousarray(m.start, dtype=np.float64),
+            np.ascontiguousarray(m.R, dtype=np.float64),
+            T.indptr.astype(np.int64),
+            T.indices.astype(np.int64),
+            T.data.astype(np.float64),
+            np.ascontiguousarray(m.O, dtype=np.float64),
+            m.joint_action_components,
+            action_groups(m),
+        )
+
+    def _check(self, controllers: Controllers) -> None:
+        m = self.model
+        shapes = [a.shape[2] for a in controllers.actions]
+        observations = [t.shape[2] for t in controllers.transitions]
+        if tuple(shapes) != m.n_actions or tuple(observations) != m.n_observations:
+            raise ValueError(
+                f"controllers have {tuple(shapes)} actions and {tuple(observations)} "
+                f"observations, the model {m.n_actions} and {m.n_observations}"
+            )
+
+    def exact(self, controllers: Controllers) -> np.ndarray:
+        """Exact expected return sum_t gamma^t E[R(s_t, a_t)] of each joint controller.
+
+        Returns:
+            (P,) float64.
+        """
+        self._check(controllers)
+        k, n_agents = controllers.nodes, self.model.n_agents
+        # (rows, P): the particle axis last, as the kernel's SIMD lanes want it.
+        pi = np.ascontiguousarray(
+            np.concatenate(
+                [a.reshape(a.shape[0], -1) for a in controllers.actions], axis=1
+            ).T
+        )
+        eta = np.ascontiguousarray(
+            np.concatenate(
+                [t.reshape(t.shape[0], -1) for t in controllers.transitions], axis=1
+            ).T
+        )
+        sizes_pi = [a[0].size for a in controllers.actions]
+        sizes_eta = [t[0].size for t in controllers.transitions]
+        q_digits = np.array(list(product(range(k), repeat=n_agents)), dtype=np.int64)
+        (start, reward, indptr, indices, data, observation, a_digits,
+         groups) = self._model_arrays
+        return controller_values(
+            pi,
+            eta,
+            np.concatenate([[0], np.cumsum(sizes_pi)[:-1]]).astype(np.int64),
+            np.concatenate([[0], np.cumsum(sizes_eta)[:-1]]).astype(np.int64),
+            np.array(self.model.n_actions, dtype=np.int64),
+            np.array(self.model.n_observations, dtype=np.int64),
+            k,
+            start,
+            reward,
+            indptr,
+            indices,
+            data,
+            observation,
+            q_digits,
+            a_digits,
+            groups,
+            self.horizon,
+            float(self.discount),
+        )
+
+    # -- Monte Carlo ---------------------------------------------------------------
+    def draw_episodes(self, n_episodes: int, rng: np.random.Generator) -> EpisodeDraws:
+        """Common random numbers for ``n_episodes`` episodes (see ``EpisodeDraws``)."""
+        h, n = self.horizon, self.model.n_agents
+        steps = h - 1
+        return EpisodeDraws(
+            start=rng.random(n_episodes),
+            action=rng.random((h, n_episodes, n)),
+            node=rng.random((steps, n_episodes, n)),
+            transition=rng.random((steps, n_episodes)),
+            observation=rng.random((steps, n_episodes)),
+        )
+
+    def simulate(self, controllers: Controllers, draws: EpisodeDraws) -> np.ndarray:
+        """Mean return of each joint controller on the given draws, (P,) float64.
+
+        Rewards are the expected R(s, a), so only states, observations, actions and
+        nodes are sampled; a loop over time steps only.
+        """
+        self._check(controllers)
+        m = self.model
+        n_particles, n_episodes = controllers.n_particles, draws.start.shape[0]
+        dense_T = m.dense_T()  # (JA, S, S'): Monte Carlo is for models that fit
+        state = np.broadcast_to(
+            inverse_cdf(m.start, draws.start), (n_particles, n_episodes)
+        )
+        node = [np.zeros((n_particles, n_episodes), dtype=np.int64)] * m.n_agents
+        particle = np.arange(n_particles)[:, None]
+        stride = strides(m.n_actions)
+        total = np.zeros((n_particles, n_episodes))
+        for t in range(self.horizon):
+            ja = np.zeros((n_particles, n_episodes), dtype=np.int64)
+            for i in range(m.n_agents):
+                probs = controllers.actions[i][particle, node[i]]  # (P, E, A_i)
+                ja += inverse_cdf(probs, draws.action[t, :, i]) * stride[i]
+            total += self.discount**t * m.R[state, ja]
+            if t == self.horizon - 1:
+                break
+            state = inverse_cdf(dense_T[ja, state], draws.transition[t])
+            jo = inverse_cdf(m.O[ja, state], draws.observation[t])
+            obs = m.joint_observation_components[jo]  # (P, E, n)
+            for i in range(m.n_agents):
+                probs = controllers.transitions[i][particle, node[i], obs[..., i]]
+                node[i] = inverse_cdf(probs, draws.node[t, :, i])
+        return total.mean(axis=1)
+
+    def montecarlo(
+        self, controllers: Controllers, n_episodes: int, rng: np.random.Generator
+    ) -> np.ndarray:
+        """Mean sampled return over ``n_episodes`` shared episodes, (P,) float64."""
+        return self.simulate(controllers, self.draw_episodes(n_episodes, rng))

@@ -1,0 +1,81 @@
+"""The policy contract: what a policy offers problems and optimizers, declared.
+
+A policy class declares two things as class attributes, and problems and optimizers
+declare the matching halves, so the CLI can refuse a mismatched combination from
+declarations alone, before anything is built:
+
+- ``forms``: how a problem can read it. ``action_tables``: an action per observation
+  history, ``action_tables(params, history_inputs, n_actions)``; ``headings``: a
+  heading per continuous observation, ``act_heading(params, obs)``; ``controllers``:
+  finite-state controllers, ``controllers(params)``. A problem lists the forms it
+  reads in ``policy_forms`` (problems/base.py), in order of preference.
+- ``params_kind``: what its flat parameter vector is. ``weights``: any real vector
+  is a policy (PSO, random search, CMA-ES search these); ``tables``: integer action
+  tables (brute force, JESP and DICE enumerate or sample these). An optimizer says
+  which kind it searches in ``searches`` (see ``searched_kind``); a planner that
+  needs the finite model instead sets ``needs_model = True`` and receives
+  ``model``, ``horizon`` and ``discount`` from the CLI (never the problem itself).
+
+A new policy is one module with a class that declares both and a ``for_problem``
+constructor, plus one YAML in conf/policy/ naming it in ``_target_``.
+"""
+
+from __future__ import annotations
+
+from typing import Any, ClassVar, Literal, Protocol, runtime_checkable
+
+import numpy as np
+
+ACTION_TABLES = "action_tables"
+HEADINGS = "headings"
+CONTROLLERS = "controllers"
+FORMS = (ACTION_TABLES, HEADINGS, CONTROLLERS)
+
+WEIGHTS = "weights"
+TABLES = "tables"
+ParamKind = Literal["weights", "tables"]
+
+
+@runtime_checkable
+class Policy(Protocol):
+    """A joint policy family: the map from a particle's flat vector to behaviour.
+
+    Attributes:
+        forms: the ways problems can read it (``FORMS``).
+        params_kind: ``weights`` or ``tables``.
+        n_agents: agents.
+        n_params: length of one particle's flat vector.
+    """
+
+    forms: ClassVar[tuple[str, ...]]
+    params_kind: ClassVar[ParamKind]
+    n_agents: int
+    n_params: int
+
+    @classmethod
+    def for_problem(cls, problem: Any, **options: Any) -> Policy:
+        """The policy sized for ``problem`` (it reads the problem's declared sizes)."""
+        ...
+
+
+def searched_kind(optimizer_class: type) -> ParamKind:
+    """The parameter kind an optimizer class searches (``searches``, else weights).
+
+    Optimizers written before this contract say ``needs_tables = True`` instead.
+    """
+    kind = getattr(optimizer_class, "searches", None)
+    if kind is None:
+        kind = TABLES if getattr(optimizer_class, "needs_tables", False) else WEIGHTS
+    return kind
+
+
+def softmax(logits: np.ndarray) -> np.ndarray:
+    """Softmax over the last axis, the maximum subtracted first (no overflow)."""
+    e = np.exp(logits - logits.max(axis=-1, keepdims=True))
+    return e / e.sum(axis=-1, keepdims=True)
+
+
+def argmax_onehot(logits: np.ndarray) -> np.ndarray:
+    """One-hot of the argmax over the last axis (ties to the lowest index), float64."""
+    best = np.argmax(logits, axis=-1)
+    return (np.arange(logits.shape[-1]) == best[..., None]).astype(np.float64)
