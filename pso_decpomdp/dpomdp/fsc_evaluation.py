@@ -62,8 +62,13 @@ def action_groups(model: TabularDecPOMDP) -> tuple[np.ndarray, ...]:
         block = T[a * n : (a + 1) * n]
         key_t = (block.indptr.tobytes(), block.indices.tobytes(), block.data.tobytes())
         key_o = model.O[a].tobytes()
-        rows.append((o_key.setdefault(key_o, len(o_key)),
-                     t_key.setdefault((key_o, key_t), len(t_key)), a))
+        rows.append(
+            (
+                o_key.setdefault(key_o, len(o_key)),
+                t_key.setdefault((key_o, key_t), len(t_key)),
+                a,
+            )
+        )
     rows.sort()
     group_t, group_o, pointers, members = [], [], [0], []
     for i, (o_class, t_class, a) in enumerate(rows):
@@ -74,7 +79,9 @@ def action_groups(model: TabularDecPOMDP) -> tuple[np.ndarray, ...]:
             group_o.append(next(r[2] for r in rows if r[0] == o_class))
         members.append(a)
     pointers.append(len(members))
-    as_int = [np.array(x, dtype=np.int64) for x in (group_t, group_o, pointers, members)]
+    as_int = [
+        np.array(x, dtype=np.int64) for x in (group_t, group_o, pointers, members)
+    ]
     return tuple(as_int)
 
 
@@ -140,8 +147,9 @@ class FSCEvaluator:
         sizes_pi = [a[0].size for a in controllers.actions]
         sizes_eta = [t[0].size for t in controllers.transitions]
         q_digits = np.array(list(product(range(k), repeat=n_agents)), dtype=np.int64)
-        (start, reward, indptr, indices, data, observation, a_digits,
-         groups) = self._model_arrays
+        (start, reward, indptr, indices, data, observation, a_digits, groups) = (
+            self._model_arrays
+        )
         return controller_values(
             pi,
             eta,
@@ -164,6 +172,21 @@ class FSCEvaluator:
         )
 
     # -- Monte Carlo ---------------------------------------------------------------
+    def _next_state(
+        self, ja: np.ndarray, state: np.ndarray, u: np.ndarray
+    ) -> np.ndarray:
+        """s' ~ T(. | s, a) by ``inverse_cdf`` over the CSR row's entries (no dense T)."""
+        indptr, indices, data = self._model_arrays[2:5]
+        row = ja * self.model.n_states + state
+        lo, hi = indptr[row], indptr[row + 1]
+        width = int(np.diff(indptr).max())
+        k = lo[..., None] + np.arange(width)  # (..., width) entries, padded
+        inside = k < hi[..., None]
+        k = np.where(inside, k, lo[..., None])
+        probabilities = np.where(inside, data[k], 0.0)
+        choice = inverse_cdf(probabilities, u)[..., None]
+        return indices[np.take_along_axis(k, choice, axis=-1)[..., 0]]
+
     def draw_episodes(self, n_episodes: int, rng: np.random.Generator) -> EpisodeDraws:
         """Common random numbers for ``n_episodes`` episodes (see ``EpisodeDraws``)."""
         h, n = self.horizon, self.model.n_agents
@@ -185,7 +208,6 @@ class FSCEvaluator:
         self._check(controllers)
         m = self.model
         n_particles, n_episodes = controllers.n_particles, draws.start.shape[0]
-        dense_T = m.dense_T()  # (JA, S, S'): Monte Carlo is for models that fit
         state = np.broadcast_to(
             inverse_cdf(m.start, draws.start), (n_particles, n_episodes)
         )
@@ -201,7 +223,7 @@ class FSCEvaluator:
             total += self.discount**t * m.R[state, ja]
             if t == self.horizon - 1:
                 break
-            state = inverse_cdf(dense_T[ja, state], draws.transition[t])
+            state = self._next_state(ja, state, draws.transition[t])
             jo = inverse_cdf(m.O[ja, state], draws.observation[t])
             obs = m.joint_observation_components[jo]  # (P, E, n)
             for i in range(m.n_agents):

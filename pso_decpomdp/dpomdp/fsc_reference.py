@@ -89,7 +89,9 @@ def simulate_reference(
         q = [0] * n
         total = 0.0
         for t in range(horizon):
-            acts = tuple(draw(actions[i][q[i]], draws.action[t, e, i]) for i in range(n))
+            acts = tuple(
+                draw(actions[i][q[i]], draws.action[t, e, i]) for i in range(n)
+            )
             a = model.joint_action(acts)
             total += discount**t * R[s, a]
             if t == horizon - 1:
@@ -97,6 +99,9 @@ def simulate_reference(
             s = draw(T[a, s], draws.transition[t, e])
             jo = draw(O[a, s], draws.observation[t, e])
             obs = model.joint_observation_components[jo]
-            q = [draw(transitions[i][q[i], obs[i]], draws.node[t, e, i]) for i in range(n)]
+            q = [
+                draw(transitions[i][q[i], obs[i]], draws.node[t, e, i])
+                for i in range(n)
+            ]
         returns.append(total)
     return sum(returns) / len(returns)

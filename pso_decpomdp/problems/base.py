@@ -36,7 +36,9 @@ class Problem(Protocol):
     policy_forms: ClassVar[tuple[str, ...]]
     model: Any
 
-    def evaluate(self, policy: Any, params: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    def evaluate(
+        self, policy: Any, params: np.ndarray, rng: np.random.Generator
+    ) -> np.ndarray:
         """Fitness of every joint policy, higher is better.
 
         Args:
@@ -66,7 +68,4 @@ def policy_form(problem: Any, policy: Any) -> str:
     name = policy.__name__ if isinstance(policy, type) else type(policy).__name__
     wants = " or ".join(FORM_NEEDS[f] for f in policy.forms)
     offers = " or ".join(FORM_NEEDS[f].split(" (")[0] for f in problem.policy_forms)
-    raise ValueError(
-        f"{name} needs {wants}; {type(problem).__name__} offers {offers}"
-    )
-
+    raise ValueError(f"{name} needs {wants}; {type(problem).__name__} offers {offers}")
