@@ -15,6 +15,7 @@ trials: 20             # independent trials, each with its own spawned seed
 trial_offset: 0        # first trial id: split a study into jobs (ids offset..offset+trials-1)
 iterations: 30         # whole-swarm evaluations per trial
 n_particles: 50        # swarm size (random search: draws per iteration)
+evaluations: null      # policies evaluated per trial; null = n_particles x iterations
 seed: 0                # root of every trial's SeedSequence
 n_jobs: 1              # parallel processes for trials (joblib; -1 = all cores)
 record_iterations: [0, 10, 20, 60]  # iterations whose best policy's paths are saved

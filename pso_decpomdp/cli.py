@@ -43,9 +43,15 @@ OmegaConf.register_new_resolver("run_id", _run_id, use_cache=True, replace=True)
 register_schemas()
 
 
-def _build(group: str, node: DictConfig, **extra):
-    """Instantiate one config group, turning a ValueError into one that names the group."""
+def _build(group: str, node: DictConfig, objects: dict | None = None, **extra):
+    """Instantiate one config group, turning a ValueError into one that names the group.
+
+    ``objects`` are passed to the constructor as they are (Hydra would try to turn a
+    dataclass such as the model into a config).
+    """
     try:
+        if objects:
+            return instantiate(node, _convert_="all", _partial_=True, **extra)(**objects)
         return instantiate(node, _convert_="all", **extra)
     except Exception as err:  # noqa: BLE001 (Hydra wraps every constructor error)
         message = str(err.__cause__ or err)
@@ -59,6 +65,8 @@ def check_run_options(cfg: DictConfig) -> None:
     for key in ("trials", "iterations", "n_particles"):
         if cfg[key] < 1:
             raise ConfigError(f"{key} must be >= 1, got {cfg[key]}")
+    if cfg.evaluations is not None and cfg.evaluations < 1:
+        raise ConfigError(f"evaluations must be >= 1 or null, got {cfg.evaluations}")
     if cfg.trial_offset < 0:
         raise ConfigError(f"trial_offset must be >= 0, got {cfg.trial_offset}")
     if cfg.n_jobs == 0:
@@ -72,9 +80,50 @@ def build(cfg: DictConfig):
     check_run_options(cfg)
     problem = _build("problem", cfg.problem)
     policy = _build_policy(cfg, problem)
-    optimizer = _build("optimizer", cfg.optimizer, n_particles=cfg.n_particles,
-                       **_table_options(cfg, policy))
+    options, objects = _optimizer_options(cfg, problem, policy)
+    optimizer = _build("optimizer", cfg.optimizer, objects, **options)
     return problem, policy, optimizer
+
+
+def _optimizer_options(cfg: DictConfig, problem, policy) -> tuple[dict, dict]:
+    """(options, objects) the optimizer class declares it needs: the swarm size (a
+    ``n_particles`` field), table shapes (``needs_tables``) and, as objects, the model
+    (``needs_model``: planners, see pso_decpomdp/planners)."""
+    try:
+        cls = get_class(cfg.optimizer._target_)
+    except (ImportError, AttributeError, ValueError) as err:
+        raise ConfigError(f"optimizer: {err}") from None
+    options, objects = _table_options(cls, policy), {}
+    if "n_particles" in getattr(cls, "__dataclass_fields__", {}):
+        options["n_particles"] = cfg.n_particles
+    if getattr(cls, "needs_model", False):
+        if not hasattr(problem, "model"):
+            raise ConfigError(
+                f"optimizer: {cls.__name__} plans with the model of a finite Dec-POMDP; "
+                "use problem=dpomdp or problem=dectiger"
+            )
+        objects = {
+            "model": problem.model, "horizon": problem.horizon, "discount": problem.gamma
+        }
+    return options, objects
+
+
+def trial_budget(cfg: DictConfig, optimizer) -> int:
+    """Evaluated policies per trial: the optimizer's own fixed budget where it has one
+    (brute force: every table; DICE: N x its iterations), else ``evaluations``, else
+    ``n_particles x iterations`` (PSO's count, so every searcher gets PSO's budget)."""
+    own = getattr(optimizer, "evaluation_budget", None)
+    if own is not None:
+        if cfg.evaluations is not None:
+            raise ConfigError(
+                f"evaluations: {type(optimizer).__name__} fixes its own budget "
+                f"({own:,} policies per trial){getattr(optimizer, 'budget_hint', '')}; "
+                "leave evaluations=null"
+            )
+        return int(own)
+    if cfg.evaluations is not None:
+        return int(cfg.evaluations)
+    return int(cfg.n_particles * cfg.iterations)
 
 
 def _build_policy(cfg: DictConfig, problem):
@@ -101,22 +150,18 @@ def _build_policy(cfg: DictConfig, problem):
         raise ConfigError(f"policy.{err}") from None
 
 
-def _table_options(cfg: DictConfig, policy) -> dict:
+def _table_options(cls: type, policy) -> dict:
     """Table shapes for optimizers that search action tables; refuse mismatches."""
-    try:
-        needs_tables = getattr(get_class(cfg.optimizer._target_), "needs_tables", False)
-    except (ImportError, AttributeError, ValueError) as err:
-        raise ConfigError(f"optimizer: {err}") from None
+    needs_tables = getattr(cls, "needs_tables", False)
     tabular = hasattr(policy, "table_shapes")
     if needs_tables and not tabular:
         raise ConfigError(
-            f"optimizer: {cfg.optimizer._target_.rsplit('.', 1)[-1]} searches action "
-            "tables; use policy=tabular"
+            f"optimizer: {cls.__name__} searches action tables; use policy=tabular"
         )
     if tabular and not needs_tables:
         raise ConfigError(
-            "policy: tabular is searched by optimizer=brute_force or optimizer=jesp; "
-            "this optimizer searches network weights (use policy=mlp)"
+            "policy: tabular is searched by optimizer=brute_force, jesp, dice or "
+            f"dp_jesp; {cls.__name__} searches continuous parameters (use policy=mlp)"
         )
     return {"table_shapes": [list(s) for s in policy.table_shapes]} if tabular else {}
 
@@ -175,8 +220,7 @@ def run(cfg: DictConfig, out_dir: Path) -> float:
     }
     # Finite Dec-POMDPs add instance, horizon and evaluation (exact | montecarlo:N).
     labels.update(getattr(problem, "labels", {}))
-    # Brute force knows how many iterations enumerate everything; others use the config.
-    iterations = getattr(optimizer, "n_iterations", None) or cfg.iterations
+    evaluations = trial_budget(cfg, optimizer)
     trial_ids = list(range(cfg.trial_offset, cfg.trial_offset + cfg.trials))
     store = TrialStore(out_dir)
     try:
@@ -186,9 +230,9 @@ def run(cfg: DictConfig, out_dir: Path) -> float:
     finished = store.load(trial_ids)
     todo = [t for t in trial_ids if t not in finished]
     log.info(
-        "%s with %s: trials %d..%d x %d iterations x %d particles, %d weights, into %s",
+        "%s with %s: trials %d..%d x %d evaluated policies, %d parameters, into %s",
         labels["problem"], labels["optimizer"], trial_ids[0], trial_ids[-1],
-        iterations, cfg.n_particles, policy.n_params, out_dir,
+        evaluations, policy.n_params, out_dir,
     )
     if finished:
         log.info("resuming: %d of %d trials already finished", len(finished), len(trial_ids))
@@ -196,7 +240,7 @@ def run(cfg: DictConfig, out_dir: Path) -> float:
         with sigterm_as_interrupt():
             for result in run_trials(
                 problem, policy, optimizer,
-                trial_ids=todo, iterations=iterations, seed=cfg.seed,
+                trial_ids=todo, evaluations=evaluations, seed=cfg.seed,
                 n_jobs=cfg.n_jobs, record_iterations=list(cfg.record_iterations),
                 quiet=cfg.quiet,
             ):

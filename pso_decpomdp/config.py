@@ -81,6 +81,32 @@ class JESPConfig:
 
 
 @dataclass
+class DICEConfig:
+    _target_: str = "pso_decpomdp.optimizers.dice.DICE"
+    n_samples: int = 50
+    n_best: int = 10
+    alpha: float = 0.3
+    iterations: Optional[int] = 50
+
+
+@dataclass
+class DPJESPConfig:
+    _target_: str = "pso_decpomdp.planners.dp_jesp.DPJESP"
+    max_cells: int = 50000000
+
+
+@dataclass
+class CMAESConfig:
+    _target_: str = "pso_decpomdp.optimizers.cmaes.CMAES"
+    popsize: Optional[int] = None
+    sigma0: float = 0.5
+    init_position: float = 1.0
+    restarts: bool = True
+    popsize_factor: float = 2.0
+    diagonal: bool = False
+
+
+@dataclass
 class MLPConfig:
     hidden: int = 10
     activation: str = "tanh"
@@ -109,7 +135,8 @@ class RandomSearchConfig:
 
 @dataclass
 class RunConfig:
-    """Top-level run options; the budget is ``n_particles x iterations`` per trial."""
+    """Top-level run options; the budget per trial is ``evaluations`` policies, or
+    ``n_particles x iterations`` when it is null (cli.trial_budget)."""
 
     problem: Any = MISSING
     policy: Any = MISSING
@@ -118,6 +145,7 @@ class RunConfig:
     trial_offset: int = 0
     iterations: int = 30
     n_particles: int = 50
+    evaluations: Optional[int] = None
     seed: int = 0
     n_jobs: int = 1
     record_iterations: list[int] = field(default_factory=lambda: [0, 10, 20, 60])
@@ -137,6 +165,9 @@ SCHEMAS: dict[tuple[str | None, str], type] = {
     ("policy", "tabular_schema"): TabularConfig,
     ("optimizer", "brute_force_schema"): BruteForceConfig,
     ("optimizer", "jesp_schema"): JESPConfig,
+    ("optimizer", "cmaes_schema"): CMAESConfig,
+    ("optimizer", "dice_schema"): DICEConfig,
+    ("optimizer", "dp_jesp_schema"): DPJESPConfig,
 }
 
 

@@ -62,13 +62,13 @@ def run_trial(
     problem: Problem,
     policy: MLPPolicy,
     optimizer: Optimizer,
-    iterations: int,
+    evaluations: int,
     record_iterations: Sequence[int] = (),
 ) -> TrialResult:
     """``optimize`` one trial; an exception becomes a failed result, not a crash."""
     start = time.perf_counter()
     try:
-        return optimize(trial, seed, problem, policy, optimizer, iterations, record_iterations)
+        return optimize(trial, seed, problem, policy, optimizer, evaluations, record_iterations)
     except Exception as err:  # noqa: BLE001 (one bad trial must not stop the rest)
         return TrialResult(
             trial=trial, best_fitness=float("nan"), n_evaluations=0, n_nonfinite=0,
@@ -84,11 +84,14 @@ def optimize(
     problem: Problem,
     policy: MLPPolicy,
     optimizer: Optimizer,
-    iterations: int,
+    evaluations: int,
     record_iterations: Sequence[int] = (),
 ) -> TrialResult:
-    """Run one optimizer for ``iterations`` whole-swarm evaluations.
+    """Run one optimizer until ``evaluations`` policies have been evaluated.
 
+    Each iteration evaluates one whole batch from ``ask``, whatever its size. A batch
+    larger than the budget has left is cut to its first rows, which makes it the
+    last (see ``Optimizer``), so every optimizer spends exactly ``evaluations``.
     Paths of the best joint policy so far are recorded after the iterations listed in
     ``record_iterations`` (0 = after the initial swarm), for problems that draw paths.
     """
@@ -99,8 +102,10 @@ def optimize(
     paths = []
     n_evaluations = n_nonfinite = 0
     record = set(record_iterations) if hasattr(problem, "paths") else set()
-    for iteration in range(iterations):
+    iteration = 0
+    while n_evaluations < evaluations:
         candidates, state = optimizer.ask(state, rng_ask)
+        candidates = candidates[: evaluations - n_evaluations]
         fitness, bad = sanitize_fitness(problem.evaluate(policy, candidates, rng_eval))
         state = optimizer.tell(state, candidates, fitness)
         n_evaluations += len(fitness)
@@ -111,6 +116,7 @@ def optimize(
         if iteration in record:
             frame = problem.paths(policy, state.best_position[None, :])
             paths.append(frame.assign(iteration=iteration))
+        iteration += 1
     history = pd.DataFrame(rows, columns=HISTORY_COLUMNS)
     return TrialResult(
         trial=trial,
@@ -130,7 +136,7 @@ def run_trials(
     optimizer: Optimizer,
     *,
     trial_ids: Iterable[int],
-    iterations: int,
+    evaluations: int,
     seed: int,
     n_jobs: int = 1,
     record_iterations: Sequence[int] = (),
@@ -143,7 +149,7 @@ def run_trials(
     trial_ids = list(trial_ids)
     one_trial = partial(
         run_trial, seed=seed, problem=problem, policy=policy, optimizer=optimizer,
-        iterations=iterations, record_iterations=tuple(record_iterations),
+        evaluations=evaluations, record_iterations=tuple(record_iterations),
     )
     if n_jobs == 1:
         results: Iterable[TrialResult] = map(one_trial, trial_ids)

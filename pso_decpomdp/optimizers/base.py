@@ -10,15 +10,26 @@ import numpy as np
 
 @runtime_checkable
 class Optimizer(Protocol):
-    """A swarm optimizer that never sees the problem.
+    """A batch optimizer that never sees the problem.
 
-    ``init`` gives a state; ``ask(state, rng)`` gives a (n_particles, n_params)
-    candidate matrix and a new state; ``tell(state, candidates, fitness)`` gives the next
-    state. States are returned, never mutated. Fitness is maximized. Every state has
-    ``best_position`` (n_params,), ``best_fitness`` (float) and ``iteration`` (int).
+    ``init`` gives a state; ``ask(state, rng)`` gives a (B, n_params) candidate matrix
+    and a new state, where B >= 1 is the optimizer's own batch size (PSO: its
+    ``n_particles``; CMA-ES: its population, which grows at each IPOP restart; brute
+    force: ``batch_size``); ``tell(state, candidates, fitness)`` gives the next state.
+    Fitness is maximized and is never NaN (the runner turns non-finite values into
+    -inf). Every state has ``best_position`` (n_params,), ``best_fitness`` (float) and
+    ``iteration`` (int).
+
+    The budget is the runner's: a trial ends after a given number of evaluated
+    policies. When a batch is larger than what is left, the runner evaluates and
+    tells only its first rows; that is always the trial's last ``tell``, so an
+    optimizer need only keep the best so far right (``tell_last``).
+
+    States are returned, never mutated. The one documented exception is an optimizer
+    with ``consumes_state = True`` (CMA-ES: cma's strategy object is mutable and too
+    large to copy at every call): its ``ask`` and ``tell`` take the state over, and
+    using a state a second time raises instead of silently giving another answer.
     """
-
-    n_particles: int
 
     def init(self, n_params: int, rng: np.random.Generator) -> Any: ...
 
@@ -54,6 +65,12 @@ def keep_best(state: State, candidates: np.ndarray, fitness: np.ndarray) -> Stat
             state, best_position=candidates[best].copy(), best_fitness=float(fitness[best])
         )
     return state
+
+
+def tell_last(state: State, candidates: np.ndarray, fitness: np.ndarray) -> State:
+    """``tell`` for a batch the budget cut short: keep the best, count the iteration."""
+    state = keep_best(state, candidates, fitness)
+    return replace(state, iteration=state.iteration + 1)
 
 
 def table_shapes_of(table_shapes, name: str) -> tuple[tuple[int, int], ...]:

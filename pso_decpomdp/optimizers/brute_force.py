@@ -2,15 +2,15 @@
 
 Joint policy k (0 <= k < prod_i A_i^H_i) is the mixed-radix number whose digits are
 the table entries, the last entry least significant. Each ``ask`` hands out the next
-``batch_size`` tables, so a trial needs ``n_iterations = ceil(count / batch_size)``
-iterations; the CLI runs exactly that many. It refuses when the count exceeds
-``max_count``. Needs ``policy=tabular``.
+``batch_size`` tables; its budget is fixed (``evaluation_budget = count``), so the
+runner stops after the last table. It refuses when the count exceeds ``max_count``.
+Needs ``policy=tabular``.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
-from math import ceil, prod
+from math import prod
 
 import numpy as np
 
@@ -33,10 +33,9 @@ def decode(indices: np.ndarray, radices: np.ndarray) -> np.ndarray:
 
 @dataclass(frozen=True)
 class BruteForce:
-    """Args: n_particles (unused: the batch is ``batch_size``), batch_size, max_count,
-    table_shapes: per agent (histories, actions), passed in by the CLI."""
+    """Args: batch_size (tables per ask), max_count, table_shapes: per agent
+    (histories, actions), passed in by the CLI."""
 
-    n_particles: int
     batch_size: int = 65536
     max_count: int = 20_000_000
     table_shapes: tuple[tuple[int, int], ...] = ()
@@ -68,9 +67,9 @@ class BruteForce:
         return prod(a**h for h, a in self.table_shapes)
 
     @property
-    def n_iterations(self) -> int:
-        """Iterations that enumerate every joint policy once."""
-        return ceil(self.count / self.batch_size)
+    def evaluation_budget(self) -> int:
+        """Every joint policy once: the trial's whole budget."""
+        return self.count
 
     def init(self, n_params: int, rng: np.random.Generator) -> BruteForceState:
         if n_params != len(self.radices):
@@ -82,9 +81,9 @@ class BruteForce:
     def ask(
         self, state: BruteForceState, rng: np.random.Generator
     ) -> tuple[np.ndarray, BruteForceState]:
-        """The next batch of tables; after the last one, the best table again."""
-        if state.next_index >= self.count:
-            return state.best_position[None, :].copy(), state
+        """The next batch of tables (at most ``batch_size``), then from the start again."""
+        if state.next_index >= self.count:  # only if asked past the budget
+            state = replace(state, next_index=0)
         stop = min(state.next_index + self.batch_size, self.count)
         indices = np.arange(state.next_index, stop, dtype=np.int64)
         candidates = decode(indices, self.radices).astype(np.float64)

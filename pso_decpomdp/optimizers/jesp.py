@@ -4,8 +4,8 @@ Exhaustive JESP: fix every agent but one, try every table of that agent (its exa
 best response, evaluated as batches of candidates through ask/tell, so evaluation
 stays in the runner), keep the best, move to the next agent. When a full round of
 n agents brings no strict improvement the joint policy is a Nash equilibrium; JESP
-then restarts from uniformly random tables drawn from ``rng_ask``, until the budget
-(``iterations`` batches) is spent. Needs ``policy=tabular``.
+then restarts from uniformly random tables drawn from ``rng_ask``, until the trial's
+budget of evaluated tables is spent. Needs ``policy=tabular``.
 """
 
 from __future__ import annotations
@@ -39,10 +39,9 @@ class JESPState:
 
 @dataclass(frozen=True)
 class JESP:
-    """Args: n_particles (unused), batch_size (candidates per ask), max_candidates
-    (refuse a best response over more tables), table_shapes (from the CLI)."""
+    """Args: batch_size (candidates per ask), max_candidates (refuse a best response
+    over more tables), table_shapes (from the CLI)."""
 
-    n_particles: int
     batch_size: int = 65536
     max_candidates: int = 20_000_000
     table_shapes: tuple[tuple[int, int], ...] = ()

@@ -6,8 +6,10 @@ Update rule, applied to every particle and dimension at once::
     x <- x + v
 
 w is the inertia, c1 the cognitive and c2 the social weight; p_i is the particle's own
-best and p_g the best in its neighbourhood (``global`` or ``ring``). The phi are drawn
-fresh for every particle, dimension and iteration. Fitness is maximized.
+best and p_g the best in its neighbourhood. With ``global``, p_g is the swarm's best
+so far, the same position the run reports, and a tie keeps the incumbent (PySwarms'
+rule); with ``ring``, the best personal best among the ring neighbours. The phi are
+drawn fresh for every particle, dimension and iteration. Fitness is maximized.
 """
 
 from __future__ import annotations
@@ -16,9 +18,9 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from pso_decpomdp.optimizers.base import better, check_positive
+from pso_decpomdp.optimizers.base import better, check_positive, keep_best, tell_last
 from pso_decpomdp.optimizers.pso_kernel import pso_move
-from pso_decpomdp.optimizers.topologies import neighbourhood_best
+from pso_decpomdp.optimizers.topologies import ring_best
 
 
 @dataclass(frozen=True)
@@ -122,9 +124,10 @@ class PSO:
         if state.iteration == 0:
             return state.position, state
         shape = state.position.shape
-        nbest = neighbourhood_best(
-            self.topology, state.pbest, state.pbest_fitness, self.ring_radius
-        )
+        if self.topology == "global":  # one global best: the best so far (ties: incumbent)
+            nbest = np.broadcast_to(state.best_position, shape)
+        else:
+            nbest = ring_best(state.pbest, state.pbest_fitness, self.ring_radius)
         draws = rng.random((2, *shape))  # phi1 = c1 * draws[0], phi2 = c2 * draws[1]
         velocity, position = pso_move(
             state.position, state.velocity, state.pbest, nbest,
@@ -141,20 +144,14 @@ class PSO:
         self, state: PSOState, candidates: np.ndarray, fitness: np.ndarray
     ) -> PSOState:
         """Update personal bests and the best so far with the fitness of ``candidates``."""
+        if len(fitness) < self.n_particles:  # a batch cut by the budget: the last tell
+            return tell_last(state, candidates, fitness)
         improved = better(fitness, state.pbest_fitness)
-        pbest = np.where(improved[:, None], candidates, state.pbest)
-        pbest_fitness = np.where(improved, fitness, state.pbest_fitness)
-        best = int(np.argmax(pbest_fitness))
-        if pbest_fitness[best] > state.best_fitness:
-            best_position, best_fitness = pbest[best].copy(), float(pbest_fitness[best])
-        else:
-            best_position, best_fitness = state.best_position, state.best_fitness
+        state = keep_best(state, candidates, fitness)
         return replace(
             state,
             position=candidates,
-            pbest=pbest,
-            pbest_fitness=pbest_fitness,
-            best_position=best_position,
-            best_fitness=best_fitness,
+            pbest=np.where(improved[:, None], candidates, state.pbest),
+            pbest_fitness=np.where(improved, fitness, state.pbest_fitness),
             iteration=state.iteration + 1,
         )

@@ -7,11 +7,11 @@ evaluated policies.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 
-from pso_decpomdp.optimizers.base import check_positive, keep_best
+from pso_decpomdp.optimizers.base import check_positive, tell_last
 
 
 @dataclass(frozen=True)
@@ -44,5 +44,4 @@ class RandomSearch:
     def tell(
         self, state: RandomSearchState, candidates: np.ndarray, fitness: np.ndarray
     ) -> RandomSearchState:
-        state = keep_best(state, candidates, fitness)
-        return replace(state, iteration=state.iteration + 1)
+        return tell_last(state, candidates, fitness)  # nothing to learn but the best

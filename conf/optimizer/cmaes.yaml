@@ -1,0 +1,13 @@
+# CMA-ES over network weights (the `cma` package) with IPOP restarts. The budget is
+# the run's: evaluations, or n_particles x iterations when that is null.
+defaults:
+  - cmaes_schema
+  - _self_
+
+_target_: pso_decpomdp.optimizers.cmaes.CMAES
+popsize: null          # first population; null = cma's 4 + 3 ln D
+sigma0: 0.5            # initial step size
+init_position: 1.0     # initial mean drawn U(-a, a) from the trial's stream
+restarts: true         # IPOP: restart with a larger population when cma stops
+popsize_factor: 2.0    # population multiplier at each restart
+diagonal: false        # true: separable CMA-ES (diagonal covariance), for large nets

@@ -1,0 +1,10 @@
+# DP-JESP (Nair et al. 2003): JESP whose best response is dynamic programming over
+# the agent's own histories, with the model (a planner). Selects policy=tabular;
+# random restarts until the run's budget of evaluated joint policies is spent.
+defaults:
+  - dp_jesp_schema
+  - override /policy@_global_.policy: tabular
+  - _self_
+
+_target_: pso_decpomdp.planners.dp_jesp.DPJESP
+max_cells: 50000000    # refuse a best response needing more belief entries than this
