@@ -4,7 +4,7 @@ import pytest
 from pso_decpomdp.optimizers.pso import PSO, pso_step
 from pso_decpomdp.optimizers.random_search import RandomSearch
 from pso_decpomdp.optimizers.reference import pso_step_reference, ring_best_reference
-from pso_decpomdp.optimizers.topologies import global_best, ring_best
+from pso_decpomdp.optimizers.topologies import ring_best
 
 OPTIMIZERS = {
     "pso": lambda: PSO(n_particles=8, w=0.7, c1=1.5, c2=1.5),
@@ -39,7 +39,7 @@ def test_ask_draws_phi_from_the_stated_ranges(rng):
     replay = np.random.default_rng(7)
     phi1 = replay.uniform(0, 1.2, (6, 4))
     phi2 = replay.uniform(0, 0.9, (6, 4))
-    nbest = global_best(state.pbest, state.pbest_fitness)
+    nbest = np.broadcast_to(state.best_position, (6, 4))  # the best so far
     v, x = pso_step_reference(state.position, state.velocity, state.pbest, nbest, 0.5, phi1, phi2)
     np.testing.assert_allclose(moved, x, atol=1e-15)
     np.testing.assert_allclose(new_state.velocity, v, atol=1e-15)
@@ -54,10 +54,22 @@ def test_ring_best_matches_loop_reference(rng):
         )
 
 
-def test_global_best_is_the_best_personal_best(rng):
-    pbest = rng.normal(size=(6, 2))
-    fitness = np.array([0.0, 3.0, 1.0, 3.0, -1.0, 2.0])
-    np.testing.assert_array_equal(global_best(pbest, fitness), np.tile(pbest[1], (6, 1)))
+def test_global_attractor_is_the_best_so_far_and_a_tie_keeps_the_incumbent(rng):
+    """PySwarms' rule: the attractor is the reported best so far, not a recomputed
+    lowest-index personal best."""
+    opt = PSO(n_particles=4, w=0.0, c1=0.0, c2=1.0)
+    state = opt.init(2, rng)
+    first = state.position
+    state = opt.tell(state, first, np.array([0.0, 3.0, 1.0, 2.0]))
+    incumbent = first[1].copy()
+    moved, state = opt.ask(state, rng)
+    # Particle 0 ties the incumbent's 3.0 and has the lower index: the best stays put.
+    state = opt.tell(state, moved, np.array([3.0, 0.0, 0.0, 0.0]))
+    np.testing.assert_array_equal(state.best_position, incumbent)
+    draws = np.random.default_rng(5)
+    moved, _ = opt.ask(state, draws)
+    phi2 = np.random.default_rng(5).random((2, 4, 2))[1]
+    np.testing.assert_allclose(moved, state.position + phi2 * (incumbent - state.position))
 
 
 def test_initial_swarm_follows_spec_ranges(rng):

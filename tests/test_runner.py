@@ -19,7 +19,7 @@ PROBLEM, POLICY = PaperTiger(), MLPPolicy(2, 2, 3, hidden=4)
 def study(n_jobs, optimizer=None):
     optimizer = optimizer or PSO(n_particles=6, w=0.7, c1=1.5, c2=1.5)
     results = list(run_trials(PROBLEM, POLICY, optimizer, trial_ids=range(4),
-                              iterations=5, seed=11, n_jobs=n_jobs, quiet=True))
+                              evaluations=30, seed=11, n_jobs=n_jobs, quiet=True))
     return results_frames(results, {"problem": "tiger", "optimizer": "pso"}, seed=11)
 
 
@@ -44,8 +44,8 @@ def test_serial_and_parallel_runs_give_identical_tables():
 
 def test_a_trial_does_not_depend_on_the_other_trials():
     opt = PSO(n_particles=6)
-    alone = run_trial(2, 11, PROBLEM, POLICY, opt, 5)
-    together = list(run_trials(PROBLEM, POLICY, opt, trial_ids=[0, 1, 2], iterations=5,
+    alone = run_trial(2, 11, PROBLEM, POLICY, opt, 30)
+    together = list(run_trials(PROBLEM, POLICY, opt, trial_ids=[0, 1, 2], evaluations=30,
                                seed=11, quiet=True))[2]
     np.testing.assert_array_equal(alone.best_params, together.best_params)
     assert alone.best_fitness == together.best_fitness
@@ -69,7 +69,7 @@ def test_history_is_consistent_with_the_budget():
 
 
 def test_best_params_reproduce_the_best_fitness():
-    result = run_trial(0, 5, PROBLEM, POLICY, RandomSearch(n_particles=10), 4)
+    result = run_trial(0, 5, PROBLEM, POLICY, RandomSearch(n_particles=10), 40)
     rescored = PROBLEM.evaluate(POLICY, result.best_params[None], np.random.default_rng(0))
     assert rescored[0] == result.best_fitness
 
@@ -90,7 +90,7 @@ class NaNTiger(PaperTiger):
 
 
 def test_nan_fitness_never_propagates_into_results():
-    result = run_trial(0, 1, NaNTiger(), POLICY, PSO(n_particles=6), 5)
+    result = run_trial(0, 1, NaNTiger(), POLICY, PSO(n_particles=6), 30)
     assert np.isfinite(result.best_fitness)
     assert result.n_nonfinite == 15
     assert np.isfinite(result.history.best_so_far).all()

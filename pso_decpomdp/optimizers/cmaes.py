@@ -154,7 +154,7 @@ class CMAES:
         strategy, normals = state.strategy.take()
         restarts = state.restarts
         if self.restarts and strategy.countiter > 0 and strategy.stop():
-            popsize = int(round(strategy.popsize * self.popsize_factor))
+            popsize = round(strategy.popsize * self.popsize_factor)
             strategy, normals = self._strategy(strategy.N, popsize, rng)
             restarts += 1
         normals.rng = rng

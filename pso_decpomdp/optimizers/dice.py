@@ -15,7 +15,12 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from pso_decpomdp.optimizers.base import check_positive, keep_best, table_shapes_of, tell_last
+from pso_decpomdp.optimizers.base import (
+    check_positive,
+    keep_best,
+    table_shapes_of,
+    tell_last,
+)
 
 
 @dataclass(frozen=True)

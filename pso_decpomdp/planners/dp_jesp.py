@@ -176,9 +176,9 @@ class DPJESP:
         for response in self.responses:
             if response.cells() > self.max_cells:
                 raise ValueError(
-                    f"max_cells: agent {response.agent}'s best response at horizon "
-                    f"{self.horizon} needs {response.cells():,} belief entries, more "
-                    f"than max_cells={self.max_cells:,}; lower the horizon"
+                    f"max_cells ({self.max_cells:,}) is too small: agent "
+                    f"{response.agent}'s best response at horizon {self.horizon} needs "
+                    f"{response.cells():,} belief entries; lower the horizon"
                 )
 
     @property
