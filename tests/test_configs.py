@@ -87,6 +87,10 @@ def test_schema_fields_are_the_constructor_arguments(group, option):
 
     text, schema = schema_of(group, option)
     target = get_class(text["_target_"])
-    # n_particles and table_shapes come from the run and the policy, not the group.
-    arguments = set(inspect.signature(target).parameters) - {"n_particles", "table_shapes"}
+    # n_particles and table_shapes come from the run and the policy, not the group;
+    # a planner's model, horizon and discount from the problem.
+    passed = {"n_particles", "table_shapes"}
+    if getattr(target, "needs_model", False):
+        passed |= {"model", "horizon", "discount"}
+    arguments = set(inspect.signature(target).parameters) - passed
     assert {f.name for f in fields(schema)} - {"_target_"} == arguments
