@@ -19,10 +19,14 @@ from hydra.core.config_store import ConfigStore
 from hydra.utils import get_class
 from omegaconf import MISSING
 
-# Constructor arguments that come from the problem, the policy or the run.
+# Constructor arguments the CLI fills in from the problem, the policy or the run.
 FILLED_IN = {
-    "n_particles", "table_shapes", "n_agents", "n_inputs", "n_outputs",
-    "n_histories", "n_actions", "n_observations",
+    "policy": {
+        "n_agents", "n_inputs", "n_outputs", "n_histories", "n_actions",
+        "n_observations",
+    },
+    "optimizer": {"n_particles", "table_shapes", "model", "horizon", "discount"},
+    "problem": set(),
 }
 
 
@@ -44,13 +48,13 @@ def _config_type(hint: Any) -> Any:
     return hint if hint in (int, float, str, bool) else Any
 
 
-def schema(target: str) -> type:
+def schema(group: str, target: str) -> type:
     """The schema of the class ``target`` names, derived from its dataclass fields."""
     cls = get_class(target)
     hints = typing.get_type_hints(cls)
     specs: list[tuple] = [("_target_", str, field(default=target))]
     for f in dataclasses.fields(cls):
-        if not f.init or f.name in FILLED_IN:
+        if not f.init or f.name in FILLED_IN[group]:
             continue
         default = f.default
         if default is dataclasses.MISSING and f.default_factory is not dataclasses.MISSING:
@@ -71,7 +75,8 @@ def _as_lists(value: Any) -> Any:
 
 @dataclass
 class RunConfig:
-    """Top-level run options; the budget is ``n_particles x iterations`` per trial."""
+    """Top-level run options; the budget per trial is ``evaluations`` policies, or
+    ``n_particles x iterations`` when it is null (cli.trial_budget)."""
 
     problem: Any = MISSING
     policy: Any = MISSING
@@ -80,6 +85,7 @@ class RunConfig:
     trial_offset: int = 0
     iterations: int = 30
     n_particles: int = 50
+    evaluations: Optional[int] = None
     seed: int = 0
     n_jobs: int = 1
     record_iterations: list[int] = field(default_factory=lambda: [0, 10, 20, 60])
@@ -99,11 +105,14 @@ TARGETS: dict[tuple[str, str], str] = {
     ("optimizer", "random_schema"): "pso_decpomdp.optimizers.random_search.RandomSearch",
     ("optimizer", "brute_force_schema"): "pso_decpomdp.optimizers.brute_force.BruteForce",
     ("optimizer", "jesp_schema"): "pso_decpomdp.optimizers.jesp.JESP",
+    ("optimizer", "cmaes_schema"): "pso_decpomdp.optimizers.cmaes.CMAES",
+    ("optimizer", "dice_schema"): "pso_decpomdp.optimizers.dice.DICE",
+    ("optimizer", "dp_jesp_schema"): "pso_decpomdp.planners.dp_jesp.DPJESP",
 }
 
 SCHEMAS: dict[tuple[str | None, str], type] = {
     (None, "run_schema"): RunConfig,
-    **{key: schema(target) for key, target in TARGETS.items()},
+    **{key: schema(key[0], target) for key, target in TARGETS.items()},
 }
 
 
