@@ -23,7 +23,7 @@ from pso_decpomdp import benchmarks
 from pso_decpomdp.dpomdp.histories import history_count
 from pso_decpomdp.dpomdp.parser import load_dpomdp
 from pso_decpomdp.policies.mlp import MLPPolicy
-from pso_decpomdp.problems.dpomdp import DPOMDP
+from pso_decpomdp.problems.dpomdp import DPOMDP, MAX_EXACT_CELLS
 
 HORIZONS = {
     "dectiger": (2, 3, 4, 5),
@@ -37,7 +37,6 @@ HORIZONS = {
 }
 PSO_SMALL = {"trials": 10, "n_particles": 200, "iterations": 50}
 PSO_LARGE = {"trials": 5, "n_particles": 100, "iterations": 30}
-EXACT_CELLS = 1 << 22
 DEC_TIGER_OPTIMA = {2: -4.0, 3: 5.190812, 4: 4.802755, 5: 7.026451}  # SPEC §5
 PUBLISHED = {("dectiger", h): DEC_TIGER_OPTIMA[h] for h in (4, 5)}
 BRUTE_FORCE_LIMIT = 5_000_000  # joint policies we are willing to enumerate here
@@ -106,7 +105,7 @@ def main() -> None:
                     f"problem.instance={name}",
                     f"problem.horizon={h}",
                 ]
-            exact = cells <= EXACT_CELLS
+            exact = cells <= MAX_EXACT_CELLS
             evaluation = "exact" if exact else "montecarlo"
             row = {"benchmark": name, "horizon": h, "evaluation": evaluation}
             budget = PSO_SMALL if cells <= 4096 else PSO_LARGE

@@ -94,3 +94,17 @@ def test_schema_fields_are_the_constructor_arguments(group, option):
         passed |= {"model", "horizon", "discount"}
     arguments = set(inspect.signature(target).parameters) - passed
     assert {f.name for f in fields(schema)} - {"_target_"} == arguments
+
+
+@pytest.mark.parametrize(
+    "group, option", [(g, o) for g in GROUPS for o in options(g)]
+)
+def test_yaml_values_are_the_library_defaults(group, option):
+    # The class is the one source of a default; its schema is derived from it and
+    # the YAML repeats it for the reader, so the three cannot drift apart.
+    from omegaconf import OmegaConf
+
+    text, schema = schema_of(group, option)
+    defaults = OmegaConf.to_container(OmegaConf.structured(schema))
+    for key in set(text) - {"defaults"}:
+        assert text[key] == defaults[key], f"{group}/{option}.yaml: {key}"
