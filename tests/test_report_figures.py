@@ -18,8 +18,9 @@ from report_synthetic import (
 from pso_decpomdp.report import load_run
 from pso_decpomdp.report.build import latest_multiruns, write_report
 from pso_decpomdp.report.cli import main
-from pso_decpomdp.report.figures import discrete_values, plot_paths
+from pso_decpomdp.report.histograms import discrete_values
 from pso_decpomdp.report.paper import README_END, README_START, update_readme
+from pso_decpomdp.report.paths import plot_paths
 
 REPO = Path(__file__).resolve().parents[1]
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"

@@ -14,7 +14,7 @@ from pathlib import Path
 import pandas as pd
 
 from pso_decpomdp.io import atomic_write_csv
-from pso_decpomdp.report import figures, style
+from pso_decpomdp.report import figures, histograms, paths, style
 from pso_decpomdp.report.loading import (
     TRIALS_COLUMNS,
     ResultsError,
@@ -41,7 +41,7 @@ def write_figures(
     written: list[Path] = []
     for problem in run.problems():
         part = run.select(problem)
-        fig = figures.plot_histograms(part.trials, problem)
+        fig = histograms.plot_histograms(part.trials, problem)
         written += style.save(fig, out_dir, figure_stem(problem, "fig1_histogram"))
         fig = figures.plot_learning_curves(part.iterations, problem)
         written += style.save(
@@ -49,7 +49,7 @@ def write_figures(
         )
         if part.paths is not None:
             for label in style.order_labels(part.paths["label"]):
-                fig = figures.plot_paths(
+                fig = paths.plot_paths(
                     part.paths,
                     part.trials,
                     part.iterations,

@@ -19,10 +19,11 @@ import pandas as pd
 import yaml
 
 from pso_decpomdp.report import build
+from pso_decpomdp.report.known import known
 from pso_decpomdp.report.loading import ResultsError, RunData, job_dirs, load_runs
 from pso_decpomdp.report.stats import compare, summarize
 
-PAPER_TIGER = {"share_144": 0.08, "share_100_or_122": 0.60, "trials": 100}
+PAPER_TIGER = {"share_optimum": 0.08, "share_plateaus": 0.60, "trials": 100}
 PAPER_NAVIGATION = {"mean": 5.68, "std": 0.45, "best": 6.5, "trials": 100}
 
 
@@ -76,6 +77,9 @@ def tiger_section(run: RunData) -> str:
         _values(run.trials, "tiger", "pso"),
         _values(run.trials, "tiger", "random"),
     )
+    tiger = known("tiger")
+    best, plateaus = (tiger.optimum,), tiger.plateaus
+    names = " or ".join(f"{v:g}" for v in sorted(plateaus))
 
     def share(values: np.ndarray, targets: tuple[float, ...]) -> str:
         if values.size == 0:
@@ -88,22 +92,22 @@ def tiger_section(run: RunData) -> str:
     rows = [
         ("trials", str(PAPER_TIGER["trials"]), str(pso.size), str(rnd.size)),
         (
-            "reached 144 (the optimum)",
-            _percent(PAPER_TIGER["share_144"]),
-            share(pso, (144.0,)),
-            share(rnd, (144.0,)),
+            f"reached {tiger.optimum:g} (the optimum)",
+            _percent(PAPER_TIGER["share_optimum"]),
+            share(pso, best),
+            share(rnd, best),
         ),
         (
-            "ended at 100 or 122",
-            f"about {_percent(PAPER_TIGER['share_100_or_122'])}",
-            share(pso, (100.0, 122.0)),
-            share(rnd, (100.0, 122.0)),
+            f"ended at {names}",
+            f"about {_percent(PAPER_TIGER['share_plateaus'])}",
+            share(pso, plateaus),
+            share(rnd, plateaus),
         ),
         (
-            "ended at 100 or more",
+            f"ended at {tiger.good:g} or more",
             "about 68%",
-            share(pso, (100.0, 122.0, 144.0)),
-            share(rnd, (100.0, 122.0, 144.0)),
+            share(pso, plateaus + best),
+            share(rnd, plateaus + best),
         ),
         (
             "median final fitness",
@@ -160,7 +164,8 @@ def navigation_section(run: RunData) -> str:
     text += "".join(f"| {' | '.join(r)} |\n" for r in rows)
     text += (
         "\nFitness is the decrease of the distance between the agents (start distance "
-        "7.3). The paper gives no number for random search on navigation.\n"
+        f"{known('navigation').start_distance:g}). The paper gives no number for random "
+        "search on navigation.\n"
     )
     return text
 

@@ -17,14 +17,14 @@ import numpy as np
 import pandas as pd
 from scipy.stats import mannwhitneyu
 
-# SPEC section 4: the optimum of the paper's Tiger fitness and its two plateaus.
-TIGER_OPTIMUM = 144.0
-TIGER_GOOD = 100.0
+from pso_decpomdp.report.known import known
+
+TIGER = known("tiger")
 # Extra columns of the summary for a problem: name -> predicate on the final fitness.
 SHARES: dict[str, dict[str, Callable[[np.ndarray], np.ndarray]]] = {
     "tiger": {
-        "share_144": lambda v: np.isclose(v, TIGER_OPTIMUM),
-        "share_ge_100": lambda v: v >= TIGER_GOOD - 1e-9,
+        f"share_{TIGER.optimum:g}": lambda v: np.isclose(v, TIGER.optimum),
+        f"share_ge_{TIGER.good:g}": lambda v: v >= TIGER.good - 1e-9,
     },
 }
 
