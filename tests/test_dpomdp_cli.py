@@ -89,7 +89,10 @@ def test_dectiger_montecarlo_records_its_evaluation(tmp_path):
             "JESP searches action tables; use policy=tabular",
         ),
         (("policy=tabular",), "policy: tabular is searched by optimizer=brute_force"),
-        (("problem=tiger", "policy=tabular", "optimizer=jesp"), "finite observation"),
+        (
+            ("problem=navigation", "policy=tabular", "optimizer=jesp"),
+            "TabularPolicy needs observation histories",
+        ),
         (
             ("optimizer=brute_force", "policy=tabular", "problem.horizon=4"),
             "more than max_count",

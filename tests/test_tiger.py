@@ -99,3 +99,15 @@ def test_history_inputs_put_codes_in_slots_and_zero_unseen():
         tiger.history_inputs((-1.0, 1.0)),
         [[-1, 0], [1, 0], [-1, -1], [-1, 1], [1, -1], [1, 1]],
     )
+
+
+def test_action_tables_of_a_tabular_policy_are_scored_like_the_tables():
+    from pso_decpomdp.policies.tabular import TabularPolicy
+
+    problem = tiger.PaperTiger()
+    policy = TabularPolicy.for_problem(problem)
+    tables = np.random.default_rng(0).integers(0, 3, (20, 2, 6))
+    params = tables.reshape(20, 12).astype(float)  # agent 0's 6 entries, then agent 1's
+    np.testing.assert_array_equal(
+        problem.evaluate(policy, params, None), tiger.tables_value(tables)
+    )
