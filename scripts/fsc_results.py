@@ -48,6 +48,9 @@ OPTIMIZER_ARGS = {
 }
 
 
+README_START, README_END = "<!-- fsc results start -->", "<!-- fsc results end -->"
+
+
 def run(out: Path, tag: str, args: list[str]) -> tuple[Path, float]:
     """One CLI run into out/tag (skipped if it finished before); (dir, seconds)."""
     run_dir = out / tag
@@ -124,8 +127,15 @@ def main() -> None:
     table = pd.DataFrame(rows)
     out = ROOT / "benchmarks"
     table.to_csv(out / "fsc_results.csv", index=False)
-    (out / "fsc_results.md").write_text(markdown(table, args) + "\n")
-    print(markdown(table, args))
+    text = markdown(table, args)
+    (out / "fsc_results.md").write_text(text + "\n")
+    readme = ROOT / "README.md"
+    body = readme.read_text()
+    start, end = body.find(README_START), body.find(README_END)
+    if 0 <= start < end:  # the README's copy of the table, between its markers
+        body = body[: start + len(README_START)] + "\n" + text + "\n" + body[end:]
+        readme.write_text(body)
+    print(text)
 
 
 def markdown(table: pd.DataFrame, args) -> str:
