@@ -14,12 +14,10 @@ from __future__ import annotations
 
 import argparse
 import os
-import subprocess
-import sys
-import time
 from pathlib import Path
 
 import pandas as pd
+from dpomdp_results import run  # one CLI run into out/<tag>, reused if finished
 
 from pso_decpomdp import benchmarks
 
@@ -51,25 +49,6 @@ OPTIMIZER_ARGS = {
 README_START, README_END = "<!-- fsc results start -->", "<!-- fsc results end -->"
 
 
-def run(out: Path, tag: str, args: list[str]) -> tuple[Path, float]:
-    """One CLI run into out/tag (skipped if it finished before); (dir, seconds)."""
-    run_dir = out / tag
-    if (run_dir / "trials.csv").exists():
-        return run_dir, float("nan")
-    command = [
-        sys.executable,
-        "-m",
-        "pso_decpomdp.cli",
-        "quiet=true",
-        f"hydra.run.dir={run_dir}",
-        *args,
-    ]
-    print(" ".join(command[3:]), flush=True)
-    start = time.perf_counter()
-    subprocess.run(command, check=True, cwd=ROOT)
-    return run_dir, time.perf_counter() - start
-
-
 def gap(value: float, optimum: float) -> float:
     """Percent below the optimum, relative to |optimum|."""
     return 100.0 * (optimum - value) / abs(optimum)
@@ -88,7 +67,7 @@ def main() -> None:
         for optimizer in args.optimizers:
             for nodes in sorted({1, args.nodes}):
                 tag = f"{instance}-h{horizon}-{optimizer}-K{nodes}"
-                run_dir, _ = run(
+                run_dir = run(
                     args.out,
                     tag,
                     [
@@ -128,7 +107,8 @@ def main() -> None:
     out = ROOT / "benchmarks"
     table.to_csv(out / "fsc_results.csv", index=False)
     text = markdown(table, args)
-    (out / "fsc_results.md").write_text(text + "\n")
+    title = "# Finite-state controllers on long horizons (`scripts/fsc_results.py`)"
+    (out / "fsc_results.md").write_text(f"{title}\n\n{text}\n")
     readme = ROOT / "README.md"
     body = readme.read_text()
     start, end = body.find(README_START), body.find(README_END)
@@ -142,7 +122,6 @@ def markdown(table: pd.DataFrame, args) -> str:
     main_k = table[table.nodes == args.nodes]
     one = table[table.nodes == 1].set_index(["instance", "optimizer"])
     lines = [
-        "# Finite-state controllers on long horizons (`scripts/fsc_results.py`)\n",
         (
             f"policy=fsc, K = {args.nodes} nodes per agent (and K = 1 for "
             f"comparison), {args.trials} trials per cell, seed 0, exact evaluation, "
