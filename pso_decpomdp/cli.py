@@ -90,10 +90,7 @@ def build(cfg: DictConfig):
         form = policy_form(problem, policy_class)
     except ValueError as err:
         raise ConfigError(f"policy: {err}") from None
-    try:
-        problem.check_form(form)
-    except ValueError as err:
-        raise ConfigError(f"problem.{err}") from None
+    _build_with("problem", cfg.problem, lambda: problem.check_form(form))
     kind = searched_kind(optimizer_class)
     if kind != policy_class.params_kind:
         raise ConfigError(_kind_mismatch(optimizer_class, kind))

@@ -142,7 +142,7 @@ def markdown(table: pd.DataFrame, args) -> str:
             else float("nan")
         )
         lines.append(
-            f"| {r.instance} | {r.horizon} | {r.optimum:g} | {r.optimizer} | {r.nodes} "
+            f"| {r.instance} | {r.horizon} | {r.optimum} | {r.optimizer} | {r.nodes} "
             f"| {r.evaluations:,} | {r.best:.4f} | {r.gap_best_pct:.2f}% | {r.mean:.4f} "
             f"| {r.gap_mean_pct:.2f}% | {k1:.4f} | {r.wall_time_s:.0f} |"
         )
