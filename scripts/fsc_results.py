@@ -125,9 +125,10 @@ def markdown(table: pd.DataFrame, args) -> str:
         (
             f"policy=fsc, K = {args.nodes} nodes per agent (and K = 1 for "
             f"comparison), {args.trials} trials per cell, seed 0, exact evaluation, "
-            "gamma = 1. Load average when written: "
-            f"{' / '.join(f'{x:.2f}' for x in os.getloadavg())} (2-core machine, "
-            "shared). Gap = (optimum - value) / |optimum|.\n"
+            "gamma = 1. Wall time: the trials' own, on a shared 2-core machine "
+            "(load average when this table was written: "
+            f"{' / '.join(f'{x:.2f}' for x in os.getloadavg())}). "
+            "Gap = (optimum - value) / |optimum|.\n"
         ),
         (
             "| benchmark | h | optimum | optimizer | K | evaluations/trial | best "
