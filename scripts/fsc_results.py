@@ -16,10 +16,14 @@ import argparse
 import os
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 from dpomdp_results import run  # one CLI run into out/<tag>, reused if finished
 
 from pso_decpomdp import benchmarks
+from pso_decpomdp.dpomdp.fsc_polish import argmax_entries, polish
+from pso_decpomdp.policies.fsc import FSCPolicy
+from pso_decpomdp.problems.dpomdp import DPOMDP
 
 ROOT = Path(__file__).resolve().parents[1]
 # (instance, horizon, evaluated policies per trial); fire fighting has 432 states,
@@ -47,6 +51,17 @@ OPTIMIZER_ARGS = {
 
 
 README_START, README_END = "<!-- fsc results start -->", "<!-- fsc results end -->"
+
+
+def polished(run_dir: Path, instance: str, horizon: int, nodes: int) -> float:
+    """Best value after a deterministic polish of each trial's best controller."""
+    problem = DPOMDP(instance=instance, horizon=horizon)
+    policy = FSCPolicy.for_problem(problem, nodes=nodes)
+    best = np.load(run_dir / "best_params.npz")["params"]
+    return max(
+        polish(problem.controller_evaluator, policy, argmax_entries(policy, p))[1]
+        for p in best
+    )
 
 
 def gap(value: float, optimum: float) -> float:
@@ -99,6 +114,7 @@ def main() -> None:
                         "mean": values.mean(),
                         "gap_best_pct": gap(values.max(), optimum),
                         "gap_mean_pct": gap(values.mean(), optimum),
+                        "polished": polished(run_dir, instance, horizon, nodes),
                         "wall_time_s": trials.wall_time_s.sum(),
                     }
                 )
@@ -128,13 +144,17 @@ def markdown(table: pd.DataFrame, args) -> str:
             "gamma = 1. Wall time: the trials' own, on a shared 2-core machine "
             "(load average when this table was written: "
             f"{' / '.join(f'{x:.2f}' for x in os.getloadavg())}). "
-            "Gap = (optimum - value) / |optimum|.\n"
+            "Gap = (optimum - value) / |optimum|. Polished best: the best of the "
+            "trials' best controllers after a deterministic polish (`fsc_polish`: "
+            "argmax of the logits, then a best-improvement climb over one- and "
+            "two-entry changes).\n"
         ),
         (
             "| benchmark | h | optimum | optimizer | K | evaluations/trial | best "
-            "| gap | mean | gap | best with K = 1 | wall time (s, all trials) |"
+            "| gap | mean | gap | best with K = 1 | polished best | its gap "
+            "| wall time (s, all trials) |"
         ),
-        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for r in main_k.itertuples(index=False):
         k1 = (
@@ -145,7 +165,8 @@ def markdown(table: pd.DataFrame, args) -> str:
         lines.append(
             f"| {r.instance} | {r.horizon} | {r.optimum} | {r.optimizer} | {r.nodes} "
             f"| {r.evaluations:,} | {r.best:.4f} | {r.gap_best_pct:.2f}% | {r.mean:.4f} "
-            f"| {r.gap_mean_pct:.2f}% | {k1:.4f} | {r.wall_time_s:.0f} |"
+            f"| {r.gap_mean_pct:.2f}% | {k1:.4f} | {r.polished:.4f} "
+            f"| {gap(r.polished, r.optimum):.2f}% | {r.wall_time_s:.0f} |"
         )
     return "\n".join(lines)
 

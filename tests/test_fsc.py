@@ -200,3 +200,33 @@ def test_the_problem_evaluates_controllers_up_to_horizon_1000():
         instance="broadcastChannel", horizon=20, evaluation="montecarlo", n_episodes=5
     )
     assert sampled.evaluate(policy, params, np.random.default_rng(1)).shape == (5,)
+
+
+def test_polish_finds_the_broadcast_controller_that_beats_open_loop():
+    from pso_decpomdp.dpomdp.fsc_polish import (
+        controllers,
+        entries_to_params,
+        entry_ranges,
+        polish,
+    )
+
+    m = model("broadcastChannel")
+    policy = FSCPolicy(m.n_actions, m.n_observations, nodes=2, deterministic=True)
+    # Open loop: agent 0 always sends (0), agent 1 always waits (1); every move to
+    # node 1. Per agent the entries are [action of node 0, 1 | next node of
+    # (0, o0), (0, o1), (1, o0), (1, o1)].
+    start = np.array([0, 0, 1, 1, 1, 1, 1, 1, 1, 1, 1, 1])
+    assert entry_ranges(policy).tolist() == [2] * 12
+    evaluator = FSCEvaluator(m, 100)
+    entries, value, sweeps = polish(evaluator, policy, start)
+    # Agent 1 sends first while agent 0 waits, then the open loop: 1 + 1 + 0.9 x 98.
+    assert value >= 90.2 - 1e-9 and sweeps >= 1
+    assert value <= benchmarks.optimum("broadcastChannel", 100).value
+    params = entries_to_params(policy, entries)
+    again = policy.controllers(params[None])
+    direct = controllers(policy, entries[None])
+    for x, y in zip(
+        (*again.actions, *again.transitions), (*direct.actions, *direct.transitions)
+    ):
+        np.testing.assert_array_equal(x, y)
+    assert evaluator.exact(again)[0] == pytest.approx(value)
