@@ -1,10 +1,17 @@
-"""Run PSO, JESP and brute force on the .dpomdp benchmarks; write the README table.
+"""Run every searcher on the .dpomdp benchmarks at equal budgets; write the README table.
 
-Usage: python scripts/dpomdp_results.py [--out outputs/dpomdp_results]
-Each configuration is one ``decpomdp-pso`` run (its CSVs land in --out/<tag>/); this
+Usage: python scripts/dpomdp_results.py [--out outputs/dpomdp_results] [--only NAME ...]
+Each (benchmark, horizon, searcher) is one ``decpomdp-pso`` run, seed 0, whose CSVs
+land in --out/<tag>/ (an existing trials.csv is reused, so re-running resumes). The
 script only launches the runs and summarizes their trials.csv files into
-benchmarks/dpomdp_results.{csv,md}. PSO runs with Monte-Carlo fitness are re-scored
-with an independent 20000-episode estimate of each trial's best policy.
+benchmarks/dpomdp_results.{csv,md}.
+
+Budgets: PSO, CMA-ES (policy=mlp), DICE and exhaustive JESP (policy=tabular) get the
+same number of evaluated policies per trial (``SMALL`` or ``LARGE`` below, by the
+exact cost of one policy); DP-JESP, whose unit of work is a dynamic-programming best
+response, gets ``DP_JESP`` best responses. Runs with Monte-Carlo fitness are
+re-scored with an independent 20000-episode estimate of each trial's best policy.
+A second table runs Dec-Tiger at 100,000 evaluations per trial.
 """
 
 from __future__ import annotations
@@ -12,19 +19,19 @@ from __future__ import annotations
 import argparse
 import subprocess
 import sys
-from math import prod
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
-ROOT = Path(__file__).resolve().parents[1]
 from pso_decpomdp import benchmarks
 from pso_decpomdp.dpomdp.histories import history_count
 from pso_decpomdp.dpomdp.parser import load_dpomdp
 from pso_decpomdp.policies.mlp import MLPPolicy
+from pso_decpomdp.policies.tabular import TabularPolicy
 from pso_decpomdp.problems.dpomdp import DPOMDP
 
+ROOT = Path(__file__).resolve().parents[1]
 HORIZONS = {
     "dectiger": (2, 3, 4, 5),
     "broadcastChannel": (2, 3, 4),
@@ -35,56 +42,90 @@ HORIZONS = {
     "Mars": (2, 3, 4),
     "Grid3x3corners": (2, 3, 4),
 }
-PSO_SMALL = {"trials": 10, "n_particles": 200, "iterations": 50}
-PSO_LARGE = {"trials": 5, "n_particles": 100, "iterations": 30}
-EXACT_CELLS = 1 << 22
-DEC_TIGER_OPTIMA = {2: -4.0, 3: 5.190812, 4: 4.802755, 5: 7.026451}  # SPEC §5
-PUBLISHED = {("dectiger", h): DEC_TIGER_OPTIMA[h] for h in (4, 5)}
-BRUTE_FORCE_LIMIT = 5_000_000  # joint policies we are willing to enumerate here
-BRUTE_FORCE_CELLS = 2 * 10**8  # and joint policies x cells per policy
-JESP_LIMIT = 100_000  # tables per best response we are willing to enumerate here
+TRIALS = 5
+SMALL = {"n_particles": 200, "iterations": 50}  # 10,000 policies: <= 4096 cells each
+LARGE = {"n_particles": 100, "iterations": 30}  # 3,000 policies otherwise
+DP_JESP = 100  # best responses per trial
+EXACT_CELLS = 1 << 22  # problem.max_exact_cells: above, Monte-Carlo fitness
+JESP_LIMIT = 100_000  # tables per exhaustive best response we are willing to try
+DP_CELLS = 2_000_000  # belief entries per DP best response we are willing to hold
+LARGE_BUDGET = 100_000  # the Dec-Tiger table
+LARGE_HORIZONS = (2, 3, 4, 5, 6)
+SEARCHERS = ("pso", "cmaes", "dice", "jesp", "dp_jesp")
+LABELS = {"pso": "PSO", "cmaes": "CMA-ES", "dice": "DICE", "jesp": "JESP",
+          "dp_jesp": "DP-JESP"}
 
 
 def sizes(name: str, horizon: int) -> tuple[int, int, int]:
-    """(joint policies, largest best response, exact cells per policy)."""
+    """(largest exhaustive best response, exact cells per policy, DP belief entries)."""
     m = load_dpomdp(benchmarks.instance_path(name))
-    tables = [
-        a ** history_count(o, horizon) for a, o in zip(m.n_actions, m.n_observations)
-    ]
+    histories = [history_count(o, horizon) for o in m.n_observations]
+    response = max(a**h for a, h in zip(m.n_actions, histories))
     cells = m.n_states * m.n_joint_observations ** (horizon - 1)
-    return prod(tables), max(tables), cells
+    dp = max(
+        (m.n_actions[i] * m.n_observations[i]) ** (horizon - 1)
+        * (m.n_joint_observations // m.n_observations[i]) ** (horizon - 1)
+        * m.n_states
+        for i in range(m.n_agents)
+    )
+    return response, cells, dp
 
 
 def run(out: Path, tag: str, args: list[str]) -> Path:
     run_dir = out / tag
     if (run_dir / "trials.csv").exists():
         return run_dir  # already done (re-running the script resumes)
-    command = [
-        sys.executable,
-        "-m",
-        "pso_decpomdp.cli",
-        "quiet=true",
-        f"hydra.run.dir={run_dir}",
-        *args,
-    ]
+    command = [sys.executable, "-m", "pso_decpomdp.cli", "quiet=true",
+               f"hydra.run.dir={run_dir}", *args]
     print(" ".join(command[3:]), flush=True)
     subprocess.run(command, check=True, cwd=ROOT)
     return run_dir
 
 
-def rescore(name: str, horizon: int, run_dir: Path) -> np.ndarray:
+def rescore(name: str, horizon: int, run_dir: Path, tabular: bool) -> np.ndarray:
     """Independent 20000-episode Monte-Carlo value of each trial's best policy."""
-    problem = DPOMDP(
-        instance=name,
-        horizon=horizon,
-        evaluation="montecarlo",
-        n_episodes=20000,
-    )
-    policy = MLPPolicy(
-        problem.n_agents, problem.single_observation_size, problem.single_action_size
-    )
+    problem = DPOMDP(instance=name, horizon=horizon, evaluation="montecarlo",
+                     n_episodes=20000)
+    if tabular:
+        policy = TabularPolicy(problem.n_agents, problem.n_histories, problem.n_actions)
+    else:
+        policy = MLPPolicy(problem.n_agents, problem.single_observation_size,
+                           problem.single_action_size)
     params = np.load(run_dir / "best_params.npz")["params"]
     return problem.evaluate(policy, params, np.random.default_rng(12345))
+
+
+def searcher_args(searcher: str, evaluations: int) -> list[str]:
+    if searcher == "pso":
+        return ["optimizer=pso", f"evaluations={evaluations}"]
+    if searcher == "cmaes":
+        return ["optimizer=cmaes", f"evaluations={evaluations}"]
+    if searcher == "dice":
+        return ["optimizer=dice", "optimizer.iterations=null", f"evaluations={evaluations}"]
+    if searcher == "jesp":
+        return ["optimizer=jesp", f"evaluations={evaluations}"]
+    return ["optimizer=dp_jesp", f"evaluations={DP_JESP}"]
+
+
+def summarize(values: np.ndarray, optimum) -> dict:
+    hits = (
+        int(sum(benchmarks.reaches_optimum(v, optimum.value) for v in values))
+        if optimum is not None else None
+    )
+    return {"mean": values.mean(), "best": values.max(), "hits": hits, "n": len(values)}
+
+
+def cell(out, name, h, searcher, evaluations, evaluation, optimum) -> dict:
+    base = (["problem=dectiger"] if name == "dectiger"
+            else ["problem=dpomdp", f"problem.instance={name}"])
+    tag = f"{name}_h{h}_{searcher}_{evaluations}"
+    run_dir = run(out, tag, [*base, f"problem.horizon={h}", f"trials={TRIALS}",
+                             f"problem.evaluation={evaluation}",
+                             *searcher_args(searcher, evaluations)])
+    values = pd.read_csv(run_dir / "trials.csv").best_fitness.to_numpy()
+    if evaluation != "exact":
+        values = rescore(name, h, run_dir, tabular=searcher not in ("pso", "cmaes"))
+    return summarize(values, optimum)
 
 
 def main() -> None:
@@ -97,124 +138,70 @@ def main() -> None:
         if options.only and name not in options.only:
             continue
         for h in horizons:
-            count, response, cells = sizes(name, h)
-            if name == "dectiger":
-                base = ["problem=dectiger", f"problem.horizon={h}"]
-            else:
-                base = [
-                    "problem=dpomdp",
-                    f"problem.instance={name}",
-                    f"problem.horizon={h}",
-                ]
-            exact = cells <= EXACT_CELLS
-            evaluation = "exact" if exact else "montecarlo"
-            row = {"benchmark": name, "horizon": h, "evaluation": evaluation}
-            budget = PSO_SMALL if cells <= 4096 else PSO_LARGE
-            pso = run(
-                options.out,
-                f"{name}_h{h}_pso",
-                [
-                    *base,
-                    f"problem.evaluation={evaluation}",
-                    "optimizer=pso",
-                    *(f"{k}={v}" for k, v in budget.items()),
-                ],
-            )
-            best = pd.read_csv(pso / "trials.csv").best_fitness.to_numpy()
-            if not exact:
-                best = rescore(name, h, pso)
-            row.update(
-                pso_mean=best.mean(),
-                pso_best=best.max(),
-                pso_trials=len(best),
-                pso_budget=f"{budget['n_particles']}x{budget['iterations']}",
-            )
-            ran = (options.out / f"{name}_h{h}_jesp" / "trials.csv").exists()
-            if (response <= JESP_LIMIT or ran) and exact:  # or a run made by hand
-                jesp = run(
-                    options.out,
-                    f"{name}_h{h}_jesp",
-                    [
-                        *base,
-                        "optimizer=jesp",
-                        "policy=tabular",
-                        "trials=5",
-                        "iterations=30",
-                    ],
-                )
-                values = pd.read_csv(jesp / "trials.csv").best_fitness
-                row.update(jesp_mean=values.mean(), jesp_best=values.max())
-            done = (options.out / f"{name}_h{h}_brute_force" / "trials.csv").exists()
-            small = count <= BRUTE_FORCE_LIMIT and count * cells <= BRUTE_FORCE_CELLS
-            if small or done:
-                brute = run(
-                    options.out,
-                    f"{name}_h{h}_brute_force",
-                    [
-                        *base,
-                        "optimizer=brute_force",
-                        "policy=tabular",
-                        "trials=1",
-                    ],
-                )
-                row["optimum"] = pd.read_csv(brute / "trials.csv").best_fitness.iloc[0]
+            response, cells, dp = sizes(name, h)
+            evaluation = "exact" if cells <= EXACT_CELLS else "montecarlo"
+            budget = SMALL if cells <= 4096 else LARGE
+            evaluations = budget["n_particles"] * budget["iterations"]
+            known = benchmarks.optimum(name, h)
+            row = {"benchmark": name, "horizon": h, "evaluation": evaluation,
+                   "evaluations": evaluations,
+                   "optimum": np.nan if known is None else known.value}
+            for searcher in SEARCHERS:
+                if searcher == "jesp" and (response > JESP_LIMIT or evaluation != "exact"):
+                    continue
+                if searcher == "dp_jesp" and dp > DP_CELLS:
+                    continue
+                result = cell(options.out, name, h, searcher, evaluations, evaluation, known)
+                row.update({f"{searcher}_{k}": v for k, v in result.items()})
             rows.append(row)
             print(row, flush=True)
     table = pd.DataFrame(rows)
     (ROOT / "benchmarks").mkdir(exist_ok=True)
     table.to_csv(ROOT / "benchmarks" / "dpomdp_results.csv", index=False)
-    text = markdown(table) + large_budget(options.out)
+    text = markdown(table)
+    if not options.only or "dectiger" in options.only:
+        text += "\n" + markdown(dectiger_large(options.out))
     (ROOT / "benchmarks" / "dpomdp_results.md").write_text(text)
     print(text)
 
 
-def large_budget(out: Path) -> str:
-    """Dec-Tiger PSO with 1000 particles x 100 iterations, if those runs exist."""
-    lines = []
-    for h in HORIZONS["dectiger"]:
-        path = out / f"dectiger_h{h}_pso_large" / "trials.csv"
-        if not path.exists():
-            continue
-        best = pd.read_csv(path).best_fitness
-        lines.append(
-            f"| dectiger | {h} | {best.mean():.4f} | {best.max():.4f} | "
-            f"{(best > DEC_TIGER_OPTIMA[h] - 1e-6).sum()}"
-            f"/{len(best)} |"
-        )
-    if not lines:
-        return ""
-    header = [
-        "",
-        "| benchmark | h | PSO mean | PSO best | trials at the optimum |",
-        "|---|---|---|---|---|",
-    ]
-    return "\n".join(header + lines) + "\n"
+def dectiger_large(out: Path) -> pd.DataFrame:
+    """Dec-Tiger with 100,000 evaluations per trial for PSO (1000 x 100), CMA-ES, DICE."""
+    rows = []
+    for h in LARGE_HORIZONS:
+        known = benchmarks.optimum("dectiger", h)
+        row = {"benchmark": "dectiger", "horizon": h, "evaluation": "exact",
+               "evaluations": LARGE_BUDGET, "optimum": known.value}
+        for searcher in ("pso", "cmaes", "dice"):
+            extra = [] if searcher != "pso" else ["n_particles=1000"]
+            tag = f"dectiger_h{h}_{searcher}_{LARGE_BUDGET}"
+            run_dir = run(out, tag, ["problem=dectiger", f"problem.horizon={h}",
+                                     f"trials={TRIALS}", *extra,
+                                     *searcher_args(searcher, LARGE_BUDGET)])
+            values = pd.read_csv(run_dir / "trials.csv").best_fitness.to_numpy()
+            row.update({f"{searcher}_{k}": v for k, v in summarize(values, known).items()})
+        rows.append(row)
+    return pd.DataFrame(rows)
 
 
 def markdown(table: pd.DataFrame) -> str:
-    def fmt(v) -> str:
-        return "—" if pd.isna(v) else f"{v:.4f}"
+    searchers = [s for s in SEARCHERS if f"{s}_mean" in table]
 
-    def optimum(r) -> str:
-        if not pd.isna(r.get("optimum", np.nan)):
-            return f"{r['optimum']:.4f}"
-        published = PUBLISHED.get((r["benchmark"], r["horizon"]))
-        return "—" if published is None else f"{published:.4f} (published)"
+    def fmt(r, s) -> str:
+        if pd.isna(r.get(f"{s}_mean", np.nan)):
+            return "—"
+        hits = r.get(f"{s}_hits")
+        at = "" if hits is None or pd.isna(hits) else f" ({int(hits)}/{int(r[f'{s}_n'])})"
+        return f"{r[f'{s}_mean']:.4f} / {r[f'{s}_best']:.4f}{at}"
 
-    lines = [
-        (
-            "| benchmark | h | PSO mean | PSO best | PSO trials, swarm x iters | "
-            "fitness | JESP mean | JESP best | exact optimum |"
-        ),
-        "|---|---|---|---|---|---|---|---|---|",
-    ]
+    header = ["benchmark", "h", "fitness", "policies per trial",
+              *(LABELS[s] for s in searchers), "published optimum"]
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     for r in table.to_dict("records"):
-        lines.append(
-            f"| {r['benchmark']} | {r['horizon']} | {fmt(r['pso_mean'])} | "
-            f"{fmt(r['pso_best'])} | {r['pso_trials']}, {r['pso_budget']} | "
-            f"{r['evaluation']} | {fmt(r.get('jesp_mean'))} | {fmt(r.get('jesp_best'))} "
-            f"| {optimum(r)} |"
-        )
+        optimum = "—" if pd.isna(r["optimum"]) else f"{r['optimum']:.4f}"
+        cells = [r["benchmark"], str(r["horizon"]), r["evaluation"],
+                 f"{int(r['evaluations']):,}", *(fmt(r, s) for s in searchers), optimum]
+        lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 
 

@@ -83,3 +83,25 @@ def table_shapes_of(table_shapes, name: str) -> tuple[tuple[int, int], ...]:
     if not shapes:
         raise ValueError(f"table_shapes is empty: {name} needs policy=tabular")
     return shapes
+
+
+def table_blocks(shapes: tuple[tuple[int, int], ...]) -> list[slice]:
+    """Each agent's slice of a flat joint table ``[agent 0 | agent 1 | ...]``."""
+    out, start = [], 0
+    for h, _ in shapes:
+        out.append(slice(start, start + h))
+        start += h
+    return out
+
+
+def random_tables(
+    shapes: tuple[tuple[int, int], ...], rng: np.random.Generator
+) -> np.ndarray:
+    """A uniformly random flat joint table (floats, as the runner passes them)."""
+    return np.concatenate([rng.integers(0, a, h) for h, a in shapes]).astype(np.float64)
+
+
+def check_table_params(n_params: int, shapes: tuple[tuple[int, int], ...]) -> None:
+    """Raise ValueError unless ``n_params`` is the number of table entries."""
+    if n_params != sum(h for h, _ in shapes):
+        raise ValueError(f"n_params {n_params} does not match table_shapes {shapes}")

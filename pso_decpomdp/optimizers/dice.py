@@ -17,6 +17,7 @@ import numpy as np
 
 from pso_decpomdp.optimizers.base import (
     check_positive,
+    check_table_params,
     keep_best,
     table_shapes_of,
     tell_last,
@@ -98,8 +99,7 @@ class DICE:
         return None if self.iterations is None else self.n_samples * self.iterations
 
     def init(self, n_params: int, rng: np.random.Generator) -> DICEState:
-        if n_params != sum(h for h, _ in self.table_shapes):
-            raise ValueError(f"n_params {n_params} does not match table_shapes")
+        check_table_params(n_params, self.table_shapes)
         uniform = tuple(np.full((h, a), 1.0 / a) for h, a in self.table_shapes)
         return DICEState(uniform, np.zeros(n_params), -np.inf, 0)
 

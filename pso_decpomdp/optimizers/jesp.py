@@ -14,7 +14,14 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from pso_decpomdp.optimizers.base import check_positive, keep_best, table_shapes_of
+from pso_decpomdp.optimizers.base import (
+    check_positive,
+    check_table_params,
+    keep_best,
+    random_tables,
+    table_blocks,
+    table_shapes_of,
+)
 from pso_decpomdp.optimizers.brute_force import decode
 
 IMPROVEMENT = 1e-9  # a best response must beat the current value by this much
@@ -63,20 +70,13 @@ class JESP:
 
     @property
     def blocks(self) -> list[slice]:
-        out, start = [], 0
-        for h, _ in self.table_shapes:
-            out.append(slice(start, start + h))
-            start += h
-        return out
+        return table_blocks(self.table_shapes)
 
     def _random_tables(self, rng: np.random.Generator) -> np.ndarray:
-        return np.concatenate(
-            [rng.integers(0, a, h) for h, a in self.table_shapes]
-        ).astype(np.float64)
+        return random_tables(self.table_shapes, rng)
 
     def init(self, n_params: int, rng: np.random.Generator) -> JESPState:
-        if n_params != sum(h for h, _ in self.table_shapes):
-            raise ValueError(f"n_params {n_params} does not match table_shapes")
+        check_table_params(n_params, self.table_shapes)
         current = self._random_tables(rng)
         return JESPState(
             current, -np.inf, 0, 0, current, -np.inf, 0, 0, current.copy(), -np.inf, 0
