@@ -22,7 +22,8 @@ from pso_decpomdp import callbacks, limits, rundir, signals
 from pso_decpomdp.checkpoint import ResumeError, TrialStore
 from pso_decpomdp.config import register_schemas
 from pso_decpomdp.io import atomic_write_csv, atomic_write_npz
-from pso_decpomdp.policies.mlp import MLPPolicy
+from pso_decpomdp.policies.base import TABLES, searched_kind
+from pso_decpomdp.problems.base import policy_form
 from pso_decpomdp.runner import results_frames, run_trials, worker_count
 from pso_decpomdp.summary import run_summary
 
@@ -46,9 +47,15 @@ OmegaConf.register_new_resolver("run_id", _run_id, use_cache=True, replace=True)
 register_schemas()
 
 
-def _build(group: str, node: DictConfig, **extra):
-    """Instantiate one config group, turning a ValueError into one that names the group."""
+def _build(group: str, node: DictConfig, objects: dict | None = None, **extra):
+    """Instantiate one config group, turning a ValueError into one that names the group.
+
+    ``objects`` are passed to the constructor as they are (Hydra would try to turn a
+    dataclass such as the model into a config).
+    """
     try:
+        if objects:
+            return instantiate(node, _convert_="all", _partial_=True, **extra)(**objects)
         return instantiate(node, _convert_="all", **extra)
     except Exception as err:  # noqa: BLE001 (Hydra wraps every constructor error)
         message = str(err.__cause__ or err)
@@ -98,6 +105,8 @@ def check_run_options(cfg: DictConfig) -> None:
     for key in ("trials", "iterations", "n_particles"):
         if cfg[key] < 1:
             raise ConfigError(f"{key} must be >= 1, got {cfg[key]}")
+    if cfg.evaluations is not None and cfg.evaluations < 1:
+        raise ConfigError(f"evaluations must be >= 1 or null, got {cfg.evaluations}")
     if cfg.trial_offset < 0:
         raise ConfigError(f"trial_offset must be >= 0, got {cfg.trial_offset}")
     if cfg.seed < 0:
@@ -125,10 +134,7 @@ def check_budget(cfg: DictConfig, problem, policy) -> None:
     per_worker = 8.0 * 8 * cfg.n_particles * n_params
     estimate = getattr(problem, "memory_estimate", None)
     if estimate is not None:
-        per_worker += estimate(cfg.n_particles)
-    if hasattr(problem, "n_histories"):  # a network's hidden layer over every history
-        per_worker += (8.0 * cfg.n_particles * sum(problem.n_histories)
-                       * getattr(policy, "hidden", 0))
+        per_worker += estimate(cfg.n_particles, policy)
     try:
         limits.check_size(
             f"n_particles={cfg.n_particles} x {n_params} parameters x {workers} "
@@ -143,57 +149,96 @@ def check_budget(cfg: DictConfig, problem, policy) -> None:
 
 
 def build(cfg: DictConfig):
-    """(problem, policy, optimizer) from a composed config; raises ConfigError."""
+    """(problem, policy, optimizer) from a composed config; raises ConfigError.
+
+    The combination is checked from what each side declares (policies/base.py,
+    problems/base.py) before the policy and the optimizer are built.
+    """
     check_run_options(cfg)
     problem = _build("problem", cfg.problem)
-    policy = _build_policy(cfg, problem)
-    optimizer = _build("optimizer", cfg.optimizer, n_particles=cfg.n_particles,
-                       **_table_options(cfg, policy))
+    policy_class = _class_of("policy", cfg.policy)
+    optimizer_class = _class_of("optimizer", cfg.optimizer)
+    try:
+        form = policy_form(problem, policy_class)
+    except ValueError as err:
+        raise ConfigError(f"policy: {err}") from None
+    _build_with("problem", cfg.problem, lambda: problem.check_form(form))
+    kind = searched_kind(optimizer_class)
+    if kind != policy_class.params_kind:
+        raise ConfigError(_kind_mismatch(optimizer_class, kind))
+    options = OmegaConf.to_container(cfg.policy, resolve=True)
+    options.pop("_target_")
+    policy = _build_with("policy", options, lambda: policy_class.for_problem(problem, **options))
+    options, objects = _optimizer_options(cfg, optimizer_class, kind, problem, policy)
+    optimizer = _build("optimizer", cfg.optimizer, objects, **options)
     return problem, policy, optimizer
 
 
-def _build_policy(cfg: DictConfig, problem):
-    """The MLP (no ``_target_`` in its config) or a ``_target_`` policy (tabular)."""
-    if "_target_" in cfg.policy:
-        if not hasattr(problem, "n_histories"):
+def _optimizer_options(cfg: DictConfig, cls: type, kind: str, problem, policy):
+    """(options, objects) the optimizer class declares it needs: the swarm size (a
+    ``n_particles`` field), table shapes (it searches tables) and, as objects, the
+    model (``needs_model``: planners, see pso_decpomdp/planners). The CLI hands
+    optimizers sizes and models, never the problem."""
+    options, objects = {}, {}
+    if kind == TABLES:
+        options["table_shapes"] = [list(s) for s in policy.table_shapes]
+    if "n_particles" in getattr(cls, "__dataclass_fields__", {}):
+        options["n_particles"] = cfg.n_particles
+    if getattr(cls, "needs_model", False):
+        if problem.model is None:
             raise ConfigError(
-                "policy: tabular needs a problem with finite observation histories "
-                "(problem=dpomdp or problem=dectiger)"
+                f"optimizer: {cls.__name__} plans with the model of a finite Dec-POMDP; "
+                "use problem=dpomdp or problem=dectiger"
             )
-        return _build(
-            "policy", cfg.policy, n_agents=problem.n_agents,
-            n_histories=list(problem.n_histories), n_actions=list(problem.n_actions),
-        )
-    policy_options = OmegaConf.to_container(cfg.policy, resolve=True)
-    try:
-        return MLPPolicy(
-            n_agents=problem.n_agents,
-            n_inputs=problem.single_observation_size,
-            n_outputs=problem.single_action_size,
-            **policy_options,
-        )
-    except ValueError as err:
-        raise ConfigError(f"policy.{err}") from None
+        objects = {
+            "model": problem.model, "horizon": problem.horizon, "discount": problem.gamma
+        }
+    return options, objects
 
 
-def _table_options(cfg: DictConfig, policy) -> dict:
-    """Table shapes for optimizers that search action tables; refuse mismatches."""
+def trial_budget(cfg: DictConfig, optimizer) -> int:
+    """Evaluated policies per trial: the optimizer's own fixed budget where it has one
+    (brute force: every table; DICE: N x its iterations), else ``evaluations``, else
+    ``n_particles x iterations`` (PSO's count, so every searcher gets PSO's budget)."""
+    own = getattr(optimizer, "evaluation_budget", None)
+    if own is not None:
+        if cfg.evaluations is not None:
+            raise ConfigError(
+                f"evaluations: {type(optimizer).__name__} fixes its own budget "
+                f"({own:,} policies per trial){getattr(optimizer, 'budget_hint', '')}; "
+                "leave evaluations=null"
+            )
+        return int(own)
+    if cfg.evaluations is not None:
+        return int(cfg.evaluations)
+    return int(cfg.n_particles * cfg.iterations)
+
+
+def _class_of(group: str, node: DictConfig) -> type:
     try:
-        needs_tables = getattr(get_class(cfg.optimizer._target_), "needs_tables", False)
+        return get_class(node._target_)
     except (ImportError, AttributeError, ValueError) as err:
-        raise ConfigError(f"optimizer: {err}") from None
-    tabular = hasattr(policy, "table_shapes")
-    if needs_tables and not tabular:
-        raise ConfigError(
-            f"optimizer: {cfg.optimizer._target_.rsplit('.', 1)[-1]} searches action "
-            "tables; use policy=tabular"
-        )
-    if tabular and not needs_tables:
-        raise ConfigError(
-            "policy: tabular is searched by optimizer=brute_force or optimizer=jesp; "
-            "this optimizer searches network weights (use policy=mlp)"
-        )
-    return {"table_shapes": [list(s) for s in policy.table_shapes]} if tabular else {}
+        raise ConfigError(f"{group}: {err}") from None
+
+
+def _build_with(group: str, node, make):
+    """``make()``, turning a ValueError into a ConfigError naming the group's key."""
+    try:
+        return make()
+    except ValueError as err:
+        message = str(err)
+        key = message.split(" ", 1)[0].split("[", 1)[0]
+        raise ConfigError(f"{group}.{message}" if key in node else f"{group}: {message}") from None
+
+
+def _kind_mismatch(optimizer_class: type, kind: str) -> str:
+    name = optimizer_class.__name__
+    if kind == TABLES:
+        return f"optimizer: {name} searches action tables; use policy=tabular"
+    return (
+        "policy: tabular is searched by optimizer=brute_force, jesp, dice or "
+        f"dp_jesp; {name} searches real-valued parameters (use policy=mlp or policy=fsc)"
+    )
 
 
 class TrialsFailed(RuntimeError):
@@ -233,6 +278,7 @@ def run(cfg: DictConfig, out_dir: Path, overrides: list[str] | None = None) -> f
         try:
             store.check(config, RESULT_FILES)
             problem, policy, optimizer = build(cfg)
+            evaluations = trial_budget(cfg, optimizer)
             check_budget(cfg, problem, policy)
             stored = store.load()
         except ResumeError as err:
@@ -246,7 +292,8 @@ def run(cfg: DictConfig, out_dir: Path, overrides: list[str] | None = None) -> f
                 )
         if stale:
             log.info("removed %d stale temporary file(s) of an interrupted run", len(stale))
-        return _run_trials(cfg, out_dir, store, stored, problem, policy, optimizer)
+        return _run_trials(cfg, out_dir, store, stored, problem, policy, optimizer,
+                           evaluations)
 
 
 def _labels(cfg: DictConfig, problem, optimizer) -> dict:
@@ -260,17 +307,17 @@ def _labels(cfg: DictConfig, problem, optimizer) -> dict:
     return labels
 
 
-def _run_trials(cfg, out_dir, store, stored, problem, policy, optimizer) -> float:
+def _run_trials(
+    cfg, out_dir, store, stored, problem, policy, optimizer, evaluations: int
+) -> float:
     labels = _labels(cfg, problem, optimizer)
-    # Brute force knows how many iterations enumerate everything; others use the config.
-    iterations = getattr(optimizer, "n_iterations", None) or cfg.iterations
     trial_ids = list(range(cfg.trial_offset, cfg.trial_offset + cfg.trials))
     results = dict(stored)  # every stored trial stays visible, requested or not
     todo = [t for t in trial_ids if t not in results or results[t].status != "ok"]
     log.info(
-        "%s with %s: trials %d..%d x %d iterations x %d particles, %d weights, into %s",
+        "%s with %s: trials %d..%d x %d evaluated policies, %d parameters, into %s",
         labels["problem"], labels["optimizer"], trial_ids[0], trial_ids[-1],
-        iterations, cfg.n_particles, policy.n_params, out_dir,
+        evaluations, policy.n_params, out_dir,
     )
     done = len(trial_ids) - len(todo)
     if done:
@@ -286,7 +333,7 @@ def _run_trials(cfg, out_dir, store, stored, problem, policy, optimizer) -> floa
         signals.check()  # a signal whose exception was lost during start-up
         for result in run_trials(
             problem, policy, optimizer,
-            trial_ids=todo, iterations=iterations, seed=cfg.seed,
+            trial_ids=todo, evaluations=evaluations, seed=cfg.seed,
             n_jobs=cfg.n_jobs, record_iterations=list(cfg.record_iterations),
             quiet=cfg.quiet,
         ):

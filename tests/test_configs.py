@@ -47,7 +47,7 @@ def test_every_optimizer_composes_and_builds(option):
     # Table searches need finite histories: the paper's Tiger has none, Dec-Tiger has.
     cfg = compose_run(f"optimizer={option}", *(["problem=dectiger"] if tables else []))
     problem, policy, optimizer = cli.build(cfg)
-    assert optimizer.n_particles == cfg.n_particles
+    assert getattr(optimizer, "n_particles", cfg.n_particles) == cfg.n_particles
     assert policy.n_agents == problem.n_agents
 
 
@@ -87,6 +87,24 @@ def test_schema_fields_are_the_constructor_arguments(group, option):
 
     text, schema = schema_of(group, option)
     target = get_class(text["_target_"])
-    # n_particles and table_shapes come from the run and the policy, not the group.
-    arguments = set(inspect.signature(target).parameters) - {"n_particles", "table_shapes"}
+    # n_particles and table_shapes come from the run and the policy, not the group;
+    # a planner's model, horizon and discount from the problem.
+    passed = {"n_particles", "table_shapes"}
+    if getattr(target, "needs_model", False):
+        passed |= {"model", "horizon", "discount"}
+    arguments = set(inspect.signature(target).parameters) - passed
     assert {f.name for f in fields(schema)} - {"_target_"} == arguments
+
+
+@pytest.mark.parametrize(
+    "group, option", [(g, o) for g in GROUPS for o in options(g)]
+)
+def test_yaml_values_are_the_library_defaults(group, option):
+    # The class is the one source of a default; its schema is derived from it and
+    # the YAML repeats it for the reader, so the three cannot drift apart.
+    from omegaconf import OmegaConf
+
+    text, schema = schema_of(group, option)
+    defaults = OmegaConf.to_container(OmegaConf.structured(schema))
+    for key in set(text) - {"defaults"}:
+        assert text[key] == defaults[key], f"{group}/{option}.yaml: {key}"

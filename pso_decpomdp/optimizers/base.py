@@ -10,15 +10,26 @@ import numpy as np
 
 @runtime_checkable
 class Optimizer(Protocol):
-    """A swarm optimizer that never sees the problem.
+    """A batch optimizer that never sees the problem.
 
-    ``init`` gives a state; ``ask(state, rng)`` gives a (n_particles, n_params)
-    candidate matrix and a new state; ``tell(state, candidates, fitness)`` gives the next
-    state. States are returned, never mutated. Fitness is maximized. Every state has
-    ``best_position`` (n_params,), ``best_fitness`` (float) and ``iteration`` (int).
+    ``init`` gives a state; ``ask(state, rng)`` gives a (B, n_params) candidate matrix
+    and a new state, where B >= 1 is the optimizer's own batch size (PSO: its
+    ``n_particles``; CMA-ES: its population, which grows at each IPOP restart; brute
+    force: ``batch_size``); ``tell(state, candidates, fitness)`` gives the next state.
+    Fitness is maximized and is never NaN (the runner turns non-finite values into
+    -inf). Every state has ``best_position`` (n_params,), ``best_fitness`` (float) and
+    ``iteration`` (int).
+
+    The budget is the runner's: a trial ends after a given number of evaluated
+    policies. When a batch is larger than what is left, the runner evaluates and
+    tells only its first rows; that is always the trial's last ``tell``, so an
+    optimizer need only keep the best so far right (``tell_last``).
+
+    States are returned, never mutated. The one documented exception is an optimizer
+    with ``consumes_state = True`` (CMA-ES: cma's strategy object is mutable and too
+    large to copy at every call): its ``ask`` and ``tell`` take the state over, and
+    using a state a second time raises instead of silently giving another answer.
     """
-
-    n_particles: int
 
     def init(self, n_params: int, rng: np.random.Generator) -> Any: ...
 
@@ -56,6 +67,12 @@ def keep_best(state: State, candidates: np.ndarray, fitness: np.ndarray) -> Stat
     return state
 
 
+def tell_last(state: State, candidates: np.ndarray, fitness: np.ndarray) -> State:
+    """``tell`` for a batch the budget cut short: keep the best, count the iteration."""
+    state = keep_best(state, candidates, fitness)
+    return replace(state, iteration=state.iteration + 1)
+
+
 def table_shapes_of(table_shapes, name: str) -> tuple[tuple[int, int], ...]:
     """Per-agent (histories, actions) as int tuples (the CLI passes lists).
 
@@ -66,3 +83,25 @@ def table_shapes_of(table_shapes, name: str) -> tuple[tuple[int, int], ...]:
     if not shapes:
         raise ValueError(f"table_shapes is empty: {name} needs policy=tabular")
     return shapes
+
+
+def table_blocks(shapes: tuple[tuple[int, int], ...]) -> list[slice]:
+    """Each agent's slice of a flat joint table ``[agent 0 | agent 1 | ...]``."""
+    out, start = [], 0
+    for h, _ in shapes:
+        out.append(slice(start, start + h))
+        start += h
+    return out
+
+
+def random_tables(
+    shapes: tuple[tuple[int, int], ...], rng: np.random.Generator
+) -> np.ndarray:
+    """A uniformly random flat joint table (floats, as the runner passes them)."""
+    return np.concatenate([rng.integers(0, a, h) for h, a in shapes]).astype(np.float64)
+
+
+def check_table_params(n_params: int, shapes: tuple[tuple[int, int], ...]) -> None:
+    """Raise ValueError unless ``n_params`` is the number of table entries."""
+    if n_params != sum(h for h, _ in shapes):
+        raise ValueError(f"n_params {n_params} does not match table_shapes {shapes}")

@@ -4,8 +4,8 @@ Exhaustive JESP: fix every agent but one, try every table of that agent (its exa
 best response, evaluated as batches of candidates through ask/tell, so evaluation
 stays in the runner), keep the best, move to the next agent. When a full round of
 n agents brings no strict improvement the joint policy is a Nash equilibrium; JESP
-then restarts from uniformly random tables drawn from ``rng_ask``, until the budget
-(``iterations`` batches) is spent. Needs ``policy=tabular``.
+then restarts from uniformly random tables drawn from ``rng_ask``, until the trial's
+budget of evaluated tables is spent. Needs ``policy=tabular``.
 """
 
 from __future__ import annotations
@@ -14,7 +14,14 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from pso_decpomdp.optimizers.base import check_positive, keep_best, table_shapes_of
+from pso_decpomdp.optimizers.base import (
+    check_positive,
+    check_table_params,
+    keep_best,
+    random_tables,
+    table_blocks,
+    table_shapes_of,
+)
 from pso_decpomdp.optimizers.brute_force import decode
 
 IMPROVEMENT = 1e-9  # a best response must beat the current value by this much
@@ -39,10 +46,9 @@ class JESPState:
 
 @dataclass(frozen=True)
 class JESP:
-    """Args: n_particles (unused), batch_size (candidates per ask), max_candidates
-    (refuse a best response over more tables), table_shapes (from the CLI)."""
+    """Args: batch_size (candidates per ask), max_candidates (refuse a best response
+    over more tables), table_shapes (from the CLI)."""
 
-    n_particles: int
     batch_size: int = 65536
     max_candidates: int = 20_000_000
     table_shapes: tuple[tuple[int, int], ...] = ()
@@ -64,20 +70,13 @@ class JESP:
 
     @property
     def blocks(self) -> list[slice]:
-        out, start = [], 0
-        for h, _ in self.table_shapes:
-            out.append(slice(start, start + h))
-            start += h
-        return out
+        return table_blocks(self.table_shapes)
 
     def _random_tables(self, rng: np.random.Generator) -> np.ndarray:
-        return np.concatenate(
-            [rng.integers(0, a, h) for h, a in self.table_shapes]
-        ).astype(np.float64)
+        return random_tables(self.table_shapes, rng)
 
     def init(self, n_params: int, rng: np.random.Generator) -> JESPState:
-        if n_params != sum(h for h, _ in self.table_shapes):
-            raise ValueError(f"n_params {n_params} does not match table_shapes")
+        check_table_params(n_params, self.table_shapes)
         current = self._random_tables(rng)
         return JESPState(
             current, -np.inf, 0, 0, current, -np.inf, 0, 0, current.copy(), -np.inf, 0
