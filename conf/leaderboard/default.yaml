@@ -18,13 +18,24 @@ finite:
   horizons: [2, 3, 4, 5]
   max_work: 100000
   needs_optimum: true
-  policies: [mlp, tabular, fsc]
+  policies: [mlp, tabular]
 
-# Further cells: decpomdp-pso overrides and their reference value. Long-horizon cells
-# for finite-state controllers join here once policy=fsc exists, e.g.
-#   - {name: broadcastChannel-h100, policies: [fsc],
-#      overrides: [problem=dpomdp, problem.instance=broadcastChannel, problem.horizon=100]}
+# Further cells: decpomdp-pso overrides and their reference value. The long-horizon
+# cells take finite-state controllers only (history policies cannot hold h = 8..100);
+# their optima come from the bundled table, K from README "Finite-state controllers".
 cells:
+  - name: dectiger-h10
+    overrides: [problem=dpomdp, problem.instance=dectiger, problem.horizon=10, policy.nodes=3]
+    policies: [fsc]
+  - name: GridSmall-h8
+    overrides: [problem=dpomdp, problem.instance=GridSmall, problem.horizon=8, policy.nodes=4]
+    policies: [fsc]
+  - name: recycling-h50
+    overrides: [problem=dpomdp, problem.instance=recycling, problem.horizon=50, policy.nodes=3]
+    policies: [fsc]
+  - name: broadcastChannel-h100
+    overrides: [problem=dpomdp, problem.instance=broadcastChannel, problem.horizon=100, policy.nodes=3]
+    policies: [fsc]
   - name: tiger
     overrides: [problem=tiger]
     policies: [mlp]
@@ -78,18 +89,37 @@ searchers:
     population_keys: [optimizer.batch_size]
     trials: 1             # deterministic: every trial is the same enumeration
     max_joint_policies: budget
-  # After issues 10 and 12 are merged (names as on their branches today; the budget
-  # is n_particles x iterations while `evaluations` stays null):
-  # - {name: cmaes, optimizer: cmaes, policy: mlp, population: 50,
-  #    search_space: {optimizer.sigma0: 'interval(0.1, 2.0)',
-  #                   optimizer.init_position: 'interval(0.25, 4.0)'}}
-  # - {name: dice, optimizer: dice, policy: tabular, population: 50,
-  #    population_keys: [optimizer.n_samples, n_particles],
-  #    overrides: [optimizer.iterations=null],
-  #    search_space: {optimizer.n_best: 'choice(5, 10, 20)', optimizer.alpha: 'interval(0.05, 0.8)'}}
-  # - {name: dp_jesp, optimizer: dp_jesp, policy: tabular, population: 50}
-  # - {name: pso-fsc, optimizer: pso, policy: fsc, population: 50}
-  # - {name: cmaes-fsc, optimizer: cmaes, policy: fsc, population: 50}
+  - name: cmaes
+    optimizer: cmaes
+    policy: mlp
+    population: 50        # the budget's unit only: CMA-ES keeps cma's own population
+    search_space:
+      optimizer.sigma0: interval(0.1, 2.0)
+      optimizer.init_position: interval(0.25, 4.0)
+  - name: dice
+    optimizer: dice
+    policy: tabular
+    population: 50
+    population_keys: [optimizer.n_samples, n_particles]
+    overrides: [optimizer.iterations=null]   # the study's budget, not MADP's 2,500
+    search_space:
+      optimizer.n_best: choice(5, 10, 20)
+      optimizer.alpha: interval(0.05, 0.8)
+  # Finite-state controllers: PSO with Clerc's constriction constants (the paper's
+  # setting collapses on controllers: README "Finite-state controllers") and CMA-ES.
+  - name: pso-fsc
+    optimizer: pso
+    policy: fsc
+    population: 50
+    overrides: [optimizer.w=0.7298, optimizer.c1=1.49618, optimizer.c2=1.49618]
+  - name: cmaes-fsc
+    optimizer: cmaes
+    policy: fsc
+    population: 50
+  # Not here: DP-JESP (optimizer=dp_jesp). Its unit of work is one best response, a
+  # dynamic program over all of an agent's tables, not one evaluated policy, so an
+  # equal budget of evaluated policies would not be an equal budget; see README
+  # "Finite Dec-POMDPs" for its results.
 
 # make tune: every searcher gets the same effort on the same cells; the leaderboard
 # marks these cells (the values are fitted there) and reports on all the others too.
