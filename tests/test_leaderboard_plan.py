@@ -46,7 +46,7 @@ def test_exact_work_by_hand():
 def test_default_study_cells_follow_the_declared_rule():
     study = load_study(study_path("default"))
     plan = make_plan(study)
-    names = [c.name for c in plan.cells]
+    names = [c.name for c in plan.cells if c.policies != ["fsc"]]  # long ones below
     # Feasible: every Dec-Tiger, GridSmall, broadcast and recycling horizon up to 5.
     for inst in ("dectiger", "GridSmall", "broadcastChannel", "recycling"):
         assert [f"{inst}-h{h}" for h in (2, 3, 4, 5)] == [
@@ -58,6 +58,10 @@ def test_default_study_cells_follow_the_declared_rule():
     assert "fireFighting_2_3_3-h2" not in names  # work 746,496
     assert not any(n.startswith(("relay4", "fireFighting_2_4_3")) for n in names)
     assert {"tiger", "navigation-euclidean", "navigation-geodesic"} <= set(names)
+    # Long horizons: finite-state controllers only.
+    long = {"dectiger-h10", "GridSmall-h8", "recycling-h50", "broadcastChannel-h100"}
+    assert long <= {c.name for c in plan.cells}
+    assert all(c.policies == ["fsc"] for c in plan.cells if c.name in long)
     assert study.trials >= 10 and len(study.budgets) == 2
     for cell in plan.cells:
         if cell.work is not None:

@@ -75,9 +75,9 @@ def objective(cfg: DictConfig) -> float:
                                      tuning.seed),
         )
         problem, policy, optimizer = cli.build(run_cfg)
-        iterations = getattr(optimizer, "n_iterations", None) or run_cfg.iterations
+        evaluations = cli.trial_budget(run_cfg, optimizer)
         for result in run_trials(problem, policy, optimizer,
-                                 trial_ids=range(tuning.trials), iterations=iterations,
+                                 trial_ids=range(tuning.trials), evaluations=evaluations,
                                  seed=tuning.seed, quiet=True):
             value = result.best_fitness if result.status == "ok" else -np.inf
             scale = max(abs(cell.optimum), 1.0)
