@@ -71,10 +71,15 @@ def sizes(name: str, horizon: int) -> tuple[int, int, int]:
     return response, cells, dp
 
 
-def run(out: Path, tag: str, args: list[str]) -> Path:
+EXISTING_ONLY = False  # --existing: summarize the runs made so far, launch none
+
+
+def run(out: Path, tag: str, args: list[str]) -> Path | None:
     run_dir = out / tag
     if (run_dir / "trials.csv").exists():
         return run_dir  # already done (re-running the script resumes)
+    if EXISTING_ONLY:
+        return None
     command = [sys.executable, "-m", "pso_decpomdp.cli", "quiet=true",
                f"hydra.run.dir={run_dir}", *args]
     print(" ".join(command[3:]), flush=True)
@@ -122,6 +127,8 @@ def cell(out, name, h, searcher, evaluations, evaluation, optimum) -> dict:
     run_dir = run(out, tag, [*base, f"problem.horizon={h}", f"trials={TRIALS}",
                              f"problem.evaluation={evaluation}",
                              *searcher_args(searcher, evaluations)])
+    if run_dir is None:
+        return {}
     values = pd.read_csv(run_dir / "trials.csv").best_fitness.to_numpy()
     if evaluation != "exact":
         values = rescore(name, h, run_dir, tabular=searcher not in ("pso", "cmaes"))
@@ -132,7 +139,11 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=ROOT / "outputs" / "dpomdp_results")
     parser.add_argument("--only", nargs="*", default=None)
+    parser.add_argument("--existing", action="store_true",
+                        help="summarize the runs already in --out, launch none")
     options = parser.parse_args()
+    global EXISTING_ONLY
+    EXISTING_ONLY = options.existing
     rows = []
     for name, horizons in HORIZONS.items():
         if options.only and name not in options.only:
@@ -178,6 +189,8 @@ def dectiger_large(out: Path) -> pd.DataFrame:
             run_dir = run(out, tag, ["problem=dectiger", f"problem.horizon={h}",
                                      f"trials={TRIALS}", *extra,
                                      *searcher_args(searcher, LARGE_BUDGET)])
+            if run_dir is None:
+                continue
             values = pd.read_csv(run_dir / "trials.csv").best_fitness.to_numpy()
             row.update({f"{searcher}_{k}": v for k, v in summarize(values, known).items()})
         rows.append(row)
