@@ -130,8 +130,9 @@ def cell(out, name, h, searcher, evaluations, evaluation, optimum) -> dict:
     if run_dir is None:
         return {}
     values = pd.read_csv(run_dir / "trials.csv").best_fitness.to_numpy()
-    if evaluation != "exact":
+    if evaluation != "exact":  # an estimate: no count of trials at the optimum
         values = rescore(name, h, run_dir, tabular=searcher not in ("pso", "cmaes"))
+        optimum = None
     return summarize(values, optimum)
 
 
