@@ -195,9 +195,12 @@ def test_resume_gives_the_trial_it_would_have_given(case, tmp_path):
     alone = run_trial(2, 7, **run)
     pd.testing.assert_frame_equal(alone.history, together[2].history)
     store = TrialStore(tmp_path)
-    store.open({"case": case.name}, ())
+    store.check({"case": case.name}, ())
+    store.claim([])
     store.save(together[2])
-    loaded = store.load([2])[2]
+    reopened = TrialStore(tmp_path)  # as a resume does: check the config, then load
+    reopened.check({"case": case.name}, ())
+    loaded = reopened.load()[2]
     np.testing.assert_array_equal(loaded.best_params, alone.best_params)
     assert loaded.best_fitness == alone.best_fitness
 
