@@ -132,6 +132,15 @@ def test_score_is_undefined_where_random_search_is_at_the_optimum():
     assert normalized_scores(summary)["score"].isna().all()
 
 
+def test_score_falls_back_to_the_cells_own_random_search():
+    # A long cell only controllers can run: random-fsc is its baseline.
+    summary = pd.DataFrame({"cell": "c", "budget": 100,
+                            "searcher": ["pso-fsc", "random-fsc"],
+                            "mean": [4.0, 2.0], "optimum": 6.0})
+    scores = normalized_scores(summary).set_index("searcher")["score"]
+    assert scores["pso-fsc"] == pytest.approx(0.5) and scores["random-fsc"] == 0.0
+
+
 def test_best_is_bold_and_tested_against_the_others(tmp_path):
     root = write_study(tmp_path, {("c", "pso"): [OPT] * 6,
                                   ("c", "random"): [1.0, 1.5, 2.0, 2.5, 3.0, 3.5]})

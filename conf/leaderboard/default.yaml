@@ -116,6 +116,10 @@ searchers:
     optimizer: cmaes
     policy: fsc
     population: 50
+  - name: random-fsc    # the normalization's baseline on the long cells
+    optimizer: random
+    policy: fsc
+    population: 50
   # Not here: DP-JESP (optimizer=dp_jesp). Its unit of work is one best response, a
   # dynamic program over all of an agent's tables, not one evaluated policy, so an
   # equal budget of evaluated policies would not be an equal budget; see README

@@ -21,7 +21,9 @@ FORMATS = ("png", "pdf")
 # Okabe-Ito colour-blind safe palette: PSO blue, random search vermillion, then the
 # rest for further optimizers or sweep variants.
 OPTIMIZER_COLOURS = {"pso": "#0072B2", "random": "#D55E00"}
-EXTRA_COLOURS = ("#009E73", "#CC79A7", "#E69F00", "#56B4E9", "#000000", "#F0E442")
+# Okabe-Ito, then four of Tol's muted colours: distinct for up to 12 labels.
+EXTRA_COLOURS = ("#009E73", "#CC79A7", "#E69F00", "#56B4E9", "#000000", "#F0E442",
+                 "#882255", "#999999", "#44AA99", "#AA4499")
 AGENT_COLOURS = ("#E69F00", "#0072B2", "#009E73", "#CC79A7", "#D55E00", "#56B4E9")
 OBSTACLE_COLOUR = "#333333"
 

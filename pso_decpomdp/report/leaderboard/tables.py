@@ -5,7 +5,8 @@
   per trial, and the failed-trial count.
 - ``best_and_tests``: the best searcher of each (cell, budget) (highest mean, then
   median), and a two-sided Mann-Whitney U test of it against every other searcher.
-- ``normalized_scores``: (mean - random's mean) / (optimum - random's mean): 0 is
+- ``normalized_scores``: (mean - random's mean) / (optimum - random's mean) (random:
+  the cell's random search, ``random`` or ``random-<policy>``): 0 is
   random search, 1 the optimum; NaN where random search already sits at the optimum
   or did not run.
 - ``headline``: per (budget, searcher): cells won, cells at the optimum, mean score.
@@ -110,7 +111,11 @@ def normalized_scores(summary: pd.DataFrame, baseline: str = BASELINE) -> pd.Dat
     """``summary`` keys with ``score`` = (mean - baseline mean) / (optimum - baseline)."""
     rows = []
     for (cell, budget), part in summary.groupby(["cell", "budget"], sort=False):
+        # The cell's random search: ``random``, or e.g. ``random-fsc`` on cells only
+        # another policy class can run.
         base = part.loc[part["searcher"] == baseline, "mean"]
+        if not len(base):
+            base = part.loc[part["searcher"].str.startswith(f"{baseline}-"), "mean"]
         optimum = float(part["optimum"].iloc[0])
         base_mean = float(base.iloc[0]) if len(base) else np.nan
         span = optimum - base_mean
