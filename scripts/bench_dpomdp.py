@@ -32,6 +32,7 @@ from pso_decpomdp.dpomdp.reference import joint_policy_value_reference
 from pso_decpomdp.policies.mlp import MLPPolicy
 from pso_decpomdp.problems.dec_tiger import DecTiger
 from pso_decpomdp.problems.dpomdp import DPOMDP
+from pso_decpomdp.report.markers import replace_marked
 
 ROOT = Path(__file__).resolve().parents[1]
 CELLS = (
@@ -391,13 +392,7 @@ bound is not a hard ceiling for either.
     out = ROOT / "benchmarks" / "dpomdp.md"
     out.write_text(text)
     print(text)
-    readme = ROOT / "README.md"
-    body = readme.read_text()
-    if README_START in body and README_END in body:
-        head, rest = body.split(README_START, 1)
-        _, tail = rest.split(README_END, 1)
-        block = f"{README_START}\n{load}\n\n{t['exact']}\n{README_END}"
-        readme.write_text(head + block + tail)
+    replace_marked(ROOT / "README.md", README_START, README_END, f"{load}\n\n{t['exact']}")
 
 
 if __name__ == "__main__":

@@ -24,6 +24,7 @@ from pso_decpomdp import benchmarks
 from pso_decpomdp.dpomdp.fsc_polish import argmax_entries, polish
 from pso_decpomdp.policies.fsc import FSCPolicy
 from pso_decpomdp.problems.dpomdp import DPOMDP
+from pso_decpomdp.report.markers import replace_marked
 
 ROOT = Path(__file__).resolve().parents[1]
 # (instance, horizon, evaluated policies per trial); fire fighting has 432 states,
@@ -125,12 +126,7 @@ def main() -> None:
     text = markdown(table, args)
     title = "# Finite-state controllers on long horizons (`scripts/fsc_results.py`)"
     (out / "fsc_results.md").write_text(f"{title}\n\n{text}\n")
-    readme = ROOT / "README.md"
-    body = readme.read_text()
-    start, end = body.find(README_START), body.find(README_END)
-    if 0 <= start < end:  # the README's copy of the table, between its markers
-        body = body[: start + len(README_START)] + "\n" + text + "\n" + body[end:]
-        readme.write_text(body)
+    replace_marked(ROOT / "README.md", README_START, README_END, text)  # its copy
     print(text)
 
 

@@ -21,6 +21,7 @@ import yaml
 from pso_decpomdp.report import build
 from pso_decpomdp.report.known import known
 from pso_decpomdp.report.loading import ResultsError, RunData, job_dirs, load_runs
+from pso_decpomdp.report.markers import replace_marked
 from pso_decpomdp.report.stats import compare, summarize
 
 PAPER_TIGER = {"share_optimum": 0.08, "share_plateaus": 0.60, "trials": 100}
@@ -211,21 +212,11 @@ def update_readme(
     The new text is ``comparison_markdown(run)``, plus each study's wall time when
     ``seconds`` is given.
     """
-    readme = Path(readme)
-    if not readme.is_file():
-        return False
-    text = readme.read_text()
-    start, end = text.find(README_START), text.find(README_END)
-    if start < 0 or end < start:
-        return False
     body = comparison_markdown(run)
     if seconds:
         took = ", ".join(f"{p} {t:.0f} s" for p, t in seconds.items())
         body += f"\nWall time of the studies (2 jobs): {took}.\n"
-    readme.write_text(
-        text[: start + len(README_START)] + "\n" + body + "\n" + text[end:]
-    )
-    return True
+    return replace_marked(readme, README_START, README_END, body)
 
 
 def write_paper_report(

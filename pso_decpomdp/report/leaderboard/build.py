@@ -32,6 +32,7 @@ from pso_decpomdp.report.leaderboard.tables import (
     headline,
     normalized_scores,
 )
+from pso_decpomdp.report.markers import replace_marked
 from pso_decpomdp.report.stats import markdown_table
 
 README_START = "<!-- make leaderboard: summary start -->"
@@ -275,14 +276,4 @@ def write_leaderboard(
 
 def update_readme(readme: Path, text: str) -> bool:
     """Replace the text between the README's make-leaderboard markers; False if none."""
-    readme = Path(readme)
-    if not readme.is_file():
-        return False
-    content = readme.read_text()
-    start, end = content.find(README_START), content.find(README_END)
-    if start < 0 or end < start:
-        return False
-    readme.write_text(
-        content[: start + len(README_START)] + "\n" + text + "\n" + content[end:]
-    )
-    return True
+    return replace_marked(readme, README_START, README_END, text)
