@@ -102,12 +102,16 @@ def main(argv: list[str] | None = None) -> int:
                   flush=True)
             if done.returncode != 0:
                 failures.append(f"{searcher.name} at {budget:,} (exit {done.returncode})")
-    timing = root / "timing.json"  # the last run's wall time, for --report-only
-    if args.report_only:
-        seconds = json.loads(timing.read_text())["seconds"] if timing.is_file() else None
-    else:
-        seconds = time.perf_counter() - start
-        timing.write_text(json.dumps({"seconds": seconds}) + "\n")
+    # Wall time of every invocation (a resumed or extended study has several): the
+    # study's time is their sum, not the last one's.
+    timing = root / "timing.json"
+    runs = json.loads(timing.read_text()).get("runs", []) if timing.is_file() else []
+    if not args.report_only:
+        runs.append(time.perf_counter() - start)
+        timing.write_text(json.dumps({"runs": runs}) + "\n")
+    took_text = f"{sum(runs) / 60:.1f} min" if runs else ""
+    if len(runs) > 1:
+        took_text += f" over {len(runs)} invocations (resumed or extended)"
     if failures:
         # Failed trials are in their trials.csv and in the report; a job that
         # wrote nothing stops the report below, naming its file.
@@ -116,18 +120,18 @@ def main(argv: list[str] | None = None) -> int:
         for old in out.glob("*") if out.is_dir() else []:
             if old.suffix in {".png", ".pdf", ".csv", ".md"}:
                 old.unlink()
-        written = write_leaderboard(root, out, seconds)
+        written = write_leaderboard(root, out, took_text)
         if default_report and out.resolve() == (REPO / "reports/leaderboard").resolve():
             board = load_leaderboard(root)
             text = summary_markdown(board, tables(board))
-            if seconds:
-                text += f"\nWall time of the study: {seconds / 60:.1f} min.\n"
+            if took_text:
+                text += f"\nWall time of the study: {took_text}.\n"
             if update_readme(REPO / "README.md", text):
                 print("make leaderboard: updated the summary in README.md")
     except ResultsError as err:
         print(f"make leaderboard: error: {err}", file=sys.stderr)
         return 2
-    took = f" (the runs took {seconds:.0f} s)" if seconds and not args.report_only else ""
+    took = f" (this invocation took {runs[-1]:.0f} s)" if runs and not args.report_only else ""
     print(f"make leaderboard: {len(written)} files into {out}{took}; report: {written[-1]}")
     return 1 if failures else 0
 

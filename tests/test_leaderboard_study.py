@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import subprocess
 import sys
 from pathlib import Path
@@ -49,6 +50,11 @@ def test_quick_leaderboard_end_to_end(tmp_path):
     pd.testing.assert_frame_equal(
         pd.read_csv(out / "results.csv").drop(columns="wall_time_s"),
         trials.drop(columns="wall_time_s"))
+    # The study's wall time adds up both invocations, not only the last one.
+    runs = json.loads((results / "timing.json").read_text())["runs"]
+    assert len(runs) == 2 and all(r > 0 for r in runs)
+    assert f"The study took {sum(runs) / 60:.1f} min over 2 invocations" in (
+        out / "README.md").read_text()
 
 
 @pytest.mark.slow

@@ -183,9 +183,10 @@ def settings_markdown(board: Leaderboard) -> str:
 
 
 def write_leaderboard(
-    root: Path, out: Path, seconds: float | None = None, command: str | None = None
+    root: Path, out: Path, took: str = "", command: str | None = None
 ) -> list[Path]:
-    """Every table, figure and README.md of the study in ``root`` into ``out``."""
+    """Every table, figure and README.md of the study in ``root`` into ``out``;
+    ``took`` says how long the study's runs took (e.g. "16.1 min")."""
     board = load_leaderboard(root)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -211,7 +212,7 @@ def write_leaderboard(
                 figures.plot_anytime(board, result["summary"], budget), out, stem)
     tuning = set(board.plan.get("tuning_cells") or [])
     stamp = datetime.now(UTC).strftime("%Y-%m-%d %H:%M UTC")
-    took = f" The study took {seconds / 60:.1f} min." if seconds else ""
+    took = f" The study took {took}." if took else ""
     parts = [
         "# The benchmark leaderboard\n",
         (f"Written by `make leaderboard` on {stamp} on a machine with {os.cpu_count()} "
