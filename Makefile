@@ -21,7 +21,7 @@ run: setup
 test: setup
 	$(PY) -m pytest -q
 
-# Each scripts/bench_<topic>.py prints its table and writes benchmarks/<topic>.md.
+# Each scripts/bench_<topic>.py prints its table and writes timings/<topic>.md.
 bench: setup
 	@set -e; for script in scripts/bench_*.py; do $(PY) $$script; done
 

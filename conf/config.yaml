@@ -25,13 +25,13 @@ output_root: outputs   # runs go to <output_root>/<date>/<time>_<id>
 hydra:
   job:
     chdir: false
-  # The run writes .hydra/ itself once it holds the directory (pso_decpomdp/rundir.py):
+  # The run writes .hydra/ itself once it holds the directory (pso_decpomdp/rundir/lifecycle.py):
   # Hydra's own writes would come before the checks, so a refused run would rewrite
   # the snapshot of results that are not its own.
   output_subdir: null
   callbacks:
     aggregate_sweep:   # <sweep dir>/sweep.csv after every multirun
-      _target_: pso_decpomdp.callbacks.AggregateSweep
+      _target_: pso_decpomdp.experiment.callbacks.AggregateSweep
   run:
     dir: ${output_root}/${now:%Y-%m-%d}/${now:%H-%M-%S}_${run_id:}
   sweep:

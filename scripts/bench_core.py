@@ -1,6 +1,6 @@
 """Benchmark the foundation's fast paths against their plain-loop references.
 
-Prints a table and writes benchmarks/core.md: paper-Tiger swarm evaluation (policies/s),
+Prints a table and writes timings/core.md: paper-Tiger swarm evaluation (policies/s),
 one PSO step, numpy and fused (particle-dimensions/s), and the Tiger brute force.
 """
 
@@ -20,7 +20,7 @@ from pso_decpomdp.optimizers.reference import pso_step_reference
 from pso_decpomdp.policies.mlp import MLPPolicy
 from pso_decpomdp.problems import reference, tiger
 
-OUT = Path(__file__).resolve().parents[1] / "benchmarks" / "core.md"
+OUT = Path(__file__).resolve().parents[1] / "timings" / "core.md"
 
 
 def best_time(fn, repeat: int = 5) -> float:

@@ -2,15 +2,15 @@
 
 For each cell (benchmark, horizon) and batch size 1, 40 and 2,000, exact evaluation
 of random deterministic joint policy tables by
-- new: ``Evaluator.exact`` (the compiled walk in dpomdp/exact_kernel.py),
+- new: ``Evaluator.exact`` (the compiled walk in dpomdp/evaluation/exact.py),
 - old: ``Evaluator.exact_vectorized`` (the earlier numpy forward pass),
-- depth-first: the plain numba baseline of the issue (dpomdp/depth_first.py),
-- reference: the readable recursion of dpomdp/reference.py (one policy at a time);
+- depth-first: the plain numba baseline of the issue (dpomdp/evaluation/depth_first.py),
+- reference: the readable recursion of dpomdp/evaluation/reference.py (one policy at a time);
 the same for MLP swarms (table extraction from the networks included), and the
 Monte-Carlo rollouts in episodes per second. Every rate is the best of three timed
 runs, each long enough to time (calls repeated); all paths run in one process, so
 the ratios hold even when the machine is shared. Also the arithmetic per policy and
-how close the new path gets to it. Writes benchmarks/dpomdp.md and the speed table
+how close the new path gets to it. Writes timings/dpomdp.md and the speed table
 of README.md.
 """
 
@@ -27,8 +27,8 @@ from pathlib import Path
 import numpy as np
 from numba import njit
 
-from pso_decpomdp.dpomdp.depth_first import depth_first_values
-from pso_decpomdp.dpomdp.reference import joint_policy_value_reference
+from pso_decpomdp.dpomdp.evaluation.depth_first import depth_first_values
+from pso_decpomdp.dpomdp.evaluation.reference import joint_policy_value_reference
 from pso_decpomdp.policies.mlp import MLPPolicy
 from pso_decpomdp.problems.dec_tiger import DecTiger
 from pso_decpomdp.problems.dpomdp import DPOMDP
@@ -335,7 +335,7 @@ three timed runs of one call repeated for ≥ {MIN_SECONDS} s of the process's C
 (`time.process_time`, so time spent waiting for a core on the shared machine is not
 counted), the paths taking turns, all in one process, single thread (BLAS too).
 
-- **new**: `Evaluator.exact`, the compiled walks (`dpomdp/exact_kernel.py`), both
+- **new**: `Evaluator.exact`, the compiled walks (`dpomdp/evaluation/exact.py`), both
   folding the last step into the one before (its rewards come straight from the
   filtered T step; its beliefs are never built). Small batches go one policy at a
   time through sparse beliefs; once P·|S| ≥ 16·JA^(h-2) the whole batch goes at
@@ -344,8 +344,8 @@ counted), the paths taking turns, all in one process, single thread (BLAS too).
 - **old**: `Evaluator.exact_vectorized`, the earlier numpy forward pass.
 - **depth-first**: the issue's baseline, a plain numba depth-first walk of one
   policy at a time with dense beliefs, pruning probability-0 branches
-  (`dpomdp/depth_first.py`).
-- **reference**: the readable recursion (`dpomdp/reference.py`).
+  (`dpomdp/evaluation/depth_first.py`).
+- **reference**: the readable recursion (`dpomdp/evaluation/reference.py`).
 
 {load}
 
@@ -363,7 +363,7 @@ Networks of 10 tanh hidden units, weights U(-1, 1). new = compiled
 
 ## Monte-Carlo evaluation ({EPISODES} common-random-number episodes per call)
 
-`Evaluator.simulate` (compiled rollouts, `dpomdp/montecarlo_kernel.py`) against
+`Evaluator.simulate` (compiled rollouts, `dpomdp/evaluation/montecarlo.py`) against
 `simulate_vectorized` (numpy), on the same draws; episodes/s = policies × episodes
 per second.
 
@@ -389,7 +389,7 @@ bound is not a hard ceiling for either.
 
 {t["work"]}
 """
-    out = ROOT / "benchmarks" / "dpomdp.md"
+    out = ROOT / "timings" / "dpomdp.md"
     out.write_text(text)
     print(text)
     replace_marked(ROOT / "README.md", README_START, README_END, f"{load}\n\n{t['exact']}")

@@ -1,12 +1,12 @@
 """Exact evaluation of joint finite-state controllers: joint controllers per second.
 
 Dec-Tiger at h = 100 with K = 2, 4, 6 nodes per agent, batches of 40 and 2,000
-random stochastic controllers: the project's kernel (dpomdp/fsc_kernel.py) beside
+random stochastic controllers: the project's kernel (dpomdp/evaluation/fsc_kernel.py) beside
 an independent, deliberately simple numba kernel written here (two agents, dense T,
 particles in SIMD lanes, one thread: the comparison the issue asks for), and the
-plain-loop reference (dpomdp/fsc_reference.py). Then the kernel on the benchmarks of
+plain-loop reference (dpomdp/evaluation/fsc_reference.py). Then the kernel on the benchmarks of
 the README's FSC results at their horizons. Prints the tables and writes
-benchmarks/fsc.md; the machine may be shared, so the load average is recorded.
+timings/fsc.md; the machine may be shared, so the load average is recorded.
 """
 
 from __future__ import annotations
@@ -20,8 +20,8 @@ import numpy as np
 from numba import njit
 
 from pso_decpomdp import benchmarks
-from pso_decpomdp.dpomdp.fsc_evaluation import FSCEvaluator
-from pso_decpomdp.dpomdp.fsc_reference import controller_value_reference
+from pso_decpomdp.dpomdp.evaluation.fsc import FSCEvaluator
+from pso_decpomdp.dpomdp.evaluation.fsc_reference import controller_value_reference
 from pso_decpomdp.dpomdp.parser import load_dpomdp
 from pso_decpomdp.policies.fsc import FSCPolicy
 
@@ -186,7 +186,7 @@ def main() -> None:
     lines += [
         "",
         (
-            "kernel: `dpomdp/fsc_kernel.py` (blocks of 64 particles in the SIMD "
+            "kernel: `dpomdp/evaluation/fsc_kernel.py` (blocks of 64 particles in the SIMD "
             "lanes, joint actions grouped by equal T and O, any number of agents). "
             "simple kernel: the independent comparison in this script (two agents, "
             "dense T, the whole batch in the lanes, the natural loop order); both "
@@ -202,7 +202,7 @@ def main() -> None:
     lines += [f"| {n} | {s} | {h} | {k} | {r:,.0f} |" for n, s, h, k, r in others]
     text = "\n".join(lines) + "\n"
     print(text)
-    out = ROOT / "benchmarks" / "fsc.md"
+    out = ROOT / "timings" / "fsc.md"
     out.parent.mkdir(exist_ok=True)
     out.write_text(text)
 

@@ -6,7 +6,7 @@ layout. Each path is warmed up first (numba compiles, or loads its cache), then 
 evaluation call is timed repeatedly; the best repeat is reported (the machine is
 shared, so the best is the least disturbed), with the median beside it. Then one full
 PSO trial (100 iterations) per path, best of 3 runs for numba, and the PSO
-ask/tell alone. Writes benchmarks/navigation.md.
+ask/tell alone. Writes timings/navigation.md.
 
 Run: ``make bench`` or ``.venv/bin/python scripts/bench_navigation.py``.
 """
@@ -24,14 +24,14 @@ from pathlib import Path
 import numba
 import numpy as np
 
+from pso_decpomdp.experiment.runner import run_trial
 from pso_decpomdp.optimizers.pso import PSO
 from pso_decpomdp.policies.mlp import MLPPolicy
 from pso_decpomdp.problems.navigation import Navigation
-from pso_decpomdp.runner import run_trial
 
 N_PARTICLES, ITERATIONS = 2000, 100
 TARGET = 3e7  # agent-steps/s, the issue's target for the fast path
-OUT = Path(__file__).resolve().parents[1] / "benchmarks" / "navigation.md"
+OUT = Path(__file__).resolve().parents[1] / "timings" / "navigation.md"
 
 
 def time_calls(fn, repeats: int) -> tuple[float, float, float]:

@@ -1,6 +1,6 @@
 """Each searcher's own cost per evaluated policy (ask + tell) beside the evaluation's.
 
-Usage: python scripts/bench_optimizers.py  (writes benchmarks/optimizers.md)
+Usage: python scripts/bench_optimizers.py  (writes timings/optimizers.md)
 Searchers run at their default population on Dec-Tiger h=4 sizes (the MLP has 166
 weights, the tables 30 entries), CMA-ES also at 300 and 500 weights, full and
 separable; the fitness is a cheap sphere so only the searcher is timed. Evaluation
@@ -30,7 +30,7 @@ from pso_decpomdp.policies.mlp import MLPPolicy
 from pso_decpomdp.policies.tabular import TabularPolicy
 from pso_decpomdp.problems.dec_tiger import DecTiger
 
-OUT = Path(__file__).resolve().parents[1] / "benchmarks" / "optimizers.md"
+OUT = Path(__file__).resolve().parents[1] / "timings" / "optimizers.md"
 SECONDS = 1.5  # per measurement (at least 3 calls)
 
 

@@ -4,7 +4,7 @@ Usage: python scripts/dpomdp_results.py [--out outputs/dpomdp_results] [--only N
 Each (benchmark, horizon, searcher) is one ``decpomdp-pso`` run, seed 0, whose CSVs
 land in --out/<tag>/ (an existing trials.csv is reused, so re-running resumes). The
 script only launches the runs and summarizes their trials.csv files into
-benchmarks/dpomdp_results.{csv,md}.
+timings/dpomdp_results.{csv,md}.
 
 Budgets: PSO, CMA-ES (policy=mlp), DICE and exhaustive JESP (policy=tabular) get the
 same number of evaluated policies per trial (``SMALL`` or ``LARGE`` below, by the
@@ -79,7 +79,7 @@ def run(out: Path, tag: str, args: list[str]) -> Path | None:
         return run_dir  # already done (re-running the script resumes)
     if EXISTING_ONLY:
         return None
-    command = [sys.executable, "-m", "pso_decpomdp.cli", "quiet=true",
+    command = [sys.executable, "-m", "pso_decpomdp.experiment.cli", "quiet=true",
                f"hydra.run.dir={run_dir}", *args]
     print(" ".join(command[3:]), flush=True)
     subprocess.run(command, check=True, cwd=ROOT)
@@ -167,12 +167,12 @@ def main() -> None:
             rows.append(row)
             print(row, flush=True)
     table = pd.DataFrame(rows)
-    (ROOT / "benchmarks").mkdir(exist_ok=True)
-    table.to_csv(ROOT / "benchmarks" / "dpomdp_results.csv", index=False)
+    (ROOT / "timings").mkdir(exist_ok=True)
+    table.to_csv(ROOT / "timings" / "dpomdp_results.csv", index=False)
     text = markdown(table)
     if not options.only or "dectiger" in options.only:
         text += "\n" + markdown(dectiger_large(options.out))
-    (ROOT / "benchmarks" / "dpomdp_results.md").write_text(text)
+    (ROOT / "timings" / "dpomdp_results.md").write_text(text)
     print(text)
 
 

@@ -7,7 +7,7 @@ Each (benchmark, optimizer, K) is one ``decpomdp-pso ... policy=fsc`` run (its C
 land in --out/<tag>/; a finished run is reused, so re-running resumes). K = 1 runs
 beside the main K show whether the controllers use memory at all: a one-node
 controller ignores its observations (an open-loop policy). The summary goes to
-benchmarks/fsc_results.{csv,md}.
+timings/fsc_results.{csv,md}.
 """
 
 from __future__ import annotations
@@ -21,7 +21,7 @@ import pandas as pd
 from dpomdp_results import run  # one CLI run into out/<tag>, reused if finished
 
 from pso_decpomdp import benchmarks
-from pso_decpomdp.dpomdp.fsc_polish import argmax_entries, polish
+from pso_decpomdp.dpomdp.evaluation.fsc_polish import argmax_entries, polish
 from pso_decpomdp.policies.fsc import FSCPolicy
 from pso_decpomdp.problems.dpomdp import DPOMDP
 from pso_decpomdp.report.markers import replace_marked
@@ -121,7 +121,7 @@ def main() -> None:
                 )
                 print(rows[-1], flush=True)
     table = pd.DataFrame(rows)
-    out = ROOT / "benchmarks"
+    out = ROOT / "timings"
     table.to_csv(out / "fsc_results.csv", index=False)
     text = markdown(table, args)
     title = "# Finite-state controllers on long horizons (`scripts/fsc_results.py`)"

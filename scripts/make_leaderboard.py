@@ -95,7 +95,7 @@ def main(argv: list[str] | None = None) -> int:
             print(f"make leaderboard: {searcher.name} at {budget:,}: "
                   f"decpomdp-pso {shlex.join(command)}", flush=True)
             begun = time.perf_counter()
-            done = subprocess.run([sys.executable, "-m", "pso_decpomdp.cli", *command],
+            done = subprocess.run([sys.executable, "-m", "pso_decpomdp.experiment.cli", *command],
                                   env=env, check=False)
             print(f"make leaderboard: {searcher.name} at {budget:,} done in "
                   f"{time.perf_counter() - begun:.0f} s (exit {done.returncode})",

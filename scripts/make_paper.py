@@ -93,7 +93,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"make paper: {commands[problem]}", flush=True)
         start = time.perf_counter()
         done = subprocess.run(
-            [sys.executable, "-m", "pso_decpomdp.cli", *command], check=False
+            [sys.executable, "-m", "pso_decpomdp.experiment.cli", *command], check=False
         )
         seconds[problem] = time.perf_counter() - start
         if done.returncode != 0:

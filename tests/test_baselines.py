@@ -121,7 +121,7 @@ def exhaustive_best_response(evaluator, tables, agent, n_actions):
 )
 def test_dp_best_response_equals_the_exhaustive_one_on_random_models(sizes, horizon,
                                                                      discount):
-    from pso_decpomdp.dpomdp.evaluation import Evaluator
+    from pso_decpomdp.dpomdp.evaluation.evaluator import Evaluator
     from pso_decpomdp.dpomdp.histories import history_count
     from pso_decpomdp.planners.dp_jesp import BestResponse
 
@@ -143,8 +143,8 @@ def test_dp_best_response_equals_the_exhaustive_one_on_random_models(sizes, hori
 
 
 def test_dp_jesp_reaches_the_dec_tiger_h4_optimum_and_ends_in_equilibria():
+    from pso_decpomdp.experiment.runner import optimize
     from pso_decpomdp.planners.dp_jesp import DPJESP
-    from pso_decpomdp.runner import optimize
 
     problem = DecTiger(horizon=4)
     policy = TabularPolicy(2, problem.n_histories, problem.n_actions)

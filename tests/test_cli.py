@@ -146,7 +146,7 @@ def test_regular_install_finds_its_configs_from_another_directory(tmp_path):
     work = tmp_path / "elsewhere"
     work.mkdir()
     code = ("import pso_decpomdp, sys; print(pso_decpomdp.__file__); "
-            "from pso_decpomdp.cli import main; sys.argv[0] = 'decpomdp-pso'; main()")
+            "from pso_decpomdp.experiment.cli import main; sys.argv[0] = 'decpomdp-pso'; main()")
     def installed(*args: str) -> subprocess.CompletedProcess:
         return subprocess.run(
             [sys.executable, "-c", code, *args], check=False, cwd=work,

@@ -7,10 +7,10 @@ import pytest
 import yaml
 from hydra import compose, initialize_config_module
 
-from pso_decpomdp import cli  # registers resolvers and schemas
-from pso_decpomdp.config import SCHEMAS
+from pso_decpomdp.experiment import cli  # registers resolvers and schemas
+from pso_decpomdp.experiment.config import SCHEMAS
 
-CONF = Path(cli.__file__).resolve().parents[1] / "conf"
+CONF = Path(cli.__file__).resolve().parents[2] / "conf"
 GROUPS = ("problem", "policy", "optimizer")
 
 

@@ -16,7 +16,7 @@ def cli(tmp_path: Path, *overrides: str) -> subprocess.CompletedProcess:
     command = [
         sys.executable,
         "-m",
-        "pso_decpomdp.cli",
+        "pso_decpomdp.experiment.cli",
         "quiet=true",
         f"hydra.run.dir={tmp_path}",
         *overrides,

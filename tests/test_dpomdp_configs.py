@@ -10,8 +10,8 @@ import yaml
 from hydra import compose, initialize_config_module
 
 from pso_decpomdp import benchmarks
-from pso_decpomdp.cli import ConfigError, build
-from pso_decpomdp.config import SCHEMAS
+from pso_decpomdp.experiment.cli import ConfigError, build
+from pso_decpomdp.experiment.config import SCHEMAS
 
 CONF = Path(__file__).resolve().parents[1] / "conf"
 GRID = benchmarks.instance_path("GridSmall")

@@ -1,7 +1,7 @@
 """Exact and Monte-Carlo evaluation against the readable references; known optima.
 
 Every fast path (the compiled walks, the numpy paths they replaced, the depth-first
-baseline) is checked against dpomdp/reference.py on random policies of every
+baseline) is checked against dpomdp/evaluation/reference.py on random policies of every
 bundled benchmark.
 """
 
@@ -14,17 +14,17 @@ import numpy as np
 import pytest
 
 from pso_decpomdp import benchmarks
-from pso_decpomdp.dpomdp import evaluation
-from pso_decpomdp.dpomdp.depth_first import depth_first_values
-from pso_decpomdp.dpomdp.evaluation import Evaluator
-from pso_decpomdp.dpomdp.exact_kernel import exact_values
-from pso_decpomdp.dpomdp.histories import histories, history_count, history_inputs
-from pso_decpomdp.dpomdp.parser import load_dpomdp
-from pso_decpomdp.dpomdp.reference import (
+from pso_decpomdp.dpomdp.evaluation import evaluator as evaluation
+from pso_decpomdp.dpomdp.evaluation.depth_first import depth_first_values
+from pso_decpomdp.dpomdp.evaluation.evaluator import Evaluator
+from pso_decpomdp.dpomdp.evaluation.exact import exact_values
+from pso_decpomdp.dpomdp.evaluation.reference import (
     history_index,
     joint_policy_value_reference,
     simulate_reference,
 )
+from pso_decpomdp.dpomdp.histories import histories, history_count, history_inputs
+from pso_decpomdp.dpomdp.parser import load_dpomdp
 
 BENCHMARKS = benchmarks.directory()
 
@@ -170,7 +170,7 @@ def test_sparse_transitions_give_the_same_values(monkeypatch):
     m = model("GridSmall")
     tables = random_tables(m, 3, 10, np.random.default_rng(0))
     dense = Evaluator(m, 3).exact_vectorized(tables)
-    monkeypatch.setattr("pso_decpomdp.dpomdp.evaluation.DENSE_STEP_LIMIT", 0)
+    monkeypatch.setattr("pso_decpomdp.dpomdp.evaluation.evaluator.DENSE_STEP_LIMIT", 0)
     sparse = Evaluator(m, 3).exact_vectorized(tables)
     np.testing.assert_allclose(sparse, dense, atol=1e-12)
 

@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 
 from pso_decpomdp import benchmarks
-from pso_decpomdp.dpomdp.evaluation import Evaluator
-from pso_decpomdp.dpomdp.fsc_evaluation import FSCEvaluator
-from pso_decpomdp.dpomdp.fsc_kernel import BLOCK
-from pso_decpomdp.dpomdp.fsc_reference import (
+from pso_decpomdp.dpomdp.evaluation.evaluator import Evaluator
+from pso_decpomdp.dpomdp.evaluation.fsc import FSCEvaluator
+from pso_decpomdp.dpomdp.evaluation.fsc_kernel import BLOCK
+from pso_decpomdp.dpomdp.evaluation.fsc_reference import (
     controller_value_reference,
     simulate_reference,
 )
@@ -203,7 +203,7 @@ def test_the_problem_evaluates_controllers_up_to_horizon_1000():
 
 
 def test_polish_finds_the_broadcast_controller_that_beats_open_loop():
-    from pso_decpomdp.dpomdp.fsc_polish import (
+    from pso_decpomdp.dpomdp.evaluation.fsc_polish import (
         controllers,
         entries_to_params,
         entry_ranges,

@@ -6,7 +6,7 @@ import pandas as pd
 import pytest
 from hydra import compose, initialize_config_module
 
-from pso_decpomdp.cli import ConfigError, build
+from pso_decpomdp.experiment.cli import ConfigError, build
 from tests.conftest import run_cli
 
 

@@ -19,9 +19,11 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from omegaconf.errors import OmegaConfBaseException
 
-from pso_decpomdp import benchmarks, cli, limits
+from pso_decpomdp import benchmarks
 from pso_decpomdp.dpomdp.parser import DpomdpError, decode_text, parse_dpomdp
-from pso_decpomdp.entry import _one_line
+from pso_decpomdp.experiment import cli
+from pso_decpomdp.experiment.entry import _one_line
+from pso_decpomdp.rundir import limits
 
 SMALL = ("dectiger", "dectiger_skewed", "broadcastChannel", "recycling", "2generals",
          "prisoners", "relay4", "GridSmall")

@@ -8,11 +8,12 @@ import os
 import pytest
 from conftest import run_cli
 
-from pso_decpomdp import benchmarks, limits
+from pso_decpomdp import benchmarks
 from pso_decpomdp.dpomdp.parser import DpomdpError, parse_dpomdp
+from pso_decpomdp.experiment.runner import worker_count
 from pso_decpomdp.problems.dec_tiger import DecTiger
 from pso_decpomdp.problems.navigation import Navigation
-from pso_decpomdp.runner import worker_count
+from pso_decpomdp.rundir import limits
 
 TINY = ("trials=2", "iterations=2", "n_particles=5")
 

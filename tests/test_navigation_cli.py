@@ -13,8 +13,8 @@ import pytest
 from hydra import compose, initialize_config_module
 from hydra.utils import instantiate
 
-from pso_decpomdp.cli import build
-from pso_decpomdp.config import SCHEMAS
+from pso_decpomdp.experiment.cli import build
+from pso_decpomdp.experiment.config import SCHEMAS
 from pso_decpomdp.problems.geometry import moves_blocked
 from pso_decpomdp.problems.navigation import Navigation
 
@@ -54,7 +54,7 @@ def run_cli(tmp_path: Path, *overrides: str) -> subprocess.CompletedProcess:
     command = [
         sys.executable,
         "-m",
-        "pso_decpomdp.cli",
+        "pso_decpomdp.experiment.cli",
         "problem=navigation",
         f"output_root={tmp_path / 'out'}",
         "quiet=true",

@@ -19,7 +19,7 @@ import pandas as pd
 import pytest
 import yaml
 
-from pso_decpomdp.checkpoint import TrialStore
+from pso_decpomdp.experiment.runner import optimize, run_trial, run_trials
 from pso_decpomdp.optimizers.brute_force import BruteForce
 from pso_decpomdp.optimizers.cmaes import CMAES
 from pso_decpomdp.optimizers.dice import DICE
@@ -29,7 +29,7 @@ from pso_decpomdp.optimizers.random_search import RandomSearch
 from pso_decpomdp.planners.dp_jesp import DPJESP
 from pso_decpomdp.policies.tabular import TabularPolicy
 from pso_decpomdp.problems.dec_tiger import DecTiger
-from pso_decpomdp.runner import optimize, run_trial, run_trials
+from pso_decpomdp.rundir.checkpoint import TrialStore
 
 CONF = Path(__file__).resolve().parents[1] / "conf" / "optimizer"
 SHAPES = ((4, 3), (3, 2))  # two agents' (histories, actions): 81 x 8 = 648 tables

@@ -7,13 +7,13 @@ import numpy as np
 import pytest
 from hydra import compose, initialize_config_module
 
-from pso_decpomdp import cli
+from pso_decpomdp.experiment import cli
+from pso_decpomdp.experiment.runner import optimize
 from pso_decpomdp.optimizers.cmaes import CMAES, StateConsumed
 from pso_decpomdp.optimizers.dice import DICE, action_frequencies, sample_tables
 from pso_decpomdp.policies.mlp import MLPPolicy
 from pso_decpomdp.policies.tabular import TabularPolicy
 from pso_decpomdp.problems.dec_tiger import DecTiger
-from pso_decpomdp.runner import optimize
 
 
 def sphere(x):

@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 from hydra.utils import get_class
 
-from pso_decpomdp.config import TARGETS
+from pso_decpomdp.experiment.config import TARGETS
 from pso_decpomdp.policies.base import FORMS, TABLES, WEIGHTS, searched_kind
 from pso_decpomdp.policies.fsc import FSCPolicy
 from pso_decpomdp.policies.mlp import MLPPolicy

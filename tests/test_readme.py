@@ -15,7 +15,7 @@ from pathlib import Path
 import pytest
 from hydra import compose, initialize_config_module
 
-from pso_decpomdp import cli
+from pso_decpomdp.experiment import cli
 
 README = Path(__file__).resolve().parents[1] / "README.md"
 COMMAND = re.compile(r"(?:^|\s)(?:\.venv/bin/)?decpomdp-pso\s+(.*)$")

@@ -158,7 +158,7 @@ def test_real_tiny_run_reports_end_to_end(tmp_path):
         [
             sys.executable,
             "-m",
-            "pso_decpomdp.cli",
+            "pso_decpomdp.experiment.cli",
             "-m",
             "problem=tiger",
             "optimizer=pso,random",

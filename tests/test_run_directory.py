@@ -19,9 +19,9 @@ import pandas as pd
 import pytest
 from conftest import CLI, REPO, run_cli
 
-from pso_decpomdp import signals
-from pso_decpomdp.checkpoint import TrialStore, decode_trial, encode_trial
-from pso_decpomdp.runner import run_trial
+from pso_decpomdp.experiment.runner import run_trial
+from pso_decpomdp.rundir import signals
+from pso_decpomdp.rundir.checkpoint import TrialStore, decode_trial, encode_trial
 
 TINY = ("trials=3", "iterations=3", "n_particles=5")
 
@@ -214,7 +214,7 @@ def test_a_signal_whose_exception_python_drops_still_stops_the_run():
 def _entry(code: str, *args: str, cwd: Path) -> subprocess.Popen:
     """``decpomdp-pso`` run through python -c, after ``code`` (a test's patch)."""
     program = (f"import sys\n{code}\nsys.argv = ['decpomdp-pso', *sys.argv[1:]]\n"
-               "from pso_decpomdp.entry import main\nmain()")
+               "from pso_decpomdp.experiment.entry import main\nmain()")
     return subprocess.Popen(
         [sys.executable, "-c", program, "quiet=true", *args], cwd=cwd, text=True,
         stdout=subprocess.PIPE, stderr=subprocess.PIPE,
@@ -243,7 +243,7 @@ def test_sigterm_during_start_up_exits_130(tmp_path):
 
 
 def test_sigterm_while_the_final_csvs_are_written_keeps_them_consistent(tmp_path):
-    patch = ("import os, signal; import pso_decpomdp.cli as c; real = c.atomic_write_csv; "
+    patch = ("import os, signal; import pso_decpomdp.experiment.cli as c; real = c.atomic_write_csv; "
              "c.atomic_write_csv = lambda f, p: (os.kill(os.getpid(), signal.SIGTERM), "
              "real(f, p))")
     out = tmp_path / "run"
@@ -300,7 +300,7 @@ def test_interrupted_parallel_run_leaves_no_worker_processes(tmp_path):
 
 # -- 8. one line instead of a traceback -----------------------------------------------
 def test_a_full_disk_is_one_line_naming_the_file(tmp_path):
-    patch = ("import errno, pso_decpomdp.checkpoint as c\n"
+    patch = ("import errno, pso_decpomdp.rundir.checkpoint as c\n"
              "def full(*a, **k):\n"
              "    raise OSError(errno.ENOSPC, 'No space left on device', "
              "'trials.d/trial_000000.npz')\n"

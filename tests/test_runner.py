@@ -1,17 +1,17 @@
 import numpy as np
 import pandas as pd
 
-from pso_decpomdp.optimizers.pso import PSO
-from pso_decpomdp.optimizers.random_search import RandomSearch
-from pso_decpomdp.policies.mlp import MLPPolicy
-from pso_decpomdp.problems.tiger import PaperTiger
-from pso_decpomdp.runner import (
+from pso_decpomdp.experiment.runner import (
     results_frames,
     run_trial,
     run_trials,
     sanitize_fitness,
     trial_streams,
 )
+from pso_decpomdp.optimizers.pso import PSO
+from pso_decpomdp.optimizers.random_search import RandomSearch
+from pso_decpomdp.policies.mlp import MLPPolicy
+from pso_decpomdp.problems.tiger import PaperTiger
 
 PROBLEM, POLICY = PaperTiger(), MLPPolicy(2, 2, 3, hidden=4)
 
@@ -97,7 +97,7 @@ def test_nan_fitness_never_propagates_into_results():
 
 
 def test_atomic_writes_leave_the_old_file_on_error_and_normal_permissions(tmp_path):
-    from pso_decpomdp.io import FILE_MODE, atomic_file, atomic_write_csv
+    from pso_decpomdp.rundir.io import FILE_MODE, atomic_file, atomic_write_csv
 
     target = tmp_path / "trials.csv"
     atomic_write_csv(pd.DataFrame({"a": [1]}), target)

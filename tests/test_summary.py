@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from pso_decpomdp.summary import run_summary
+from pso_decpomdp.experiment.summary import run_summary
 
 
 def test_plateaus_are_counted_and_the_optimum_named():

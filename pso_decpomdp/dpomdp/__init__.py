@@ -1,1 +1,2 @@
-"""Finite Dec-POMDPs from MADP ``.dpomdp`` files: model, loader, exact evaluation."""
+"""Finite Dec-POMDPs from MADP ``.dpomdp`` files: the model layer (model, parser,
+arrays, histories); the evaluation kernels are in ``evaluation/``."""

@@ -11,7 +11,7 @@ line and the offending token.
 Checks beyond the grammar: numbers are ASCII and finite, every probability lies in
 [0, 1] and every distribution (start, T rows, O rows) sums to 1 within
 ``PROBABILITY_TOLERANCE``, the discount lies in (0, 1], names are unique, and the
-declared sizes are checked against the memory limit (``pso_decpomdp.limits``) before
+declared sizes are checked against the memory limit (``pso_decpomdp.rundir.limits``) before
 any table is allocated.
 """
 
@@ -24,8 +24,8 @@ from pathlib import Path
 import numpy as np
 import scipy.sparse as sp
 
-from pso_decpomdp import limits
 from pso_decpomdp.dpomdp.model import TabularDecPOMDP, strides
+from pso_decpomdp.rundir import limits
 
 PROBABILITY_TOLERANCE = 1e-6
 _KEYWORD = re.compile(r"^([A-Za-z]+)\s*(include|exclude)?\s*:(.*)$")

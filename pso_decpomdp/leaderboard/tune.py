@@ -19,10 +19,10 @@ import numpy as np
 from hydra import compose
 from omegaconf import DictConfig, OmegaConf
 
-from pso_decpomdp import cli
+from pso_decpomdp.experiment import cli
+from pso_decpomdp.experiment.runner import run_trials
 from pso_decpomdp.leaderboard.plan import make_plan
 from pso_decpomdp.leaderboard.study import StudyError, load_study, study_path
-from pso_decpomdp.runner import run_trials
 
 
 def _value(value: Any) -> str:

@@ -24,14 +24,15 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from pso_decpomdp import benchmarks, limits
-from pso_decpomdp.dpomdp.evaluation import Evaluator
-from pso_decpomdp.dpomdp.fsc_evaluation import FSCEvaluator
+from pso_decpomdp import benchmarks
+from pso_decpomdp.dpomdp.evaluation.evaluator import Evaluator
+from pso_decpomdp.dpomdp.evaluation.fsc import FSCEvaluator
 from pso_decpomdp.dpomdp.histories import history_count, history_inputs
 from pso_decpomdp.dpomdp.model import TabularDecPOMDP
 from pso_decpomdp.dpomdp.parser import load_dpomdp
 from pso_decpomdp.policies.base import ACTION_TABLES, CONTROLLERS
 from pso_decpomdp.problems.base import policy_form
+from pso_decpomdp.rundir import limits
 
 log = logging.getLogger("pso_decpomdp")
 EVALUATIONS = ("exact", "montecarlo")

@@ -23,7 +23,7 @@ import math
 import numpy as np
 from scipy.sparse.csgraph import shortest_path
 
-from pso_decpomdp import limits
+from pso_decpomdp.rundir import limits
 
 GEODESIC_OFFSET = 1e-10  # node distance from its corner, as a fraction of world size
 

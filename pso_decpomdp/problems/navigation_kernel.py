@@ -13,7 +13,7 @@ polynomials (``_tanh``, ``_sincos_pi``) because calls into libm are scalar; they
 with numpy's to 4e-16. (2) ``error_model="numpy"`` drops Python's zero-division
 check, which would add a branch to every division. (3) fastmath is limited to
 "contract" (fused multiply-add) and kept out of the blocked-move test. (4) The hot
-loops ask for 512-bit vectors (``_wide_vectors``), about 25% faster on AVX-512
+loops ask for 512-bit vectors (``wide_vectors``), about 25% faster on AVX-512
 machines. No threads (``parallel=False``): a result never depends on the machine's
 thread count.
 """
@@ -30,15 +30,11 @@ from llvmlite import ir
 from numba import njit, types
 from numba.extending import intrinsic
 
+from pso_decpomdp.jit import JIT, JIT_EXACT, wide_vectors
+
 BLOCK = 1024  # particles simulated together; their state and weights stay in L1/L2
 
 ACTIVATION_CODES = {"tanh": 0, "relu": 1, "sigmoid": 2, "identity": 3}
-
-# "contract" lets LLVM fuse a * b + c into one FMA (the polynomials' cost halves);
-# the blocked-move test is compiled without it, so its orientation signs are
-# computed exactly as geometry.segments_touch computes them.
-_JIT = {"cache": True, "error_model": "numpy", "fastmath": {"contract"}}
-_JIT_EXACT = {"cache": True, "error_model": "numpy", "fastmath": False}
 
 
 # Taylor coefficients, highest power first, for Horner's rule.
@@ -62,27 +58,7 @@ def _float_from_bits(typingctx, bits):
     return types.float64(types.int64), codegen
 
 
-@intrinsic
-def _wide_vectors(typingctx):
-    """Ask LLVM for 512-bit vectors in the calling function (where AVX-512 exists).
-
-    LLVM's default tuning for recent Intel cores prefers 256-bit vectors; the string
-    attribute "prefer-vector-width" overrides it per function. llvmlite's attribute
-    set checks names against a list of flag attributes, so the key-value string is
-    added to the underlying set directly. On CPUs without AVX-512 it has no effect.
-    """
-
-    def codegen(context, builder, signature, args):
-        try:
-            set.add(builder.function.attributes, '"prefer-vector-width"="512"')
-        except TypeError:  # llvmlite changed its attribute set: keep LLVM's default
-            pass
-        return context.get_dummy_value()
-
-    return types.none(), codegen
-
-
-@njit(inline="always", **_JIT)
+@njit(inline="always", **JIT)
 def _tanh(z):
     """tanh(z) = (1 - e) / (1 + e), e = exp(-2|z|) = 2**k * exp(r), |r| <= ln2 / 2."""
     a = z if z >= 0.0 else -z
@@ -98,7 +74,7 @@ def _tanh(z):
     return t if z >= 0.0 else -t
 
 
-@njit(inline="always", **_JIT)
+@njit(inline="always", **JIT)
 def _sincos_pi(t):
     """(sin, cos) of the heading pi * t, t in [-1, 1], reduced to a quadrant in t.
 
@@ -125,7 +101,7 @@ def _sincos_pi(t):
     return sin, cos
 
 
-@njit(inline="always", **_JIT)
+@njit(inline="always", **JIT)
 def _activate(z, activation):
     if activation == 0:
         return _tanh(z)
@@ -136,34 +112,34 @@ def _activate(z, activation):
     return z
 
 
-@njit(**_JIT)
+@njit(**JIT)
 def _hidden_tanh(in0, in1, w_x, w_y, b1, w2, out, n):
-    _wide_vectors()
+    wide_vectors()
     for i in range(n):
         out[i] += _tanh(in0[i] * w_x[i] + in1[i] * w_y[i] + b1[i]) * w2[i]
 
 
-@njit(**_JIT)
+@njit(**JIT)
 def _hidden_other(in0, in1, w_x, w_y, b1, w2, out, n, activation):
-    _wide_vectors()
+    wide_vectors()
     for i in range(n):
         z = in0[i] * w_x[i] + in1[i] * w_y[i] + b1[i]
         out[i] += _activate(z, activation) * w2[i]
 
 
-@njit(**_JIT)
+@njit(**JIT)
 def _inputs(x, y, cx, cy, hx, hy, in0, in1, out, n):
-    _wide_vectors()
+    wide_vectors()
     for i in range(n):
         in0[i] = (x[i] - cx) / hx
         in1[i] = (y[i] - cy) / hy
         out[i] = 0.0
 
 
-@njit(**_JIT)
+@njit(**JIT)
 def _propose(x, y, out, b2, length, x0, y0, x1, y1, nx, ny, n):
     """Heading pi * tanh(o), one step along it, clipped into the world."""
-    _wide_vectors()
+    wide_vectors()
     for i in range(n):
         s, c = _sincos_pi(_tanh(out[i] + b2[i]))
         px = x[i] + length * c
@@ -176,10 +152,10 @@ def _propose(x, y, out, b2, length, x0, y0, x1, y1, nx, ny, n):
         ny[i] = py
 
 
-@njit(**_JIT_EXACT)
+@njit(**JIT_EXACT)
 def _block(x, y, nx, ny, ax, ay, bx, by, blocked, n):
     """blocked |= move touches segment a-b; the formulas of geometry.segments_touch."""
-    _wide_vectors()
+    wide_vectors()
     for i in range(n):
         d1 = (bx - ax) * (y[i] - ay) - (by - ay) * (x[i] - ax)
         d2 = (bx - ax) * (ny[i] - ay) - (by - ay) * (nx[i] - ax)
@@ -207,16 +183,16 @@ def _block(x, y, nx, ny, ax, ay, bx, by, blocked, n):
         blocked[i] = blocked[i] | (straddle & (not_collinear | overlap))
 
 
-@njit(**_JIT)
+@njit(**JIT)
 def _commit(x, y, nx, ny, blocked, n):
-    _wide_vectors()
+    wide_vectors()
     for i in range(n):
         x[i] = x[i] if blocked[i] else nx[i]
         y[i] = y[i] if blocked[i] else ny[i]
         blocked[i] = False
 
 
-@njit(**_JIT)
+@njit(**JIT)
 def simulate_kernel(
     weights: np.ndarray,
     agent_block: np.ndarray,
@@ -312,7 +288,7 @@ def simulate_kernel(
     return final
 
 
-@njit(**_JIT_EXACT)
+@njit(**JIT_EXACT)
 def _blocked_flat(x, y, nx, ny, edges):
     blocked = np.zeros(x.size, dtype=np.bool_)
     for k in range(edges.shape[0]):

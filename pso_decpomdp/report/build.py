@@ -13,7 +13,6 @@ from pathlib import Path
 
 import pandas as pd
 
-from pso_decpomdp.io import atomic_write_csv
 from pso_decpomdp.report import figures, histograms, paths, style
 from pso_decpomdp.report.loading import (
     ResultsError,
@@ -23,6 +22,7 @@ from pso_decpomdp.report.loading import (
 )
 from pso_decpomdp.report.stats import compare, markdown_table, summarize
 from pso_decpomdp.report.sweep import collect_sweep, swept_columns
+from pso_decpomdp.rundir.io import atomic_write_csv
 
 log = logging.getLogger("pso_decpomdp.report")
 

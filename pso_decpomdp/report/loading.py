@@ -2,7 +2,8 @@
 
 The report code reads CSVs (and Hydra's YAML snapshot) only: it never imports the
 problems or optimizers, so a figure can be redrawn from an archived run directory.
-Layout of the files: pso_decpomdp/runner.py ``results_frames`` and cli.py ``run``.
+Layout of the files: pso_decpomdp/experiment/runner.py ``results_frames`` and
+experiment/cli.py ``run``.
 """
 
 from __future__ import annotations

@@ -13,7 +13,6 @@ from pathlib import Path
 
 import pandas as pd
 
-from pso_decpomdp.io import atomic_write_csv
 from pso_decpomdp.report.loading import (
     ITERATIONS_COLUMNS,
     TRIALS_COLUMNS,
@@ -24,6 +23,7 @@ from pso_decpomdp.report.loading import (
     read_table,
     varying_overrides,
 )
+from pso_decpomdp.rundir.io import atomic_write_csv
 
 _TABLES = {"trials": TRIALS_COLUMNS, "iterations": ITERATIONS_COLUMNS}
 _OWN_COLUMNS = set(TRIALS_COLUMNS) | set(ITERATIONS_COLUMNS) | {"job", "label"}

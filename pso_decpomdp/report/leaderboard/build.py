@@ -20,7 +20,6 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
-from pso_decpomdp.io import atomic_write_csv
 from pso_decpomdp.report import style
 from pso_decpomdp.report.leaderboard import figures
 from pso_decpomdp.report.leaderboard.results import Leaderboard, load_leaderboard
@@ -34,6 +33,7 @@ from pso_decpomdp.report.leaderboard.tables import (
 )
 from pso_decpomdp.report.markers import replace_marked
 from pso_decpomdp.report.stats import markdown_table
+from pso_decpomdp.rundir.io import atomic_write_csv
 
 README_START = "<!-- make leaderboard: summary start -->"
 README_END = "<!-- make leaderboard: summary end -->"

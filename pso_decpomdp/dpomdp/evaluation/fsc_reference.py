@@ -1,6 +1,6 @@
 """Readable references for joint finite-state controllers: plain loops, one controller.
 
-Never used by the runner; tests check ``fsc_evaluation`` against them.
+Never used by the runner; tests check ``fsc`` (FSCEvaluator) against them.
 """
 
 from __future__ import annotations

@@ -18,14 +18,15 @@ from hydra.types import RunMode
 from hydra.utils import get_class, instantiate
 from omegaconf import DictConfig, OmegaConf
 
-from pso_decpomdp import callbacks, limits, rundir, signals
-from pso_decpomdp.checkpoint import ResumeError, TrialStore
-from pso_decpomdp.config import register_schemas
-from pso_decpomdp.io import atomic_write_csv, atomic_write_npz
+from pso_decpomdp.experiment import callbacks
+from pso_decpomdp.experiment.config import register_schemas
+from pso_decpomdp.experiment.runner import results_frames, run_trials, worker_count
+from pso_decpomdp.experiment.summary import run_summary
 from pso_decpomdp.policies.base import TABLES, searched_kind
 from pso_decpomdp.problems.base import policy_form
-from pso_decpomdp.runner import results_frames, run_trials, worker_count
-from pso_decpomdp.summary import run_summary
+from pso_decpomdp.rundir import lifecycle, limits, signals
+from pso_decpomdp.rundir.checkpoint import ResumeError, TrialStore
+from pso_decpomdp.rundir.io import atomic_write_csv, atomic_write_npz
 
 log = logging.getLogger("pso_decpomdp")
 
@@ -273,7 +274,7 @@ def run(cfg: DictConfig, out_dir: Path, overrides: list[str] | None = None) -> f
     """
     check_run_options(cfg)
     config = OmegaConf.to_container(cfg, resolve=True)
-    with rundir.locked(out_dir):
+    with lifecycle.locked(out_dir):
         store = TrialStore(out_dir)
         try:
             store.check(config, RESULT_FILES)
@@ -284,10 +285,10 @@ def run(cfg: DictConfig, out_dir: Path, overrides: list[str] | None = None) -> f
         except ResumeError as err:
             raise ConfigError(str(err)) from None
         with signals.deferred():
-            stale = rundir.remove_stale_temporaries(out_dir)
+            stale = lifecycle.remove_stale_temporaries(out_dir)
             store.claim(overrides if overrides is not None else [])
             if HydraConfig.initialized():
-                rundir.write_hydra_snapshot(
+                lifecycle.write_hydra_snapshot(
                     out_dir, cfg, HydraConfig.instance().cfg, store.meta["overrides"]
                 )
         if stale:
@@ -391,7 +392,7 @@ def _hydra_main(cfg: DictConfig) -> float:
     out_dir = Path(hydra_cfg.runtime.output_dir)
     try:
         value = run(cfg, out_dir, list(hydra_cfg.overrides.task))
-    except (ConfigError, rundir.LockError) as err:
+    except (ConfigError, lifecycle.LockError) as err:
         return _fail(err, 2)  # SystemExit passes through Hydra: one line, status 2
     except TrialsFailed as err:
         return _fail(err, 1)
@@ -405,11 +406,11 @@ def _hydra_main(cfg: DictConfig) -> float:
 
 
 def main() -> None:
-    """Run the Hydra app (the console script is ``pso_decpomdp.entry.main``)."""
+    """Run the Hydra app (the console script is ``pso_decpomdp.experiment.entry.main``)."""
     _hydra_main()
 
 
 if __name__ == "__main__":
-    from pso_decpomdp.entry import main as entry_main
+    from pso_decpomdp.experiment.entry import main as entry_main
 
     entry_main()

@@ -11,7 +11,7 @@ from __future__ import annotations
 import os
 import sys
 
-from pso_decpomdp import signals
+from pso_decpomdp.rundir import signals
 
 
 def _one_line(err: BaseException) -> str:
@@ -38,7 +38,7 @@ def main() -> None:
         from hydra.errors import HydraException
         from omegaconf.errors import OmegaConfBaseException
 
-        from pso_decpomdp import cli
+        from pso_decpomdp.experiment import cli
 
         cli.main()
     except KeyboardInterrupt:

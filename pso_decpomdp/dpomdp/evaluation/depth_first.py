@@ -3,7 +3,7 @@
 One joint policy at a time, single thread: walk its joint observation-history tree
 depth first with an explicit stack, carrying the dense joint probability of the
 history with every state, and skip children of probability 0. It is what the fast
-path in exact_kernel.py must match or beat (scripts/bench_dpomdp.py times both);
+path in exact.py must match or beat (scripts/bench_dpomdp.py times both);
 the runner never uses it.
 """
 

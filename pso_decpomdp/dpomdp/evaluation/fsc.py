@@ -16,7 +16,7 @@ from itertools import product
 
 import numpy as np
 
-from pso_decpomdp.dpomdp.fsc_kernel import controller_values
+from pso_decpomdp.dpomdp.evaluation.fsc_kernel import controller_values
 from pso_decpomdp.dpomdp.model import TabularDecPOMDP, strides
 from pso_decpomdp.policies.fsc import Controllers
 

@@ -16,7 +16,7 @@ from itertools import combinations
 
 import numpy as np
 
-from pso_decpomdp.dpomdp.fsc_evaluation import FSCEvaluator
+from pso_decpomdp.dpomdp.evaluation.fsc import FSCEvaluator
 from pso_decpomdp.policies.fsc import Controllers, FSCPolicy
 
 IMPROVEMENT = 1e-9  # a move must gain this much (float noise is not a gain)

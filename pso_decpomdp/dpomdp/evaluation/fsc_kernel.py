@@ -30,17 +30,15 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from pso_decpomdp.problems.navigation_kernel import _wide_vectors
+from pso_decpomdp.jit import JIT, wide_vectors
 
 BLOCK = 64  # particles evaluated together (SIMD lanes x a few vectors)
 
-_JIT = {"cache": True, "error_model": "numpy", "fastmath": {"contract"}}
 
-
-@njit(**_JIT)
+@njit(**JIT)
 def _node_update(x, y, eta, eta_row, n_a, k, n_b, n_o, n_c, n):
     """y[a, q', b, c] = sum_{q, o} x[a, q, b, o, c] * eta[q, o, q'] (lanes last)."""
-    _wide_vectors()
+    wide_vectors()
     for row in range(n_a * k * n_b * n_c):
         for lane in range(n):
             y[row, lane] = 0.0
@@ -57,10 +55,10 @@ def _node_update(x, y, eta, eta_row, n_a, k, n_b, n_o, n_c, n):
                                 y[dst + c, lane] += x[src + c, lane] * e[lane]
 
 
-@njit(**_JIT)
+@njit(**JIT)
 def _action_weights(pi, pi_offset, n_actions, q_digits, a_digits, ja, w, n):
     """w[q] = prod_i pi_i(a_i | q_i) for the joint action ``ja``, every lane."""
-    _wide_vectors()
+    wide_vectors()
     for q in range(q_digits.shape[0]):
         row = pi[pi_offset[0] + q_digits[q, 0] * n_actions[0] + a_digits[ja, 0]]
         for lane in range(n):
@@ -71,14 +69,14 @@ def _action_weights(pi, pi_offset, n_actions, q_digits, a_digits, ja, w, n):
                 w[q, lane] *= row[lane]
 
 
-@njit(**_JIT)
+@njit(**JIT)
 def _block_values(
     pi, eta, pi_offset, eta_offset, n_actions, n_observations, nodes,
     start, reward, t_indptr, t_indices, t_data, observation,
     q_digits, a_digits, groups, horizon, discount, value, n,
 ):
     """Expected return of one block of n joint controllers into ``value``."""
-    _wide_vectors()
+    wide_vectors()
     group_t, group_o, members_ptr, members = groups
     n_states = start.shape[0]
     n_joint_obs = observation.shape[2]
@@ -178,7 +176,7 @@ def _block_values(
         scale *= discount
 
 
-@njit(**_JIT)
+@njit(**JIT)
 def controller_values(
     pi, eta, pi_offset, eta_offset, n_actions, n_observations, nodes,
     start, reward, t_indptr, t_indices, t_data, observation,

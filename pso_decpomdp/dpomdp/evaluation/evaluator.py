@@ -1,12 +1,12 @@
 """Values of a batch of deterministic joint policies of a finite Dec-POMDP.
 
 ``Evaluator.exact`` is the compiled walk over joint observation histories in
-exact_kernel.py: for every joint history it carries the joint probability of the
+exact.py: for every joint history it carries the joint probability of the
 history with each state, adds the expected reward of the joint action the history
 selects, and branches on T and O, pruning histories of probability 0.
 ``Evaluator.montecarlo`` samples episodes with common random numbers (every particle
 faces the same start states and uniform draws) and rolls them out compiled
-(montecarlo_kernel.py). Everything model-dependent is built once per evaluator, so a
+(montecarlo.py). Everything model-dependent is built once per evaluator, so a
 call costs a few microseconds plus the walk. ``exact_vectorized`` and
 ``simulate_vectorized`` are the earlier numpy paths (forward over every particle's
 live histories, grouped by joint action), kept for the benchmark and the tests.
@@ -21,15 +21,15 @@ import numpy as np
 import scipy.sparse as sp
 
 from pso_decpomdp.dpomdp.arrays import ModelArrays, model_arrays
-from pso_decpomdp.dpomdp.exact_kernel import (
+from pso_decpomdp.dpomdp.evaluation.exact import (
     ExactWalk,
     bad_entry_message,
     first_bad_column,
     pool_sizes,
 )
+from pso_decpomdp.dpomdp.evaluation.montecarlo import simulated_means
 from pso_decpomdp.dpomdp.histories import history_offsets, joint_history_indices
 from pso_decpomdp.dpomdp.model import TabularDecPOMDP, strides
-from pso_decpomdp.dpomdp.montecarlo_kernel import simulated_means
 
 DENSE_STEP_LIMIT = 8_000_000  # JA * S * JO * S' entries (64 MB) kept dense
 POOL_LIMIT = 1 << 21  # entries per belief pool and kernel call (2 pools: 64 MB)
@@ -259,7 +259,7 @@ class Evaluator:
     def simulate(self, tables, start, u_transition, u_observation) -> np.ndarray:
         """Deterministic rollout of every particle on given draws; (P,) mean return.
 
-        Compiled (montecarlo_kernel.py); raises ValueError on a table entry that is
+        Compiled (montecarlo.py); raises ValueError on a table entry that is
         not an action of its agent.
         """
         joint = self.joint_tables(tables)

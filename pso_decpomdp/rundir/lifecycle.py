@@ -17,7 +17,7 @@ from pathlib import Path
 
 from omegaconf import DictConfig, OmegaConf
 
-from pso_decpomdp.io import atomic_file
+from pso_decpomdp.rundir.io import atomic_file
 
 LOCK_NAME = ".lock"
 

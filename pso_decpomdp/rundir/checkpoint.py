@@ -24,8 +24,8 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from pso_decpomdp.io import atomic_file, atomic_write_bytes
-from pso_decpomdp.runner import HISTORY_COLUMNS, TrialResult
+from pso_decpomdp.experiment.runner import HISTORY_COLUMNS, TrialResult
+from pso_decpomdp.rundir.io import atomic_file, atomic_write_bytes
 
 # Keys that change how a run executes, never what it computes.
 EXECUTION_KEYS = ("n_jobs", "quiet", "output_root")

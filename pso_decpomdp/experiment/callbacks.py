@@ -20,7 +20,7 @@ from typing import Any
 from hydra.experimental.callback import Callback
 from omegaconf import DictConfig
 
-from pso_decpomdp.io import atomic_write_bytes
+from pso_decpomdp.rundir.io import atomic_write_bytes
 
 log = logging.getLogger("pso_decpomdp")
 STATUS_DIR = ".jobs"  # this multirun's job outcomes; removed when it ends
