@@ -5,7 +5,7 @@ VENV ?= .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed-stamp
 
-.PHONY: setup run test bench lint clean figures paper leaderboard tune
+.PHONY: setup run test bench lint clean figures paper leaderboard tune docs
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -52,8 +52,13 @@ SEARCHER ?= $(if $(OPTIMIZER),$(OPTIMIZER),pso)
 tune: setup
 	$(PY) scripts/tune.py $(SEARCHER) size=$(size)
 
+# The documentation site (mkdocs.yml, pages under docs/) into site/; strict: a broken
+# link, a page missing from the nav or an unreadable docstring fails the build.
+docs: setup
+	NO_MKDOCS_2_WARNING=1 $(VENV)/bin/mkdocs build --strict --site-dir site
+
 lint: setup
 	$(VENV)/bin/ruff check pso_decpomdp scripts tests
 
 clean:
-	rm -rf $(VENV) build *.egg-info
+	rm -rf $(VENV) build site *.egg-info

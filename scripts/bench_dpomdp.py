@@ -11,7 +11,7 @@ Monte-Carlo rollouts in episodes per second. Every rate is the best of three tim
 runs, each long enough to time (calls repeated); all paths run in one process, so
 the ratios hold even when the machine is shared. Also the arithmetic per policy and
 how close the new path gets to it. Writes timings/dpomdp.md and the speed table
-of README.md.
+of docs/performance.md.
 """
 
 from __future__ import annotations
@@ -32,7 +32,7 @@ from pso_decpomdp.dpomdp.evaluation.reference import joint_policy_value_referenc
 from pso_decpomdp.policies.mlp import MLPPolicy
 from pso_decpomdp.problems.dec_tiger import DecTiger
 from pso_decpomdp.problems.dpomdp import DPOMDP
-from pso_decpomdp.report.markers import replace_marked
+from pso_decpomdp.report.markers import DPOMDP_SPEED
 
 ROOT = Path(__file__).resolve().parents[1]
 CELLS = (
@@ -46,8 +46,6 @@ BATCHES = (1, 40, 2000)
 EPISODES = 1000
 REFERENCE_LIMIT = 1 << 22
 MIN_SECONDS = 0.05  # one timed run repeats the call until it lasts this long
-README_START = "<!-- make bench: dpomdp speed start -->"
-README_END = "<!-- make bench: dpomdp speed end -->"
 
 
 def problem(name: str, horizon: int, **options):
@@ -392,7 +390,7 @@ bound is not a hard ceiling for either.
     out = ROOT / "timings" / "dpomdp.md"
     out.write_text(text)
     print(text)
-    replace_marked(ROOT / "README.md", README_START, README_END, f"{load}\n\n{t['exact']}")
+    DPOMDP_SPEED.write(ROOT, f"{load}\n\n{t['exact']}")
 
 
 if __name__ == "__main__":

@@ -5,7 +5,7 @@ random stochastic controllers: the project's kernel (dpomdp/evaluation/fsc_kerne
 an independent, deliberately simple numba kernel written here (two agents, dense T,
 particles in SIMD lanes, one thread: the comparison the issue asks for), and the
 plain-loop reference (dpomdp/evaluation/fsc_reference.py). Then the kernel on the benchmarks of
-the README's FSC results at their horizons. Prints the tables and writes
+the FSC results (docs/problems/fsc.md) at their horizons. Prints the tables and writes
 timings/fsc.md; the machine may be shared, so the load average is recorded.
 """
 
@@ -195,7 +195,7 @@ def main() -> None:
             f"{REFERENCE_HORIZON} and scaled to h = {HORIZON} (its cost is linear in "
             "h). Best of 20 (batch 40) or 5 (batch 2,000) calls.\n"
         ),
-        "## The benchmarks of the README's FSC results, batch 2,000\n",
+        "## The benchmarks of the FSC results page, batch 2,000\n",
         "| problem | states | h | K | kernel/s |",
         "|---|---|---|---|---|",
     ]

@@ -24,7 +24,7 @@ from pso_decpomdp import benchmarks
 from pso_decpomdp.dpomdp.evaluation.fsc_polish import argmax_entries, polish
 from pso_decpomdp.policies.fsc import FSCPolicy
 from pso_decpomdp.problems.dpomdp import DPOMDP
-from pso_decpomdp.report.markers import replace_marked
+from pso_decpomdp.report.markers import FSC_RESULTS
 
 ROOT = Path(__file__).resolve().parents[1]
 # (instance, horizon, evaluated policies per trial); fire fighting has 432 states,
@@ -49,9 +49,6 @@ OPTIMIZER_ARGS = {
     "random": ["n_particles=1000"],
     "cmaes": [],
 }
-
-
-README_START, README_END = "<!-- fsc results start -->", "<!-- fsc results end -->"
 
 
 def polished(run_dir: Path, instance: str, horizon: int, nodes: int) -> float:
@@ -126,7 +123,7 @@ def main() -> None:
     text = markdown(table, args)
     title = "# Finite-state controllers on long horizons (`scripts/fsc_results.py`)"
     (out / "fsc_results.md").write_text(f"{title}\n\n{text}\n")
-    replace_marked(ROOT / "README.md", README_START, README_END, text)  # its copy
+    FSC_RESULTS.write(ROOT, text)  # the copy on the docs page
     print(text)
 
 

@@ -9,8 +9,8 @@ The study is conf/leaderboard/<size>.yaml. Its results go to outputs/leaderboard
 reloaded, not recomputed); one Hydra multirun per (searcher, budget) with the joblib
 launcher (``--launcher slurm``: the same jobs as SLURM array jobs through submitit).
 Then the report goes to ``--out``; the repository's own report (reports/leaderboard,
-size=default) also refreshes the summary in README.md. Bad input ends with one line
-and exit status 2.
+size=default) also refreshes the summary in docs/leaderboard.md and the headline in
+README.md. Bad input ends with one line and exit status 2.
 """
 
 from __future__ import annotations
@@ -62,8 +62,16 @@ def main(argv: list[str] | None = None) -> int:
         parse_size,
         study_path,
     )
-    from pso_decpomdp.report.leaderboard import update_readme, write_leaderboard
-    from pso_decpomdp.report.leaderboard.build import summary_markdown, tables
+    from pso_decpomdp.report.leaderboard import (
+        update_headline,
+        update_summary,
+        write_leaderboard,
+    )
+    from pso_decpomdp.report.leaderboard.build import (
+        readme_headline,
+        summary_markdown,
+        tables,
+    )
     from pso_decpomdp.report.leaderboard.results import load_leaderboard
     from pso_decpomdp.report.loading import ResultsError
 
@@ -123,11 +131,14 @@ def main(argv: list[str] | None = None) -> int:
         written = write_leaderboard(root, out, took_text)
         if default_report and out.resolve() == (REPO / "reports/leaderboard").resolve():
             board = load_leaderboard(root)
-            text = summary_markdown(board, tables(board))
+            result = tables(board)
+            text = summary_markdown(board, result)
             if took_text:
                 text += f"\nWall time of the study: {took_text}.\n"
-            if update_readme(REPO / "README.md", text):
-                print("make leaderboard: updated the summary in README.md")
+            if update_summary(REPO, text):
+                print("make leaderboard: updated the summary in docs/leaderboard.md")
+            if update_headline(REPO, readme_headline(board, result)):
+                print("make leaderboard: updated the headline in README.md")
     except ResultsError as err:
         print(f"make leaderboard: error: {err}", file=sys.stderr)
         return 2

@@ -119,13 +119,16 @@ def main(argv: list[str] | None = None) -> int:
         print(f"make paper: error: {err}", file=sys.stderr)
         return 2
     from pso_decpomdp.report.loading import load_runs
-    from pso_decpomdp.report.paper import update_readme
+    from pso_decpomdp.report.paper import update_headline, update_numbers
 
     if args.out.resolve() == (REPO / "reports" / "paper").resolve():
-        # Only the repository's own report refreshes the README's numbers.
+        # Only the repository's own report refreshes the numbers on the docs page
+        # and the README's headline.
         run = load_runs(list(studies.values()))
-        if update_readme(REPO / "README.md", run, seconds):
-            print("make paper: updated the numbers in README.md")
+        if update_numbers(REPO, run, seconds):
+            print("make paper: updated the numbers in docs/paper.md")
+        if update_headline(REPO, run):
+            print("make paper: updated the headline in README.md")
     total = sum(seconds.values())
     print(
         f"make paper: {len(written)} files into {args.out} "

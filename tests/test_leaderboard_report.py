@@ -10,11 +10,21 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from pso_decpomdp.report.leaderboard import load_leaderboard, write_leaderboard
-from pso_decpomdp.report.leaderboard.build import tables
+from pso_decpomdp.report.leaderboard import (
+    load_leaderboard,
+    update_headline,
+    update_summary,
+    write_leaderboard,
+)
+from pso_decpomdp.report.leaderboard.build import (
+    readme_headline,
+    summary_markdown,
+    tables,
+)
 from pso_decpomdp.report.leaderboard.results import gap_columns
 from pso_decpomdp.report.leaderboard.tables import normalized_scores
 from pso_decpomdp.report.loading import ResultsError
+from pso_decpomdp.report.markers import LEADERBOARD_HEADLINE, LEADERBOARD_SUMMARY
 
 OPT = 5.190812  # Dec-Tiger h=3
 
@@ -179,6 +189,29 @@ def test_an_unfinished_job_is_named(tmp_path):
     (root / "plan.json").write_text(json.dumps(plan))
     with pytest.raises(ResultsError, match="2 trials, the plan has 5"):
         load_leaderboard(root)
+
+
+def test_the_summary_goes_to_the_docs_page_and_a_short_headline_to_the_readme(tmp_path):
+    board = load_leaderboard(write_study(
+        tmp_path / "study", {("c", "pso"): [OPT] * 3, ("c", "random"): [1.0, 2.0, 3.0]}))
+    result = tables(board)
+    root = tmp_path / "repo"
+    (root / "docs").mkdir(parents=True)
+    for block in (LEADERBOARD_SUMMARY, LEADERBOARD_HEADLINE):
+        page = f"before\n{block.start}\nold\n{block.end}\nafter\n"
+        (root / block.page).write_text(page)
+    assert update_summary(root, summary_markdown(board, result))
+    assert update_headline(root, readme_headline(board, result))
+    page = (root / LEADERBOARD_SUMMARY.page).read_text()
+    readme = (root / LEADERBOARD_HEADLINE.page).read_text()
+    assert "old" not in page and "old" not in readme
+    assert page.startswith("before\n")
+    assert readme.endswith(f"{LEADERBOARD_HEADLINE.end}\nafter\n")
+    assert "| 100 | PSO | 1 | 1 | 1 |" in page  # budget, searcher, cells, best on, sole
+    assert "| PSO | 1 | 1 | 1 | 1 |" in readme  # cells, best on, median at opt., score
+    assert "median relative gap" in page and "median relative gap" not in readme
+    (root / LEADERBOARD_HEADLINE.page).unlink()
+    assert not update_headline(root, "x")
 
 
 def test_a_missing_or_broken_plan_is_named(tmp_path):

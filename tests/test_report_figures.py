@@ -19,7 +19,8 @@ from pso_decpomdp.report import load_run
 from pso_decpomdp.report.build import latest_results, write_report
 from pso_decpomdp.report.cli import main
 from pso_decpomdp.report.histograms import discrete_values
-from pso_decpomdp.report.paper import README_END, README_START, update_readme
+from pso_decpomdp.report.markers import PAPER_HEADLINE, PAPER_NUMBERS
+from pso_decpomdp.report.paper import update_headline, update_numbers
 from pso_decpomdp.report.paths import plot_paths
 
 REPO = Path(__file__).resolve().parents[1]
@@ -181,17 +182,27 @@ def test_real_tiny_run_reports_end_to_end(tmp_path):
     assert (summary["n_trials"] == 3).all()
 
 
-def test_update_readme_replaces_only_the_marked_numbers(tmp_path):
+def test_make_paper_rewrites_only_the_marked_numbers_and_headline(tmp_path):
     run = load_run(tiger_multirun(tmp_path / "sweep"))
-    readme = tmp_path / "README.md"
-    readme.write_text(f"# x\nbefore\n{README_START}\nold\n{README_END}\nafter\n")
-    assert update_readme(readme, run, {"tiger": 4.2})
-    text = readme.read_text()
-    assert text.startswith("# x\nbefore\n") and text.endswith(f"{README_END}\nafter\n")
-    assert "old" not in text and "| reached 144 (the optimum) | 8% | 12% | 0% |" in text
-    assert "tiger 4 s" in text
-    readme.write_text("no markers\n")
-    assert not update_readme(readme, run)
+    root = tmp_path / "repo"
+    (root / "docs").mkdir(parents=True)
+    page, readme = root / PAPER_NUMBERS.page, root / PAPER_HEADLINE.page
+    for path, block in ((page, PAPER_NUMBERS), (readme, PAPER_HEADLINE)):
+        path.write_text(f"# x\nbefore\n{block.start}\nold\n{block.end}\nafter\n")
+    assert update_numbers(root, run, {"tiger": 4.2})
+    assert update_headline(root, run)
+    for path, block in ((page, PAPER_NUMBERS), (readme, PAPER_HEADLINE)):
+        text = path.read_text()
+        assert text.startswith("# x\nbefore\n") and text.endswith(f"{block.end}\nafter\n")
+        assert "old" not in text and "| reached 144 (the optimum) | 8% | 12% | 0% |" in text
+    # The docs page has the tests and wall times; the README's headline is the table.
+    assert "tiger 4 s" in page.read_text() and "Mann-Whitney" in page.read_text()
+    assert "tiger 4 s" not in readme.read_text()
+    assert "Mann-Whitney" not in readme.read_text()
+    page.write_text("no markers\n")
+    readme.unlink()
+    assert not update_numbers(root, run)
+    assert not update_headline(root, run)
 
 
 def test_a_non_finite_trial_is_left_out_of_the_figures(tmp_path):

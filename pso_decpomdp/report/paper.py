@@ -21,7 +21,7 @@ import yaml
 from pso_decpomdp.report import build
 from pso_decpomdp.report.known import known
 from pso_decpomdp.report.loading import ResultsError, RunData, job_dirs, load_runs
-from pso_decpomdp.report.markers import replace_marked
+from pso_decpomdp.report.markers import PAPER_HEADLINE, PAPER_NUMBERS
 from pso_decpomdp.report.stats import compare, summarize
 
 PAPER_TIGER = {"share_optimum": 0.08, "share_plateaus": 0.60, "trials": 100}
@@ -184,10 +184,6 @@ FIGURE_CAPTIONS = {
 }
 
 
-README_START = "<!-- make paper: numbers start -->"
-README_END = "<!-- make paper: numbers end -->"
-
-
 def comparison_markdown(run: RunData) -> str:
     """The paper-vs-ours tables of every problem in ``run`` that has one."""
     parts = []
@@ -204,19 +200,33 @@ def comparison_markdown(run: RunData) -> str:
     return "\n".join(parts)
 
 
-def update_readme(
-    readme: Path, run: RunData, seconds: dict[str, float] | None = None
+def update_numbers(
+    root: Path, run: RunData, seconds: dict[str, float] | None = None
 ) -> bool:
-    """Replace the text between the README's make-paper markers; False if none.
+    """Rewrite the paper-vs-ours numbers on the docs page; False if it has no block.
 
     The new text is ``comparison_markdown(run)``, plus each study's wall time when
-    ``seconds`` is given.
+    ``seconds`` is given (``root``: the repository).
     """
     body = comparison_markdown(run)
     if seconds:
         took = ", ".join(f"{p} {t:.0f} s" for p, t in seconds.items())
         body += f"\nWall time of the studies (2 jobs): {took}.\n"
-    return replace_marked(readme, README_START, README_END, body)
+    return PAPER_NUMBERS.write(root, body)
+
+
+def headline_markdown(run: RunData) -> str:
+    """The README's short headline: the first problem's paper-vs-ours table."""
+    for problem in run.problems():
+        if problem in SECTIONS:
+            return SECTIONS[problem](run.select(problem))
+    return ""
+
+
+def update_headline(root: Path, run: RunData) -> bool:
+    """Rewrite the README's paper headline; False if it has no block or no table."""
+    text = headline_markdown(run)
+    return bool(text) and PAPER_HEADLINE.write(root, text)
 
 
 def write_paper_report(

@@ -31,12 +31,10 @@ from pso_decpomdp.report.leaderboard.tables import (
     headline,
     normalized_scores,
 )
-from pso_decpomdp.report.markers import replace_marked
+from pso_decpomdp.report.markers import LEADERBOARD_HEADLINE, LEADERBOARD_SUMMARY
 from pso_decpomdp.report.stats import markdown_table
 from pso_decpomdp.rundir.io import atomic_write_csv
 
-README_START = "<!-- make leaderboard: summary start -->"
-README_END = "<!-- make leaderboard: summary end -->"
 HEATMAP = "leaderboard_heatmap"
 
 
@@ -127,7 +125,7 @@ def largest_gaps(summary: pd.DataFrame, budget: int, n: int = 5) -> pd.DataFrame
 
 
 def summary_markdown(board: Leaderboard, result: dict[str, pd.DataFrame]) -> str:
-    """The short text for the top-level README: headline and largest gaps."""
+    """The summary on the leaderboard's docs page: headline and largest gaps."""
     identity = board.plan["identity"]
     n_cells = len(board.cells)
     text = (
@@ -275,6 +273,30 @@ def write_leaderboard(
     return written
 
 
-def update_readme(readme: Path, text: str) -> bool:
-    """Replace the text between the README's make-leaderboard markers; False if none."""
-    return replace_marked(readme, README_START, README_END, text)
+def readme_headline(board: Leaderboard, result: dict[str, pd.DataFrame]) -> str:
+    """The README's few lines: each searcher at the study's largest budget."""
+    budget = max(board.budgets)
+    head = result["headline"]
+    head = head[head["budget"] == budget]
+    frame = pd.DataFrame({
+        "searcher": head["searcher"].map(figures.searcher_name),
+        "cells": head["cells"],
+        "best on (ties too)": head["best_on"],
+        "median trial at the optimum": head["median_at_optimum"],
+        "mean normalized score": head["mean_score"],
+    })
+    return (
+        f"{len(board.cells)} cells, {board.plan['identity']['trials']} trials per cell, "
+        f"{budget:,} evaluated policies per trial; normalized score: 0 = random "
+        "search's mean, 1 = the optimum.\n\n" + markdown_table(frame)
+    )
+
+
+def update_summary(root: Path, text: str) -> bool:
+    """Rewrite the summary on the leaderboard's docs page; False if it has no block."""
+    return LEADERBOARD_SUMMARY.write(root, text)
+
+
+def update_headline(root: Path, text: str) -> bool:
+    """Rewrite the README's leaderboard headline; False if it has no block."""
+    return LEADERBOARD_HEADLINE.write(root, text)

@@ -1,0 +1,84 @@
+# The documentation site: `make docs` builds it into site/ with `mkdocs build --strict`
+# (a test does too), so a broken link, a missing page or a docstring the API pages
+# cannot read fails the build.
+site_name: decpomdp-pso
+site_description: >-
+  Particle Swarm Optimization of decentralized neural policies for Dec-POMDPs
+  (Mazurowski & Zurada, IEEE SIS 2007), and the searchers to compare it with.
+docs_dir: docs
+site_dir: site
+strict: true
+exclude_docs: |
+  /hooks/
+hooks:
+  - docs/hooks/repo_files.py
+
+theme:
+  name: material
+  font: false  # no web fonts: the site reads offline
+  features:
+    - navigation.sections
+    - navigation.top
+    - navigation.footer
+    - toc.follow
+    - search.highlight
+    - content.code.copy
+
+markdown_extensions:
+  - toc:
+      permalink: true
+  - tables
+  - admonition
+  - attr_list
+  - pymdownx.highlight
+  - pymdownx.superfences
+
+plugins:
+  - search
+  - mkdocstrings:
+      handlers:
+        python:
+          paths: [.]
+          options:
+            docstring_style: google
+            show_root_heading: true
+            show_source: false
+            members_order: source
+            heading_level: 2
+            show_signature_annotations: true
+            separate_signature: true
+            filters: ["!^_"]
+
+validation:
+  omitted_files: warn
+  absolute_links: warn
+  unrecognized_links: warn
+  anchors: warn
+
+nav:
+  - Home: index.md
+  - Getting started: getting-started.md
+  - Usage and configuration: usage.md
+  - Problems:
+      - The paper's Tiger: problems/tiger.md
+      - Navigation: problems/navigation.md
+      - Finite Dec-POMDPs: problems/dpomdp.md
+      - Finite-state controllers: problems/fsc.md
+  - Searchers: searchers.md
+  - The leaderboard: leaderboard.md
+  - Figures and the paper report: paper.md
+  - Scale and robustness: scale.md
+  - Performance: performance.md
+  - Layout: layout.md
+  - Reports:
+      - The paper report: repo/reports/paper/README.md
+      - The leaderboard report: repo/reports/leaderboard/README.md
+  - API reference:
+      - api/index.md
+      - Problems: api/problems.md
+      - Policies: api/policies.md
+      - Optimizers: api/optimizers.md
+      - Planners: api/planners.md
+      - The experiment runner: api/runner.md
+      - The D-POMDP model: api/dpomdp.md
+      - Reading results: api/results.md
