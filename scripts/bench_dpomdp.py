@@ -290,7 +290,7 @@ def tables_md(rows, work_rows, madds: float) -> dict[str, str]:
         best[r["cell"]] = max(best.get(r["cell"], 0.0), r["new"])
     work = [
         (
-            "| cell | all cells at the last step (|S|·JO^(h-1)) | reachable joint "
+            "| cell | all cells at the last step (\\|S\\|·JO^(h-1)) | reachable joint "
             "histories/policy | reachable cells/policy | operations/policy | bound "
             "tables/s (one thread) | best new tables/s | new / bound |"
         ),
