@@ -1,0 +1,106 @@
+"""Building a run's objects from a composed config: problem, policy, optimizer.
+
+The combination is checked from what each side declares (policies/base.py,
+problems/base.py) before the policy and the optimizer are built.
+"""
+
+from __future__ import annotations
+
+from hydra.utils import get_class, instantiate
+from omegaconf import DictConfig, OmegaConf
+
+from pso_decpomdp.experiment.validate import ConfigError, check_run_options
+from pso_decpomdp.policies.base import TABLES, searched_kind
+from pso_decpomdp.problems.base import policy_form
+
+
+def _build(group: str, node: DictConfig, objects: dict | None = None, **extra):
+    """Instantiate one config group, turning a ValueError into one that names the group.
+
+    ``objects`` are passed to the constructor as they are (Hydra would try to turn a
+    dataclass such as the model into a config).
+    """
+    try:
+        if objects:
+            return instantiate(node, _convert_="all", _partial_=True, **extra)(**objects)
+        return instantiate(node, _convert_="all", **extra)
+    except Exception as err:  # noqa: BLE001 (Hydra wraps every constructor error)
+        message = str(err.__cause__ or err)
+        # Library messages start with the offending field: make it a full config key.
+        key = message.split(" ", 1)[0].split("[", 1)[0]
+        raise ConfigError(f"{group}.{message}" if key in node else f"{group}: {message}") from None
+
+
+def build(cfg: DictConfig):
+    """(problem, policy, optimizer) from a composed config; raises ConfigError.
+
+    The combination is checked from what each side declares (policies/base.py,
+    problems/base.py) before the policy and the optimizer are built.
+    """
+    check_run_options(cfg)
+    problem = _build("problem", cfg.problem)
+    policy_class = _class_of("policy", cfg.policy)
+    optimizer_class = _class_of("optimizer", cfg.optimizer)
+    try:
+        form = policy_form(problem, policy_class)
+    except ValueError as err:
+        raise ConfigError(f"policy: {err}") from None
+    _build_with("problem", cfg.problem, lambda: problem.check_form(form))
+    kind = searched_kind(optimizer_class)
+    if kind != policy_class.params_kind:
+        raise ConfigError(_kind_mismatch(optimizer_class, kind))
+    options = OmegaConf.to_container(cfg.policy, resolve=True)
+    options.pop("_target_")
+    policy = _build_with("policy", options, lambda: policy_class.for_problem(problem, **options))
+    options, objects = _optimizer_options(cfg, optimizer_class, kind, problem, policy)
+    optimizer = _build("optimizer", cfg.optimizer, objects, **options)
+    return problem, policy, optimizer
+
+
+def _optimizer_options(cfg: DictConfig, cls: type, kind: str, problem, policy):
+    """(options, objects) the optimizer class declares it needs: the swarm size (a
+    ``n_particles`` field), table shapes (it searches tables) and, as objects, the
+    model (``needs_model``: planners, see pso_decpomdp/planners). The CLI hands
+    optimizers sizes and models, never the problem."""
+    options, objects = {}, {}
+    if kind == TABLES:
+        options["table_shapes"] = [list(s) for s in policy.table_shapes]
+    if "n_particles" in getattr(cls, "__dataclass_fields__", {}):
+        options["n_particles"] = cfg.n_particles
+    if getattr(cls, "needs_model", False):
+        if problem.model is None:
+            raise ConfigError(
+                f"optimizer: {cls.__name__} plans with the model of a finite Dec-POMDP; "
+                "use problem=dpomdp or problem=dectiger"
+            )
+        objects = {
+            "model": problem.model, "horizon": problem.horizon, "discount": problem.gamma
+        }
+    return options, objects
+
+
+def _class_of(group: str, node: DictConfig) -> type:
+    try:
+        return get_class(node._target_)
+    except (ImportError, AttributeError, ValueError) as err:
+        raise ConfigError(f"{group}: {err}") from None
+
+
+def _build_with(group: str, node, make):
+    """``make()``, turning a ValueError into a ConfigError naming the group's key."""
+    try:
+        return make()
+    except ValueError as err:
+        message = str(err)
+        key = message.split(" ", 1)[0].split("[", 1)[0]
+        raise ConfigError(f"{group}.{message}" if key in node else f"{group}: {message}") from None
+
+
+def _kind_mismatch(optimizer_class: type, kind: str) -> str:
+    name = optimizer_class.__name__
+    if kind == TABLES:
+        return f"optimizer: {name} searches action tables; use policy=tabular"
+    return (
+        "policy: tabular is searched by optimizer=brute_force, jesp, dice or "
+        f"dp_jesp; {name} searches real-valued parameters (use policy=mlp or policy=fsc)"
+    )

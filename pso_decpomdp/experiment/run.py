@@ -1,0 +1,136 @@
+"""Running one configured study in its run directory: lock, check, build, run the
+trials (resuming stored ones), write the results, print the summary."""
+
+from __future__ import annotations
+
+import logging
+from pathlib import Path
+
+import numpy as np
+from hydra.core.hydra_config import HydraConfig
+from omegaconf import DictConfig, OmegaConf
+
+from pso_decpomdp.experiment.build import build
+from pso_decpomdp.experiment.runner import run_trials
+from pso_decpomdp.experiment.summary import run_summary
+from pso_decpomdp.experiment.validate import (
+    ConfigError,
+    check_budget,
+    check_run_options,
+    trial_budget,
+)
+from pso_decpomdp.experiment.write import RESULT_FILES, write_results
+from pso_decpomdp.rundir import lifecycle, signals
+from pso_decpomdp.rundir.checkpoint import ResumeError, TrialStore
+
+log = logging.getLogger("pso_decpomdp")
+
+
+class TrialsFailed(RuntimeError):
+    """Some trials raised; their errors are in trials.csv, the others are kept."""
+
+
+def run(cfg: DictConfig, out_dir: Path, overrides: list[str] | None = None) -> float:
+    """Run (or resume) the configured study in ``out_dir``; returns the mean best fitness.
+
+    The directory is locked for the whole run and checked before anything is written
+    into it, so a refused run leaves it as it was. Every finished trial is stored at
+    once; the CSVs are rebuilt from all stored trials at the end, on Ctrl-C or SIGTERM,
+    and on any error, so nothing finished is lost or hidden.
+    """
+    check_run_options(cfg)
+    config = OmegaConf.to_container(cfg, resolve=True)
+    with lifecycle.locked(out_dir):
+        store = TrialStore(out_dir)
+        try:
+            store.check(config, RESULT_FILES)
+            problem, policy, optimizer = build(cfg)
+            evaluations = trial_budget(cfg, optimizer)
+            check_budget(cfg, problem, policy)
+            stored = store.load()
+        except ResumeError as err:
+            raise ConfigError(str(err)) from None
+        with signals.deferred():
+            stale = lifecycle.remove_stale_temporaries(out_dir)
+            store.claim(overrides if overrides is not None else [])
+            if HydraConfig.initialized():
+                lifecycle.write_hydra_snapshot(
+                    out_dir, cfg, HydraConfig.instance().cfg, store.meta["overrides"]
+                )
+        if stale:
+            log.info("removed %d stale temporary file(s) of an interrupted run", len(stale))
+        return _run_trials(cfg, out_dir, store, stored, problem, policy, optimizer,
+                           evaluations)
+
+
+def _labels(cfg: DictConfig, problem, optimizer) -> dict:
+    choices = HydraConfig.get().runtime.choices if HydraConfig.initialized() else {}
+    labels = {
+        "problem": choices.get("problem", type(problem).__name__),
+        "optimizer": choices.get("optimizer", type(optimizer).__name__),
+    }
+    # Finite Dec-POMDPs add instance, horizon and evaluation (exact | montecarlo:N).
+    labels.update(getattr(problem, "labels", {}))
+    return labels
+
+
+def _run_trials(
+    cfg, out_dir, store, stored, problem, policy, optimizer, evaluations: int
+) -> float:
+    labels = _labels(cfg, problem, optimizer)
+    trial_ids = list(range(cfg.trial_offset, cfg.trial_offset + cfg.trials))
+    results = dict(stored)  # every stored trial stays visible, requested or not
+    todo = [t for t in trial_ids if t not in results or results[t].status != "ok"]
+    log.info(
+        "%s with %s: trials %d..%d x %d evaluated policies, %d parameters, into %s",
+        labels["problem"], labels["optimizer"], trial_ids[0], trial_ids[-1],
+        evaluations, policy.n_params, out_dir,
+    )
+    done = len(trial_ids) - len(todo)
+    if done:
+        log.info("resuming: %d of %d trials already finished", done, len(trial_ids))
+    beyond = sorted(set(results) - set(trial_ids))
+    if beyond:
+        log.warning(
+            "%s holds %d more finished trial(s) than trials=%d asks for (ids %d..%d); "
+            "they stay in the CSVs", out_dir, len(beyond), cfg.trials, beyond[0],
+            beyond[-1],
+        )
+    try:
+        signals.check()  # a signal whose exception was lost during start-up
+        for result in run_trials(
+            problem, policy, optimizer,
+            trial_ids=todo, evaluations=evaluations, seed=cfg.seed,
+            n_jobs=cfg.n_jobs, record_iterations=list(cfg.record_iterations),
+            quiet=cfg.quiet,
+        ):
+            with signals.deferred():  # the trial file and run.json change together
+                store.save(result)
+                results[result.trial] = result
+    except KeyboardInterrupt:
+        finished = sum(results[t].status == "ok" for t in trial_ids if t in results)
+        log.warning(
+            "interrupted: %d of %d trials finished and kept; re-run with "
+            "hydra.run.dir=%s to continue", finished, len(trial_ids), out_dir,
+        )
+        raise SystemExit(130) from None
+    finally:
+        with signals.deferred():  # all CSVs of one moment, or none changed
+            write_results(out_dir, problem, [results[t] for t in sorted(results)],
+                          labels, cfg.seed)
+    kept = [results[t] for t in sorted(results)]
+    failed = [r for r in kept if r.status != "ok"]
+    best = np.array([r.best_fitness for r in kept if r.status == "ok"])
+    if best.size:
+        log.info(
+            "best fitness over %d trials: mean %.4g, std %.4g, max %.4g",
+            len(best), best.mean(), best.std(), best.max(),
+        )
+    print(run_summary(best, n_trials=len(results), out_dir=out_dir,
+                      optimum=getattr(problem, "known_optimum", None)), flush=True)
+    if failed:
+        raise TrialsFailed(
+            f"{len(failed)} of {len(kept)} trials failed (first: trial "
+            f"{failed[0].trial}: {failed[0].error}); see {out_dir / 'trials.csv'}"
+        )
+    return float(best.mean())

@@ -1,0 +1,33 @@
+"""Writing a run's result files from its finished trials, each one atomically."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from pso_decpomdp.experiment.runner import results_frames
+from pso_decpomdp.rundir.io import atomic_write_csv, atomic_write_npz
+
+RESULT_FILES = (
+    "trials.csv", "iterations.csv", "paths.csv", "best_params.npz", "layout.csv"
+)
+
+
+
+def write_results(
+    out_dir: Path, problem, results: list, labels: dict, seed: int
+) -> None:
+    """Rebuild every result file of ``out_dir`` from the finished trials, atomically."""
+    if not results:
+        return
+    for name, frame in results_frames(results, labels, seed).items():
+        atomic_write_csv(frame, out_dir / f"{name}.csv")
+    if hasattr(problem, "layout"):  # obstacles and starts, for the path figures
+        atomic_write_csv(problem.layout(), out_dir / "layout.csv")
+    atomic_write_npz(
+        out_dir / "best_params.npz",
+        trial=np.array([r.trial for r in results]),
+        best_fitness=np.array([r.best_fitness for r in results]),
+        params=np.stack([r.best_params for r in results]),
+    )
