@@ -12,6 +12,7 @@ exclude_docs: |
   /hooks/
 hooks:
   - docs/hooks/repo_files.py
+  - docs/hooks/unlisted_pages.py
 
 theme:
   name: material

@@ -50,3 +50,39 @@ def test_each_regenerated_block_is_on_its_page(block):
     text = (ROOT / block.page).read_text(encoding="utf-8")
     assert text.count(block.start) == 1 and text.count(block.end) == 1
     assert text.index(block.start) < text.index(block.end)
+
+
+def load_hook(name: str):
+    import importlib.util
+
+    path = ROOT / "docs" / "hooks" / f"{name}.py"
+    spec = importlib.util.spec_from_file_location(name, path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_a_page_missing_from_the_nav_is_listed_under_more(tmp_path):
+    from types import SimpleNamespace
+
+    hook = load_hook("unlisted_pages")
+    (tmp_path / "api").mkdir()
+    for page in ("index.md", "new.md", "api/index.md"):
+        (tmp_path / page).write_text("# x\n")
+    config = SimpleNamespace(docs_dir=str(tmp_path),
+                             nav=[{"Home": "index.md"}, {"API": ["api/index.md"]}])
+    assert hook.on_config(config).nav[-1] == {"More": ["new.md"]}
+    assert len(hook.on_config(config).nav) == 3  # nothing left to list: unchanged
+
+
+def test_links_to_repository_files_point_into_the_published_copy():
+    hook = load_hook("repo_files")
+    assert hook._site_uri("paper.md", "../reports/paper/README.md") == (
+        "repo/reports/paper/README.md")
+    assert hook._site_uri("problems/fsc.md", "../usage.md") == "usage.md"
+    assert hook._site_uri("repo/reports/paper/README.md", "tiger_sweep.png") == (
+        "repo/reports/paper/tiger_sweep.png")
+    # Unknown or external targets stay as written, for the strict build to judge.
+    assert hook._site_uri("paper.md", "../no/such/file.png") is None
+    assert hook._site_uri("paper.md", "https://example.org/x.png") is None
+    assert hook._site_uri("paper.md", "../../outside.md") is None

@@ -33,7 +33,8 @@ def _site_uri(page_uri: str, target: str) -> str | None:
     """The site path of a link's target from the page ``page_uri``; None: unknown."""
     if EXTERNAL.match(target):
         return None
-    real = posixpath.normpath(posixpath.join(posixpath.dirname(_real(page_uri)), target))
+    here = posixpath.dirname(_real(page_uri))
+    real = posixpath.normpath(posixpath.join(here, target))
     if real.startswith(DOCS):
         return real[len(DOCS):]
     if real.startswith("..") or not (ROOT / real).is_file():
@@ -52,7 +53,8 @@ def on_files(files: Files, config) -> Files:
         text = Path(page.abs_src_path).read_text(encoding="utf-8")
         for target in _links(text):
             uri = _site_uri(page.src_uri, target)
-            if uri is None or not uri.startswith(PREFIX) or files.get_file_from_path(uri):
+            in_docs = uri is None or not uri.startswith(PREFIX)
+            if in_docs or files.get_file_from_path(uri):
                 continue
             # Published, but not a page of the nav: only docs/ pages must be in it.
             added = File.generated(config, uri, abs_src_path=str(ROOT / _real(uri)),

@@ -286,8 +286,8 @@ def readme_headline(board: Leaderboard, result: dict[str, pd.DataFrame]) -> str:
         "mean normalized score": head["mean_score"],
     })
     return (
-        f"{len(board.cells)} cells, {board.plan['identity']['trials']} trials per cell, "
-        f"{budget:,} evaluated policies per trial; normalized score: 0 = random "
+        f"{len(board.cells)} cells, {board.plan['identity']['trials']} trials per "
+        f"cell, {budget:,} evaluated policies per trial; normalized score: 0 = random "
         "search's mean, 1 = the optimum.\n\n" + markdown_table(frame)
     )
 
