@@ -58,7 +58,7 @@ docs: setup
 	NO_MKDOCS_2_WARNING=1 $(VENV)/bin/mkdocs build --strict --site-dir site
 
 lint: setup
-	$(VENV)/bin/ruff check pso_decpomdp scripts tests
+	$(VENV)/bin/ruff check pso_decpomdp scripts tests docs/hooks
 
 clean:
 	rm -rf $(VENV) build site *.egg-info

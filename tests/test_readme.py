@@ -29,7 +29,8 @@ COMMAND = re.compile(r"(?:^|\s)(?:\.venv/bin/)?decpomdp-pso\s+(.*)$")
 REPORT = re.compile(r"(?:^|\s)(?:\.venv/bin/)?decpomdp-pso-report\s+(.*)$")
 MAKE = re.compile(r"^make\s+([\w-]+)")
 SCRIPT = re.compile(r"^python\s+(scripts/\S+\.py)")
-INLINE = re.compile(r"`((?:\.venv/bin/)?decpomdp-pso(?:-report)? [^`<…]*)`")
+# Inline code that starts with a command and has no placeholder (<dir>, ..., …).
+INLINE = re.compile(r"`((?:\.venv/bin/)?decpomdp-pso(?:-report)? (?:[^`<….]|\.(?!\.\.))*)`")
 
 
 def code_lines(path: Path) -> list[str]:
