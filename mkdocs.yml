@@ -7,6 +7,8 @@ site_description: >-
   (Mazurowski & Zurada, IEEE SIS 2007), and the searchers to compare it with.
 docs_dir: docs
 site_dir: site
+# site/index.html opens from the disk: links name their .html files.
+use_directory_urls: false
 strict: true
 exclude_docs: |
   /hooks/

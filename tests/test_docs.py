@@ -26,7 +26,7 @@ def test_the_site_builds_in_strict_mode(tmp_path, monkeypatch):
     site = tmp_path / "site"
     build(load_config(str(ROOT / "mkdocs.yml"), strict=True, site_dir=str(site)))
     # The API pages hold the contracts' docstrings, not just their headings.
-    problems = (site / "api" / "problems" / "index.html").read_text(encoding="utf-8")
+    problems = (site / "api" / "problems.html").read_text(encoding="utf-8")
     assert "check_form" in problems
     # Repository files the pages link (figures, reports) are published beside them.
     assert (site / "repo" / "reports" / "paper" / "tiger_fig1_histogram.png").is_file()
