@@ -9,6 +9,7 @@ from hydra import compose, initialize_config_module
 
 from pso_decpomdp.experiment import cli  # registers resolvers and schemas
 from pso_decpomdp.experiment.config import SCHEMAS
+from pso_decpomdp.policies.base import TABLES
 
 CONF = Path(cli.__file__).resolve().parents[2] / "conf"
 GROUPS = ("problem", "policy", "optimizer")
@@ -43,11 +44,15 @@ def test_every_optimizer_composes_and_builds(option):
     _, schema = schema_of("optimizer", option)
     from hydra.utils import get_class
 
-    tables = getattr(get_class(schema._target_), "needs_tables", False)
+    cls = get_class(schema._target_)
+    tables = cls.searches == TABLES
     # Table searches need finite histories: the paper's Tiger has none, Dec-Tiger has.
     cfg = compose_run(f"optimizer={option}", *(["problem=dectiger"] if tables else []))
     problem, policy, optimizer = cli.build(cfg)
-    assert getattr(optimizer, "n_particles", cfg.n_particles) == cfg.n_particles
+    # A swarm size field is the run's n_particles, and is declared so.
+    assert ("n_particles" in {f.name for f in fields(cls)}) == cls.takes_n_particles
+    if cls.takes_n_particles:
+        assert optimizer.n_particles == cfg.n_particles
     assert policy.n_agents == problem.n_agents
 
 
@@ -90,7 +95,7 @@ def test_schema_fields_are_the_constructor_arguments(group, option):
     # n_particles and table_shapes come from the run and the policy, not the group;
     # a planner's model, horizon and discount from the problem.
     passed = {"n_particles", "table_shapes"}
-    if getattr(target, "needs_model", False):
+    if group == "optimizer" and target.needs_model:
         passed |= {"model", "horizon", "discount"}
     arguments = set(inspect.signature(target).parameters) - passed
     assert {f.name for f in fields(schema)} - {"_target_"} == arguments

@@ -28,6 +28,7 @@ from pso_decpomdp.optimizers.pso import PSO
 from pso_decpomdp.optimizers.random_search import RandomSearch
 from pso_decpomdp.planners.dp_jesp import DPJESP
 from pso_decpomdp.policies.tabular import TabularPolicy
+from pso_decpomdp.problems.base import Problem
 from pso_decpomdp.problems.dec_tiger import DecTiger
 from pso_decpomdp.rundir.checkpoint import TrialStore
 
@@ -43,14 +44,14 @@ class Params:
     n_params: int
 
 
-class Sphere:
+class Sphere(Problem):
     """Smooth continuous problem: -|x - 0.3|^2, optimum 0."""
 
     def evaluate(self, policy, params, rng):
         return -np.sum((params - 0.3) ** 2, axis=1)
 
 
-class TableDistance:
+class TableDistance(Problem):
     """Smooth problem over tables: -|table - target|^2, the target deep in the count."""
 
     target = np.array([2, 1, 2, 0, 1, 1, 0], dtype=float)
@@ -59,7 +60,7 @@ class TableDistance:
         return -np.sum((params - self.target) ** 2, axis=1)
 
 
-class DecTigerTables:
+class DecTigerTables(Problem):
     """Dec-Tiger h=3 over tables, for the planners (they need its model)."""
 
     policy = TabularPolicy(2, TIGER.n_histories, TIGER.n_actions)
@@ -68,7 +69,7 @@ class DecTigerTables:
         return TIGER.evaluate(self.policy, params, rng)
 
 
-class NonFinite:
+class NonFinite(Problem):
     """Wraps a problem: counting rows over all calls, NaN on even rows and +inf on
     every fifth (batches of one row see both, too)."""
 
@@ -163,7 +164,7 @@ def test_states_are_not_mutated_or_refuse_reuse(case):
     state = opt.init(case.n_params, rng)
     candidates, state = opt.ask(state, rng)
     state = opt.tell(state, candidates, case.problem.evaluate(None, candidates, rng))
-    if getattr(opt, "consumes_state", False):  # the documented exception (CMA-ES)
+    if opt.consumes_state:  # the documented exception (CMA-ES)
         candidates, later = opt.ask(state, rng)
         with pytest.raises(RuntimeError, match="already passed to ask or tell"):
             opt.ask(state, rng)

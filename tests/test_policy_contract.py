@@ -6,7 +6,8 @@ import pytest
 from hydra.utils import get_class
 
 from pso_decpomdp.experiment.config import TARGETS
-from pso_decpomdp.policies.base import FORMS, TABLES, WEIGHTS, searched_kind
+from pso_decpomdp.optimizers.base import Optimizer
+from pso_decpomdp.policies.base import FORMS, TABLES, WEIGHTS
 from pso_decpomdp.policies.fsc import FSCPolicy
 from pso_decpomdp.policies.mlp import MLPPolicy
 from pso_decpomdp.policies.tabular import TabularPolicy
@@ -35,24 +36,19 @@ def test_every_problem_declares_the_forms_it_reads(cls):
 
 @pytest.mark.parametrize("cls", targets("optimizer"), ids=lambda c: c.__name__)
 def test_every_optimizer_searches_a_declared_kind(cls):
-    assert searched_kind(cls) in (WEIGHTS, TABLES)
+    assert issubclass(cls, Optimizer)
+    assert cls.searches in (WEIGHTS, TABLES)
+    assert "needs_tables" not in dir(cls)  # the legacy flag is gone: searches says it
 
 
-def test_searched_kind_reads_searches_then_needs_tables():
-    class Declared:
+def test_searches_defaults_to_weights_in_the_contract():
+    class Declared(Optimizer):
         searches = TABLES
 
-    class Old:
-        needs_tables = True
-
-    class Plain:
+    class Plain(Optimizer):
         pass
 
-    assert [searched_kind(c) for c in (Declared, Old, Plain)] == [
-        TABLES,
-        TABLES,
-        WEIGHTS,
-    ]
+    assert [c.searches for c in (Declared, Plain)] == [TABLES, WEIGHTS]
 
 
 @pytest.mark.parametrize(

@@ -10,8 +10,9 @@ from hydra.utils import get_class, instantiate
 from omegaconf import DictConfig, OmegaConf
 
 from pso_decpomdp.experiment.validate import ConfigError, check_run_options
-from pso_decpomdp.policies.base import TABLES, searched_kind
-from pso_decpomdp.problems.base import policy_form
+from pso_decpomdp.optimizers.base import Optimizer
+from pso_decpomdp.policies.base import TABLES, Policy
+from pso_decpomdp.problems.base import Problem, policy_form
 
 
 def _build(group: str, node: DictConfig, objects: dict | None = None, **extra):
@@ -39,14 +40,16 @@ def build(cfg: DictConfig):
     """
     check_run_options(cfg)
     problem = _build("problem", cfg.problem)
-    policy_class = _class_of("policy", cfg.policy)
-    optimizer_class = _class_of("optimizer", cfg.optimizer)
+    if not isinstance(problem, Problem):
+        raise ConfigError(_not_a("problem", type(problem), Problem))
+    policy_class = _class_of("policy", cfg.policy, Policy)
+    optimizer_class = _class_of("optimizer", cfg.optimizer, Optimizer)
     try:
         form = policy_form(problem, policy_class)
     except ValueError as err:
         raise ConfigError(f"policy: {err}") from None
     _build_with("problem", cfg.problem, lambda: problem.check_form(form))
-    kind = searched_kind(optimizer_class)
+    kind = optimizer_class.searches
     if kind != policy_class.params_kind:
         raise ConfigError(_kind_mismatch(optimizer_class, kind))
     options = OmegaConf.to_container(cfg.policy, resolve=True)
@@ -58,16 +61,16 @@ def build(cfg: DictConfig):
 
 
 def _optimizer_options(cfg: DictConfig, cls: type, kind: str, problem, policy):
-    """(options, objects) the optimizer class declares it needs: the swarm size (a
-    ``n_particles`` field), table shapes (it searches tables) and, as objects, the
-    model (``needs_model``: planners, see pso_decpomdp/planners). The CLI hands
+    """(options, objects) the optimizer class declares it needs: the swarm size
+    (``takes_n_particles``), table shapes (it searches tables) and, as objects, the
+    model (``needs_model``: planners, see pso_decpomdp/planners). The command hands
     optimizers sizes and models, never the problem."""
     options, objects = {}, {}
     if kind == TABLES:
         options["table_shapes"] = [list(s) for s in policy.table_shapes]
-    if "n_particles" in getattr(cls, "__dataclass_fields__", {}):
+    if cls.takes_n_particles:
         options["n_particles"] = cfg.n_particles
-    if getattr(cls, "needs_model", False):
+    if cls.needs_model:
         if problem.model is None:
             raise ConfigError(
                 f"optimizer: {cls.__name__} plans with the model of a finite Dec-POMDP; "
@@ -79,11 +82,19 @@ def _optimizer_options(cfg: DictConfig, cls: type, kind: str, problem, policy):
     return options, objects
 
 
-def _class_of(group: str, node: DictConfig) -> type:
+def _class_of(group: str, node: DictConfig, contract: type) -> type:
     try:
-        return get_class(node._target_)
+        cls = get_class(node._target_)
     except (ImportError, AttributeError, ValueError) as err:
         raise ConfigError(f"{group}: {err}") from None
+    if not issubclass(cls, contract):
+        raise ConfigError(_not_a(group, cls, contract))
+    return cls
+
+
+def _not_a(group: str, cls: type, contract: type) -> str:
+    return (f"{group}: {cls.__module__}.{cls.__qualname__} does not inherit "
+            f"{contract.__module__}.{contract.__name__}, the {group} contract")
 
 
 def _build_with(group: str, node, make):

@@ -70,7 +70,7 @@ def _labels(cfg: DictConfig, problem, optimizer) -> dict:
         "optimizer": choices.get("optimizer", type(optimizer).__name__),
     }
     # Finite Dec-POMDPs add instance, horizon and evaluation (exact | montecarlo:N).
-    labels.update(getattr(problem, "labels", {}))
+    labels.update(problem.labels)
     return labels
 
 
@@ -127,7 +127,7 @@ def _run_trials(
             len(best), best.mean(), best.std(), best.max(),
         )
     print(run_summary(best, n_trials=len(results), out_dir=out_dir,
-                      optimum=getattr(problem, "known_optimum", None)), flush=True)
+                      optimum=problem.known_optimum), flush=True)
     if failed:
         raise TrialsFailed(
             f"{len(failed)} of {len(kept)} trials failed (first: trial "

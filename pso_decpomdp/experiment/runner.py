@@ -115,7 +115,7 @@ def optimize(
     rows: list[tuple[int, int, float, float, float]] = []
     paths = []
     n_evaluations = n_nonfinite = 0
-    record = set(record_iterations) if hasattr(problem, "paths") else set()
+    record = set(record_iterations) if problem.draws_paths else set()
     iteration = 0
     while n_evaluations < evaluations:
         candidates, state = optimizer.ask(state, rng_ask)

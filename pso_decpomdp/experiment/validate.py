@@ -88,9 +88,7 @@ def check_budget(cfg: DictConfig, problem, policy) -> None:
     n_params = policy.n_params
     workers = worker_count(cfg.n_jobs, cfg.trials)
     per_worker = 8.0 * 8 * cfg.n_particles * n_params
-    estimate = getattr(problem, "memory_estimate", None)
-    if estimate is not None:
-        per_worker += estimate(cfg.n_particles, policy)
+    per_worker += problem.memory_estimate(cfg.n_particles, policy)
     try:
         limits.check_size(
             f"n_particles={cfg.n_particles} x {n_params} parameters x {workers} "
@@ -108,12 +106,12 @@ def trial_budget(cfg: DictConfig, optimizer) -> int:
     """Evaluated policies per trial: the optimizer's own fixed budget where it has one
     (brute force: every table; DICE: N x its iterations), else ``evaluations``, else
     ``n_particles x iterations`` (PSO's count, so every searcher gets PSO's budget)."""
-    own = getattr(optimizer, "evaluation_budget", None)
+    own = optimizer.evaluation_budget
     if own is not None:
         if cfg.evaluations is not None:
             raise ConfigError(
                 f"evaluations: {type(optimizer).__name__} fixes its own budget "
-                f"({own:,} policies per trial){getattr(optimizer, 'budget_hint', '')}; "
+                f"({own:,} policies per trial){optimizer.budget_hint}; "
                 "leave evaluations=null"
             )
         return int(own)

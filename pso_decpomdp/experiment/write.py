@@ -23,8 +23,9 @@ def write_results(
         return
     for name, frame in results_frames(results, labels, seed).items():
         atomic_write_csv(frame, out_dir / f"{name}.csv")
-    if hasattr(problem, "layout"):  # obstacles and starts, for the path figures
-        atomic_write_csv(problem.layout(), out_dir / "layout.csv")
+    layout = problem.layout()  # obstacles and starts, for the path figures
+    if layout is not None:
+        atomic_write_csv(layout, out_dir / "layout.csv")
     atomic_write_npz(
         out_dir / "best_params.npz",
         trial=np.array([r.trial for r in results]),

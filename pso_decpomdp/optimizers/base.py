@@ -3,14 +3,15 @@
 from __future__ import annotations
 
 from dataclasses import replace
-from typing import Any, Protocol, TypeVar, runtime_checkable
+from typing import Any, ClassVar, TypeVar
 
 import numpy as np
 
+from pso_decpomdp.policies.base import WEIGHTS, ParamKind
 
-@runtime_checkable
-class Optimizer(Protocol):
-    """A batch optimizer that never sees the problem.
+
+class Optimizer:
+    """A batch optimizer that never sees the problem; every optimizer inherits this.
 
     ``init`` gives a state; ``ask(state, rng)`` gives a (B, n_params) candidate matrix
     and a new state, where B >= 1 is the optimizer's own batch size (PSO: its
@@ -29,13 +30,40 @@ class Optimizer(Protocol):
     with ``consumes_state = True`` (CMA-ES: cma's strategy object is mutable and too
     large to copy at every call): its ``ask`` and ``tell`` take the state over, and
     using a state a second time raises instead of silently giving another answer.
+
+    Declared capabilities (class attributes; the defaults fit a weight searcher):
+        searches: the parameter kind it searches, ``weights`` or ``tables``
+            (``tables``: the command passes ``table_shapes`` and needs
+            policy=tabular).
+        takes_n_particles: its constructor takes the run's ``n_particles``.
+        needs_model: it plans with the finite model (planners/base.py).
+        consumes_state: the exception above.
+        evaluation_budget: a budget it fixes itself (policies per trial), or None.
+        budget_hint: how to change that budget, appended to the refusal of
+            ``evaluations=`` beside it.
+        display_name: its name in tables and figures ("": the config option's).
     """
 
-    def init(self, n_params: int, rng: np.random.Generator) -> Any: ...
+    searches: ClassVar[ParamKind] = WEIGHTS
+    takes_n_particles: ClassVar[bool] = False
+    needs_model: ClassVar[bool] = False
+    consumes_state: ClassVar[bool] = False
+    budget_hint: ClassVar[str] = ""
+    display_name: ClassVar[str] = ""
 
-    def ask(self, state: Any, rng: np.random.Generator) -> tuple[np.ndarray, Any]: ...
+    @property
+    def evaluation_budget(self) -> int | None:
+        """Evaluated policies per trial it fixes itself; None: the run's budget."""
+        return None
 
-    def tell(self, state: Any, candidates: np.ndarray, fitness: np.ndarray) -> Any: ...
+    def init(self, n_params: int, rng: np.random.Generator) -> Any:
+        raise NotImplementedError(f"{type(self).__name__} does not define init")
+
+    def ask(self, state: Any, rng: np.random.Generator) -> tuple[np.ndarray, Any]:
+        raise NotImplementedError(f"{type(self).__name__} does not define ask")
+
+    def tell(self, state: Any, candidates: np.ndarray, fitness: np.ndarray) -> Any:
+        raise NotImplementedError(f"{type(self).__name__} does not define tell")
 
 
 def check_positive(name: str, value: Any, *, integer: bool = False) -> None:

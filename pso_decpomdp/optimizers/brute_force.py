@@ -14,7 +14,13 @@ from math import prod
 
 import numpy as np
 
-from pso_decpomdp.optimizers.base import check_positive, keep_best, table_shapes_of
+from pso_decpomdp.optimizers.base import (
+    Optimizer,
+    check_positive,
+    keep_best,
+    table_shapes_of,
+)
+from pso_decpomdp.policies.base import TABLES
 
 
 @dataclass(frozen=True)
@@ -32,7 +38,7 @@ def decode(indices: np.ndarray, radices: np.ndarray) -> np.ndarray:
 
 
 @dataclass(frozen=True)
-class BruteForce:
+class BruteForce(Optimizer):
     """Args: batch_size (tables per ask), max_count, table_shapes: per agent
     (histories, actions), passed in by the CLI."""
 
@@ -40,7 +46,7 @@ class BruteForce:
     max_count: int = 20_000_000
     table_shapes: tuple[tuple[int, int], ...] = ()
 
-    needs_tables = True  # the CLI passes table_shapes and requires policy=tabular
+    searches = TABLES  # the command passes table_shapes and requires policy=tabular
 
     def __post_init__(self) -> None:
         shapes = table_shapes_of(self.table_shapes, "brute_force")

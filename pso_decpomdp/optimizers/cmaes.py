@@ -36,7 +36,12 @@ import cma
 import numpy as np
 from threadpoolctl import ThreadpoolController
 
-from pso_decpomdp.optimizers.base import check_positive, keep_best, tell_last
+from pso_decpomdp.optimizers.base import (
+    Optimizer,
+    check_positive,
+    keep_best,
+    tell_last,
+)
 
 
 @cache
@@ -89,7 +94,7 @@ class CMAESState:
 
 
 @dataclass(frozen=True)
-class CMAES:
+class CMAES(Optimizer):
     """CMA-ES hyperparameters, fixed for a run.
 
     Args:

@@ -16,12 +16,14 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from pso_decpomdp.optimizers.base import (
+    Optimizer,
     check_positive,
     check_table_params,
     keep_best,
     table_shapes_of,
     tell_last,
 )
+from pso_decpomdp.policies.base import TABLES
 
 
 @dataclass(frozen=True)
@@ -64,7 +66,7 @@ def action_frequencies(
 
 
 @dataclass(frozen=True)
-class DICE:
+class DICE(Optimizer):
     """Args: n_samples (N), n_best (Nb), alpha (learning rate in (0, 1]),
     iterations (the trial's budget is N x iterations; None: the run's budget),
     table_shapes (per agent (histories, actions), from the CLI)."""
@@ -75,7 +77,7 @@ class DICE:
     iterations: int | None = 50
     table_shapes: tuple[tuple[int, int], ...] = ()
 
-    needs_tables = True
+    searches = TABLES
     budget_hint = ": n_samples x optimizer.iterations (optimizer.iterations=null gives the "\
         "run's evaluations instead)"
 

@@ -15,6 +15,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from pso_decpomdp.optimizers.base import (
+    Optimizer,
     check_positive,
     check_table_params,
     keep_best,
@@ -23,6 +24,7 @@ from pso_decpomdp.optimizers.base import (
     table_shapes_of,
 )
 from pso_decpomdp.optimizers.brute_force import decode
+from pso_decpomdp.policies.base import TABLES
 
 IMPROVEMENT = 1e-9  # a best response must beat the current value by this much
 
@@ -45,7 +47,7 @@ class JESPState:
 
 
 @dataclass(frozen=True)
-class JESP:
+class JESP(Optimizer):
     """Args: batch_size (candidates per ask), max_candidates (refuse a best response
     over more tables), table_shapes (from the CLI)."""
 
@@ -53,7 +55,7 @@ class JESP:
     max_candidates: int = 20_000_000
     table_shapes: tuple[tuple[int, int], ...] = ()
 
-    needs_tables = True
+    searches = TABLES
 
     def __post_init__(self) -> None:
         shapes = table_shapes_of(self.table_shapes, "jesp")

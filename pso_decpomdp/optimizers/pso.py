@@ -18,7 +18,13 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from pso_decpomdp.optimizers.base import better, check_positive, keep_best, tell_last
+from pso_decpomdp.optimizers.base import (
+    Optimizer,
+    better,
+    check_positive,
+    keep_best,
+    tell_last,
+)
 from pso_decpomdp.optimizers.pso_kernel import pso_move
 from pso_decpomdp.optimizers.topologies import ring_best
 
@@ -60,7 +66,7 @@ def pso_step(
 
 
 @dataclass(frozen=True)
-class PSO:
+class PSO(Optimizer):
     """PSO hyperparameters, fixed for a run.
 
     Args:
@@ -75,6 +81,8 @@ class PSO:
         velocity_clamp: clip each velocity component to +-this; None for no clamp.
         position_bound: clip each position to +-this; None for no bound.
     """
+
+    takes_n_particles = True  # the swarm size is the run's n_particles
 
     n_particles: int
     w: float = 0.4

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pso_decpomdp.optimizers.base import check_positive, tell_last
+from pso_decpomdp.optimizers.base import Optimizer, check_positive, tell_last
 
 
 @dataclass(frozen=True)
@@ -22,8 +22,10 @@ class RandomSearchState:
 
 
 @dataclass(frozen=True)
-class RandomSearch:
+class RandomSearch(Optimizer):
     """Args: n_particles: draws per iteration; init_position: draws are U(-a, a)."""
+
+    takes_n_particles = True  # draws per iteration: the run's n_particles
 
     n_particles: int
     init_position: float = 1.0

@@ -38,6 +38,7 @@ from pso_decpomdp.optimizers.base import (
     tell_last,
 )
 from pso_decpomdp.optimizers.jesp import IMPROVEMENT  # the same termination rule
+from pso_decpomdp.planners.base import Planner
 
 
 @dataclass(frozen=True)
@@ -162,7 +163,7 @@ class BestResponse:
 
 
 @dataclass(frozen=True)
-class DPJESP:
+class DPJESP(Planner):
     """Args: model, horizon, discount (from the CLI: the planner role), max_cells
     (refuse a best response whose last level holds more belief entries),
     table_shapes (from the CLI)."""
@@ -173,8 +174,6 @@ class DPJESP:
     max_cells: int = 50_000_000
     table_shapes: tuple[tuple[int, int], ...] = ()
 
-    needs_tables = True
-    needs_model = True
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "table_shapes", table_shapes_of(self.table_shapes, "dp_jesp"))

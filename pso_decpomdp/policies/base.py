@@ -12,17 +12,19 @@ declarations alone, before anything is built:
 - ``params_kind``: what its flat parameter vector is. ``weights``: any real vector
   is a policy (PSO, random search, CMA-ES search these); ``tables``: integer action
   tables (brute force, JESP and DICE enumerate or sample these). An optimizer says
-  which kind it searches in ``searches`` (see ``searched_kind``); a planner that
-  needs the finite model instead sets ``needs_model = True`` and receives
-  ``model``, ``horizon`` and ``discount`` from the CLI (never the problem itself).
+  which kind it searches in ``searches`` (optimizers/base.py); a planner that
+  needs the finite model instead sets ``needs_model = True`` (planners/base.py) and
+  receives ``model``, ``horizon`` and ``discount`` from the command (never the
+  problem itself).
 
-A new policy is one module with a class that declares both and a ``for_problem``
-constructor, plus one YAML in conf/policy/ naming it in ``_target_``.
+A new policy is one module with a class that inherits ``Policy``, declares both and
+has a ``for_problem`` constructor, plus one YAML in conf/policy/ naming it in
+``_target_``.
 """
 
 from __future__ import annotations
 
-from typing import Any, ClassVar, Literal, Protocol, runtime_checkable
+from typing import Any, ClassVar, Literal
 
 import numpy as np
 
@@ -36,37 +38,34 @@ TABLES = "tables"
 ParamKind = Literal["weights", "tables"]
 
 
-@runtime_checkable
-class Policy(Protocol):
+class Policy:
     """A joint policy family: the map from a particle's flat vector to behaviour.
+
+    Every policy class inherits this contract and sets the class attributes.
 
     Attributes:
         forms: the ways problems can read it (``FORMS``).
         params_kind: ``weights`` or ``tables``.
         n_agents: agents.
         n_params: length of one particle's flat vector.
+        display_name: its name in tables and figures ("": the config option's).
     """
 
-    forms: ClassVar[tuple[str, ...]]
-    params_kind: ClassVar[ParamKind]
+    forms: ClassVar[tuple[str, ...]] = ()
+    params_kind: ClassVar[ParamKind] = WEIGHTS
+    display_name: ClassVar[str] = ""
     n_agents: int
     n_params: int
 
     @classmethod
     def for_problem(cls, problem: Any, **options: Any) -> Policy:
         """The policy sized for ``problem`` (it reads the problem's declared sizes)."""
-        ...
+        raise NotImplementedError(f"{cls.__name__} does not define for_problem")
 
-
-def searched_kind(optimizer_class: type) -> ParamKind:
-    """The parameter kind an optimizer class searches (``searches``, else weights).
-
-    Optimizers written before this contract say ``needs_tables = True`` instead.
-    """
-    kind = getattr(optimizer_class, "searches", None)
-    if kind is None:
-        kind = TABLES if getattr(optimizer_class, "needs_tables", False) else WEIGHTS
-    return kind
+    def floats_per_history(self) -> int:
+        """Working floats per observation history its ``action_tables`` holds beside
+        the tables and outputs (a network's hidden layer), for memory estimates."""
+        return 0
 
 
 def softmax(logits: np.ndarray) -> np.ndarray:

@@ -20,6 +20,7 @@ from pso_decpomdp.policies.base import (
     CONTROLLERS,
     WEIGHTS,
     ParamKind,
+    Policy,
     argmax_onehot,
     softmax,
 )
@@ -47,7 +48,7 @@ class Controllers:
 
 
 @dataclass(frozen=True)
-class FSCPolicy:
+class FSCPolicy(Policy):
     """Per-agent finite-state controllers with a flat parameter layout.
 
     The flat vector of one particle is ``[agent 0 | agent 1 | ...]``; agent i's block

@@ -14,7 +14,13 @@ from typing import Any, ClassVar, Literal
 
 import numpy as np
 
-from pso_decpomdp.policies.base import ACTION_TABLES, HEADINGS, WEIGHTS, ParamKind
+from pso_decpomdp.policies.base import (
+    ACTION_TABLES,
+    HEADINGS,
+    WEIGHTS,
+    ParamKind,
+    Policy,
+)
 from pso_decpomdp.policies.mlp_kernel import CHUNK, argmax_layer, first_layer
 
 Activation = Literal["tanh", "relu", "sigmoid", "identity"]
@@ -33,7 +39,7 @@ ACTIVATIONS: dict[str, Callable[[np.ndarray], np.ndarray]] = {
 
 
 @dataclass(frozen=True)
-class MLPPolicy:
+class MLPPolicy(Policy):
     """Per-agent networks ``in -> hidden (activation) -> out`` with a flat layout.
 
     The flat vector of one particle is ``[agent 0 | agent 1 | ...]`` and each agent's
@@ -58,6 +64,10 @@ class MLPPolicy:
 
     forms: ClassVar[tuple[str, ...]] = (ACTION_TABLES, HEADINGS)
     params_kind: ClassVar[ParamKind] = WEIGHTS
+
+    def floats_per_history(self) -> int:
+        """The hidden layer's outputs, held for every history while tables are read."""
+        return self.hidden
 
     @classmethod
     def for_problem(cls, problem: Any, **options: Any) -> MLPPolicy:

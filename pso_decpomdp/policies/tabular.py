@@ -13,11 +13,11 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from pso_decpomdp.policies.base import ACTION_TABLES, TABLES, ParamKind
+from pso_decpomdp.policies.base import ACTION_TABLES, TABLES, ParamKind, Policy
 
 
 @dataclass(frozen=True)
-class TabularPolicy:
+class TabularPolicy(Policy):
     """Action tables of ``n_agents`` agents.
 
     Args:

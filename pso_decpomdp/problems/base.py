@@ -2,9 +2,10 @@
 
 from __future__ import annotations
 
-from typing import Any, ClassVar, Protocol, runtime_checkable
+from typing import Any, ClassVar
 
 import numpy as np
+import pandas as pd
 
 from pso_decpomdp.policies.base import ACTION_TABLES, CONTROLLERS, HEADINGS
 
@@ -16,9 +17,12 @@ FORM_NEEDS = {
 }
 
 
-@runtime_checkable
-class Problem(Protocol):
-    """A Dec-POMDP as the runner sees it.
+class Problem:
+    """A Dec-POMDP as the runner sees it; every problem class inherits this contract.
+
+    Required: ``n_agents``, ``policy_forms`` and ``evaluate``. Everything else is an
+    optional capability, declared here with its default, so the command reads it
+    without probing; a problem overrides what it has.
 
     Attributes:
         n_agents: number of agents.
@@ -30,11 +34,21 @@ class Problem(Protocol):
             ``single_observation_size``.
         model: the finite model (``TabularDecPOMDP``) a planner may read, with
             ``horizon`` and ``gamma``; None for problems defined only in code.
+        known_optimum: the best fitness known (proven or published), for the
+            end-of-run summary; None when there is none.
+        draws_paths: it has ``paths``: positions of the agents under one joint
+            policy, recorded at ``record_iterations`` into paths.csv.
+        display_name: the name in tables and figures ("" : the config option's).
     """
 
     n_agents: int
-    policy_forms: ClassVar[tuple[str, ...]]
-    model: Any
+    policy_forms: ClassVar[tuple[str, ...]] = ()
+    model: Any = None
+    horizon: int | None = None
+    gamma: float = 1.0
+    known_optimum: float | None = None
+    draws_paths: ClassVar[bool] = False
+    display_name: ClassVar[str] = ""
 
     def evaluate(
         self, policy: Any, params: np.ndarray, rng: np.random.Generator
@@ -49,11 +63,39 @@ class Problem(Protocol):
         Returns:
             (n_particles,) float64 fitness.
         """
-        ...
+        raise NotImplementedError(f"{type(self).__name__} does not define evaluate")
+
+    def evaluate_reference(
+        self, policy: Any, params: np.ndarray, rng: np.random.Generator
+    ) -> np.ndarray:
+        """``evaluate`` by the plain-loop reference, one joint policy at a time (the
+        problem contract suite checks the two agree)."""
+        raise NotImplementedError(
+            f"{type(self).__name__} has no plain-loop reference evaluation"
+        )
 
     def check_form(self, form: str) -> None:
-        """Refuse, with a ValueError naming the key, sizes it cannot hold in ``form``."""
-        ...
+        """Refuse, with a ValueError naming the key, sizes it cannot hold in ``form``
+        (the default: every size fits)."""
+
+    @property
+    def labels(self) -> dict[str, Any]:
+        """Constant columns it adds to the result CSVs (finite models: instance,
+        horizon, evaluation, optimum); none by default."""
+        return {}
+
+    def memory_estimate(self, n_particles: int, policy: Any) -> float:
+        """Rough bytes one evaluation of ``n_particles`` policies allocates beyond the
+        swarm itself (the command refuses a run that would not fit); 0 by default."""
+        return 0.0
+
+    def paths(self, policy: Any, params: np.ndarray) -> pd.DataFrame:
+        """Positions (agent, t, x, y) under one joint policy, where ``draws_paths``."""
+        raise NotImplementedError(f"{type(self).__name__} draws no paths")
+
+    def layout(self) -> pd.DataFrame | None:
+        """The world and its obstacles for the figures (layout.csv); None: none."""
+        return None
 
 
 def policy_form(problem: Any, policy: Any) -> str:

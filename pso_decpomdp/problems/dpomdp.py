@@ -31,7 +31,7 @@ from pso_decpomdp.dpomdp.histories import history_count, history_inputs
 from pso_decpomdp.dpomdp.model import TabularDecPOMDP
 from pso_decpomdp.dpomdp.parser import load_dpomdp
 from pso_decpomdp.policies.base import ACTION_TABLES, CONTROLLERS
-from pso_decpomdp.problems.base import policy_form
+from pso_decpomdp.problems.base import Problem, policy_form
 from pso_decpomdp.rundir import limits
 
 log = logging.getLogger("pso_decpomdp")
@@ -44,7 +44,7 @@ FSC_HINT = "policy=fsc (finite-state controllers, any horizon up to 10,000)"
 
 
 @dataclass(frozen=True, kw_only=True)
-class FiniteDecPOMDP:
+class FiniteDecPOMDP(Problem):
     """A tabular Dec-POMDP at a finite horizon; subclasses say where the model is from.
 
     Args:
@@ -226,7 +226,7 @@ class FiniteDecPOMDP:
         Monte-Carlo's episode arrays (exact evaluation works in bounded chunks)."""
         total = 0.0
         if policy_form(self, policy) == ACTION_TABLES:
-            per_history = 8.0 * (2 + max(self.n_actions) + getattr(policy, "hidden", 0))
+            per_history = 8.0 * (2 + max(self.n_actions) + policy.floats_per_history())
             total += n_particles * sum(self.n_histories) * per_history
         if self.evaluation == "montecarlo":
             total += 8.0 * n_particles * self.n_episodes * (self.n_agents + 6)
@@ -251,6 +251,39 @@ class FiniteDecPOMDP:
             return self.controller_evaluator.montecarlo(controllers, self.n_episodes, rng)
         tables = self.action_tables(policy, params)
         return self.evaluator.montecarlo(tables, self.n_episodes, rng)
+
+    def evaluate_reference(
+        self, policy: Any, params: np.ndarray, rng: np.random.Generator
+    ) -> np.ndarray:
+        """Exact values by the readable recursions, one joint policy at a time (over
+        histories: evaluation/reference.py; over controllers: fsc_reference.py).
+
+        Monte-Carlo evaluation has no reference here: its kernels are checked draw
+        by draw against ``simulate_reference`` (tests/test_dpomdp_evaluation.py).
+        """
+        from pso_decpomdp.dpomdp.evaluation.fsc_reference import (
+            controller_value_reference,
+        )
+        from pso_decpomdp.dpomdp.evaluation.reference import (
+            joint_policy_value_reference,
+        )
+
+        if self.evaluation != "exact":
+            raise NotImplementedError("montecarlo evaluation has no loop reference")
+        m, h, g = self.model, self.horizon, self.gamma
+        if policy_form(self, policy) == CONTROLLERS:
+            c = policy.controllers(params)
+            return np.array([
+                controller_value_reference(
+                    m, [a[p] for a in c.actions], [t[p] for t in c.transitions], h, g
+                )
+                for p in range(len(params))
+            ])
+        tables = self.action_tables(policy, params)
+        return np.array([
+            joint_policy_value_reference(m, [t[p] for t in tables], h, g)
+            for p in range(len(params))
+        ])
 
     def exact_value(self, policy: Any, params: np.ndarray) -> np.ndarray:
         """Exact expected return whatever ``evaluation`` says (for reporting)."""

@@ -24,6 +24,7 @@ import pandas as pd
 from pso_decpomdp.policies.base import HEADINGS
 from pso_decpomdp.policies.mlp import MLPPolicy
 from pso_decpomdp.problems import geometry
+from pso_decpomdp.problems.base import Problem
 from pso_decpomdp.problems.navigation_kernel import (
     ACTIVATION_CODES,
     moves_blocked_compiled,
@@ -51,7 +52,7 @@ def _numbers(name: str, value, size: int) -> tuple[float, ...]:
 
 
 @dataclass(frozen=True)
-class Navigation:
+class Navigation(Problem):
     """Agents on the plane who must get close (problem=navigation).
 
     Args:
@@ -86,7 +87,7 @@ class Navigation:
     single_observation_size = 2  # own (x, y)
     single_action_size = 1  # heading output o
     policy_forms: ClassVar[tuple[str, ...]] = (HEADINGS,)
-    model = None  # no tabular model for planners
+    draws_paths = True  # paths() and layout() feed the path figures
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__  # frozen: normalise once, here
@@ -336,6 +337,17 @@ class Navigation:
         """
         final, _ = self.simulate(policy, params)
         return self.start_spread() - self.spread(final)
+
+    def evaluate_reference(
+        self,
+        policy: Any,
+        params: np.ndarray,
+        rng: np.random.Generator | None = None,
+    ) -> np.ndarray:
+        """The same fitness from the loop simulation of navigation_reference.py."""
+        from pso_decpomdp.problems.navigation_reference import evaluate_reference
+
+        return evaluate_reference(self, policy, params)
 
     def paths(self, policy: Any, params: np.ndarray) -> pd.DataFrame:
         """Positions of every agent at t = 0..horizon under one joint policy.

@@ -17,6 +17,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from pso_decpomdp.policies.base import ACTION_TABLES
+from pso_decpomdp.problems.base import Problem
 
 OPEN_LEFT, OPEN_RIGHT, LISTEN = 0, 1, 2
 ACTIONS = ("OpenLeft", "OpenRight", "Listen")
@@ -97,7 +98,7 @@ def brute_force_values(chunk: int = 65536) -> np.ndarray:
 
 
 @dataclass(frozen=True)
-class PaperTiger:
+class PaperTiger(Problem):
     """The paper's Tiger problem (problem=tiger); evaluation is exact, no sampling.
 
     Args:
@@ -113,7 +114,6 @@ class PaperTiger:
     n_histories = (N_HISTORIES, N_HISTORIES)
     n_actions = (3, 3)
     policy_forms: ClassVar[tuple[str, ...]] = (ACTION_TABLES,)
-    model = None  # no tabular model for planners
     known_optimum = 144.0  # unique maximum, proven by brute force (tests/test_tiger.py)
 
     def __post_init__(self) -> None:
@@ -139,3 +139,11 @@ class PaperTiger:
     ) -> np.ndarray:
         """Exact fitness of each particle, (P,); ``rng`` is unused (no sampling)."""
         return tables_value(self.policy_tables(policy, params))
+
+    def evaluate_reference(
+        self, policy: Any, params: np.ndarray, rng: np.random.Generator
+    ) -> np.ndarray:
+        """Each particle's tables scored by enumerating states and observations."""
+        from pso_decpomdp.problems.reference import tiger_tables_value_reference
+
+        return tiger_tables_value_reference(self.policy_tables(policy, params))

@@ -1,0 +1,20 @@
+"""The planner contract: an optimizer that plans with the finite model.
+
+A planner is an ``Optimizer`` (ask/tell, budget in evaluated policies) that declares
+``needs_model``: the command passes it ``model`` (``TabularDecPOMDP``), ``horizon``
+and ``discount`` as constructor arguments, and refuses problems without a model.
+"""
+
+from __future__ import annotations
+
+from typing import ClassVar
+
+from pso_decpomdp.optimizers.base import Optimizer
+from pso_decpomdp.policies.base import TABLES, ParamKind
+
+
+class Planner(Optimizer):
+    """An optimizer over action tables that reads the finite model."""
+
+    searches: ClassVar[ParamKind] = TABLES
+    needs_model: ClassVar[bool] = True
