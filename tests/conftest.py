@@ -10,6 +10,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from pso_decpomdp.experiment.config import register_schemas
+
+register_schemas()  # tests compose any option through Hydra's compose API
+
 REPO = Path(__file__).resolve().parents[1]
 CLI = Path(sys.executable).parent / "decpomdp-pso"
 

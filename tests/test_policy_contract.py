@@ -3,9 +3,8 @@
 from __future__ import annotations
 
 import pytest
-from hydra.utils import get_class
 
-from pso_decpomdp.experiment.config import TARGETS
+from pso_decpomdp import registry
 from pso_decpomdp.optimizers.base import Optimizer
 from pso_decpomdp.policies.base import FORMS, TABLES, WEIGHTS
 from pso_decpomdp.policies.fsc import FSCPolicy
@@ -18,7 +17,7 @@ from pso_decpomdp.problems.tiger import PaperTiger
 
 
 def targets(group):
-    return [get_class(t) for (g, _), t in TARGETS.items() if g == group]
+    return [e.load() for e in registry.entries(group).values()]
 
 
 @pytest.mark.parametrize("cls", targets("policy"), ids=lambda c: c.__name__)

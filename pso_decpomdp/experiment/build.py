@@ -9,6 +9,7 @@ from __future__ import annotations
 from hydra.utils import get_class, instantiate
 from omegaconf import DictConfig, OmegaConf
 
+from pso_decpomdp import registry
 from pso_decpomdp.experiment.validate import ConfigError, check_run_options
 from pso_decpomdp.optimizers.base import Optimizer
 from pso_decpomdp.policies.base import TABLES, Policy
@@ -108,10 +109,17 @@ def _build_with(group: str, node, make):
 
 
 def _kind_mismatch(optimizer_class: type, kind: str) -> str:
+    """The refusal of a searcher and a policy of different parameter kinds; the
+    options it suggests are read from the registry (conf/<group>/*.yaml)."""
     name = optimizer_class.__name__
+    policies = [f"policy={p}" for p in registry.options_where(
+        "policy", lambda c: c.params_kind == kind)]
     if kind == TABLES:
-        return f"optimizer: {name} searches action tables; use policy=tabular"
+        return f"optimizer: {name} searches action tables; use {registry.or_list(policies)}"
+    tables = registry.options_where("policy", lambda c: c.params_kind == TABLES)
+    searchers = registry.options_where("optimizer", lambda c: c.searches == TABLES)
     return (
-        "policy: tabular is searched by optimizer=brute_force, jesp, dice or "
-        f"dp_jesp; {name} searches real-valued parameters (use policy=mlp or policy=fsc)"
+        f"policy: {registry.or_list(tables)} is searched by optimizer="
+        f"{registry.or_list(searchers)}; {name} searches real-valued parameters "
+        f"(use {registry.or_list(policies)})"
     )

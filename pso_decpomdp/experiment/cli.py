@@ -16,6 +16,7 @@ from hydra.core.hydra_config import HydraConfig
 from hydra.types import RunMode
 from omegaconf import DictConfig, OmegaConf
 
+from pso_decpomdp import registry
 from pso_decpomdp.experiment import callbacks
 from pso_decpomdp.experiment.build import build
 from pso_decpomdp.experiment.config import register_schemas
@@ -31,7 +32,8 @@ from pso_decpomdp.rundir import lifecycle
 
 __all__ = [
     "RESULT_FILES", "ConfigError", "TrialsFailed", "build", "check_budget",
-    "check_run_options", "main", "run", "trial_budget", "write_results",
+    "check_run_options", "main", "register_schemas", "run", "trial_budget",
+    "write_results",
 ]
 
 
@@ -41,7 +43,6 @@ def _run_id() -> str:
 
 
 OmegaConf.register_new_resolver("run_id", _run_id, use_cache=True, replace=True)
-register_schemas()
 
 
 def _fail(err: Exception, status: int) -> float:
@@ -80,7 +81,12 @@ def _hydra_main(cfg: DictConfig) -> float:
 
 
 def main() -> None:
-    """Run the Hydra app (the console script is ``pso_decpomdp.experiment.entry.main``)."""
+    """Run the Hydra app (the console script is ``pso_decpomdp.experiment.entry.main``).
+
+    Only the schemas of the options the command line chooses are registered, so only
+    their classes are imported (compose-API callers call ``register_schemas()``).
+    """
+    register_schemas(registry.chosen(sys.argv[1:]))
     _hydra_main()
 
 

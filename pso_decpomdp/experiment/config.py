@@ -1,6 +1,7 @@
 """Structured-config schemas: Hydra checks types and keys against these before a run.
 
-Each schema is derived from the class its ``_target_`` names: one field per
+Each schema is derived from the class its YAML's ``_target_`` names (the registry,
+pso_decpomdp/registry.py, reads them from conf/<group>/*.yaml): one field per
 constructor argument the config sets, with that class's default, so a default is
 written once, in the library (the YAMLs repeat it for the reader, and
 tests/test_configs.py checks they agree). Arguments the CLI fills in from the
@@ -12,12 +13,16 @@ from __future__ import annotations
 import dataclasses
 import types
 import typing
+from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import dataclass, field
+from functools import cache
 from typing import Any, Optional
 
 from hydra.core.config_store import ConfigStore
 from hydra.utils import get_class
 from omegaconf import MISSING
+
+from pso_decpomdp import registry
 
 # Constructor arguments the CLI fills in from the problem, the policy or the run.
 FILLED_IN = {
@@ -93,31 +98,48 @@ class RunConfig:
     output_root: str = "outputs"
 
 
-TARGETS: dict[tuple[str, str], str] = {
-    ("problem", "tiger_schema"): "pso_decpomdp.problems.tiger.PaperTiger",
-    ("problem", "navigation_schema"): "pso_decpomdp.problems.navigation.Navigation",
-    ("problem", "dpomdp_schema"): "pso_decpomdp.problems.dpomdp.DPOMDP",
-    ("problem", "dectiger_schema"): "pso_decpomdp.problems.dec_tiger.DecTiger",
-    ("policy", "mlp_schema"): "pso_decpomdp.policies.mlp.MLPPolicy",
-    ("policy", "tabular_schema"): "pso_decpomdp.policies.tabular.TabularPolicy",
-    ("policy", "fsc_schema"): "pso_decpomdp.policies.fsc.FSCPolicy",
-    ("optimizer", "pso_schema"): "pso_decpomdp.optimizers.pso.PSO",
-    ("optimizer", "random_schema"): "pso_decpomdp.optimizers.random_search.RandomSearch",
-    ("optimizer", "brute_force_schema"): "pso_decpomdp.optimizers.brute_force.BruteForce",
-    ("optimizer", "jesp_schema"): "pso_decpomdp.optimizers.jesp.JESP",
-    ("optimizer", "cmaes_schema"): "pso_decpomdp.optimizers.cmaes.CMAES",
-    ("optimizer", "dice_schema"): "pso_decpomdp.optimizers.dice.DICE",
-    ("optimizer", "dp_jesp_schema"): "pso_decpomdp.planners.dp_jesp.DPJESP",
-}
+class _Schemas(Mapping):
+    """Every schema by (group, schema name), each derived when first asked for, so
+    registering the few a run chooses imports only their classes."""
 
-SCHEMAS: dict[tuple[str | None, str], type] = {
-    (None, "run_schema"): RunConfig,
-    **{key: schema(key[0], target) for key, target in TARGETS.items()},
-}
+    def __iter__(self) -> Iterator[tuple[str | None, str]]:
+        yield None, "run_schema"
+        for group in registry.GROUPS:
+            for entry in registry.entries(group).values():
+                yield group, entry.schema_name
+
+    def __len__(self) -> int:
+        return 1 + sum(len(registry.entries(g)) for g in registry.GROUPS)
+
+    def __getitem__(self, key: tuple[str | None, str]) -> type:
+        group, name = key
+        if group is None and name == "run_schema":
+            return RunConfig
+        return _derived(group, name)
 
 
-def register_schemas() -> None:
-    """Put every schema in Hydra's ConfigStore (the YAMLs extend them by name)."""
+@cache
+def _derived(group: str, name: str) -> type:
+    for entry in registry.entries(group).values():
+        if entry.schema_name == name:
+            return schema(group, entry.target)
+    raise KeyError((group, name))
+
+
+SCHEMAS: Mapping[tuple[str | None, str], type] = _Schemas()
+
+
+def register_schemas(choices: Mapping[str, Iterable[str]] | None = None) -> None:
+    """Put the schemas in Hydra's ConfigStore (the YAMLs extend them by name).
+
+    ``choices``: the options per group a run composes (``registry.chosen``); only
+    their classes are imported. None, or a group left out: all of its options.
+    """
     store = ConfigStore.instance()
-    for (group, name), node in SCHEMAS.items():
-        store.store(group=group, name=name, node=node)
+    store.store(name="run_schema", node=RunConfig)
+    for group in registry.GROUPS:
+        picked = None if choices is None else choices.get(group)
+        for option, entry in registry.entries(group).items():
+            if picked is None or option in picked:
+                store.store(group=group, name=entry.schema_name,
+                            node=_derived(group, entry.schema_name))

@@ -20,6 +20,7 @@ import pandas as pd
 from joblib import Parallel, delayed
 from tqdm.auto import tqdm
 
+from pso_decpomdp import result_files
 from pso_decpomdp.optimizers.base import Optimizer
 from pso_decpomdp.policies.mlp import MLPPolicy
 from pso_decpomdp.problems.base import Problem
@@ -43,7 +44,7 @@ class TrialResult:
     error: str = ""  # the exception of a failed trial
 
 
-HISTORY_COLUMNS = ["iteration", "n_evaluations", "best_fitness", "mean_fitness", "best_so_far"]
+HISTORY_COLUMNS = list(result_files.HISTORY)
 
 
 def trial_streams(seed: int, trial: int) -> tuple[np.random.Generator, np.random.Generator]:
@@ -224,7 +225,8 @@ def results_frames(
             "wall_time_s": [r.wall_time_s for r in results],
             "status": [r.status for r in results],
             "error": [r.error for r in results],
-        }
+        },
+        columns=[*result_files.TRIAL, *result_files.TRIAL_STATUS],
     )
     histories = [r.history.assign(trial=r.trial) for r in results if r.status == "ok"]
     iterations = pd.concat(
@@ -235,7 +237,7 @@ def results_frames(
     path_frames = [r.paths.assign(trial=r.trial) for r in results if r.paths is not None]
     if path_frames:
         paths = pd.concat(path_frames, ignore_index=True)
-        frames["paths"] = paths[["trial", "iteration", "agent", "t", "x", "y"]]
+        frames["paths"] = paths[["trial", *result_files.PATH]]
     for frame in frames.values():
         for i, (key, value) in enumerate(labels.items()):
             frame.insert(i, key, value)

@@ -7,12 +7,10 @@ from pathlib import Path
 import numpy as np
 
 from pso_decpomdp.experiment.runner import results_frames
+from pso_decpomdp.result_files import RESULT_FILES
 from pso_decpomdp.rundir.io import atomic_write_csv, atomic_write_npz
 
-RESULT_FILES = (
-    "trials.csv", "iterations.csv", "paths.csv", "best_params.npz", "layout.csv"
-)
-
+__all__ = ["RESULT_FILES", "write_results"]
 
 
 def write_results(

@@ -24,6 +24,8 @@ from pso_decpomdp.experiment.runner import run_trials
 from pso_decpomdp.leaderboard.plan import make_plan
 from pso_decpomdp.leaderboard.study import StudyError, load_study, study_path
 
+cli.register_schemas()  # every cell composes its own problem, policy and optimizer
+
 
 def _value(value: Any) -> str:
     """An override's right-hand side for a plain config value."""

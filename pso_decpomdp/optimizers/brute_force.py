@@ -42,6 +42,8 @@ class BruteForce(Optimizer):
     """Args: batch_size (tables per ask), max_count, table_shapes: per agent
     (histories, actions), passed in by the CLI."""
 
+    display_name = "brute force"
+
     batch_size: int = 65536
     max_count: int = 20_000_000
     table_shapes: tuple[tuple[int, int], ...] = ()

@@ -107,6 +107,8 @@ class CMAES(Optimizer):
             for large networks.
     """
 
+    display_name = "CMA-ES"
+
     popsize: int | None = None
     sigma0: float = 0.5
     init_position: float = 1.0

@@ -71,6 +71,8 @@ class DICE(Optimizer):
     iterations (the trial's budget is N x iterations; None: the run's budget),
     table_shapes (per agent (histories, actions), from the CLI)."""
 
+    display_name = "DICE"
+
     n_samples: int = 50
     n_best: int = 10
     alpha: float = 0.3

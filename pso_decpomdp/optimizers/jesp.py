@@ -51,6 +51,8 @@ class JESP(Optimizer):
     """Args: batch_size (candidates per ask), max_candidates (refuse a best response
     over more tables), table_shapes (from the CLI)."""
 
+    display_name = "JESP"
+
     batch_size: int = 65536
     max_candidates: int = 20_000_000
     table_shapes: tuple[tuple[int, int], ...] = ()

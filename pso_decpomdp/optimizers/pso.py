@@ -82,6 +82,8 @@ class PSO(Optimizer):
         position_bound: clip each position to +-this; None for no bound.
     """
 
+    display_name = "PSO"
+
     takes_n_particles = True  # the swarm size is the run's n_particles
 
     n_particles: int

@@ -25,6 +25,8 @@ class RandomSearchState:
 class RandomSearch(Optimizer):
     """Args: n_particles: draws per iteration; init_position: draws are U(-a, a)."""
 
+    display_name = "Random search"
+
     takes_n_particles = True  # draws per iteration: the run's n_particles
 
     n_particles: int

@@ -168,6 +168,8 @@ class DPJESP(Planner):
     (refuse a best response whose last level holds more belief entries),
     table_shapes (from the CLI)."""
 
+    display_name = "DP-JESP"
+
     model: TabularDecPOMDP = field(repr=False)
     horizon: int
     discount: float = 1.0

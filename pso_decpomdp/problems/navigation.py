@@ -69,6 +69,8 @@ class Navigation(Problem):
             arrays, the readable one); both give the same fitness to 1e-9.
     """
 
+    display_name = "Navigation"
+
     starts: tuple = ((5.0, 0.2), (5.0, 7.5))
     step_lengths: tuple = (0.1, 0.12)
     horizon: int = 50

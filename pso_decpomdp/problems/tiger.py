@@ -105,6 +105,8 @@ class PaperTiger(Problem):
         obs_codes: network input codes of HL and HR (SPEC default -1, +1).
     """
 
+    display_name = "Tiger"
+
     obs_codes: tuple[float, float] = (-1.0, 1.0)
 
     n_agents = 2

@@ -1,9 +1,9 @@
 """Read and validate the result CSVs a run leaves in its Hydra output directory.
 
-The report code reads CSVs (and Hydra's YAML snapshot) only: it never imports the
-problems or optimizers, so a figure can be redrawn from an archived run directory.
-Layout of the files: pso_decpomdp/experiment/runner.py ``results_frames`` and
-experiment/cli.py ``run``.
+The report code reads CSVs (and Hydra's YAML snapshot) only: it never builds a
+problem or an optimizer (only their declared display names are read), so a figure can
+be redrawn from an archived run directory. The files and their columns are defined
+once, in pso_decpomdp/result_files.py.
 """
 
 from __future__ import annotations
@@ -17,29 +17,16 @@ from typing import Any
 import pandas as pd
 import yaml
 
-TRIALS_COLUMNS = (
-    "problem",
-    "optimizer",
-    "trial",
-    "seed",
-    "best_fitness",
-    "n_evaluations",
-    "n_nonfinite",
-    "wall_time_s",
+from pso_decpomdp.result_files import (
+    ITERATIONS_COLUMNS,
+    LAYOUT_COLUMNS,
+    LAYOUT_KINDS,
+    PATHS_COLUMNS,
+    TRIALS_COLUMNS,
 )
-ITERATIONS_COLUMNS = (
-    "problem",
-    "optimizer",
-    "trial",
-    "iteration",
-    "n_evaluations",
-    "best_fitness",
-    "mean_fitness",
-    "best_so_far",
-)
-PATHS_COLUMNS = ("problem", "optimizer", "trial", "iteration", "agent", "t", "x", "y")
-LAYOUT_COLUMNS = ("kind", "index", "x0", "y0", "x1", "y1")
-LAYOUT_KINDS = ("world", "segment", "rectangle", "start")
+
+__all__ = ["ITERATIONS_COLUMNS", "LAYOUT_COLUMNS", "LAYOUT_KINDS", "PATHS_COLUMNS",
+           "TRIALS_COLUMNS"]
 
 # Columns that must parse as numbers (``problem``/``optimizer``/``kind`` are labels).
 _NUMERIC = {

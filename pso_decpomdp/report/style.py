@@ -14,6 +14,8 @@ matplotlib.use("Agg")  # files only, never a window; must precede pyplot
 
 import matplotlib.pyplot as plt
 
+from pso_decpomdp import registry
+
 DPI = 150
 WIDTH = 7.0  # inches
 FORMATS = ("png", "pdf")
@@ -27,8 +29,6 @@ EXTRA_COLOURS = ("#009E73", "#CC79A7", "#E69F00", "#56B4E9", "#000000", "#F0E442
 AGENT_COLOURS = ("#E69F00", "#0072B2", "#009E73", "#CC79A7", "#D55E00", "#56B4E9")
 OBSTACLE_COLOUR = "#333333"
 
-DISPLAY_NAMES = {"pso": "PSO", "random": "Random search"}
-PROBLEM_NAMES = {"tiger": "Tiger", "navigation": "Navigation"}
 
 RC = {
     "font.size": 11,
@@ -49,15 +49,15 @@ RC = {
 
 
 def display_name(label: str) -> str:
-    """'pso' -> 'PSO', 'pso w=0.7' -> 'PSO w=0.7'; unknown names pass through."""
-    head, _, rest = str(label).partition(" ")
-    name = DISPLAY_NAMES.get(head, head)
-    return f"{name} {rest}" if rest else name
+    """'pso' -> 'PSO', 'pso w=0.7' -> 'PSO w=0.7' (the searchers' declared
+    ``display_name``, pso_decpomdp/registry.py); unknown names pass through."""
+    return registry.display_name("optimizer", label)
 
 
 def problem_name(problem: str) -> str:
-    """'tiger' -> 'Tiger'; unknown names pass through."""
-    return PROBLEM_NAMES.get(str(problem), str(problem))
+    """'tiger' -> 'Tiger' (the problem's declared ``display_name``); unknown names
+    pass through."""
+    return registry.display_name("problem", str(problem))
 
 
 def colours_for(labels: list[str]) -> dict[str, str]:

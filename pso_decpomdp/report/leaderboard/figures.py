@@ -16,12 +16,10 @@ from pso_decpomdp.report import style
 from pso_decpomdp.report.leaderboard.results import Leaderboard
 
 PROFILE_TAUS = np.geomspace(1e-6, 10.0, 400)
-NAMES = {"brute_force": "brute force", "jesp": "JESP", "dp_jesp": "DP-JESP",
-         "cmaes": "CMA-ES", "dice": "DICE"}
 
 
 def searcher_name(name: str) -> str:
-    return NAMES.get(name, style.display_name(name))
+    return style.display_name(name)
 
 
 def searcher_colours(searchers: list[str]) -> dict[str, str]:

@@ -1,0 +1,33 @@
+"""A run's result files and their columns, defined once: the run writes them
+(experiment/runner.py, experiment/write.py), the reports read them (report/).
+
+Every table starts with the run's label columns (``LABELS``, then those a problem
+adds, e.g. a finite model's instance and horizon), so tables of several runs
+concatenate without losing where rows came from.
+"""
+
+from __future__ import annotations
+
+RESULT_FILES = (
+    "trials.csv", "iterations.csv", "paths.csv", "best_params.npz", "layout.csv"
+)
+LABELS = ("problem", "optimizer")
+
+# Per trial: its id, the root seed, the best fitness, the policies evaluated, how
+# many scored NaN or inf, its wall time; then its status (ok | failed) and error.
+TRIAL = ("trial", "seed", "best_fitness", "n_evaluations", "n_nonfinite",
+         "wall_time_s")
+TRIAL_STATUS = ("status", "error")
+# Per iteration of a trial (one batch): the best and mean of the batch, best so far.
+HISTORY = ("iteration", "n_evaluations", "best_fitness", "mean_fitness", "best_so_far")
+# Positions of the best policy so far at the recorded iterations (problems that draw
+# paths), and the world's layout for the figures.
+PATH = ("iteration", "agent", "t", "x", "y")
+LAYOUT = ("kind", "index", "x0", "y0", "x1", "y1")
+LAYOUT_KINDS = ("world", "segment", "rectangle", "start")
+
+# The columns a reader requires of each CSV (label columns a problem adds may follow).
+TRIALS_COLUMNS = (*LABELS, *TRIAL)
+ITERATIONS_COLUMNS = (*LABELS, "trial", *HISTORY)
+PATHS_COLUMNS = (*LABELS, "trial", *PATH)
+LAYOUT_COLUMNS = LAYOUT
