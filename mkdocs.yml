@@ -82,6 +82,7 @@ nav:
       - Policies: api/policies.md
       - Optimizers: api/optimizers.md
       - Planners: api/planners.md
+      - The registry: api/registry.md
       - The experiment runner: api/runner.md
       - The D-POMDP model: api/dpomdp.md
       - Reading results: api/results.md
