@@ -106,6 +106,7 @@ def chosen(overrides: Sequence[str]) -> dict[str, set[str]] | None:
     it cannot tell (another config, a group swept by glob() or range()): then every
     option is registered."""
     text = yaml.safe_load((conf_dir() / "config.yaml").read_text())
+    top_level = set(text) - {"defaults", "hydra"}
     picks: dict[str, set[str]] = {}
     for item in text.get("defaults", ()):
         if isinstance(item, dict):
@@ -117,7 +118,13 @@ def chosen(overrides: Sequence[str]) -> dict[str, set[str]] | None:
                            "--config-dir", "-cd")):
             return None
         key, sep, value = arg.lstrip("+~").partition("=")
-        if not sep or key not in GROUPS:
+        if arg.startswith("-") or not (sep or arg.startswith("~")):
+            continue  # a flag (--cfg job, -m) or a flag's value
+        if key.startswith("hydra.searchpath"):
+            return None  # other config directories may choose options
+        if key not in GROUPS:
+            if "." not in key and key not in top_level:
+                return None  # another group (+cell=, tuned=) may choose options
             continue
         names = value.split(",")
         if not all(_PLAIN.fullmatch(n) for n in names):

@@ -84,3 +84,30 @@ def test_make_tune_writes_a_tuned_file_with_its_provenance(tmp_path, monkeypatch
 
     study = optuna.load_study(study_name="quick-pso", storage=f"sqlite:///{storage}")
     assert len(study.trials) == 3
+
+
+def test_an_optimizer_yaml_declares_its_own_searcher(tmp_path, monkeypatch):
+    """A "# leaderboard:" line of conf/optimizer/<name>.yaml adds the searcher to a
+    study with ``registered: true`` (a new searcher edits no study file)."""
+    from pso_decpomdp import registry
+    from pso_decpomdp.leaderboard import study as study_module
+
+    conf = tmp_path / "conf"
+    for group in ("problem", "policy", "optimizer"):
+        (conf / group).mkdir(parents=True)
+        for path in (registry.conf_dir() / group).glob("*.yaml"):
+            (conf / group / path.name).write_text(path.read_text())
+    pso = conf / "optimizer" / "pso.yaml"
+    (conf / "optimizer" / "pso2.yaml").write_text(
+        "# leaderboard: policy=mlp population=20 search_space.optimizer.w=interval(0.2,1)\n"
+        + pso.read_text()
+    )
+    monkeypatch.setattr(registry, "conf_dir", lambda: conf)
+    registry.entries.cache_clear()
+    try:
+        (found,) = study_module.registered_searchers()
+        assert (found.name, found.optimizer, found.policy, found.population) == (
+            "pso2", "pso2", "mlp", 20)
+        assert found.search_space == {"optimizer.w": "interval(0.2,1)"}
+    finally:
+        registry.entries.cache_clear()

@@ -1,16 +1,19 @@
 """The contract every optimizer passes (base.Optimizer), run through the real runner.
 
-A new optimizer joins by adding one ``Case`` to ``CASES``: shapes, exact budget,
-state not mutated (or the documented ``consumes_state`` exception), same seed same
-result, resume, improvement on a small problem and non-finite fitness are then
-checked for it. ``test_every_configured_optimizer_is_registered`` fails until it is.
+The cases are read from conf/optimizer/*.yaml: a new optimizer joins with its module
+and its YAML (whose ``# test:`` lines may give small options for this suite). Shapes,
+exact budget, state not mutated (or the documented ``consumes_state`` exception), same
+seed same result, resume, improvement on a small problem and non-finite fitness are
+then checked for it.
 """
 
 from __future__ import annotations
 
 import pickle
+import re
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -18,15 +21,11 @@ import numpy as np
 import pandas as pd
 import pytest
 import yaml
+from hydra.utils import get_class
 
 from pso_decpomdp.experiment.runner import optimize, run_trial, run_trials
-from pso_decpomdp.optimizers.brute_force import BruteForce
-from pso_decpomdp.optimizers.cmaes import CMAES
-from pso_decpomdp.optimizers.dice import DICE
-from pso_decpomdp.optimizers.jesp import JESP
-from pso_decpomdp.optimizers.pso import PSO
-from pso_decpomdp.optimizers.random_search import RandomSearch
-from pso_decpomdp.planners.dp_jesp import DPJESP
+from pso_decpomdp.optimizers.base import Optimizer
+from pso_decpomdp.policies.base import TABLES
 from pso_decpomdp.policies.tabular import TabularPolicy
 from pso_decpomdp.problems.base import Problem
 from pso_decpomdp.problems.dec_tiger import DecTiger
@@ -98,21 +97,42 @@ TABLE_PARAMS = sum(h for h, _ in SHAPES)
 TIGER_PARAMS = sum(TIGER.n_histories)
 TIGER_SHAPES = tuple(zip(TIGER.n_histories, TIGER.n_actions))
 
-CASES = [
-    Case("pso", lambda: PSO(n_particles=8, w=0.7, c1=1.5, c2=1.5), Sphere(), 5, 203),
-    Case("pso_ring", lambda: PSO(n_particles=8, topology="ring"), Sphere(), 5, 203),
-    Case("random", lambda: RandomSearch(n_particles=8), Sphere(), 5, 203),
-    Case("cmaes", lambda: CMAES(), Sphere(), 5, 403),
-    Case("cmaes_diagonal", lambda: CMAES(popsize=6, diagonal=True), Sphere(), 5, 403),
-    Case("brute_force", lambda: BruteForce(batch_size=50, table_shapes=SHAPES),
-         TableDistance(), TABLE_PARAMS, 333),
-    Case("jesp", lambda: JESP(batch_size=16, table_shapes=SHAPES),
-         TableDistance(), TABLE_PARAMS, 333),
-    Case("dice", lambda: DICE(n_samples=20, n_best=4, iterations=None, table_shapes=SHAPES),
-         TableDistance(), TABLE_PARAMS, 333),
-    Case("dp_jesp", lambda: DPJESP(TIGER.model, TIGER.horizon, table_shapes=TIGER_SHAPES),
-         DecTigerTables(), TIGER_PARAMS, 23),
-]
+
+def yaml_cases(path: Path) -> list[Case]:
+    """The cases of one optimizer YAML: one per ``# test: key=value ...`` line (small
+    options for a fast suite, ``evaluations=`` the budget), or one with the YAML's
+    own options. The problem follows the class's declarations: a planner gets
+    Dec-Tiger's model, a table searcher table shapes, a weight searcher the sphere."""
+    options = yaml.safe_load(path.read_text())
+    options.pop("defaults", None)
+    cls = get_class(options.pop("_target_"))
+    if cls.needs_model:
+        problem, n_params = DecTigerTables(), TIGER_PARAMS
+        filled = {"model": TIGER.model, "horizon": TIGER.horizon,
+                  "discount": TIGER.gamma, "table_shapes": TIGER_SHAPES}
+    elif cls.searches == TABLES:
+        problem, n_params, filled = TableDistance(), TABLE_PARAMS, {"table_shapes": SHAPES}
+    else:
+        problem, n_params, filled = Sphere(), 5, {}
+    if cls.takes_n_particles:
+        filled["n_particles"] = 8
+    lines = re.findall(r"^# test:(.*)$", path.read_text(), re.MULTILINE) or [""]
+    cases = []
+    for i, line in enumerate(lines):
+        extra = {k: yaml.safe_load(v) for k, v in (w.split("=", 1) for w in line.split())}
+        evaluations = extra.pop("evaluations", None)
+        kwargs = {**options, **extra, **filled}
+        make = partial(cls, **kwargs)
+        if evaluations is None:  # 25 batches and a cut one
+            batch = len(make().ask(make().init(n_params, np.random.default_rng(0)),
+                                   np.random.default_rng(0))[0])
+            evaluations = 25 * batch + 3
+        name = path.stem if i == 0 else f"{path.stem}_{i + 1}"
+        cases.append(Case(name, make, problem, n_params, evaluations))
+    return cases
+
+
+CASES = [case for path in sorted(CONF.glob("*.yaml")) for case in yaml_cases(path)]
 IDS = [c.name for c in CASES]
 
 
@@ -121,13 +141,10 @@ def trial(case: Case, seed: int = 3, problem=None, evaluations=None):
                     evaluations or case.evaluations)
 
 
-def test_every_configured_optimizer_is_registered():
-    registered = {type(c.make()) for c in CASES}
-    for path in CONF.glob("*.yaml"):
-        target = yaml.safe_load(path.read_text())["_target_"]
-        module, name = target.rsplit(".", 1)
-        cls = getattr(__import__(module, fromlist=[name]), name)
-        assert cls in registered, f"{path.name}: add a Case for {name} to CASES"
+def test_every_configured_optimizer_has_a_case():
+    assert {p.stem for p in CONF.glob("*.yaml")} <= {c.name for c in CASES}
+    for case in CASES:
+        assert isinstance(case.make(), Optimizer)
 
 
 @pytest.mark.parametrize("case", CASES, ids=IDS)

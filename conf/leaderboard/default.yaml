@@ -8,6 +8,7 @@ trials: 10            # trials per (cell, searcher, budget)
 budgets: [10000, 30000]    # evaluated policies per trial (1e5 did not fit: see README)
 n_jobs: 2             # jobs in parallel (joblib launcher; each job runs its trials in order)
 tuned: default        # apply conf/tuned/leaderboard/default_<searcher>.yaml where it exists
+registered: true      # plus the searchers optimizer YAMLs declare ("# leaderboard:" lines)
 
 # Cells from the bundled finite benchmarks: every instance at every horizon below whose
 # exact evaluation costs at most max_work dense multiply-adds per joint policy,
@@ -39,8 +40,7 @@ cells:
   - name: tiger
     overrides: [problem=tiger]
     policies: [mlp]
-    optimum: 144.0
-    source: "SPEC section 4: brute force over all 3^12 joint tables"
+    source: "brute force over all 3^12 joint tables (tests/test_tiger.py)"
   - name: navigation-euclidean
     overrides: [problem=navigation, problem.distance=euclidean]
     policies: [mlp]

@@ -19,8 +19,7 @@ cells:
   - name: tiger
     overrides: [problem=tiger]
     policies: [mlp]
-    optimum: 144.0
-    source: "SPEC section 4: brute force over all 3^12 joint tables"
+    source: "brute force over all 3^12 joint tables (tests/test_tiger.py)"
   - name: navigation-euclidean
     overrides: [problem=navigation, problem.distance=euclidean, problem.horizon=20]
     policies: [mlp]

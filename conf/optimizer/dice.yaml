@@ -1,5 +1,6 @@
 # DICE: cross-entropy search over action tables (Oliehoek, Kooij & Vlassis 2008;
 # MADP's DICEPSPlanner defaults). Selects policy=tabular. One trial is one restart.
+# test: n_samples=20 n_best=4 iterations=null evaluations=333
 defaults:
   - dice_schema
   - override /policy@_global_.policy: tabular

@@ -1,6 +1,7 @@
 # DP-JESP (Nair et al. 2003): JESP whose best response is dynamic programming over
 # the agent's own histories, with the model (a planner). Selects policy=tabular;
 # random restarts until the run's budget of evaluated joint policies is spent.
+# test: evaluations=23
 defaults:
   - dp_jesp_schema
   - override /policy@_global_.policy: tabular

@@ -1,5 +1,6 @@
 # Exhaustive JESP with random restarts (Nair et al. 2003; selects policy=tabular).
 # The budget is `iterations` batches of candidates; n_particles is not used.
+# test: batch_size=16 evaluations=333
 defaults:
   - jesp_schema
   - override /policy@_global_.policy: tabular

@@ -1,4 +1,5 @@
 # Random policy search: the paper's baseline, same budget as PSO.
+# test: evaluations=203
 defaults:
   - random_schema
   - _self_

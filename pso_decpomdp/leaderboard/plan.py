@@ -24,7 +24,7 @@ from typing import Any
 
 import yaml
 
-from pso_decpomdp import benchmarks
+from pso_decpomdp import benchmarks, registry
 from pso_decpomdp.leaderboard.study import (
     CONF,
     Searcher,
@@ -142,15 +142,24 @@ def finite_cells(study: Study) -> list[PlannedCell]:
     return cells
 
 
+def declared_optimum(problem: str) -> float | None:
+    """The ``known_optimum`` a problem class declares for every instance (None when it
+    has none, or when it depends on the instance: finite models)."""
+    value = registry.entry("problem", problem).load().known_optimum
+    return float(value) if isinstance(value, (int, float)) else None
+
+
 def named_cells(study: Study) -> list[PlannedCell]:
     cells = []
     for c in study.cells:
-        instance = horizon = None
+        instance = horizon = problem = None
         optimum = c.optimum
         source = c.source
         for item in c.overrides:
             key, _, value = item.partition("=")
-            if key == "problem.instance":
+            if key == "problem":
+                problem = value
+            elif key == "problem.instance":
                 instance = value
             elif key == "problem.horizon":
                 horizon = int(value)
@@ -158,6 +167,8 @@ def named_cells(study: Study) -> list[PlannedCell]:
             known = benchmarks.optimum(instance, horizon)
             if known is not None:
                 optimum, source = known.value, known.source
+        if optimum is None and problem is not None and instance is horizon is None:
+            optimum = declared_optimum(problem)  # e.g. the paper's Tiger: 144
         cells.append(
             PlannedCell(
                 name=c.name, overrides=list(c.overrides), policies=list(c.policies),

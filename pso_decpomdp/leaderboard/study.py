@@ -9,6 +9,7 @@ line naming it (``StudyError``).
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -18,7 +19,7 @@ import yaml
 from omegaconf import MISSING, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
-from pso_decpomdp import benchmarks
+from pso_decpomdp import benchmarks, registry
 
 # The top-level conf/ ships as the package pso_decpomdp.conf (see pyproject.toml).
 CONF = Path(str(resources.files("pso_decpomdp.conf")))
@@ -94,6 +95,9 @@ class Study:
     finite: FiniteCells = field(default_factory=FiniteCells)
     cells: list[Cell] = field(default_factory=list)
     searchers: list[Searcher] = MISSING
+    # Also every searcher an optimizer's own YAML declares ("# leaderboard:" lines),
+    # so a new searcher is its module and its YAML (registered_searchers).
+    registered: bool = False
     tuning: Tuning = field(default_factory=Tuning)
 
 
@@ -126,8 +130,33 @@ def load_study(path: Path) -> Study:
     except OmegaConfBaseException as err:
         detail = str(err).splitlines()[0]
         raise StudyError(f"{path}: {detail}") from None
+    if study.registered:
+        listed = {s.name for s in study.searchers}
+        study.searchers += [s for s in registered_searchers() if s.name not in listed]
     check_study(study, path)
     return study
+
+
+def registered_searchers() -> list[Searcher]:
+    """The searchers optimizer YAMLs declare: each ``# leaderboard: key=value ...``
+    line of conf/optimizer/<name>.yaml is a searcher named <name> with those fields
+    (``search_space.<key>=<range>`` entries fill its search space)."""
+    out = []
+    for option, entry in registry.entries("optimizer").items():
+        for line in re.findall(r"^# leaderboard:(.*)$", entry.path.read_text(), re.MULTILINE):
+            fields: dict[str, Any] = {"name": option, "optimizer": option}
+            space: dict[str, str] = {}
+            for word in line.split():
+                key, _, value = word.partition("=")
+                if key.startswith("search_space."):
+                    space[key.removeprefix("search_space.")] = value
+                else:
+                    fields[key] = yaml.safe_load(value)
+            try:
+                out.append(Searcher(**fields, search_space=space))
+            except TypeError as err:
+                raise StudyError(f"{entry.path}: # leaderboard: {err}") from None
+    return out
 
 
 def _options(group: str) -> list[str]:

@@ -10,6 +10,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from pso_decpomdp.problems.tiger import PaperTiger
+
 
 @dataclass(frozen=True)
 class KnownValues:
@@ -34,7 +36,9 @@ class KnownValues:
 
 
 KNOWN: dict[str, KnownValues] = {
-    "tiger": KnownValues(optimum=144.0, step=22.0, plateaus=(122.0, 100.0)),
+    "tiger": KnownValues(
+        optimum=PaperTiger.known_optimum, step=22.0, plateaus=(122.0, 100.0)
+    ),
     "navigation": KnownValues(start_distance=7.3),
 }
 
