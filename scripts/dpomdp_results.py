@@ -1,4 +1,4 @@
-"""Run every searcher on the .dpomdp benchmarks at equal budgets; write the README table.
+"""Run every searcher on the .dpomdp benchmarks at equal budgets; write its table.
 
 Usage: python scripts/dpomdp_results.py [--out outputs/dpomdp_results] [--only NAME ...]
 Each (benchmark, horizon, searcher) is one ``decpomdp-pso`` run, seed 0, whose CSVs

@@ -1,11 +1,11 @@
-# The benchmark leaderboard (make leaderboard; README "The benchmark leaderboard").
+# The benchmark leaderboard (make leaderboard; docs/leaderboard.md).
 # Every searcher on every cell, at equal budgets of evaluated policies per trial.
 # Read by pso_decpomdp/leaderboard/study.py (schema: Study); not a decpomdp-pso group.
 version: 1            # bump when a change here should not resume older results
 name: default
 seed: 0               # root seed of every job (trial i: SeedSequence(seed, (i,)))
 trials: 10            # trials per (cell, searcher, budget)
-budgets: [10000, 30000]    # evaluated policies per trial (1e5 did not fit: see README)
+budgets: [10000, 30000]    # evaluated policies per trial (1e5: docs/leaderboard.md)
 n_jobs: 2             # jobs in parallel (joblib launcher; each job runs its trials in order)
 tuned: default        # apply conf/tuned/leaderboard/default_<searcher>.yaml where it exists
 registered: true      # plus the searchers optimizer YAMLs declare ("# leaderboard:" lines)
@@ -23,7 +23,7 @@ finite:
 
 # Further cells: decpomdp-pso overrides and their reference value. The long-horizon
 # cells take finite-state controllers only (history policies cannot hold h = 8..100);
-# their optima come from the bundled table, K from README "Finite-state controllers".
+# their optima come from the bundled table, K from docs/problems/fsc.md.
 cells:
   - name: dectiger-h10
     overrides: [problem=dpomdp, problem.instance=dectiger, problem.horizon=10, policy.nodes=3]
@@ -106,7 +106,7 @@ searchers:
       optimizer.n_best: choice(5, 10, 20)
       optimizer.alpha: interval(0.05, 0.8)
   # Finite-state controllers: PSO with Clerc's constriction constants (the paper's
-  # setting collapses on controllers: README "Finite-state controllers") and CMA-ES.
+  # setting collapses on controllers: docs/problems/fsc.md) and CMA-ES.
   - name: pso-fsc
     optimizer: pso
     policy: fsc
@@ -122,8 +122,8 @@ searchers:
     population: 50
   # Not here: DP-JESP (optimizer=dp_jesp). Its unit of work is one best response, a
   # dynamic program over all of an agent's tables, not one evaluated policy, so an
-  # equal budget of evaluated policies would not be an equal budget; see README
-  # "Finite Dec-POMDPs" for its results.
+  # equal budget of evaluated policies would not be an equal budget; see
+  # docs/problems/dpomdp.md for its results.
 
 # make tune: every searcher gets the same effort on the same cells; the leaderboard
 # marks these cells (the values are fitted there) and reports on all the others too.

@@ -1,4 +1,4 @@
-# A finite Dec-POMDP from a MADP .dpomdp file at horizon h (README, "Finite Dec-POMDPs").
+# A finite Dec-POMDP from a MADP .dpomdp file at horizon h (docs/problems/dpomdp.md).
 defaults:
   - dpomdp_schema
   - _self_

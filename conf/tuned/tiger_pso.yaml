@@ -1,7 +1,7 @@
 # @package _global_
 # PSO hyperparameters for problem=tiger (the paper does not give them). With the
-# budget in budget/tiger.yaml they reproduce the paper's picture: see the README,
-# "The paper check". Command-line overrides still win.
+# budget in budget/tiger.yaml they reproduce the paper's picture: see
+# docs/problems/tiger.md, "The paper check". Command-line overrides still win.
 optimizer:
   w: 0.7
   c1: 1.5

@@ -1,7 +1,8 @@
 """One look for every figure: Agg backend, colours, fonts, and how files are saved.
 
-Sizes are chosen for the README, which shows a figure about 700 px wide: a 7-inch
-figure saved at 150 dpi is 1050 px, so 11 pt text still reads at about 15 px.
+Sizes are chosen for the README and the docs pages, which show a figure about 700 px
+wide: a 7-inch figure saved at 150 dpi is 1050 px, so 11 pt text still reads at
+about 15 px.
 """
 
 from __future__ import annotations
