@@ -74,6 +74,7 @@ def encode_trial(result: TrialResult) -> bytes:
     meta = {name: getattr(result, name) for name in _SCALARS}
     meta["history_columns"] = list(result.history.columns)
     meta["paths_columns"] = None if result.paths is None else list(result.paths.columns)
+    meta["scores"] = result.scores
     arrays = {
         "meta": np.array(json.dumps(meta)),
         "best_params": np.asarray(result.best_params, dtype=np.float64),
@@ -103,6 +104,7 @@ def decode_trial(data: bytes) -> TrialResult:
             best_params=arrays["best_params"],
             history=history,
             paths=None if paths_columns is None else frame("paths.", paths_columns),
+            scores=meta.get("scores", {}),  # trial files written before final_scores
         )
 
 

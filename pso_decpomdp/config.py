@@ -64,6 +64,8 @@ def schema(group: str, target: str) -> type:
         kind = _config_type(hints[f.name])
         if isinstance(default, list):
             specs.append((f.name, kind, field(default_factory=lambda d=default: list(d))))
+        elif isinstance(default, dict):
+            specs.append((f.name, kind, field(default_factory=lambda d=default: dict(d))))
         else:
             specs.append((f.name, kind, field(default=default)))
     return dataclasses.make_dataclass(f"{cls.__name__}Config", specs)
@@ -98,6 +100,7 @@ TARGETS: dict[tuple[str, str], str] = {
     ("problem", "navigation_schema"): "pso_decpomdp.problems.navigation.Navigation",
     ("problem", "dpomdp_schema"): "pso_decpomdp.problems.dpomdp.DPOMDP",
     ("problem", "dectiger_schema"): "pso_decpomdp.problems.dec_tiger.DecTiger",
+    ("problem", "pettingzoo_schema"): "pso_decpomdp.problems.pettingzoo.PettingZoo",
     ("policy", "mlp_schema"): "pso_decpomdp.policies.mlp.MLPPolicy",
     ("policy", "tabular_schema"): "pso_decpomdp.policies.tabular.TabularPolicy",
     ("policy", "fsc_schema"): "pso_decpomdp.policies.fsc.FSCPolicy",

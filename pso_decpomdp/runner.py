@@ -11,7 +11,7 @@ import logging
 import os
 import time
 from collections.abc import Iterable, Iterator, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from functools import partial
 from typing import Any
 
@@ -41,6 +41,8 @@ class TrialResult:
     paths: pd.DataFrame | None
     status: str = "ok"  # "ok" or "failed"
     error: str = ""  # the exception of a failed trial
+    # The problem's final_scores of best_params (e.g. held-out return): extra columns.
+    scores: dict[str, float] = field(default_factory=dict)
 
 
 HISTORY_COLUMNS = ["iteration", "n_evaluations", "best_fitness", "mean_fitness", "best_so_far"]
@@ -132,15 +134,18 @@ def optimize(
             paths.append(frame.assign(iteration=iteration))
         iteration += 1
     history = pd.DataFrame(rows, columns=HISTORY_COLUMNS)
+    best_params = np.asarray(state.best_position, dtype=np.float64).copy()
+    scores = problem.final_scores(policy, best_params, seed, trial)
     return TrialResult(
         trial=trial,
         best_fitness=float(state.best_fitness),
         n_evaluations=n_evaluations,
         n_nonfinite=n_nonfinite,
         wall_time_s=time.perf_counter() - start,
-        best_params=np.asarray(state.best_position, dtype=np.float64).copy(),
+        best_params=best_params,
         history=history,
         paths=pd.concat(paths, ignore_index=True) if paths else None,
+        scores={name: float(value) for name, value in scores.items()},
     )
 
 
@@ -226,6 +231,10 @@ def results_frames(
             "error": [r.error for r in results],
         }
     )
+    # The problem's final scores (a failed trial has none: NaN), in first-seen order.
+    names = list(dict.fromkeys(name for r in results for name in r.scores))
+    for name in names:
+        trials[name] = [r.scores.get(name, np.nan) for r in results]
     histories = [r.history.assign(trial=r.trial) for r in results if r.status == "ok"]
     iterations = pd.concat(
         histories or [pd.DataFrame(columns=["trial", *HISTORY_COLUMNS])], ignore_index=True

@@ -28,6 +28,7 @@ from pso_decpomdp.optimizers.pso import PSO
 from pso_decpomdp.optimizers.random_search import RandomSearch
 from pso_decpomdp.planners.dp_jesp import DPJESP
 from pso_decpomdp.policies.tabular import TabularPolicy
+from pso_decpomdp.problems.base import ProblemBase
 from pso_decpomdp.problems.dec_tiger import DecTiger
 from pso_decpomdp.runner import optimize, run_trial, run_trials
 
@@ -43,14 +44,14 @@ class Params:
     n_params: int
 
 
-class Sphere:
+class Sphere(ProblemBase):
     """Smooth continuous problem: -|x - 0.3|^2, optimum 0."""
 
     def evaluate(self, policy, params, rng):
         return -np.sum((params - 0.3) ** 2, axis=1)
 
 
-class TableDistance:
+class TableDistance(ProblemBase):
     """Smooth problem over tables: -|table - target|^2, the target deep in the count."""
 
     target = np.array([2, 1, 2, 0, 1, 1, 0], dtype=float)
@@ -59,7 +60,7 @@ class TableDistance:
         return -np.sum((params - self.target) ** 2, axis=1)
 
 
-class DecTigerTables:
+class DecTigerTables(ProblemBase):
     """Dec-Tiger h=3 over tables, for the planners (they need its model)."""
 
     policy = TabularPolicy(2, TIGER.n_histories, TIGER.n_actions)
@@ -68,7 +69,7 @@ class DecTigerTables:
         return TIGER.evaluate(self.policy, params, rng)
 
 
-class NonFinite:
+class NonFinite(ProblemBase):
     """Wraps a problem: counting rows over all calls, NaN on even rows and +inf on
     every fifth (batches of one row see both, too)."""
 

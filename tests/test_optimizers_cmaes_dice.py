@@ -12,6 +12,7 @@ from pso_decpomdp.optimizers.cmaes import CMAES, StateConsumed
 from pso_decpomdp.optimizers.dice import DICE, action_frequencies, sample_tables
 from pso_decpomdp.policies.mlp import MLPPolicy
 from pso_decpomdp.policies.tabular import TabularPolicy
+from pso_decpomdp.problems.base import ProblemBase
 from pso_decpomdp.problems.dec_tiger import DecTiger
 from pso_decpomdp.runner import optimize
 
@@ -53,7 +54,7 @@ def test_ipop_restarts_grow_the_population_until_the_budget_is_spent():
     """A flat fitness stops cma at once: each ask then restarts with twice the
     population, and the runner still spends exactly its budget."""
 
-    class Flat:
+    class Flat(ProblemBase):
         def evaluate(self, policy, params, rng):
             return np.zeros(len(params))
 

@@ -7,7 +7,9 @@ declarations alone, before anything is built:
 - ``forms``: how a problem can read it. ``action_tables``: an action per observation
   history, ``action_tables(params, history_inputs, n_actions)``; ``headings``: a
   heading per continuous observation, ``act_heading(params, obs)``; ``controllers``:
-  finite-state controllers, ``controllers(params)``. A problem lists the forms it
+  finite-state controllers, ``controllers(params)``; ``outputs``: the raw outputs
+  for a batch of observation vectors, ``forward(params, obs)``, which the problem
+  decodes into its own action spaces. A problem lists the forms it
   reads in ``policy_forms`` (problems/base.py), in order of preference.
 - ``params_kind``: what its flat parameter vector is. ``weights``: any real vector
   is a policy (PSO, random search, CMA-ES search these); ``tables``: integer action
@@ -29,7 +31,8 @@ import numpy as np
 ACTION_TABLES = "action_tables"
 HEADINGS = "headings"
 CONTROLLERS = "controllers"
-FORMS = (ACTION_TABLES, HEADINGS, CONTROLLERS)
+OUTPUTS = "outputs"
+FORMS = (ACTION_TABLES, HEADINGS, CONTROLLERS, OUTPUTS)
 
 WEIGHTS = "weights"
 TABLES = "tables"

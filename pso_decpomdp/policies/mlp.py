@@ -14,7 +14,13 @@ from typing import Any, ClassVar, Literal
 
 import numpy as np
 
-from pso_decpomdp.policies.base import ACTION_TABLES, HEADINGS, WEIGHTS, ParamKind
+from pso_decpomdp.policies.base import (
+    ACTION_TABLES,
+    HEADINGS,
+    OUTPUTS,
+    WEIGHTS,
+    ParamKind,
+)
 from pso_decpomdp.policies.mlp_kernel import CHUNK, argmax_layer, first_layer
 
 Activation = Literal["tanh", "relu", "sigmoid", "identity"]
@@ -56,7 +62,7 @@ class MLPPolicy:
     activation: Activation = "tanh"
     shared: bool = False
 
-    forms: ClassVar[tuple[str, ...]] = (ACTION_TABLES, HEADINGS)
+    forms: ClassVar[tuple[str, ...]] = (ACTION_TABLES, HEADINGS, OUTPUTS)
     params_kind: ClassVar[ParamKind] = WEIGHTS
 
     @classmethod

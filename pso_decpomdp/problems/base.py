@@ -6,13 +6,14 @@ from typing import Any, ClassVar, Protocol, runtime_checkable
 
 import numpy as np
 
-from pso_decpomdp.policies.base import ACTION_TABLES, CONTROLLERS, HEADINGS
+from pso_decpomdp.policies.base import ACTION_TABLES, CONTROLLERS, HEADINGS, OUTPUTS
 
 # What each policy form needs from a problem, for the message of a mismatch.
 FORM_NEEDS = {
     ACTION_TABLES: "observation histories (problem=tiger, dectiger or dpomdp)",
     HEADINGS: "continuous observations to steer by (problem=navigation)",
     CONTROLLERS: "finite observations per agent (problem=dectiger or dpomdp)",
+    OUTPUTS: "observation vectors to act on (problem=pettingzoo)",
 }
 
 
@@ -54,6 +55,32 @@ class Problem(Protocol):
     def check_form(self, form: str) -> None:
         """Refuse, with a ValueError naming the key, sizes it cannot hold in ``form``."""
         ...
+
+    def final_scores(
+        self, policy: Any, params: np.ndarray, seed: int, trial: int
+    ) -> dict[str, float]:
+        """Extra scores of a trial's best joint policy, as columns of trials.csv."""
+        ...
+
+
+class ProblemBase:
+    """The optional capabilities of ``Problem``, with their defaults; problems
+    inherit this and override what they offer."""
+
+    def final_scores(
+        self, policy: Any, params: np.ndarray, seed: int, trial: int
+    ) -> dict[str, float]:
+        """Scores of the best joint policy beyond its search fitness; none by default.
+
+        Args:
+            params: (n_params,), the trial's best joint policy.
+            seed, trial: the run's seed and the trial id, from which a problem may
+                derive fresh draws of its own (e.g. held-out episodes).
+
+        Returns:
+            column name -> value; every trial of a problem returns the same names.
+        """
+        return {}
 
 
 def policy_form(problem: Any, policy: Any) -> str:

@@ -31,7 +31,7 @@ from pso_decpomdp.dpomdp.histories import history_count, history_inputs
 from pso_decpomdp.dpomdp.model import TabularDecPOMDP
 from pso_decpomdp.dpomdp.parser import load_dpomdp
 from pso_decpomdp.policies.base import ACTION_TABLES, CONTROLLERS
-from pso_decpomdp.problems.base import policy_form
+from pso_decpomdp.problems.base import ProblemBase, policy_form
 
 log = logging.getLogger("pso_decpomdp")
 EVALUATIONS = ("exact", "montecarlo")
@@ -43,7 +43,7 @@ FSC_HINT = "policy=fsc (finite-state controllers, any horizon up to 10,000)"
 
 
 @dataclass(frozen=True, kw_only=True)
-class FiniteDecPOMDP:
+class FiniteDecPOMDP(ProblemBase):
     """A tabular Dec-POMDP at a finite horizon; subclasses say where the model is from.
 
     Args:

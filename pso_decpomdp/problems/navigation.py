@@ -24,6 +24,7 @@ import pandas as pd
 from pso_decpomdp.policies.base import HEADINGS
 from pso_decpomdp.policies.mlp import MLPPolicy
 from pso_decpomdp.problems import geometry
+from pso_decpomdp.problems.base import ProblemBase
 from pso_decpomdp.problems.navigation_kernel import (
     ACTIVATION_CODES,
     moves_blocked_compiled,
@@ -51,7 +52,7 @@ def _numbers(name: str, value, size: int) -> tuple[float, ...]:
 
 
 @dataclass(frozen=True)
-class Navigation:
+class Navigation(ProblemBase):
     """Agents on the plane who must get close (problem=navigation).
 
     Args:

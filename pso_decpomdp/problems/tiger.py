@@ -17,6 +17,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from pso_decpomdp.policies.base import ACTION_TABLES
+from pso_decpomdp.problems.base import ProblemBase
 
 OPEN_LEFT, OPEN_RIGHT, LISTEN = 0, 1, 2
 ACTIONS = ("OpenLeft", "OpenRight", "Listen")
@@ -97,7 +98,7 @@ def brute_force_values(chunk: int = 65536) -> np.ndarray:
 
 
 @dataclass(frozen=True)
-class PaperTiger:
+class PaperTiger(ProblemBase):
     """The paper's Tiger problem (problem=tiger); evaluation is exact, no sampling.
 
     Args:

@@ -1,0 +1,170 @@
+"""MPE2's simple_spread, many episodes stepped at once in numpy (the fast path).
+
+``mpe2.simple_spread_v4`` steps its world in Python, one entity pair at a time; this
+module steps K episodes as (K, N, 2) arrays with the same floating-point operations in
+the same order, so for the same seeds and actions it gives the same observations and
+rewards bit for bit (tests/test_pettingzoo.py compares it with the real environment,
+which stays the reference). Only the settings that change nothing but the numbers
+handled here are supported: ``N``, ``local_ratio``, ``max_cycles``,
+``continuous_actions`` and the drawing options; curriculum, early termination and
+partial observability go through the real environment (``SUPPORTED_KWARGS``).
+"""
+
+from __future__ import annotations
+
+from itertools import combinations
+from typing import Any
+
+import numpy as np
+
+ENV = "mpe2.simple_spread_v4"
+# Keyword arguments of simple_spread_v4 the arrays reproduce, with the values
+# allowed (None: any value of the right kind, checked by the real constructor).
+SUPPORTED_KWARGS: dict[str, Any] = {
+    "N": None,
+    "local_ratio": None,
+    "max_cycles": None,
+    "continuous_actions": None,
+    "render_mode": (None,),
+    "dynamic_rescaling": None,  # drawing only
+    "benchmark_data": (False,),
+    "curriculum": (False,),
+    "terminate_on_success": (False,),
+    "num_agent_neighbors": (None,),
+    "num_landmark_neighbors": (None,),
+    "radius": (None,),
+    "knn_mode": ("compact",),
+}
+DEFAULTS = {"N": 3, "local_ratio": 0.5, "max_cycles": 25, "continuous_actions": False}
+
+# The world's constants (mpe2/_mpe_utils/core.py and simple_spread.py).
+DT = 0.1
+DAMPING = 0.25
+CONTACT_FORCE = 1e2
+CONTACT_MARGIN = 1e-3
+AGENT_SIZE = 0.15
+SENSITIVITY = 5.0
+DIM_C = 2
+
+
+def supports(env: str, env_kwargs: dict[str, Any]) -> bool:
+    """Whether ``SimpleSpreadBatch`` reproduces ``env`` built with ``env_kwargs``."""
+    if env != ENV:
+        return False
+    for key, value in env_kwargs.items():
+        if key not in SUPPORTED_KWARGS:
+            return False
+        allowed = SUPPORTED_KWARGS[key]
+        if allowed is not None and value not in allowed:
+            return False
+    return True
+
+
+class SimpleSpreadBatch:
+    """K episodes of simple_spread with N agents and N landmarks, in lockstep.
+
+    Observations are float32, as the environment's ``observe`` returns them: agent
+    i sees ``[vel, pos, landmark - pos for each landmark, other - pos for each other
+    agent, the others' (silent, zero) messages]``.
+    """
+
+    def __init__(
+        self,
+        N: int = 3,  # noqa: N803 (the environment's own keyword)
+        local_ratio: float = 0.5,
+        max_cycles: int = 25,
+        continuous_actions: bool = False,
+        **drawing: Any,
+    ) -> None:
+        self.n_agents = int(N)
+        self.local_ratio = float(local_ratio)
+        self.max_cycles = int(max_cycles)
+        self.continuous_actions = bool(continuous_actions)
+        self.obs_size = 4 + 2 * self.n_agents + 4 * (self.n_agents - 1)
+        self.pairs = list(combinations(range(self.n_agents), 2))
+
+    def reset(self, seeds: np.ndarray) -> np.ndarray:
+        """Start one episode per seed; returns (K, N, obs_size) float32 observations.
+
+        Each episode draws from ``default_rng(seed)`` as the environment's
+        ``reset(seed)`` does: every agent's (x, y), then every landmark's, U(-1, 1).
+        """
+        n = self.n_agents
+        draws = np.stack(
+            [
+                np.random.default_rng(int(s)).uniform(-1, +1, (2 * n, 2))
+                for s in seeds
+            ]
+        )
+        self.pos = draws[:, :n].copy()
+        self.landmarks = draws[:, n:].copy()
+        self.vel = np.zeros_like(self.pos)
+        self.steps = 0
+        return self.observe()
+
+    def observe(self) -> np.ndarray:
+        k, n = self.pos.shape[:2]
+        out = np.zeros((k, n, self.obs_size), dtype=np.float64)
+        for i in range(n):
+            parts = [self.vel[:, i], self.pos[:, i]]
+            parts += [self.landmarks[:, j] - self.pos[:, i] for j in range(n)]
+            parts += [self.pos[:, j] - self.pos[:, i] for j in range(n) if j != i]
+            parts += [np.zeros((k, DIM_C))] * (n - 1)
+            out[:, i] = np.concatenate(parts, axis=1)
+        return out.astype(np.float32)
+
+    def controls(self, actions: np.ndarray) -> np.ndarray:
+        """(K, N, 2) forces from (K, N) discrete or (K, N, 5) continuous actions."""
+        k, n = self.pos.shape[:2]
+        u = np.zeros((k, n, 2))
+        if self.continuous_actions:
+            a = np.clip(np.asarray(actions, dtype=np.float32), 0, 1)
+            # float32 differences added to float64 zeros, as _set_action does
+            u[..., 0] += a[..., 2] - a[..., 1]
+            u[..., 1] += a[..., 4] - a[..., 3]
+        else:
+            a = np.asarray(actions)
+            u[..., 0] = np.where(a == 1, -1.0, np.where(a == 2, 1.0, 0.0))
+            u[..., 1] = np.where(a == 3, -1.0, np.where(a == 4, 1.0, 0.0))
+        return u * SENSITIVITY
+
+    def step(
+        self, actions: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, bool]:
+        """Advance every episode; returns (observations, (K, N) rewards, done)."""
+        force = self.controls(actions) + 0.0  # no motor noise
+        for a, b in self.pairs:  # the world's pair order: the sums round the same
+            delta = self.pos[:, a] - self.pos[:, b]
+            dist = np.sqrt(np.sum(np.square(delta), axis=1))
+            penetration = (
+                np.logaddexp(0, -(dist - 2 * AGENT_SIZE) / CONTACT_MARGIN)
+                * CONTACT_MARGIN
+            )
+            f = CONTACT_FORCE * delta / dist[:, None] * penetration[:, None]
+            force[:, a] = f + force[:, a]
+            force[:, b] = -f + force[:, b]
+        self.pos = self.pos + self.vel * DT
+        self.vel = self.vel * (1 - DAMPING)
+        self.vel = self.vel + (force / 1.0) * DT  # mass 1
+        self.steps += 1
+        return self.observe(), self.rewards(), self.steps >= self.max_cycles
+
+    def rewards(self) -> np.ndarray:
+        """(K, N): the shared coverage term and each agent's collision penalty."""
+        k, n = self.pos.shape[:2]
+        coverage = np.zeros(k)
+        for j in range(n):
+            gap = self.pos - self.landmarks[:, j][:, None]
+            coverage = coverage - np.sqrt(np.sum(np.square(gap), axis=2)).min(axis=1)
+        out = np.empty((k, n))
+        for i in range(n):
+            own = np.zeros(k)
+            for j in range(n):
+                if j != i:
+                    gap = self.pos[:, j] - self.pos[:, i]
+                    hit = np.sqrt(np.sum(np.square(gap), axis=1)) < 2 * AGENT_SIZE
+                    own = own - 1.0 * hit
+            out[:, i] = (
+                coverage * (1 - self.local_ratio) + own * self.local_ratio
+            )
+        return out

@@ -1,0 +1,458 @@
+"""Any PettingZoo parallel environment with fixed, cooperative agents as a problem.
+
+``problem=pettingzoo problem.env=mpe2.simple_spread_v4``: the module's
+``parallel_env(**env_kwargs)`` is played by one network per agent (policy=mlp, read
+in the ``outputs`` form). An agent's observation vector is its network's input
+(zero-padded to the longest agent's); a Discrete(n) action is the argmax of the first
+n outputs, a bounded Box action ``low + (tanh(o) + 1) / 2 * (high - low)``. The
+fitness of a joint policy is the return of the team, the sum of every agent's reward
+over an episode, averaged over ``n_episodes`` episodes whose seeds every particle of
+one evaluation shares (common random numbers), drawn from the evaluation stream.
+
+Refused, with the reason: a module that is not there or has no ``parallel_env``; a
+task whose agents compete (a team return means nothing there: MPE2's adversarial
+tasks are listed, any other environment must be declared ``cooperative=true``);
+agents that appear or vanish; observation spaces that are not vectors and action
+spaces that are neither Discrete nor bounded Box.
+
+Every batch steps ``n_envs`` environment copies in lockstep, with one forward pass of
+the networks per step for all of them. ``backend=auto`` plays simple_spread in numpy
+arrays (problems/mpe_spread.py, the same numbers as the environment bit for bit);
+``backend=env`` always steps the real environment, the reference.
+See docs/pettingzoo.md.
+"""
+
+from __future__ import annotations
+
+import importlib
+import math
+from dataclasses import dataclass, field, fields
+from typing import Any, ClassVar, Optional
+
+import numpy as np
+import pandas as pd
+
+from pso_decpomdp.policies.base import OUTPUTS
+from pso_decpomdp.problems import mpe_spread
+from pso_decpomdp.problems.base import ProblemBase
+
+# MPE2's tasks whose agents share one goal (the team return is their objective).
+COOPERATIVE = {
+    "mpe2.simple_v3",
+    "mpe2.simple_spread_v4",
+    "mpe2.simple_reference_v3",
+    "mpe2.simple_speaker_listener_v4",
+    "mpe2.simple_formation_v2",
+    "mpe2.simple_line_v2",
+    "mpe2.collect_treasure_v1",
+}
+# MPE2's tasks with opposed teams: the sum of their rewards is no one's objective.
+ADVERSARIAL = {
+    "mpe2.simple_adversary_v3",
+    "mpe2.simple_crypto_v3",
+    "mpe2.simple_push_v3",
+    "mpe2.simple_tag_v4",
+    "mpe2.simple_world_comm_v3",
+}
+BACKENDS = ("auto", "env", "numpy")
+SEARCH_SEEDS = 2**31  # search episodes use seeds in [0, 2^31) ...
+HELDOUT_SEEDS = 2**32  # ... held-out ones [2^31, 2^32): never the same episode
+HELDOUT_STREAM = 2  # the trial's SeedSequence child after (ask, eval) (runner.py)
+MAX_SIZE = 100_000  # an observation or action longer than this is not a vector input
+
+
+class Spaces:
+    """What the networks read and write for each agent of an environment."""
+
+    def __init__(self, env: Any, agents: list[str]) -> None:
+        from gymnasium import spaces
+
+        self.obs_sizes, self.discrete, self.act_sizes = [], [], []
+        self.low, self.high, self.dtypes = [], [], []
+        for agent in agents:
+            obs = env.observation_space(agent)
+            if not isinstance(obs, spaces.Box) or len(obs.shape) != 1:
+                raise ValueError(
+                    f"env: agent {agent}'s observation space {obs} is not a vector "
+                    "(a 1-D Box); images and dictionaries are not supported"
+                )
+            act = env.action_space(agent)
+            if isinstance(act, spaces.Discrete):
+                self.discrete.append(True)
+                self.act_sizes.append(int(act.n))
+                self.low.append(None)
+                self.high.append(None)
+                self.dtypes.append(np.int64)
+            elif isinstance(act, spaces.Box) and len(act.shape) == 1:
+                if not (np.all(np.isfinite(act.low)) and np.all(np.isfinite(act.high))):
+                    raise ValueError(
+                        f"env: agent {agent}'s action space {act} is unbounded; "
+                        "tanh-scaled outputs need finite bounds"
+                    )
+                self.discrete.append(False)
+                self.act_sizes.append(int(act.shape[0]))
+                self.low.append(act.low.astype(np.float64))
+                self.high.append(act.high.astype(np.float64))
+                self.dtypes.append(act.dtype)
+            else:
+                raise ValueError(
+                    f"env: agent {agent}'s action space {act} is neither Discrete nor "
+                    "a 1-D Box"
+                )
+            self.obs_sizes.append(int(obs.shape[0]))
+        if max(self.obs_sizes + self.act_sizes) > MAX_SIZE:
+            raise ValueError(
+                f"env: observations of {max(self.obs_sizes)} and actions of "
+                f"{max(self.act_sizes)} numbers are more than {MAX_SIZE:,}"
+            )
+
+    def decode(self, outputs: np.ndarray) -> list[np.ndarray]:
+        """Per agent, the actions of (K, A, n_outputs) network outputs: (K,) int64
+        argmax of its first n outputs (ties to the lowest), or (K, dim) in bounds."""
+        actions = []
+        for i, discrete in enumerate(self.discrete):
+            out = outputs[:, i, : self.act_sizes[i]]
+            if discrete:
+                actions.append(np.argmax(out, axis=-1))
+            else:
+                low, high = self.low[i], self.high[i]
+                scaled = np.clip(low + (np.tanh(out) + 1) / 2 * (high - low), low, high)
+                actions.append(scaled.astype(self.dtypes[i]))
+        return actions
+
+
+def _import_env(name: str) -> Any:
+    if not isinstance(name, str) or not name:
+        raise ValueError(f"env must be a module path such as mpe2.simple_spread_v4, "
+                         f"got {name!r}")
+    try:
+        module = importlib.import_module(name)
+    except ModuleNotFoundError as err:
+        hint = ""
+        if err.name in ("mpe2", "pettingzoo"):
+            hint = " (pip install 'decpomdp-pso[pettingzoo]')"
+        raise ValueError(f"env {name}: no module named {err.name!r}{hint}") from None
+    make = getattr(module, "parallel_env", None)  # a foreign module's API, not ours
+    if not callable(make):
+        raise ValueError(
+            f"env {name}: the module has no parallel_env(); give a PettingZoo "
+            "environment module with the parallel API"
+        )
+    return make
+
+
+@dataclass(frozen=True)
+class PettingZoo(ProblemBase):
+    """A cooperative PettingZoo parallel environment (problem=pettingzoo).
+
+    Args:
+        env: module path of the environment (it must have ``parallel_env``).
+        env_kwargs: keyword arguments of ``parallel_env``.
+        n_episodes: episodes per evaluation of a batch (same seeds for every row).
+        heldout_episodes: fresh episodes on which each trial's best policy is scored
+            at the end (``heldout_fitness`` in trials.csv); 0 = none.
+        cooperative: true declares an environment outside MPE2's lists
+            cooperative; MPE2's tasks are classified by the lists above.
+        backend: ``auto`` (numpy arrays where mpe_spread reproduces the env, else
+            the env), ``env`` (always the real env) or ``numpy`` (refused where
+            unavailable).
+        n_envs: environment copies stepped in lockstep by the ``env`` backend.
+    """
+
+    env: str = "mpe2.simple_spread_v4"
+    env_kwargs: dict = field(default_factory=dict)
+    n_episodes: int = 10
+    heldout_episodes: int = 100
+    cooperative: Optional[bool] = None
+    backend: str = "auto"
+    n_envs: int = 64
+
+    policy_forms: ClassVar[tuple[str, ...]] = (OUTPUTS,)
+    model = None
+
+    def __post_init__(self) -> None:
+        set_ = object.__setattr__  # frozen: normalise once, here
+        for key, low in (("n_episodes", 1), ("heldout_episodes", 0), ("n_envs", 1)):
+            value = getattr(self, key)
+            if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+                raise ValueError(f"{key} must be an integer, got {value!r}")
+            if value < low:
+                raise ValueError(f"{key} must be >= {low}, got {value}")
+        if self.backend not in BACKENDS:
+            raise ValueError(
+                f"backend must be one of {list(BACKENDS)}, got {self.backend!r}"
+            )
+        if not isinstance(self.env_kwargs, dict):
+            raise ValueError(f"env_kwargs must be a mapping, got {self.env_kwargs!r}")
+        set_(self, "env_kwargs", dict(self.env_kwargs))
+        self._check_cooperative()
+        make = _import_env(self.env)
+        try:
+            env = make(**self.env_kwargs)
+        except (TypeError, ValueError, AssertionError) as err:
+            raise ValueError(
+                f"env_kwargs {self.env_kwargs} refused by {self.env}.parallel_env: "
+                f"{err or type(err).__name__}"
+            ) from None
+        set_(self, "_make", make)
+        agents = list(env.possible_agents)
+        env.reset(seed=0)
+        if not agents or list(env.agents) != agents:
+            raise ValueError(
+                f"env {self.env}: agents {list(env.agents)} after reset differ from "
+                f"possible_agents {agents}; agents that appear or vanish are not "
+                "supported"
+            )
+        set_(self, "agents", agents)
+        set_(self, "spaces", Spaces(env, agents))
+        fast = mpe_spread.supports(self.env, self.env_kwargs)
+        if self.backend == "numpy" and not fast:
+            raise ValueError(
+                f"backend numpy reproduces {mpe_spread.ENV} without partial "
+                f"observability, curriculum or early termination; {self.env} with "
+                f"{self.env_kwargs} needs backend=env or auto"
+            )
+        set_(self, "fast", fast and self.backend != "env")
+        set_(self, "_pool", [env])  # environment copies, built as needed
+        set_(self, "draws_positions", hasattr(env.unwrapped, "world"))  # MPE worlds
+
+    def _check_cooperative(self) -> None:
+        if self.env in ADVERSARIAL:
+            raise ValueError(
+                f"env {self.env} is an adversarial task (opposed teams): the sum of "
+                "all agents' rewards is not an objective; choose a cooperative one "
+                f"({', '.join(sorted(COOPERATIVE))})"
+            )
+        if self.env in COOPERATIVE:
+            if self.cooperative is False:
+                raise ValueError(f"cooperative is false, but {self.env} is cooperative")
+            return
+        if self.cooperative is not True:
+            raise ValueError(
+                f"cooperative: {self.env} is not on the list of known cooperative "
+                "tasks; set problem.cooperative=true if its agents share one goal"
+            )
+
+    def __reduce__(self):
+        # Rebuilt from its settings in a worker process: the environments it holds
+        # (pygame surfaces) do not pickle.
+        return (type(self), tuple(getattr(self, f.name) for f in fields(self)))
+
+    @property
+    def n_agents(self) -> int:
+        return len(self.agents)
+
+    @property
+    def single_observation_size(self) -> int:
+        """Network inputs per agent: the longest agent observation (others padded)."""
+        return max(self.spaces.obs_sizes)
+
+    @property
+    def single_action_size(self) -> int:
+        """Network outputs per agent: the largest action (others read the first)."""
+        return max(self.spaces.act_sizes)
+
+    @property
+    def labels(self) -> dict[str, str]:
+        """Leading columns of the result tables: which environment."""
+        return {"instance": self.env}
+
+    def check_form(self, form: str) -> None:
+        """Every size fits (checked against MAX_SIZE when the env was built)."""
+
+    def memory_estimate(self, n_particles: int, policy: Any = None) -> float:
+        """Bytes of one evaluation: the parameters repeated per episode, and the
+        observations and outputs of every copy stepped at once."""
+        rows = n_particles * self.n_episodes
+        width = (policy.n_params if policy is not None else 0) + 2 * self.n_agents * (
+            self.single_observation_size + self.single_action_size
+        )
+        return 8.0 * rows * width
+
+    # -- playing episodes ----------------------------------------------------------
+
+    def _observations(self, obs: dict, k: int, out: np.ndarray) -> None:
+        for i, agent in enumerate(self.agents):
+            out[k, i, : self.spaces.obs_sizes[i]] = obs[agent]
+
+    def _envs(self, count: int) -> list:
+        while len(self._pool) < count:
+            self._pool.append(self._make(**self.env_kwargs))
+        return self._pool[:count]
+
+    def play(self, act, seeds: np.ndarray, record: bool = False):
+        """Returns of one episode per seed under ``act``, the reference path.
+
+        Args:
+            act: (rows, (K, A, n_inputs) float64 observations) -> (K, A, n_outputs)
+                network outputs; ``rows`` are the episodes' indices into ``seeds``.
+            seeds: (K,) environment seeds.
+            record: also return the positions of an MPE world (``episode_frame``).
+
+        Returns:
+            (K,) float64 team returns (and the recorded rows if ``record``).
+        """
+        seeds = np.asarray(seeds, dtype=np.int64)
+        returns = np.zeros(len(seeds))
+        rows_out: list[tuple] = []
+        for lo in range(0, len(seeds), self.n_envs):
+            chunk = np.arange(lo, min(lo + self.n_envs, len(seeds)))
+            returns[chunk] = self._play_chunk(act, seeds, chunk, rows_out, record)
+        return (returns, rows_out) if record else returns
+
+    def _play_chunk(self, act, seeds, chunk, rows_out, record) -> np.ndarray:
+        envs = self._envs(len(chunk))
+        obs = np.zeros((len(chunk), self.n_agents, self.single_observation_size))
+        for k, (env, seed) in enumerate(zip(envs, seeds[chunk], strict=True)):
+            first, _ = env.reset(seed=int(seed))
+            self._observations(first, k, obs)
+        totals = np.zeros(len(chunk))
+        running = np.ones(len(chunk), dtype=bool)
+        t = 0
+        if record:
+            self._record(envs, chunk, t, rows_out)
+        while running.any():
+            live = np.flatnonzero(running)
+            actions = self.spaces.decode(act(chunk[live], obs[live]))
+            for j, k in enumerate(live):
+                env = envs[k]
+                joint = {a: actions[i][j] for i, a in enumerate(self.agents)}
+                step_obs, rewards, terms, truncs, _ = env.step(joint)
+                step_total = 0.0
+                for agent in self.agents:  # agent order: sums round the same way
+                    step_total += rewards[agent]
+                totals[k] += step_total
+                done = [terms[a] or truncs[a] for a in self.agents]
+                if all(done):
+                    running[k] = False
+                elif any(done) or list(env.agents) != self.agents:
+                    raise ValueError(
+                        f"{self.env}: agents {sorted(env.agents)} are left in the "
+                        f"middle of an episode (seed {seeds[chunk[k]]}); agents that "
+                        "vanish are not supported"
+                    )
+                else:
+                    self._observations(step_obs, k, obs)
+            t += 1
+            if record:
+                self._record(envs, chunk, t, rows_out)
+        return totals
+
+    def _record(self, envs, chunk, t, rows_out) -> None:
+        for env, row in zip(envs, chunk, strict=True):
+            world = env.unwrapped.world
+            for i, agent in enumerate(world.agents):
+                rows_out.append((row, 0, i, t, *agent.state.p_pos))
+            for i, mark in enumerate(world.landmarks):
+                rows_out.append((row, 1, i, t, *mark.state.p_pos))
+
+    def play_numpy(self, act, seeds: np.ndarray) -> np.ndarray:
+        """``play`` for simple_spread in numpy arrays: every episode at once."""
+        seeds = np.asarray(seeds, dtype=np.int64)
+        kwargs = {**mpe_spread.DEFAULTS, **self.env_kwargs}
+        batch = mpe_spread.SimpleSpreadBatch(**kwargs)
+        obs = batch.reset(seeds)
+        rows = np.arange(len(seeds))
+        totals = np.zeros(len(seeds))
+        done = False
+        while not done:
+            outputs = act(rows, obs.astype(np.float64))
+            actions = self.spaces.decode(outputs)
+            if batch.continuous_actions:
+                joint = np.stack(actions, axis=1)  # (K, N, 5) float32
+            else:
+                joint = np.stack(actions, axis=1)  # (K, N) int64
+            obs, rewards, done = batch.step(joint)
+            step_total = np.zeros(len(seeds))
+            for i in range(batch.n_agents):
+                step_total = step_total + rewards[:, i]
+            totals += step_total
+        return totals
+
+    def returns(self, act, seeds: np.ndarray) -> np.ndarray:
+        """(K,) team returns of ``act`` on each seed, by the configured backend."""
+        if self.fast:
+            return self.play_numpy(act, seeds)
+        return self.play(act, seeds)
+
+    def network_actor(self, policy: Any, params: np.ndarray, n_episodes: int):
+        """``act`` for ``play``: row r plays joint policy r // n_episodes."""
+        params = np.asarray(params, dtype=np.float64)
+        width = self.single_observation_size
+
+        def act(rows: np.ndarray, obs: np.ndarray) -> np.ndarray:
+            chosen = params[rows // n_episodes]  # (K, n_params)
+            return policy.forward(chosen, obs.reshape(len(rows), 1, -1, width))[:, 0]
+
+        return act
+
+    def policy_returns(
+        self, policy: Any, params: np.ndarray, seeds: np.ndarray
+    ) -> np.ndarray:
+        """(P, E) team return of each joint policy on each seed."""
+        self._check_policy(policy)
+        params = np.asarray(params, dtype=np.float64)
+        seeds = np.asarray(seeds, dtype=np.int64)
+        n_particles, n_seeds = len(params), len(seeds)
+        act = self.network_actor(policy, params, n_seeds)
+        flat = self.returns(act, np.tile(seeds, n_particles))
+        return flat.reshape(n_particles, n_seeds)
+
+    def _check_policy(self, policy: Any) -> None:
+        sizes = (policy.n_agents, policy.n_inputs, policy.n_outputs)
+        wanted = (self.n_agents, self.single_observation_size, self.single_action_size)
+        if sizes != wanted:
+            raise ValueError(
+                f"{self.env} needs networks for {wanted[0]} agents with {wanted[1]} "
+                f"inputs and {wanted[2]} outputs, got {sizes}"
+            )
+
+    def search_seeds(self, rng: np.random.Generator) -> np.ndarray:
+        """The ``n_episodes`` seeds of one evaluation, from the evaluation stream."""
+        return rng.integers(0, SEARCH_SEEDS, size=self.n_episodes)
+
+    def heldout_seeds(self, seed: int, trial: int) -> np.ndarray:
+        """The trial's held-out seeds: a SeedSequence child the search never draws
+        from, in a range of seeds it never uses."""
+        sequence = np.random.SeedSequence(entropy=seed, spawn_key=(trial, HELDOUT_STREAM))
+        rng = np.random.default_rng(sequence)
+        return rng.integers(SEARCH_SEEDS, HELDOUT_SEEDS, size=self.heldout_episodes)
+
+    def evaluate(
+        self, policy: Any, params: np.ndarray, rng: np.random.Generator
+    ) -> np.ndarray:
+        """Mean team return over ``n_episodes`` shared seeds, (P,) float64."""
+        seeds = self.search_seeds(rng)
+        return self.policy_returns(policy, params, seeds).mean(axis=1)
+
+    def final_scores(
+        self, policy: Any, params: np.ndarray, seed: int, trial: int
+    ) -> dict[str, float]:
+        """``heldout_fitness``: the mean team return on the trial's held-out seeds."""
+        if self.heldout_episodes == 0:
+            return {}
+        seeds = self.heldout_seeds(seed, trial)
+        returns = self.policy_returns(policy, np.asarray(params)[None, :], seeds)
+        return {"heldout_fitness": float(returns.mean())}
+
+    def episode_frame(self, act, seed: int) -> pd.DataFrame:
+        """Positions in one episode of an MPE world, through the real environment.
+
+        Returns:
+            columns landmark (0 agent, 1 landmark), index, t, x, y; the return of the
+            episode is in ``attrs["return"]``.
+        """
+        if not self.draws_positions:
+            raise ValueError(f"{self.env} has no MPE world whose positions to draw")
+        returns, rows = self.play(act, np.array([seed]), record=True)
+        frame = pd.DataFrame(rows, columns=["row", "landmark", "index", "t", "x", "y"])
+        frame = frame.drop(columns="row")
+        frame.attrs["return"] = float(returns[0])
+        return frame
+
+
+def mean_std(values: np.ndarray) -> str:
+    """``mean ± std`` (sample std) of a few numbers, for tables and logs."""
+    values = np.asarray(values, dtype=np.float64)
+    std = values.std(ddof=1) if len(values) > 1 else math.nan
+    return f"{values.mean():.2f} ± {std:.2f}"
