@@ -70,7 +70,7 @@ class SimpleSpreadBatch:
 
     def __init__(
         self,
-        N: int = 3,  # noqa: N803 (the environment's own keyword)
+        N: int = 3,
         local_ratio: float = 0.5,
         max_cycles: int = 25,
         continuous_actions: bool = False,

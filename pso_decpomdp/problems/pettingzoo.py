@@ -27,7 +27,7 @@ from __future__ import annotations
 import importlib
 import math
 from dataclasses import dataclass, field, fields
-from typing import Any, ClassVar, Optional
+from typing import Any, ClassVar
 
 import numpy as np
 import pandas as pd
@@ -133,8 +133,8 @@ def _import_env(name: str) -> Any:
             hint = " (pip install 'decpomdp-pso[pettingzoo]')"
         raise ValueError(f"env {name}: no module named {err.name!r}{hint}") from None
     make = getattr(module, "parallel_env", None)  # a foreign module's API, not ours
-    if not callable(make):
-        raise ValueError(
+    if not callable(make):  # the CLI turns a ValueError into a one-line refusal
+        raise ValueError(  # noqa: TRY004
             f"env {name}: the module has no parallel_env(); give a PettingZoo "
             "environment module with the parallel API"
         )
@@ -163,7 +163,7 @@ class PettingZoo(ProblemBase):
     env_kwargs: dict = field(default_factory=dict)
     n_episodes: int = 10
     heldout_episodes: int = 100
-    cooperative: Optional[bool] = None
+    cooperative: bool | None = None
     backend: str = "auto"
     n_envs: int = 64
 
@@ -175,7 +175,7 @@ class PettingZoo(ProblemBase):
         for key, low in (("n_episodes", 1), ("heldout_episodes", 0), ("n_envs", 1)):
             value = getattr(self, key)
             if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
-                raise ValueError(f"{key} must be an integer, got {value!r}")
+                raise ValueError(f"{key} must be an integer, got {value!r}")  # noqa: TRY004
             if value < low:
                 raise ValueError(f"{key} must be >= {low}, got {value}")
         if self.backend not in BACKENDS:
@@ -183,7 +183,9 @@ class PettingZoo(ProblemBase):
                 f"backend must be one of {list(BACKENDS)}, got {self.backend!r}"
             )
         if not isinstance(self.env_kwargs, dict):
-            raise ValueError(f"env_kwargs must be a mapping, got {self.env_kwargs!r}")
+            raise ValueError(  # noqa: TRY004
+                f"env_kwargs must be a mapping, got {self.env_kwargs!r}"
+            )
         set_(self, "env_kwargs", dict(self.env_kwargs))
         self._check_cooperative()
         make = _import_env(self.env)

@@ -133,6 +133,14 @@ def write_report(
     sweep = pd.concat(sweeps, ignore_index=True) if sweeps else None
     written = write_figures(run, Path(out_dir), sweep)
     written += write_summary(run, Path(out_dir))
+    for run_dir in run_dirs:  # problem=pettingzoo: `report pettingzoo` wrote it
+        if (run_dir / "episode.csv").is_file():
+            from pso_decpomdp.report.pettingzoo import plot_episode, read_episode
+
+            frame = read_episode(run_dir / "episode.csv")
+            title = str(run.trials["instance"].iloc[0]) if "instance" in run.trials else ""
+            written += style.save(plot_episode(frame, title), Path(out_dir),
+                                  "pettingzoo_episode")
     return written
 
 

@@ -4,6 +4,7 @@
     python -m pso_decpomdp.report sweep DIR [--out FILE]
     python -m pso_decpomdp.report paper --study tiger=DIR [--study ...] --out OUT
     python -m pso_decpomdp.report benchmarks [--csv]
+    python -m pso_decpomdp.report pettingzoo RUN [--out OUT]
 
 A missing or malformed CSV ends with one line naming the file and exit status 2.
 """
@@ -61,6 +62,14 @@ def _benchmarks(args: argparse.Namespace) -> int:
     return 0
 
 
+def _pettingzoo(args: argparse.Namespace) -> int:
+    from pso_decpomdp.report.pettingzoo import write_pettingzoo
+
+    written = write_pettingzoo(args.run, args.out)
+    print(f"{args.run}: {', '.join(str(p) for p in written)}")
+    return 0
+
+
 def parser() -> argparse.ArgumentParser:
     """The argument parser (exposed for the scripts and tests)."""
     top = argparse.ArgumentParser(prog="python -m pso_decpomdp.report")
@@ -93,6 +102,14 @@ def parser() -> argparse.ArgumentParser:
     )
     bench.add_argument("--csv", action="store_true", help="CSV instead of markdown")
     bench.set_defaults(func=_benchmarks)
+    zoo = sub.add_parser(
+        "pettingzoo",
+        help="a problem=pettingzoo run's baselines on its held-out seeds "
+        "(baselines.csv) and its best policy's episode (episode.csv and figure)",
+    )
+    zoo.add_argument("run", type=Path, help="the run directory")
+    zoo.add_argument("--out", type=Path, help="figure directory (default RUN/figures)")
+    zoo.set_defaults(func=_pettingzoo)
     return top
 
 

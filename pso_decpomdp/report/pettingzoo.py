@@ -1,0 +1,168 @@
+"""Baselines and the episode figure of a problem=pettingzoo run.
+
+``decpomdp-pso-report pettingzoo RUN`` rebuilds the run's problem from its
+``.hydra/config.yaml`` and writes, into RUN:
+
+- ``baselines.csv``: per trial, the held-out return (on that trial's held-out seeds,
+  the ones its best policy was scored on) of the hand-written simple_spread heuristic
+  and of uniformly random actions, beside the searcher's ``heldout_fitness``;
+- ``episode.csv``: the agents' and landmarks' positions in one held-out episode (the
+  first held-out seed of the trial with the best held-out return), played by that
+  trial's best policy and by the heuristic;
+
+and draws ``figures/<problem>_episode.png`` from episode.csv (``make figures`` draws
+it again whenever episode.csv is there).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+from matplotlib.figure import Figure
+from omegaconf import OmegaConf
+
+from pso_decpomdp.io import atomic_write_csv
+from pso_decpomdp.problems import spread_heuristic
+from pso_decpomdp.report import style
+from pso_decpomdp.report.loading import ResultsError, read_finished_trials, read_table
+from pso_decpomdp.report.style import plt
+
+EPISODE_COLUMNS = ("policy", "trial", "seed", "landmark", "index", "t", "x", "y")
+RANDOM_SEED_KEY = 3  # the random-actions baseline's SeedSequence child (trial, 3)
+
+
+def rebuild(run_dir: Path):
+    """(problem, policy, config) of a run directory, from its config snapshot."""
+    from pso_decpomdp.cli import ConfigError, build
+
+    path = Path(run_dir) / ".hydra" / "config.yaml"
+    if not path.is_file():
+        raise ResultsError(f"{path}: file not found (not a run directory?)")
+    cfg = OmegaConf.load(path)
+    if not str(cfg.problem.get("_target_", "")).endswith("pettingzoo.PettingZoo"):
+        raise ResultsError(f"{path}: not a problem=pettingzoo run")
+    try:
+        problem, policy, _ = build(cfg)
+    except ConfigError as err:
+        raise ResultsError(f"{path}: {err}") from None
+    return problem, policy, cfg
+
+
+def _best_params(run_dir: Path) -> dict[int, np.ndarray]:
+    path = Path(run_dir) / "best_params.npz"
+    if not path.is_file():
+        raise ResultsError(f"{path}: file not found")
+    with np.load(path) as data:
+        return {int(t): p for t, p in zip(data["trial"], data["params"], strict=True)}
+
+
+def baselines(problem, trials: pd.DataFrame) -> pd.DataFrame:
+    """Held-out returns of the heuristic and of random actions, one row per trial
+    and baseline, on each trial's own held-out seeds."""
+    continuous = bool(problem.env_kwargs.get("continuous_actions", False))
+    rows = []
+    for trial, seed in zip(trials["trial"], trials["seed"], strict=True):
+        seeds = problem.heldout_seeds(int(seed), int(trial))
+        stream = np.random.SeedSequence(int(seed), spawn_key=(int(trial), RANDOM_SEED_KEY))
+        actors = {
+            "random actions": spread_heuristic.random_actor(
+                np.random.default_rng(stream), problem.single_action_size
+            ),
+        }
+        if problem.env == "mpe2.simple_spread_v4":
+            actors["heuristic"] = spread_heuristic.heuristic_actor(
+                problem.n_agents, continuous
+            )
+        for name, act in actors.items():
+            value = float(problem.returns(act, seeds).mean())
+            rows.append((int(trial), int(seed), name, value))
+    return pd.DataFrame(rows, columns=["trial", "seed", "baseline", "heldout_fitness"])
+
+
+def episodes(problem, policy, trials: pd.DataFrame, params: dict) -> pd.DataFrame:
+    """Positions in the first held-out episode of the best trial (by held-out
+    return), under its best policy and, for simple_spread, the heuristic."""
+    best = trials.loc[trials["heldout_fitness"].idxmax()]
+    trial, seed = int(best["trial"]), int(best["seed"])
+    episode_seed = int(problem.heldout_seeds(seed, trial)[0])
+    actors = {"best": problem.network_actor(policy, params[trial][None, :], 1)}
+    if problem.env == "mpe2.simple_spread_v4":
+        continuous = bool(problem.env_kwargs.get("continuous_actions", False))
+        actors["heuristic"] = spread_heuristic.heuristic_actor(
+            problem.n_agents, continuous
+        )
+    frames = []
+    for name, act in actors.items():
+        frame = problem.episode_frame(act, episode_seed)
+        frames.append(
+            frame.assign(policy=name, trial=trial, seed=episode_seed,
+                         episode_return=frame.attrs["return"])
+        )
+    out = pd.concat(frames, ignore_index=True)
+    return out[[*EPISODE_COLUMNS, "episode_return"]]
+
+
+def write_pettingzoo(run_dir: Path, out_dir: Path | None = None) -> list[Path]:
+    """baselines.csv and episode.csv into ``run_dir``, and the episode figure."""
+    run_dir = Path(run_dir)
+    problem, policy, _ = rebuild(run_dir)
+    trials = read_finished_trials(run_dir / "trials.csv")
+    if "heldout_fitness" not in trials.columns:
+        raise ResultsError(f"{run_dir / 'trials.csv'}: no heldout_fitness column "
+                           "(problem.heldout_episodes=0?)")
+    table = baselines(problem, trials)
+    searcher = trials[["trial", "seed", "heldout_fitness"]].assign(
+        baseline=str(trials["optimizer"].iloc[0])
+    )
+    table = pd.concat([searcher[table.columns], table], ignore_index=True)
+    written = [run_dir / "baselines.csv"]
+    atomic_write_csv(table, written[0])
+    if problem.draws_positions:
+        frame = episodes(problem, policy, trials, _best_params(run_dir))
+        atomic_write_csv(frame, run_dir / "episode.csv")
+        written.append(run_dir / "episode.csv")
+        out_dir = run_dir / "figures" if out_dir is None else Path(out_dir)
+        written += style.save(plot_episode(frame, problem.env), out_dir,
+                              "pettingzoo_episode")
+    return written
+
+
+def read_episode(path: Path) -> pd.DataFrame:
+    """episode.csv, its columns checked."""
+    return read_table(path, EPISODE_COLUMNS)
+
+
+def plot_episode(frame: pd.DataFrame, title: str) -> Figure:
+    """One panel per policy: each agent's path (start circle, end dot) and the
+    landmarks (crosses), on the plane."""
+    policies = list(dict.fromkeys(frame["policy"]))
+    fig, axes = plt.subplots(1, len(policies), figsize=(4.2 * len(policies), 4.6),
+                             squeeze=False, sharex=True, sharey=True)
+    colours = plt.get_cmap("tab10")
+    for ax, name in zip(axes[0], policies, strict=True):
+        part = frame[frame["policy"] == name]
+        agents = part[part["landmark"] == 0]
+        for index, path in agents.groupby("index"):
+            path = path.sort_values("t")
+            colour = colours(int(index) % 10)
+            ax.plot(path["x"], path["y"], "-", color=colour, linewidth=1.5,
+                    label=f"agent {index}")
+            ax.plot(path["x"].iloc[0], path["y"].iloc[0], "o", mfc="none",
+                    color=colour, markersize=8)
+            ax.plot(path["x"].iloc[-1], path["y"].iloc[-1], "o", color=colour,
+                    markersize=6)
+        marks = part[(part["landmark"] == 1) & (part["t"] == part["t"].max())]
+        ax.plot(marks["x"], marks["y"], "kx", markersize=10, mew=2, label="landmark")
+        value = part["episode_return"].iloc[0] if "episode_return" in part else np.nan
+        ax.set_title(f"{name}: return {value:.1f}")
+        ax.set_aspect("equal")
+        ax.set_xlabel("x")
+        ax.set_ylabel("y")
+        ax.grid(alpha=0.3)
+    axes[0][0].legend(fontsize=8, loc="best")
+    seed = int(frame["seed"].iloc[0])
+    fig.suptitle(f"{title}, held-out seed {seed} (open circle: start)")
+    fig.tight_layout()
+    return fig

@@ -1,0 +1,124 @@
+"""Benchmark: problem=pettingzoo against the plain environment (simple_spread_v4).
+
+Episodes per second, in one run, of
+- the plain PettingZoo environment: one parallel env, episodes one after another,
+  random actions drawn in advance (so nothing but the env's own ``step`` is timed);
+- the project's evaluation of a batch through the real environment (backend=env):
+  P particles x E episodes stepped in lockstep, one network forward pass per step;
+- the same batch in numpy arrays (backend=auto, problems/mpe_spread.py).
+The overhead the project adds to the environment's own time is
+(project s / episode) / (plain s / episode) - 1; the goal is <= 25 %. Each timing is
+the best of REPEATS (the machine is shared: the best is the least disturbed).
+Writes benchmarks/pettingzoo.md.
+
+Run: ``make bench`` or ``.venv/bin/python scripts/bench_pettingzoo.py``.
+"""
+
+from __future__ import annotations
+
+import datetime as dt
+import os
+import time
+from pathlib import Path
+
+import numpy as np
+from mpe2 import simple_spread_v4
+
+from pso_decpomdp.policies.mlp import MLPPolicy
+from pso_decpomdp.problems.pettingzoo import PettingZoo
+
+N_PARTICLES, N_EPISODES = 8, 5  # a batch through the real env: 40 episodes
+FAST_PARTICLES, FAST_EPISODES = 40, 10  # the default budget's batch: 400 episodes
+REPEATS = 3
+GOAL = 0.25
+OUT = Path(__file__).resolve().parents[1] / "benchmarks" / "pettingzoo.md"
+
+
+def best_of(fn, repeats: int = REPEATS) -> float:
+    times = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - start)
+    return min(times)
+
+
+def plain_episodes(n: int) -> None:
+    """``n`` episodes of the plain env with pre-drawn uniform random actions."""
+    env = simple_spread_v4.parallel_env()
+    agents = env.possible_agents
+    actions = np.random.default_rng(0).integers(0, 5, (n, 25, len(agents)))
+    for k in range(n):
+        env.reset(seed=k)
+        for t in range(25):
+            env.step({a: int(actions[k, t, i]) for i, a in enumerate(agents)})
+
+
+def main() -> None:
+    load = os.getloadavg()[0]
+    n_batch = N_PARTICLES * N_EPISODES
+    evaluations = {}
+    for backend, n_p, n_e in (
+        ("env", N_PARTICLES, N_EPISODES),
+        ("auto", FAST_PARTICLES, FAST_EPISODES),
+    ):
+        problem = PettingZoo(n_episodes=n_e, backend=backend)
+        policy = MLPPolicy.for_problem(problem)
+        params = np.random.default_rng(1).normal(size=(n_p, policy.n_params))
+        problem.evaluate(policy, params, np.random.default_rng(0))  # builds the copies
+        evaluations[backend] = (
+            lambda p=problem, x=params, pol=policy, r=np.random.default_rng(2): (  # noqa: B008
+                p.evaluate(pol, x, r)
+            ),
+            n_p * n_e,
+        )
+    # Plain and project runs take turns, so a change of load hits both alike.
+    plain, rows = np.inf, dict.fromkeys(evaluations, np.inf)
+    for _ in range(REPEATS):
+        plain = min(plain, best_of(lambda: plain_episodes(n_batch), 1) / n_batch)
+        for backend, (run, n) in evaluations.items():
+            rows[backend] = min(rows[backend], best_of(run, 1) / n)
+    overhead = rows["env"] / plain - 1
+    verdict = "met" if overhead <= GOAL else f"missed ({overhead:.0%})"
+    table = "\n".join(
+        [
+            "| path | episodes / s | s / episode | vs plain env |",
+            "|---|---|---|---|",
+            f"| plain env, random actions | {1 / plain:,.0f} | {plain:.2e} | 1.00 |",
+            (
+                f"| project, backend=env ({N_PARTICLES} x {N_EPISODES} episodes) | "
+                f"{1 / rows['env']:,.0f} | {rows['env']:.2e} | "
+                f"{rows['env'] / plain:.2f} |"
+            ),
+            (
+                f"| project, numpy arrays ({FAST_PARTICLES} x {FAST_EPISODES} "
+                f"episodes) | {1 / rows['auto']:,.0f} | {rows['auto']:.2e} | "
+                f"{rows['auto'] / plain:.3f} |"
+            ),
+        ]
+    )
+    summary = (
+        f"The project adds {overhead:+.0%} to the environment's own time "
+        f"(goal <= {GOAL:.0%}: {verdict}); the numpy arrays play "
+        f"{plain / rows['auto']:.0f}x as many episodes per second as the plain env."
+    )
+    print(table)
+    print(summary)
+    now = dt.datetime.now(dt.UTC).strftime("%Y-%m-%d %H:%M UTC")
+    OUT.parent.mkdir(exist_ok=True)
+    OUT.write_text(
+        f"""# PettingZoo benchmark (simple_spread_v4, 3 agents, 25 steps)
+
+{now}, load average {load:.1f} before the run, best of {REPEATS}.
+
+{table}
+
+{summary}
+
+Written by `scripts/bench_pettingzoo.py` (`make bench`).
+"""
+    )
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,265 @@
+"""problem=pettingzoo: the numpy simple_spread against the real environment, common
+random numbers, held-out seeds, space decoding, refusals, baselines and figures."""
+
+from __future__ import annotations
+
+import sys
+import types
+from typing import ClassVar
+
+import numpy as np
+import pandas as pd
+import pytest
+
+pytest.importorskip("mpe2")
+
+from gymnasium import spaces
+from mpe2 import simple_spread_v4
+from pettingzoo import ParallelEnv
+
+from pso_decpomdp.checkpoint import decode_trial, encode_trial
+from pso_decpomdp.optimizers.pso import PSO
+from pso_decpomdp.policies.mlp import MLPPolicy
+from pso_decpomdp.problems import mpe_spread, spread_heuristic
+from pso_decpomdp.problems.pettingzoo import (
+    HELDOUT_SEEDS,
+    SEARCH_SEEDS,
+    PettingZoo,
+)
+from pso_decpomdp.runner import results_frames, run_trial
+
+
+def play_real_env(seed: int, actions: np.ndarray, **kwargs):
+    """Observations and rewards of the real environment, step by step."""
+    env = simple_spread_v4.parallel_env(**kwargs)
+    obs, _ = env.reset(seed=seed)
+    agents = env.possible_agents
+    seen = [np.stack([obs[a] for a in agents])]
+    rewards = []
+    for step in actions:
+        obs, rew, _, _, _ = env.step({a: step[i] for i, a in enumerate(agents)})
+        rewards.append([rew[a] for a in agents])
+        if obs:
+            seen.append(np.stack([obs[a] for a in agents]))
+    return np.stack(seen), np.array(rewards)
+
+
+@pytest.mark.parametrize(
+    "kwargs",
+    [{}, {"continuous_actions": True}, {"N": 4, "local_ratio": 0.3, "max_cycles": 12}],
+)
+def test_numpy_spread_equals_the_real_environment_bit_for_bit(kwargs):
+    batch = mpe_spread.SimpleSpreadBatch(**{**mpe_spread.DEFAULTS, **kwargs})
+    seeds = np.array([5, 1234, 2**31 + 7])
+    rng = np.random.default_rng(0)
+    n, steps = batch.n_agents, batch.max_cycles
+    if batch.continuous_actions:
+        actions = rng.uniform(0, 1, (len(seeds), steps, n, 5)).astype(np.float32)
+    else:
+        actions = rng.integers(0, 5, (len(seeds), steps, n))
+    obs = [batch.reset(seeds)]
+    rewards = []
+    for t in range(steps):
+        o, r, done = batch.step(actions[:, t])
+        obs.append(o)
+        rewards.append(r)
+    assert done
+    obs, rewards = np.stack(obs, axis=1), np.stack(rewards, axis=1)
+    for k, seed in enumerate(seeds):
+        real_obs, real_rewards = play_real_env(int(seed), actions[k], **kwargs)
+        assert np.array_equal(rewards[k], real_rewards)
+        assert np.array_equal(obs[k, : len(real_obs)], real_obs)
+    # collisions happened: the contact forces and penalties were compared too
+    assert (np.round(rewards / (1 - batch.local_ratio)) != rewards / (1 - batch.local_ratio)).any()
+    assert (rewards != rewards[..., :1]).any()
+
+
+def test_numpy_backend_and_real_env_give_the_same_fitness():
+    fast = PettingZoo(n_episodes=2)
+    real = PettingZoo(n_episodes=2, backend="env", n_envs=3)  # chunks of 3 copies
+    assert fast.fast and not real.fast
+    policy = MLPPolicy.for_problem(fast)
+    params = np.random.default_rng(1).normal(size=(3, policy.n_params))
+    a = fast.evaluate(policy, params, np.random.default_rng(7))
+    b = real.evaluate(policy, params, np.random.default_rng(7))
+    assert np.array_equal(a, b)
+
+
+def test_every_particle_plays_the_same_seeds_and_the_stream_decides_them():
+    problem = PettingZoo(n_episodes=3)
+    policy = MLPPolicy.for_problem(problem)
+    x = np.random.default_rng(2).normal(size=(1, policy.n_params))
+    params = np.vstack([x, np.zeros_like(x), x])
+    one = problem.evaluate(policy, params, np.random.default_rng(3))
+    assert one[0] == one[2]  # same policy, same episodes: common random numbers
+    again = problem.evaluate(policy, params, np.random.default_rng(3))
+    assert np.array_equal(one, again)
+    other = problem.evaluate(policy, params, np.random.default_rng(4))
+    assert not np.array_equal(one, other)
+    rng = np.random.default_rng(3)
+    seeds = problem.search_seeds(rng)
+    assert np.array_equal(
+        problem.policy_returns(policy, params, seeds).mean(axis=1), one
+    )
+
+
+def test_heldout_seeds_are_fresh_and_fixed_by_seed_and_trial():
+    problem = PettingZoo(heldout_episodes=50)
+    a = problem.heldout_seeds(0, 3)
+    assert np.array_equal(a, problem.heldout_seeds(0, 3))
+    assert not np.array_equal(a, problem.heldout_seeds(0, 4))
+    assert not np.array_equal(a, problem.heldout_seeds(1, 3))
+    assert ((a >= SEARCH_SEEDS) & (a < HELDOUT_SEEDS)).all()
+    search = problem.search_seeds(np.random.default_rng(0))
+    assert (search < SEARCH_SEEDS).all()
+
+
+def test_a_trial_records_its_heldout_fitness_and_a_stored_trial_keeps_it():
+    problem = PettingZoo(n_episodes=2, heldout_episodes=5)
+    policy = MLPPolicy.for_problem(problem)
+    result = run_trial(1, 0, problem, policy, PSO(n_particles=4), 8)
+    assert result.status == "ok", result.error
+    expected = problem.policy_returns(
+        policy, result.best_params[None], problem.heldout_seeds(0, 1)
+    ).mean()
+    assert result.scores == {"heldout_fitness": expected}
+    assert decode_trial(encode_trial(result)).scores == result.scores
+    trials = results_frames([result], {"problem": "pettingzoo"}, 0)["trials"]
+    assert trials["heldout_fitness"].tolist() == [expected]
+    # the same trial again: the same numbers (the run is reproducible)
+    assert run_trial(1, 0, problem, policy, PSO(n_particles=4), 8).scores == result.scores
+
+
+def test_box_actions_are_tanh_scaled_into_their_bounds():
+    problem = PettingZoo(env_kwargs={"continuous_actions": True})
+    outputs = np.array([[[-1e9, 0.0, 1e9, 0.5, -0.5]] * 3])  # (1, 3 agents, 5)
+    actions = problem.spaces.decode(outputs)
+    expected = np.array([0.0, 0.5, 1.0, (np.tanh(0.5) + 1) / 2, (np.tanh(-0.5) + 1) / 2])
+    for a in actions:
+        assert a.dtype == np.float32
+        np.testing.assert_allclose(a[0], expected, rtol=1e-6)
+
+
+def test_agents_of_different_sizes_share_padded_networks():
+    problem = PettingZoo(env="mpe2.simple_speaker_listener_v4", n_episodes=1)
+    assert problem.spaces.obs_sizes == [3, 11] and problem.spaces.act_sizes == [3, 5]
+    assert (problem.single_observation_size, problem.single_action_size) == (11, 5)
+    assert not problem.fast
+    policy = MLPPolicy.for_problem(problem)
+    outputs = np.zeros((1, 2, 5))
+    outputs[0, 0, 4] = outputs[0, 1, 4] = 9.0  # the speaker has only 3 actions
+    assert [int(a[0]) for a in problem.spaces.decode(outputs)] == [0, 4]
+    params = np.random.default_rng(0).normal(size=(2, policy.n_params))
+    fitness = problem.evaluate(policy, params, np.random.default_rng(0))
+    assert fitness.shape == (2,) and np.isfinite(fitness).all()
+
+
+class TinyEnv(ParallelEnv):
+    """Two agents on a line for `steps` steps; options make it misbehave."""
+
+    metadata: ClassVar[dict] = {"name": "tiny"}
+
+    def __init__(self, vanish=False, action="discrete", obs="vector", steps=3):
+        self.possible_agents = ["a", "b"]
+        self.vanish, self.steps = vanish, steps
+        self._act = {
+            "discrete": spaces.Discrete(2),
+            "multi": spaces.MultiDiscrete([2, 2]),
+            "unbounded": spaces.Box(-np.inf, np.inf, (1,)),
+        }[action]
+        shape = (2,) if obs == "vector" else (2, 2)
+        self._obs = spaces.Box(-1, 1, shape)
+
+    def observation_space(self, agent):
+        return self._obs
+
+    def action_space(self, agent):
+        return self._act
+
+    def reset(self, seed=None, options=None):
+        self.agents, self.t = list(self.possible_agents), 0
+        return {a: np.zeros(self._obs.shape, np.float32) for a in self.agents}, {}
+
+    def step(self, actions):
+        self.t += 1
+        rewards = {a: float(actions[a]) for a in self.agents}
+        end = self.t >= self.steps
+        terms = {a: end or (self.vanish and a == "b") for a in self.agents}
+        truncs = dict.fromkeys(self.agents, False)
+        obs = {a: np.full(self._obs.shape, 0.5, np.float32) for a in self.agents}
+        if end:
+            self.agents = []
+        return obs, rewards, terms, truncs, {}
+
+
+@pytest.fixture
+def tiny_module(monkeypatch):
+    def install(**options):
+        module = types.ModuleType("tiny_zoo")
+        module.parallel_env = lambda **kwargs: TinyEnv(**{**options, **kwargs})
+        monkeypatch.setitem(sys.modules, "tiny_zoo", module)
+        return "tiny_zoo"
+
+    return install
+
+
+def test_a_declared_cooperative_env_is_played_and_its_rewards_summed(tiny_module):
+    problem = PettingZoo(env=tiny_module(), cooperative=True, n_episodes=2)
+    # outputs favouring action 1 for both agents: reward 1 + 1 per step, 3 steps
+    returns = problem.returns(lambda rows, obs: np.tile([0.0, 1.0], (len(rows), 2, 1)),
+                              np.array([0, 1]))
+    assert returns.tolist() == [6.0, 6.0]
+
+
+@pytest.mark.parametrize(
+    ("options", "overrides", "message"),
+    [
+        ({}, {}, "problem.cooperative=true"),
+        ({}, {"cooperative": True, "env": "mpe2.simple_tag_v4"}, "adversarial"),
+        ({"action": "multi"}, {"cooperative": True}, "neither Discrete nor"),
+        ({"action": "unbounded"}, {"cooperative": True}, "unbounded"),
+        ({"obs": "image"}, {"cooperative": True}, "not a vector"),
+        ({}, {"cooperative": True, "env": "no_such_zoo_module"}, "no module named"),
+        ({}, {"cooperative": True, "env": "numpy"}, "no parallel_env()"),
+        ({}, {"cooperative": True, "env_kwargs": {"colour": 1}}, "env_kwargs"),
+        ({}, {"cooperative": True, "backend": "numpy"}, "backend numpy"),
+        ({}, {"cooperative": True, "n_episodes": 0}, "n_episodes must be >= 1"),
+    ],
+)
+def test_refusals_name_the_reason(tiny_module, options, overrides, message):
+    with pytest.raises(ValueError, match=message.replace("(", r"\(").replace(")", r"\)")):
+        PettingZoo(**{"env": tiny_module(**options), **overrides})
+
+
+def test_agents_that_vanish_mid_episode_are_refused(tiny_module):
+    problem = PettingZoo(env=tiny_module(vanish=True), cooperative=True)
+    with pytest.raises(ValueError, match="vanish"):
+        problem.returns(lambda rows, obs: np.zeros((len(rows), 2, 2)), np.array([0]))
+
+
+def test_the_heuristic_covers_landmarks_far_better_than_random_actions():
+    problem = PettingZoo()
+    seeds = problem.heldout_seeds(0, 0)[:30]
+    heuristic = problem.returns(spread_heuristic.heuristic_actor(3, False), seeds)
+    rand = problem.returns(
+        spread_heuristic.random_actor(np.random.default_rng(0), 5), seeds
+    )
+    assert heuristic.mean() > rand.mean() + 30  # about -25 against -77
+    # decentralized: an agent's choice reads its own observation row only
+    o = np.random.default_rng(0).normal(size=(4, 3, 18))
+    target = spread_heuristic.targets(o, 3)
+    o2 = o.copy()
+    o2[:, 1:] = 0.0
+    assert np.array_equal(spread_heuristic.targets(o2, 3)[:, 0], target[:, 0])
+
+
+def test_the_episode_frame_follows_the_real_environment():
+    problem = PettingZoo()
+    act = spread_heuristic.heuristic_actor(3, False)
+    frame = problem.episode_frame(act, 11)
+    assert set(frame["t"]) == set(range(26))
+    assert frame.attrs["return"] == problem.returns(act, np.array([11]))[0]
+    starts = frame[(frame["t"] == 0) & (frame["landmark"] == 0)]
+    first = mpe_spread.SimpleSpreadBatch().reset(np.array([11]))[0]
+    np.testing.assert_allclose(starts[["x", "y"]].to_numpy(), first[:, 2:4], rtol=1e-6)
+    assert isinstance(frame, pd.DataFrame)
