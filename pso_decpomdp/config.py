@@ -65,7 +65,8 @@ def schema(group: str, target: str) -> type:
         if isinstance(default, list):
             specs.append((f.name, kind, field(default_factory=lambda d=default: list(d))))
         elif isinstance(default, dict):
-            specs.append((f.name, kind, field(default_factory=lambda d=default: dict(d))))
+            factory = field(default_factory=lambda d=default: dict(d))
+            specs.append((f.name, kind, factory))
         else:
             specs.append((f.name, kind, field(default=default)))
     return dataclasses.make_dataclass(f"{cls.__name__}Config", specs)

@@ -19,6 +19,7 @@ from __future__ import annotations
 import datetime as dt
 import os
 import time
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -67,9 +68,7 @@ def main() -> None:
         params = np.random.default_rng(1).normal(size=(n_p, policy.n_params))
         problem.evaluate(policy, params, np.random.default_rng(0))  # builds the copies
         evaluations[backend] = (
-            lambda p=problem, x=params, pol=policy, r=np.random.default_rng(2): (  # noqa: B008
-                p.evaluate(pol, x, r)
-            ),
+            partial(problem.evaluate, policy, params, np.random.default_rng(2)),
             n_p * n_e,
         )
     # Plain and project runs take turns, so a change of load hits both alike.

@@ -3,6 +3,7 @@ random numbers, held-out seeds, space decoding, refusals, baselines and figures.
 
 from __future__ import annotations
 
+import re
 import sys
 import types
 from typing import ClassVar
@@ -70,7 +71,8 @@ def test_numpy_spread_equals_the_real_environment_bit_for_bit(kwargs):
         assert np.array_equal(rewards[k], real_rewards)
         assert np.array_equal(obs[k, : len(real_obs)], real_obs)
     # collisions happened: the contact forces and penalties were compared too
-    assert (np.round(rewards / (1 - batch.local_ratio)) != rewards / (1 - batch.local_ratio)).any()
+    coverage = rewards / (1 - batch.local_ratio)
+    assert (np.round(coverage) != coverage).any()
     assert (rewards != rewards[..., :1]).any()
 
 
@@ -127,14 +129,16 @@ def test_a_trial_records_its_heldout_fitness_and_a_stored_trial_keeps_it():
     trials = results_frames([result], {"problem": "pettingzoo"}, 0)["trials"]
     assert trials["heldout_fitness"].tolist() == [expected]
     # the same trial again: the same numbers (the run is reproducible)
-    assert run_trial(1, 0, problem, policy, PSO(n_particles=4), 8).scores == result.scores
+    again = run_trial(1, 0, problem, policy, PSO(n_particles=4), 8)
+    assert again.scores == result.scores
 
 
 def test_box_actions_are_tanh_scaled_into_their_bounds():
     problem = PettingZoo(env_kwargs={"continuous_actions": True})
     outputs = np.array([[[-1e9, 0.0, 1e9, 0.5, -0.5]] * 3])  # (1, 3 agents, 5)
     actions = problem.spaces.decode(outputs)
-    expected = np.array([0.0, 0.5, 1.0, (np.tanh(0.5) + 1) / 2, (np.tanh(-0.5) + 1) / 2])
+    half = (np.tanh(0.5) + 1) / 2
+    expected = np.array([0.0, 0.5, 1.0, half, 1 - half])
     for a in actions:
         assert a.dtype == np.float32
         np.testing.assert_allclose(a[0], expected, rtol=1e-6)
@@ -227,7 +231,7 @@ def test_a_declared_cooperative_env_is_played_and_its_rewards_summed(tiny_module
     ],
 )
 def test_refusals_name_the_reason(tiny_module, options, overrides, message):
-    with pytest.raises(ValueError, match=message.replace("(", r"\(").replace(")", r"\)")):
+    with pytest.raises(ValueError, match=re.escape(message)):
         PettingZoo(**{"env": tiny_module(**options), **overrides})
 
 

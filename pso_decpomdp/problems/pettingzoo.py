@@ -175,7 +175,9 @@ class PettingZoo(ProblemBase):
         for key, low in (("n_episodes", 1), ("heldout_episodes", 0), ("n_envs", 1)):
             value = getattr(self, key)
             if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
-                raise ValueError(f"{key} must be an integer, got {value!r}")  # noqa: TRY004
+                raise ValueError(  # noqa: TRY004
+                    f"{key} must be an integer, got {value!r}"
+                )
             if value < low:
                 raise ValueError(f"{key} must be >= {low}, got {value}")
         if self.backend not in BACKENDS:
@@ -416,7 +418,8 @@ class PettingZoo(ProblemBase):
     def heldout_seeds(self, seed: int, trial: int) -> np.ndarray:
         """The trial's held-out seeds: a SeedSequence child the search never draws
         from, in a range of seeds it never uses."""
-        sequence = np.random.SeedSequence(entropy=seed, spawn_key=(trial, HELDOUT_STREAM))
+        key = (trial, HELDOUT_STREAM)
+        sequence = np.random.SeedSequence(entropy=seed, spawn_key=key)
         rng = np.random.default_rng(sequence)
         return rng.integers(SEARCH_SEEDS, HELDOUT_SEEDS, size=self.heldout_episodes)
 

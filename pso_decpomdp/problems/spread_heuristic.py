@@ -31,7 +31,8 @@ def targets(obs: np.ndarray, n_agents: int) -> np.ndarray:
     others = others.reshape(*obs.shape[:-1], n - 1, 2)
     own = np.linalg.norm(landmarks, axis=-1)  # (K, A, L)
     # (K, A, L, O): from each other agent to each landmark
-    theirs = np.linalg.norm(landmarks[..., :, None, :] - others[..., None, :, :], axis=-1)
+    gaps = landmarks[..., :, None, :] - others[..., None, :, :]
+    theirs = np.linalg.norm(gaps, axis=-1)
     nearest_other = theirs.min(axis=-1) if n > 1 else np.full_like(own, np.inf)
     free = own <= nearest_other
     choice = np.where(free.any(axis=-1), np.where(free, own, np.inf).argmin(axis=-1),

@@ -138,8 +138,7 @@ def write_report(
             from pso_decpomdp.report.pettingzoo import plot_episode, read_episode
 
             frame = read_episode(run_dir / "episode.csv")
-            title = str(run.trials["instance"].iloc[0]) if "instance" in run.trials else ""
-            written += style.save(plot_episode(frame, title), Path(out_dir),
+            written += style.save(plot_episode(frame), Path(out_dir),
                                   "pettingzoo_episode")
     return written
 

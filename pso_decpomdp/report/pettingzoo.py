@@ -29,7 +29,7 @@ from pso_decpomdp.report import style
 from pso_decpomdp.report.loading import ResultsError, read_finished_trials, read_table
 from pso_decpomdp.report.style import plt
 
-EPISODE_COLUMNS = ("policy", "trial", "seed", "landmark", "index", "t", "x", "y")
+EPISODE_COLUMNS = ("env", "policy", "trial", "seed", "landmark", "index", "t", "x", "y")
 RANDOM_SEED_KEY = 3  # the random-actions baseline's SeedSequence child (trial, 3)
 
 
@@ -65,7 +65,8 @@ def baselines(problem, trials: pd.DataFrame) -> pd.DataFrame:
     rows = []
     for trial, seed in zip(trials["trial"], trials["seed"], strict=True):
         seeds = problem.heldout_seeds(int(seed), int(trial))
-        stream = np.random.SeedSequence(int(seed), spawn_key=(int(trial), RANDOM_SEED_KEY))
+        key = (int(trial), RANDOM_SEED_KEY)
+        stream = np.random.SeedSequence(int(seed), spawn_key=key)
         actors = {
             "random actions": spread_heuristic.random_actor(
                 np.random.default_rng(stream), problem.single_action_size
@@ -97,7 +98,7 @@ def episodes(problem, policy, trials: pd.DataFrame, params: dict) -> pd.DataFram
     for name, act in actors.items():
         frame = problem.episode_frame(act, episode_seed)
         frames.append(
-            frame.assign(policy=name, trial=trial, seed=episode_seed,
+            frame.assign(env=problem.env, policy=name, trial=trial, seed=episode_seed,
                          episode_return=frame.attrs["return"])
         )
     out = pd.concat(frames, ignore_index=True)
@@ -124,7 +125,7 @@ def write_pettingzoo(run_dir: Path, out_dir: Path | None = None) -> list[Path]:
         atomic_write_csv(frame, run_dir / "episode.csv")
         written.append(run_dir / "episode.csv")
         out_dir = run_dir / "figures" if out_dir is None else Path(out_dir)
-        written += style.save(plot_episode(frame, problem.env), out_dir,
+        written += style.save(plot_episode(frame), out_dir,
                               "pettingzoo_episode")
     return written
 
@@ -134,7 +135,7 @@ def read_episode(path: Path) -> pd.DataFrame:
     return read_table(path, EPISODE_COLUMNS)
 
 
-def plot_episode(frame: pd.DataFrame, title: str) -> Figure:
+def plot_episode(frame: pd.DataFrame) -> Figure:
     """One panel per policy: each agent's path (start circle, end dot) and the
     landmarks (crosses), on the plane."""
     policies = list(dict.fromkeys(frame["policy"]))
@@ -163,6 +164,7 @@ def plot_episode(frame: pd.DataFrame, title: str) -> Figure:
         ax.grid(alpha=0.3)
     axes[0][0].legend(fontsize=8, loc="best")
     seed = int(frame["seed"].iloc[0])
+    title = frame["env"].iloc[0]
     fig.suptitle(f"{title}, held-out seed {seed} (open circle: start)")
     fig.tight_layout()
     return fig
