@@ -9,7 +9,7 @@ Episodes per second, in one run, of
 The overhead the project adds to the environment's own time is
 (project s / episode) / (plain s / episode) - 1; the goal is <= 25 %. Each timing is
 the best of REPEATS (the machine is shared: the best is the least disturbed).
-Writes benchmarks/pettingzoo.md.
+Writes timings/pettingzoo.md.
 
 Run: ``make bench`` or ``.venv/bin/python scripts/bench_pettingzoo.py``.
 """
@@ -32,7 +32,7 @@ N_PARTICLES, N_EPISODES = 8, 5  # a batch through the real env: 40 episodes
 FAST_PARTICLES, FAST_EPISODES = 40, 10  # the default budget's batch: 400 episodes
 REPEATS = 3
 GOAL = 0.25
-OUT = Path(__file__).resolve().parents[1] / "benchmarks" / "pettingzoo.md"
+OUT = Path(__file__).resolve().parents[1] / "timings" / "pettingzoo.md"
 
 
 def best_of(fn, repeats: int = REPEATS) -> float:

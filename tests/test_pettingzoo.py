@@ -18,7 +18,7 @@ from gymnasium import spaces
 from mpe2 import simple_spread_v4
 from pettingzoo import ParallelEnv
 
-from pso_decpomdp.checkpoint import decode_trial, encode_trial
+from pso_decpomdp.experiment.runner import results_frames, run_trial
 from pso_decpomdp.optimizers.pso import PSO
 from pso_decpomdp.policies.mlp import MLPPolicy
 from pso_decpomdp.problems import mpe_spread, spread_heuristic
@@ -27,7 +27,7 @@ from pso_decpomdp.problems.pettingzoo import (
     SEARCH_SEEDS,
     PettingZoo,
 )
-from pso_decpomdp.runner import results_frames, run_trial
+from pso_decpomdp.rundir.checkpoint import decode_trial, encode_trial
 
 
 def play_real_env(seed: int, actions: np.ndarray, **kwargs):

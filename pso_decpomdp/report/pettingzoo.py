@@ -23,11 +23,11 @@ import pandas as pd
 from matplotlib.figure import Figure
 from omegaconf import OmegaConf
 
-from pso_decpomdp.io import atomic_write_csv
 from pso_decpomdp.problems import spread_heuristic
 from pso_decpomdp.report import style
 from pso_decpomdp.report.loading import ResultsError, read_finished_trials, read_table
 from pso_decpomdp.report.style import plt
+from pso_decpomdp.rundir.io import atomic_write_csv
 
 EPISODE_COLUMNS = ("env", "policy", "trial", "seed", "landmark", "index", "t", "x", "y")
 RANDOM_SEED_KEY = 3  # the random-actions baseline's SeedSequence child (trial, 3)
@@ -35,7 +35,7 @@ RANDOM_SEED_KEY = 3  # the random-actions baseline's SeedSequence child (trial, 
 
 def rebuild(run_dir: Path):
     """(problem, policy, config) of a run directory, from its config snapshot."""
-    from pso_decpomdp.cli import ConfigError, build
+    from pso_decpomdp.experiment.cli import ConfigError, build
 
     path = Path(run_dir) / ".hydra" / "config.yaml"
     if not path.is_file():
