@@ -4,8 +4,10 @@ random numbers, held-out seeds, space decoding, refusals, baselines and figures.
 from __future__ import annotations
 
 import re
+import shlex
 import sys
 import types
+from pathlib import Path
 from typing import ClassVar
 
 import numpy as np
@@ -15,10 +17,14 @@ import pytest
 pytest.importorskip("mpe2")
 
 from gymnasium import spaces
+from hydra import compose, initialize_config_module
 from mpe2 import simple_spread_v4
 from pettingzoo import ParallelEnv
 
+from pso_decpomdp.experiment.cli import ConfigError, build
 from pso_decpomdp.experiment.runner import results_frames, run_trial
+from pso_decpomdp.leaderboard.plan import make_plan
+from pso_decpomdp.leaderboard.study import load_study, study_path
 from pso_decpomdp.optimizers.pso import PSO
 from pso_decpomdp.policies.mlp import MLPPolicy
 from pso_decpomdp.problems import mpe_spread, spread_heuristic
@@ -218,7 +224,7 @@ def test_a_declared_cooperative_env_is_played_and_its_rewards_summed(tiny_module
 @pytest.mark.parametrize(
     ("options", "overrides", "message"),
     [
-        ({}, {}, "problem.cooperative=true"),
+        ({}, {}, "cooperative must be true for tiny_zoo"),
         ({}, {"cooperative": True, "env": "mpe2.simple_tag_v4"}, "adversarial"),
         ({"action": "multi"}, {"cooperative": True}, "neither Discrete nor"),
         ({"action": "unbounded"}, {"cooperative": True}, "unbounded"),
@@ -267,3 +273,60 @@ def test_the_episode_frame_follows_the_real_environment():
     first = mpe_spread.SimpleSpreadBatch().reset(np.array([11]))[0]
     np.testing.assert_allclose(starts[["x", "y"]].to_numpy(), first[:, 2:4], rtol=1e-6)
     assert isinstance(frame, pd.DataFrame)
+
+
+DOCS = Path(__file__).resolve().parents[1] / "docs" / "pettingzoo.md"
+
+
+def doc_commands() -> list[list[str]]:
+    """Overrides of every ``decpomdp-pso`` line in the code blocks of the docs page."""
+    commands, fenced = [], False
+    for line in DOCS.read_text(encoding="utf-8").splitlines():
+        if line.startswith("```"):
+            fenced = not fenced
+        elif fenced and line.startswith("decpomdp-pso "):
+            commands.append(shlex.split(line)[1:])
+    return commands
+
+
+def composed(overrides: list[str]):
+    with initialize_config_module("pso_decpomdp.conf", version_base="1.3"):
+        return compose("config", overrides=overrides)
+
+
+@pytest.mark.parametrize("overrides", doc_commands(), ids=" ".join)
+def test_every_command_of_the_docs_page_builds(overrides):
+    problem, policy, _ = build(composed(overrides))
+    assert isinstance(problem, PettingZoo)
+    assert policy.n_inputs == problem.single_observation_size
+
+
+def test_the_docs_page_shows_the_done_when_commands():
+    shown = [" ".join(c) for c in doc_commands()]
+    for optimizer in ("pso", "cmaes", "random"):
+        assert (
+            f"problem=pettingzoo problem.env=mpe2.simple_spread_v4 "
+            f"optimizer={optimizer} trials=5"
+        ) in shown
+
+
+@pytest.mark.parametrize(
+    ("override", "message"),
+    [
+        ("problem.env=mpe2.simple_adversary_v3", "problem.env mpe2.simple_adversary_v3"),
+        ("problem.env=no_such_module_zoo", "no module named"),
+        ("problem.backend=fast", "problem.backend must be one of"),
+    ],
+)
+def test_the_command_refuses_with_a_config_error(override, message):
+    with pytest.raises(ConfigError, match=re.escape(message)):
+        build(composed(["problem=pettingzoo", override]))
+
+
+def test_the_leaderboard_has_a_simple_spread_cell():
+    plan = make_plan(load_study(study_path("default")))
+    cell = next(c for c in plan.cells if c.name == "simple_spread")
+    assert cell.optimum == 0.0 and cell.optimum_kind == "upper_bound"
+    assert cell.policies == ["mlp"]
+    problem, _, _ = build(composed(list(cell.overrides)))
+    assert problem.env == "mpe2.simple_spread_v4" and problem.fast

@@ -53,6 +53,12 @@ cells:
     optimum: 10.966503
     optimum_kind: upper_bound
     source: "geodesic start distance (reachable: the agents can travel 11)"
+  - name: simple_spread   # MPE2 (pip install -e ".[pettingzoo]"), numpy arrays
+    overrides: [problem=pettingzoo, problem.env=mpe2.simple_spread_v4]
+    policies: [mlp]
+    optimum: 0.0
+    optimum_kind: upper_bound
+    source: "every reward is <= 0 (minus distances to the landmarks, minus collisions)"
 
 # Searchers. A run's population is `population` (or a tuned n_particles from
 # conf/tuned/leaderboard/default_<name>.yaml, applied when that file exists), iterations =

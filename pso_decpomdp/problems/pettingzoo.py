@@ -189,8 +189,8 @@ class PettingZoo(ProblemBase):
                 f"env_kwargs must be a mapping, got {self.env_kwargs!r}"
             )
         set_(self, "env_kwargs", dict(self.env_kwargs))
-        self._check_cooperative()
         make = _import_env(self.env)
+        self._check_cooperative()
         try:
             env = make(**self.env_kwargs)
         except (TypeError, ValueError, AssertionError) as err:
@@ -233,8 +233,9 @@ class PettingZoo(ProblemBase):
             return
         if self.cooperative is not True:
             raise ValueError(
-                f"cooperative: {self.env} is not on the list of known cooperative "
-                "tasks; set problem.cooperative=true if its agents share one goal"
+                f"cooperative must be true for {self.env}: it is not on the list of "
+                "known cooperative tasks; set problem.cooperative=true if its agents "
+                "share one goal"
             )
 
     def __reduce__(self):
