@@ -19,9 +19,10 @@ pytest.importorskip("mpe2")
 from gymnasium import spaces
 from hydra import compose, initialize_config_module
 from mpe2 import simple_spread_v4
+from omegaconf import OmegaConf
 from pettingzoo import ParallelEnv
 
-from pso_decpomdp.experiment.cli import ConfigError, build
+from pso_decpomdp.experiment.cli import ConfigError, build, run
 from pso_decpomdp.experiment.runner import results_frames, run_trial
 from pso_decpomdp.leaderboard.plan import make_plan
 from pso_decpomdp.leaderboard.study import load_study, study_path
@@ -33,6 +34,8 @@ from pso_decpomdp.problems.pettingzoo import (
     SEARCH_SEEDS,
     PettingZoo,
 )
+from pso_decpomdp.report.build import write_report
+from pso_decpomdp.report.pettingzoo import write_pettingzoo
 from pso_decpomdp.rundir.checkpoint import decode_trial, encode_trial
 
 
@@ -330,3 +333,34 @@ def test_the_leaderboard_has_a_simple_spread_cell():
     assert cell.policies == ["mlp"]
     problem, _, _ = build(composed(list(cell.overrides)))
     assert problem.env == "mpe2.simple_spread_v4" and problem.fast
+
+
+def test_a_run_gets_its_baselines_and_episode_figure(tmp_path):
+    cfg = composed(["problem=pettingzoo", "trials=2", "iterations=2", "n_particles=3",
+                    "problem.n_episodes=2", "problem.heldout_episodes=3", "quiet=true"])
+    run(cfg, tmp_path)
+    (tmp_path / ".hydra").mkdir()
+    OmegaConf.save(cfg, tmp_path / ".hydra" / "config.yaml")
+    written = write_pettingzoo(tmp_path)
+    assert tmp_path / "figures" / "pettingzoo_episode.png" in written
+    table = pd.read_csv(tmp_path / "baselines.csv")
+    trials = pd.read_csv(tmp_path / "trials.csv")
+    searcher = trials["optimizer"].iloc[0]  # PSO: the class name outside Hydra
+    mine = table[table["baseline"] == searcher]
+    assert mine["heldout_fitness"].tolist() == trials["heldout_fitness"].tolist()
+    assert set(table["baseline"]) == {searcher, "heuristic", "random actions"}
+    problem = PettingZoo(n_episodes=2, heldout_episodes=3)
+    heuristic = problem.returns(spread_heuristic.heuristic_actor(3, False),
+                                problem.heldout_seeds(0, 1)).mean()
+    row = table[(table["baseline"] == "heuristic") & (table["trial"] == 1)]
+    assert row["heldout_fitness"].item() == heuristic
+    episode = pd.read_csv(tmp_path / "episode.csv")
+    assert set(episode["policy"]) == {"best", "heuristic"}
+    best = trials.loc[trials["heldout_fitness"].idxmax(), "trial"]
+    assert (episode["trial"] == best).all()
+    assert episode["seed"].iloc[0] == problem.heldout_seeds(0, int(best))[0]
+    report = write_report(tmp_path)
+    assert tmp_path / "figures" / "pettingzoo_episode.png" in report
+    problem_label = trials["problem"].iloc[0]  # PettingZoo outside Hydra
+    curves = f"{problem_label}_fig2_learning_curves.png"
+    assert tmp_path / "figures" / curves in report
