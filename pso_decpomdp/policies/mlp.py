@@ -20,6 +20,7 @@ from pso_decpomdp.policies.base import (
     OUTPUTS,
     WEIGHTS,
     ParamKind,
+    Policy,
 )
 from pso_decpomdp.policies.mlp_kernel import CHUNK, argmax_layer, first_layer
 
@@ -39,7 +40,7 @@ ACTIVATIONS: dict[str, Callable[[np.ndarray], np.ndarray]] = {
 
 
 @dataclass(frozen=True)
-class MLPPolicy:
+class MLPPolicy(Policy):
     """Per-agent networks ``in -> hidden (activation) -> out`` with a flat layout.
 
     The flat vector of one particle is ``[agent 0 | agent 1 | ...]`` and each agent's
@@ -64,6 +65,10 @@ class MLPPolicy:
 
     forms: ClassVar[tuple[str, ...]] = (ACTION_TABLES, HEADINGS, OUTPUTS)
     params_kind: ClassVar[ParamKind] = WEIGHTS
+
+    def floats_per_history(self) -> int:
+        """The hidden layer's outputs, held for every history while tables are read."""
+        return self.hidden
 
     @classmethod
     def for_problem(cls, problem: Any, **options: Any) -> MLPPolicy:

@@ -34,7 +34,7 @@ import pandas as pd
 
 from pso_decpomdp.policies.base import OUTPUTS
 from pso_decpomdp.problems import mpe_spread
-from pso_decpomdp.problems.base import ProblemBase
+from pso_decpomdp.problems.base import Problem
 
 # MPE2's tasks whose agents share one goal (the team return is their objective).
 COOPERATIVE = {
@@ -142,7 +142,7 @@ def _import_env(name: str) -> Any:
 
 
 @dataclass(frozen=True)
-class PettingZoo(ProblemBase):
+class PettingZoo(Problem):
     """A cooperative PettingZoo parallel environment (problem=pettingzoo).
 
     Args:
@@ -430,6 +430,41 @@ class PettingZoo(ProblemBase):
         """Mean team return over ``n_episodes`` shared seeds, (P,) float64."""
         seeds = self.search_seeds(rng)
         return self.policy_returns(policy, params, seeds).mean(axis=1)
+
+    def evaluate_reference(
+        self, policy: Any, params: np.ndarray, rng: np.random.Generator
+    ) -> np.ndarray:
+        """``evaluate`` in plain loops: one joint policy, one episode of the real
+        environment and one agent's action at a time (the contract suite compares)."""
+        seeds = self.search_seeds(rng)
+        env = self._make(**self.env_kwargs)
+        width = self.single_observation_size
+        fitness = []
+        for row in np.asarray(params, dtype=np.float64):
+            returns = []
+            for seed in seeds:
+                obs, _ = env.reset(seed=int(seed))
+                total = 0.0
+                while env.agents:
+                    inputs = np.zeros((self.n_agents, width))
+                    for i, agent in enumerate(self.agents):
+                        inputs[i, : len(obs[agent])] = obs[agent]
+                    outputs = policy.forward(row[None], inputs[None, None])[0, 0]
+                    joint = {}
+                    for i, agent in enumerate(self.agents):
+                        space = env.action_space(agent)
+                        if self.spaces.discrete[i]:
+                            joint[agent] = int(np.argmax(outputs[i, : space.n]))
+                        else:
+                            o = outputs[i, : space.shape[0]]
+                            low, high = space.low, space.high
+                            value = low + (np.tanh(o) + 1) / 2 * (high - low)
+                            joint[agent] = np.clip(value, low, high).astype(space.dtype)
+                    obs, rewards, _, _, _ = env.step(joint)
+                    total += sum(rewards[a] for a in self.agents)
+                returns.append(total)
+            fitness.append(np.mean(returns))
+        return np.array(fitness)
 
     def final_scores(
         self, policy: Any, params: np.ndarray, seed: int, trial: int
