@@ -58,6 +58,7 @@ BACKENDS = ("auto", "env", "numpy")
 SEARCH_SEEDS = 2**31  # search episodes use seeds in [0, 2^31) ...
 HELDOUT_SEEDS = 2**32  # ... held-out ones [2^31, 2^32): never the same episode
 HELDOUT_STREAM = 2  # the trial's SeedSequence child after (ask, eval) (runner.py)
+ENV_BYTES = 2.5e6  # one environment copy, for the memory check (MPE: about 2 MB)
 MAX_SIZE = 100_000  # an observation or action longer than this is not a vector input
 
 
@@ -266,13 +267,16 @@ class PettingZoo(Problem):
         """Every size fits (checked against MAX_SIZE when the env was built)."""
 
     def memory_estimate(self, n_particles: int, policy: Any = None) -> float:
-        """Bytes of one evaluation: the parameters repeated per episode, and the
-        observations and outputs of every copy stepped at once."""
-        rows = n_particles * self.n_episodes
+        """Bytes of one evaluation: the parameters repeated per episode (or per
+        held-out episode), the observations and outputs of every episode stepped at
+        once, and the environment copies (an MPE env holds a 700 x 700 pygame
+        surface: about 2 MB)."""
+        rows = max(n_particles * self.n_episodes, self.heldout_episodes)
         width = (policy.n_params if policy is not None else 0) + 2 * self.n_agents * (
             self.single_observation_size + self.single_action_size
         )
-        return 8.0 * rows * width
+        copies = 0 if self.fast else min(self.n_envs, rows) * ENV_BYTES
+        return 8.0 * rows * width + copies
 
     # -- playing episodes ----------------------------------------------------------
 
