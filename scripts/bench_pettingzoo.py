@@ -44,9 +44,8 @@ def best_of(fn, repeats: int = REPEATS) -> float:
     return min(times)
 
 
-def plain_episodes(n: int) -> None:
+def plain_episodes(env, n: int) -> None:
     """``n`` episodes of the plain env with pre-drawn uniform random actions."""
-    env = simple_spread_v4.parallel_env()
     agents = env.possible_agents
     actions = np.random.default_rng(0).integers(0, 5, (n, 25, len(agents)))
     for k in range(n):
@@ -71,10 +70,11 @@ def main() -> None:
             partial(problem.evaluate, policy, params, np.random.default_rng(2)),
             n_p * n_e,
         )
+    plain_env = simple_spread_v4.parallel_env()  # built once, as the project's copies
     # Plain and project runs take turns, so a change of load hits both alike.
     plain, rows = np.inf, dict.fromkeys(evaluations, np.inf)
     for _ in range(REPEATS):
-        plain = min(plain, best_of(lambda: plain_episodes(n_batch), 1) / n_batch)
+        plain = min(plain, best_of(lambda: plain_episodes(plain_env, n_batch), 1) / n_batch)
         for backend, (run, n) in evaluations.items():
             rows[backend] = min(rows[backend], best_of(run, 1) / n)
     overhead = rows["env"] / plain - 1
