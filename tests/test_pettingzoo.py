@@ -3,6 +3,7 @@ random numbers, held-out seeds, space decoding, refusals, baselines and figures.
 
 from __future__ import annotations
 
+import pickle
 import re
 import shlex
 import sys
@@ -364,3 +365,13 @@ def test_a_run_gets_its_baselines_and_episode_figure(tmp_path):
     problem_label = trials["problem"].iloc[0]  # PettingZoo outside Hydra
     curves = f"{problem_label}_fig2_learning_curves.png"
     assert tmp_path / "figures" / curves in report
+
+
+def test_a_problem_pickles_by_its_settings_for_parallel_trials():
+    problem = PettingZoo(n_episodes=2, backend="env", n_envs=2)
+    policy = MLPPolicy.for_problem(problem)
+    params = np.random.default_rng(5).normal(size=(2, policy.n_params))
+    first = problem.evaluate(policy, params, np.random.default_rng(1))  # builds copies
+    copy = pickle.loads(pickle.dumps(problem))  # the env copies are not pickled
+    assert copy == problem and copy is not problem
+    assert np.array_equal(copy.evaluate(policy, params, np.random.default_rng(1)), first)
