@@ -375,3 +375,11 @@ def test_a_problem_pickles_by_its_settings_for_parallel_trials():
     copy = pickle.loads(pickle.dumps(problem))  # the env copies are not pickled
     assert copy == problem and copy is not problem
     assert np.array_equal(copy.evaluate(policy, params, np.random.default_rng(1)), first)
+
+
+def test_settings_the_arrays_do_not_reproduce_go_through_the_real_env():
+    assert not PettingZoo(env_kwargs={"num_agent_neighbors": 1}).fast
+    assert not PettingZoo(env_kwargs={"terminate_on_success": True}).fast
+    assert PettingZoo(env_kwargs={"N": 2, "dynamic_rescaling": False}).fast
+    with pytest.raises(ValueError, match="backend numpy reproduces"):
+        PettingZoo(env_kwargs={"curriculum": True}, backend="numpy")
