@@ -67,6 +67,7 @@ nav:
       - Navigation: problems/navigation.md
       - Finite Dec-POMDPs: problems/dpomdp.md
       - Finite-state controllers: problems/fsc.md
+      - PettingZoo environments: pettingzoo.md
   - Searchers: searchers.md
   - The leaderboard: leaderboard.md
   - Figures and the paper report: paper.md

@@ -30,19 +30,20 @@ REPORT = re.compile(r"(?:^|\s)(?:\.venv/bin/)?decpomdp-pso-report\s+(.*)$")
 MAKE = re.compile(r"^make\s+([\w-]+)")
 SCRIPT = re.compile(r"^python\s+(scripts/\S+\.py)")
 # Inline code that starts with a command and has no placeholder (<dir>, ..., …).
-INLINE = re.compile(r"`((?:\.venv/bin/)?decpomdp-pso(?:-report)? (?:[^`<….]|\.(?!\.\.))*)`")
+INLINE = re.compile(
+    r"`((?:\.venv/bin/)?decpomdp-pso(?:-report)? (?:[^`<….]|\.(?!\.\.))*)`")
 
 
-def code_lines(path: Path) -> list[str]:
+def code_lines(path: Path, inline: bool = True) -> list[str]:
     """The lines of ``path``'s fenced code blocks, comments cut and continuation
-    backslashes joined, plus inline code that starts with a command."""
+    backslashes joined, plus (``inline``) inline code that starts with a command."""
     lines, in_fence, pending = [], False, ""
     for raw in path.read_text(encoding="utf-8").splitlines():
         if raw.strip().startswith("```"):
             in_fence = not in_fence
             continue
         if not in_fence:
-            lines.extend(INLINE.findall(raw))
+            lines.extend(INLINE.findall(raw) if inline else [])
             continue
         line = pending + " " + raw.split(" #", 1)[0].strip() if pending else raw
         line = line.split(" #", 1)[0].rstrip()
@@ -54,11 +55,11 @@ def code_lines(path: Path) -> list[str]:
     return lines
 
 
-def shown(pattern: re.Pattern) -> list[tuple[str, str]]:
+def shown(pattern: re.Pattern, inline: bool = True) -> list[tuple[str, str]]:
     """(page, argument string) of every line of every page that ``pattern`` matches."""
     found = []
     for page in PAGES:
-        for line in code_lines(page):
+        for line in code_lines(page, inline):
             match = pattern.search(line)
             if match:
                 found.append((str(page.relative_to(ROOT)), match.group(1).strip()))
@@ -99,10 +100,18 @@ def test_shown_command_builds(page, arguments):
     cli.build(cfg)  # raises ConfigError on anything a run would refuse
 
 
-@pytest.mark.parametrize(("page", "arguments"), shown(REPORT))
+@pytest.mark.parametrize(("page", "arguments"), shown(REPORT, inline=False))
 def test_shown_report_command_parses(page, arguments):
-    words = [w for w in shlex.split(arguments) if not w.startswith("#")]
-    report_cli.parser().parse_args(words)  # exits on an unknown command or option
+    report_cli.parser().parse_args(shlex.split(arguments))  # exits if it is not one
+
+
+@pytest.mark.parametrize(("page", "arguments"), sorted(set(shown(REPORT))))
+def test_named_report_subcommand_exists(page, arguments, capsys):
+    # Prose may name a subcommand without its arguments; the name must exist (its
+    # --help exits with 0, an unknown name with 2).
+    with pytest.raises(SystemExit) as stop:
+        report_cli.parser().parse_args([arguments.split()[0], "--help"])
+    assert stop.value.code == 0, f"{page}: decpomdp-pso-report {arguments}"
 
 
 def make_targets() -> set[str]:

@@ -69,6 +69,9 @@ def schema(group: str, target: str) -> type:
         kind = _config_type(hints[f.name])
         if isinstance(default, list):
             specs.append((f.name, kind, field(default_factory=lambda d=default: list(d))))
+        elif isinstance(default, dict):
+            factory = field(default_factory=lambda d=default: dict(d))
+            specs.append((f.name, kind, factory))
         else:
             specs.append((f.name, kind, field(default=default)))
     return dataclasses.make_dataclass(f"{cls.__name__}Config", specs)

@@ -7,13 +7,14 @@ from typing import Any, ClassVar
 import numpy as np
 import pandas as pd
 
-from pso_decpomdp.policies.base import ACTION_TABLES, CONTROLLERS, HEADINGS
+from pso_decpomdp.policies.base import ACTION_TABLES, CONTROLLERS, HEADINGS, OUTPUTS
 
 # What each policy form needs from a problem, for the message of a mismatch.
 FORM_NEEDS = {
     ACTION_TABLES: "observation histories (problem=tiger, dectiger or dpomdp)",
     HEADINGS: "continuous observations to steer by (problem=navigation)",
     CONTROLLERS: "finite observations per agent (problem=dectiger or dpomdp)",
+    OUTPUTS: "observation vectors to act on (problem=pettingzoo)",
 }
 
 
@@ -96,6 +97,23 @@ class Problem:
     def layout(self) -> pd.DataFrame | None:
         """The world and its obstacles for the figures (layout.csv); None: none."""
         return None
+
+    def final_scores(
+        self, policy: Any, params: np.ndarray, seed: int, trial: int
+    ) -> dict[str, float]:
+        """Scores of a trial's best joint policy beyond its search fitness, as extra
+        columns of trials.csv (e.g. a return on held-out episodes); none by default.
+
+        Args:
+            params: (n_params,), the trial's best joint policy.
+            seed: the run's seed and
+            trial: the trial id, from which a problem may derive fresh draws of its
+                own.
+
+        Returns:
+            column name -> value; every trial of a problem returns the same names.
+        """
+        return {}
 
 
 def policy_form(problem: Any, policy: Any) -> str:
