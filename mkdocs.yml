@@ -61,22 +61,26 @@ validation:
 nav:
   - Home: index.md
   - Getting started: getting-started.md
-  - Usage and configuration: usage.md
+  - Usage:
+      - Usage and configuration: usage.md
   - Problems:
       - The paper's Tiger: problems/tiger.md
       - Navigation: problems/navigation.md
       - Finite Dec-POMDPs: problems/dpomdp.md
       - Finite-state controllers: problems/fsc.md
       - PettingZoo environments: pettingzoo.md
-  - Searchers: searchers.md
-  - The leaderboard: leaderboard.md
-  - Figures and the paper report: paper.md
-  - Scale and robustness: scale.md
-  - Performance: performance.md
-  - Layout: layout.md
-  - Reports:
+  - Searchers:
+      - The searchers: searchers.md
+  - Results:
+      - The leaderboard: leaderboard.md
+      - Figures and the paper report: paper.md
       - The paper report: repo/reports/paper/README.md
       - The leaderboard report: repo/reports/leaderboard/README.md
+  - Scale and robustness:
+      - Sweeps, SLURM, resume, size limits: scale.md
+  - Performance: performance.md
+  - The code:
+      - Layout: layout.md
   - API reference:
       - api/index.md
       - Problems: api/problems.md
