@@ -1,11 +1,14 @@
 """Hydra callbacks: a multirun survives a bad job and ends with one sweep table.
 
-A job that fails (a config error, a refused resume, failed trials) does not raise into
-Hydra, which would cancel the jobs after it; it prints its line, reports itself under
-``<sweep dir>/.jobs/`` and returns. After the last job, ``AggregateSweep`` writes
-sweep.csv (failed jobs included, with their errors), names the failed jobs and exits
-with status 1. A job that failed in a fresh directory keeps its error there, in
-``job_error.json``, so ``decpomdp-pso-report sweep`` names it later too.
+A job that fails (a config error, a refused resume, failed trials) or is stopped does
+not raise into Hydra, which would cancel the jobs after it; it prints its line,
+reports itself (``report_job``: under ``<sweep dir>/.jobs/`` and to the launching
+process, pso_decpomdp/jobs.py) and returns. After the last job, ``AggregateSweep``
+writes sweep.csv (failed jobs included, with their errors). The exit status and the
+line naming the failed jobs come from the launching process itself (``cli.main``),
+so they do not depend on this callback being configured. A job that failed in a
+fresh directory keeps its error there, in ``job_error.json``, so
+``decpomdp-pso-report sweep`` names it later too.
 """
 
 from __future__ import annotations
@@ -13,13 +16,13 @@ from __future__ import annotations
 import json
 import logging
 import shutil
-import sys
 from pathlib import Path
 from typing import Any
 
 from hydra.experimental.callback import Callback
 from omegaconf import DictConfig
 
+from pso_decpomdp import jobs
 from pso_decpomdp.io import atomic_write_bytes
 
 log = logging.getLogger("pso_decpomdp")
@@ -30,14 +33,17 @@ _OWN_FILES = {".lock", "cli.log", JOB_ERROR}  # what a job that never claimed le
 
 def report_job(sweep_dir: Path, job_dir: Path, job: int, status: int, error: str,
                overrides: list[str]) -> None:
-    """Record one job's outcome (status 0 = ok, 1 = trials failed, 2 = refused)."""
-    record = {"job": job, "status": status, "error": error, "overrides": overrides}
+    """Record one job's outcome (0 = ok, 1 = trials failed, 2 = refused, 130 =
+    interrupted)."""
+    record = {"job": job, "status": status, "error": error, "overrides": overrides,
+              "sweep_dir": str(sweep_dir)}
+    jobs.record(record)
     data = json.dumps(record).encode()
     status_dir = Path(sweep_dir) / STATUS_DIR
     status_dir.mkdir(parents=True, exist_ok=True)
     atomic_write_bytes(status_dir / f"{job}.json", data)
     fresh = {p.name for p in Path(job_dir).iterdir()} <= _OWN_FILES
-    if status and fresh:  # nothing of its own to keep: keep its error instead
+    if status not in (0, jobs.INTERRUPTED) and fresh:  # keep its error instead
         atomic_write_bytes(Path(job_dir) / JOB_ERROR, data)
 
 
@@ -49,7 +55,7 @@ def read_job_reports(sweep_dir: Path) -> list[dict[str, Any]]:
 
 
 class AggregateSweep(Callback):
-    """After a multirun, write <sweep dir>/sweep.csv and exit 1 if a job failed.
+    """After a multirun, write <sweep dir>/sweep.csv (the exit status: cli.main).
 
     If every job was refused (none touched its directory), the sweep directory is
     left as it was: Hydra's multirun.yaml is put back and sweep.csv is not rewritten.
@@ -71,7 +77,6 @@ class AggregateSweep(Callback):
         sweep_dir = Path(config.hydra.sweep.dir)
         reports = read_job_reports(sweep_dir)
         shutil.rmtree(sweep_dir / STATUS_DIR, ignore_errors=True)
-        failed = [r for r in reports if r["status"]]
         if reports and self.previous_snapshot is not None and all(
             r["status"] == 2 for r in reports
         ):
@@ -81,10 +86,3 @@ class AggregateSweep(Callback):
             log.info("sweep table: %s", path)
         except ResultsError as err:
             log.warning("no sweep table: %s", err)
-        if failed:
-            names = "; ".join(f"job {r['job']}: {r['error']}" for r in failed[:5])
-            if len(failed) > 5:
-                names += f"; and {len(failed) - 5} more (see sweep.csv)"
-            print(f"decpomdp-pso: error: {len(failed)} of {len(reports)} jobs failed "
-                  f"({names})", file=sys.stderr)
-            raise SystemExit(1)

@@ -8,6 +8,7 @@ import logging
 import math
 import os
 import secrets
+import shutil
 import sys
 from pathlib import Path
 
@@ -18,13 +19,13 @@ from hydra.types import RunMode
 from hydra.utils import get_class, instantiate
 from omegaconf import DictConfig, OmegaConf
 
-from pso_decpomdp import callbacks, limits, rundir, signals
+from pso_decpomdp import callbacks, jobs, limits, rundir, signals
 from pso_decpomdp.checkpoint import ResumeError, TrialStore
 from pso_decpomdp.config import register_schemas
 from pso_decpomdp.io import atomic_write_csv, atomic_write_npz
 from pso_decpomdp.policies.base import TABLES, searched_kind
 from pso_decpomdp.problems.base import policy_form
-from pso_decpomdp.runner import results_frames, run_trials, worker_count
+from pso_decpomdp.runner import results_frames, run_trials, stop_workers, worker_count
 from pso_decpomdp.summary import run_summary
 
 log = logging.getLogger("pso_decpomdp")
@@ -371,22 +372,26 @@ def _run_trials(
 
 def _fail(err: Exception, status: int) -> float:
     """End a single run with one line; in a multirun, record the job as failed and
-    return, so Hydra runs the sweep's other jobs (``callbacks.AggregateSweep``
-    then exits non-zero and names it)."""
+    return, so Hydra runs the sweep's other jobs (``main`` then exits non-zero and
+    names it)."""
     line = f"decpomdp-pso: error: {err}"
     hydra_cfg = HydraConfig.get()
     if hydra_cfg.mode != RunMode.MULTIRUN:
         print(line, file=sys.stderr)
         raise SystemExit(status) from None
-    job = hydra_cfg.job.num
-    print(f"{line} (job {job})", file=sys.stderr)
-    callbacks.report_job(Path(hydra_cfg.sweep.dir), Path(hydra_cfg.runtime.output_dir),
-                         job, status, str(err), list(hydra_cfg.overrides.task))
+    print(f"{line} (job {hydra_cfg.job.num})", file=sys.stderr)
+    _report(status, str(err))
     return float("nan")
 
 
-@hydra.main(version_base="1.3", config_path="pkg://pso_decpomdp.conf", config_name="config")
-def _hydra_main(cfg: DictConfig) -> float:
+def _report(status: int, error: str) -> None:
+    hydra_cfg = HydraConfig.get()
+    callbacks.report_job(Path(hydra_cfg.sweep.dir), Path(hydra_cfg.runtime.output_dir),
+                         hydra_cfg.job.num, status, error,
+                         list(hydra_cfg.overrides.task))
+
+
+def _run_job(cfg: DictConfig) -> float:
     hydra_cfg = HydraConfig.get()
     out_dir = Path(hydra_cfg.runtime.output_dir)
     try:
@@ -399,14 +404,63 @@ def _hydra_main(cfg: DictConfig) -> float:
         where = f"{err.filename}: " if err.filename else f"{out_dir}: "
         return _fail(RuntimeError(f"{where}{err.strerror or err}"), 1)
     if hydra_cfg.mode == RunMode.MULTIRUN:
-        callbacks.report_job(Path(hydra_cfg.sweep.dir), out_dir, hydra_cfg.job.num, 0,
-                             "", list(hydra_cfg.overrides.task))
+        _report(0, "")
     return value
 
 
+def _multirun_job(cfg: DictConfig) -> float:
+    """One job of a multirun: a stop (a signal here or to the launcher) ends it with
+    its CSVs written and reports it as interrupted, so the sweep still ends with
+    its sweep.csv and status 130."""
+    jobs.job_started()
+    try:
+        if jobs.stop_requested():
+            _report(jobs.INTERRUPTED, "interrupted before it started")
+            return float("nan")
+        try:
+            return _run_job(cfg)
+        except (KeyboardInterrupt, SystemExit) as err:
+            if isinstance(err, SystemExit) and err.code != jobs.INTERRUPTED:
+                raise
+            jobs.job_ended()  # from here a signal is only recorded
+            _report(jobs.INTERRUPTED, "interrupted")
+            return float("nan")
+    finally:
+        jobs.job_ended()
+
+
+@hydra.main(version_base="1.3", config_path="pkg://pso_decpomdp.conf", config_name="config")
+def _hydra_main(cfg: DictConfig) -> float:
+    if HydraConfig.get().mode == RunMode.MULTIRUN:
+        return _multirun_job(cfg)
+    return _run_job(cfg)
+
+
 def main() -> None:
-    """Run the Hydra app (the console script is ``pso_decpomdp.entry.main``)."""
-    _hydra_main()
+    """Run the Hydra app (the console script is ``pso_decpomdp.entry.main``).
+
+    A multirun's exit status comes from its jobs' reports (pso_decpomdp/jobs.py),
+    whatever callbacks the config lists: 130 if it was stopped, 1 if a job failed.
+    """
+    launched = jobs.Jobs()
+    signals.set_forwarder(launched.forward)
+    finished = False
+    try:
+        _hydra_main()
+        status, line = launched.outcome()
+        for sweep_dir in launched.sweep_dirs():  # in case no callback removed it
+            shutil.rmtree(sweep_dir / callbacks.STATUS_DIR, ignore_errors=True)
+        finished = True
+    finally:
+        signals.set_forwarder(None)
+        launched.close()
+        # A joblib launcher's workers end with this process: idle ones let go,
+        # busy ones (a second signal) killed.
+        stop_workers(kill=not finished)
+    if line:
+        print(line, file=sys.stderr)
+    if status:
+        raise SystemExit(status)
 
 
 if __name__ == "__main__":

@@ -196,14 +196,16 @@ def worker_count(n_jobs: int, n_tasks: int) -> int:
     return count
 
 
-def stop_workers() -> None:
+def stop_workers(kill: bool = True) -> None:
     """End joblib's reusable worker processes now, instead of after their idle timeout
-    (they would outlive an interrupted run by minutes)."""
+    (they would outlive an interrupted run by minutes). ``kill=False``: idle workers
+    are let go and waited for (no semaphores left for the resource tracker)."""
     from joblib.externals.loky import reusable_executor
 
     executor = reusable_executor._executor
     if executor is not None:
-        executor.shutdown(wait=False, kill_workers=True)
+        executor.shutdown(wait=not kill, kill_workers=kill)
+        reusable_executor._executor = None
 
 
 def results_frames(
