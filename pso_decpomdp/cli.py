@@ -103,6 +103,10 @@ def check_run_options(cfg: DictConfig) -> None:
     """Reject impossible top-level values, naming the key."""
     check_known_keys(cfg)
     _check_finite(OmegaConf.to_container(cfg, resolve=True))
+    try:
+        limits.memory_limit()  # a bad DECPOMDP_PSO_MAX_MEMORY, before any estimate
+    except ValueError as err:
+        raise ConfigError(str(err)) from None
     for key in ("trials", "iterations", "n_particles"):
         if cfg[key] < 1:
             raise ConfigError(f"{key} must be >= 1, got {cfg[key]}")
@@ -123,30 +127,52 @@ def check_run_options(cfg: DictConfig) -> None:
         raise ConfigError(str(err)) from None
 
 
-def check_budget(cfg: DictConfig, problem, policy) -> None:
-    """Refuse a run whose swarms, evaluations or stored parameters would not fit.
+def check_budget(cfg: DictConfig, problem, policy, optimizer, evaluations: int) -> None:
+    """Refuse a run whose searcher, evaluations, result tables or stored parameters
+    would not fit, before anything is allocated.
 
-    Raises ConfigError. Estimates: each worker holds ~8 (particles x parameters) float64 arrays (positions,
-    velocities, personal bests, candidates, forward passes) plus what the problem says
-    one evaluation of the swarm takes; the run keeps every trial's best parameters.
+    Raises ConfigError. Each worker holds what the optimizer declares its state and
+    one ask/tell take (``memory_estimate``: PSO's swarm, CMA-ES's population and
+    matrices, a brute-force batch) plus what the problem declares one evaluation of
+    the largest batch takes (a batch is never larger than the trial's budget); the
+    run keeps every trial's iteration rows (one per batch) and best parameters.
     """
     n_params = policy.n_params
-    workers = worker_count(cfg.n_jobs, cfg.trials)
-    per_worker = 8.0 * 8 * cfg.n_particles * n_params
+    workers = worker_count(cfg.n_jobs, cfg.trials, warn=False)
+    batch = max(1, min(int(optimizer.largest_batch(n_params)), evaluations))
+    per_worker = float(optimizer.memory_estimate(n_params))
     estimate = getattr(problem, "memory_estimate", None)
     if estimate is not None:
-        per_worker += estimate(cfg.n_particles, policy)
+        per_worker += estimate(batch, policy)
+    rows = -(-evaluations // batch)  # iterations of one trial
+    population = _population_key(cfg, optimizer)
+    sizes = [f"policy.{k}={cfg.policy[k]}" for k in ("nodes", "hidden") if k in cfg.policy]
+    parameters = f"{n_params:,} parameters" + (f" ({', '.join(sizes)})" if sizes else "")
     try:
         limits.check_size(
-            f"n_particles={cfg.n_particles} x {n_params} parameters x {workers} "
-            "worker(s), with one evaluation of the swarm each", workers * per_worker
+            f"{population}={batch:,} candidates x {parameters} x "
+            f"{workers} worker(s), with one evaluation of them each",
+            workers * per_worker,
         )
         limits.check_size(
-            f"trials={cfg.trials} x {n_params} parameters (best_params.npz)",
+            f"trials={cfg.trials} x {rows:,} iterations of {batch:,} candidates "
+            f"(evaluations={evaluations:,}: the result tables)",
+            60.0 * cfg.trials * (rows + 20),
+        )
+        limits.check_size(
+            f"trials={cfg.trials} x {n_params:,} parameters (best_params.npz)",
             8.0 * 2 * cfg.trials * n_params,
         )
     except limits.SizeError as err:
         raise ConfigError(str(err)) from None
+
+
+def _population_key(cfg: DictConfig, optimizer) -> str:
+    """The option that sets the searcher's batch, for the refusal's message."""
+    for key in ("popsize", "n_samples", "batch_size"):
+        if key in cfg.optimizer:
+            return f"optimizer.{key}"
+    return "n_particles"
 
 
 def build(cfg: DictConfig):
@@ -280,7 +306,7 @@ def run(cfg: DictConfig, out_dir: Path, overrides: list[str] | None = None) -> f
             store.check(config, RESULT_FILES)
             problem, policy, optimizer = build(cfg)
             evaluations = trial_budget(cfg, optimizer)
-            check_budget(cfg, problem, policy)
+            check_budget(cfg, problem, policy, optimizer, evaluations)
             stored = store.load()
         except ResumeError as err:
             raise ConfigError(str(err)) from None

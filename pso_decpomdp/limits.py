@@ -31,17 +31,38 @@ def _physical_memory() -> int:
 
 
 def parse_size(text: str) -> int:
-    """``"2GB"`` -> 2_000_000_000; plain numbers are bytes."""
+    """``"2GB"`` -> 2_000_000_000; plain numbers are bytes; only positive sizes.
+
+    Raises:
+        ValueError: not a size (``banana``, ``-5GB``, ``nan``, ``inf``, ``0``), naming
+            the variable.
+    """
     match = re.fullmatch(r"\s*([0-9]+(?:\.[0-9]*)?)\s*([KMGT]?B?)\s*", text.upper())
-    if match is None:
-        raise ValueError(f"{ENV_VAR} must be a size such as 4GB or 500MB, got {text!r}")
-    return int(float(match.group(1)) * _UNITS[match.group(2)])
+    size = 0 if match is None else int(float(match.group(1)) * _UNITS[match.group(2)])
+    if size < 1:
+        raise ValueError(
+            f"{ENV_VAR} must be a positive size such as 4GB or 500MB (bytes without a "
+            f"unit), got {text!r}"
+        )
+    return size
 
 
 def memory_limit() -> int:
-    """The byte limit for one estimated allocation (see the module docstring)."""
-    value = os.environ.get(ENV_VAR)
-    return parse_size(value) if value else _physical_memory() // 2
+    """The byte limit for one estimated allocation (see the module docstring).
+
+    Raises:
+        ValueError: ``DECPOMDP_PSO_MAX_MEMORY`` is set but not a positive size.
+    """
+    value = os.environ.get(ENV_VAR) or None  # empty: unset
+    return parse_size(value) if value is not None else _physical_memory() // 2
+
+
+def limit_source() -> str:
+    """Where the limit comes from, for a refusal's message."""
+    value = os.environ.get(ENV_VAR) or None  # empty: unset
+    if value is not None:
+        return f"set by {ENV_VAR}={value}"
+    return f"half the machine's memory; {ENV_VAR} sets it"
 
 
 def format_size(n_bytes: float) -> str:
@@ -63,5 +84,5 @@ def check_size(what: str, n_bytes: float) -> None:
     if n_bytes > limit:
         raise SizeError(
             f"{what} would take about {format_size(n_bytes)}, more than the memory limit "
-            f"of {format_size(limit)} (half the machine's memory; {ENV_VAR} sets it)"
+            f"of {format_size(limit)} ({limit_source()})"
         )

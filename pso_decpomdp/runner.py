@@ -182,15 +182,16 @@ def run_trials(
             stop_workers()
 
 
-def worker_count(n_jobs: int, n_tasks: int) -> int:
-    """Processes to start: at most one per core and one per trial (warns if capped).
+def worker_count(n_jobs: int, n_tasks: int, warn: bool = True) -> int:
+    """Processes to start: at most one per core and one per trial (``warn``: log it
+    if capped; the run's size check asks first, silently, so it is logged once).
 
     Negative counts follow joblib (-1 = every core, -2 = all but one).
     """
     cores = os.cpu_count() or 1
     wanted = n_jobs if n_jobs > 0 else max(1, cores + 1 + n_jobs)
     count = max(1, min(wanted, cores, n_tasks))
-    if n_jobs > cores:
+    if n_jobs > cores and warn:
         log.warning("n_jobs=%d is more than the %d cores: using %d process(es)",
                     n_jobs, cores, count)
     return count

@@ -138,8 +138,8 @@ def test_random_overrides_give_a_config_or_one_config_error(hydra_config, overri
     try:
         cfg = compose("config", overrides=args)
         cli.check_run_options(cfg)
-        problem, policy, _ = cli.build(cfg)
-        cli.check_budget(cfg, problem, policy)
+        problem, policy, optimizer = cli.build(cfg)
+        cli.check_budget(cfg, problem, policy, optimizer, cli.trial_budget(cfg, optimizer))
     except cli.ConfigError as err:
         assert "\n" not in str(err)
     except (HydraException, OmegaConfBaseException) as err:

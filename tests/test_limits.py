@@ -106,7 +106,7 @@ def test_a_swarm_too_large_for_memory_is_refused(tmp_path):
     done = run_cli("trials=1", "iterations=1", "n_particles=1000000000", cwd=tmp_path,
                    timeout=60)
     assert done.returncode == 2
-    assert "n_particles=1000000000 x 126 parameters" in done.stderr
+    assert "n_particles=1,000,000,000 candidates x 126 parameters (policy.hidden=" in done.stderr
     assert "memory limit" in done.stderr
 
 

@@ -76,6 +76,7 @@ def objective(cfg: DictConfig) -> float:
         )
         problem, policy, optimizer = cli.build(run_cfg)
         evaluations = cli.trial_budget(run_cfg, optimizer)
+        cli.check_budget(run_cfg, problem, policy, optimizer, evaluations)
         for result in run_trials(problem, policy, optimizer,
                                  trial_ids=range(tuning.trials), evaluations=evaluations,
                                  seed=tuning.seed, quiet=True):

@@ -29,6 +29,11 @@ class Optimizer(Protocol):
     with ``consumes_state = True`` (CMA-ES: cma's strategy object is mutable and too
     large to copy at every call): its ``ask`` and ``tell`` take the state over, and
     using a state a second time raises instead of silently giving another answer.
+
+    Sizes are declared, so a run is refused before it allocates (cli.check_budget,
+    pso_decpomdp/limits.py): ``largest_batch(n_params)`` is the most candidates one
+    ``ask`` returns, ``memory_estimate(n_params)`` the bytes its state and one
+    ask/tell take (candidates included).
     """
 
     def init(self, n_params: int, rng: np.random.Generator) -> Any: ...
@@ -36,6 +41,13 @@ class Optimizer(Protocol):
     def ask(self, state: Any, rng: np.random.Generator) -> tuple[np.ndarray, Any]: ...
 
     def tell(self, state: Any, candidates: np.ndarray, fitness: np.ndarray) -> Any: ...
+
+    def largest_batch(self, n_params: int) -> int: ...
+
+    def memory_estimate(self, n_params: int) -> float: ...
+
+
+FLOAT = 8.0  # bytes of one float64
 
 
 def check_positive(name: str, value: Any, *, integer: bool = False) -> None:

@@ -14,7 +14,7 @@ from math import prod
 
 import numpy as np
 
-from pso_decpomdp.optimizers.base import check_positive, keep_best, table_shapes_of
+from pso_decpomdp.optimizers.base import FLOAT, check_positive, keep_best, table_shapes_of
 
 
 @dataclass(frozen=True)
@@ -70,6 +70,13 @@ class BruteForce:
     def evaluation_budget(self) -> int:
         """Every joint policy once: the trial's whole budget."""
         return self.count
+
+    def largest_batch(self, n_params: int) -> int:
+        return min(self.batch_size, self.count)
+
+    def memory_estimate(self, n_params: int) -> float:
+        """A batch's indices, decoded digits and float candidates."""
+        return 3 * FLOAT * self.largest_batch(n_params) * n_params
 
     def init(self, n_params: int, rng: np.random.Generator) -> BruteForceState:
         if n_params != len(self.radices):

@@ -36,7 +36,8 @@ import cma
 import numpy as np
 from threadpoolctl import ThreadpoolController
 
-from pso_decpomdp.optimizers.base import check_positive, keep_best, tell_last
+from pso_decpomdp import limits
+from pso_decpomdp.optimizers.base import FLOAT, check_positive, keep_best, tell_last
 
 
 @cache
@@ -125,6 +126,18 @@ class CMAES:
         """cma's default population for ``n_params`` dimensions: 4 + floor(3 ln D)."""
         return 4 + int(3 * np.log(n_params))
 
+    def largest_batch(self, n_params: int) -> int:
+        """The first strategy's population (an IPOP restart checks its own)."""
+        return self.popsize or self.default_popsize(n_params)
+
+    def memory_estimate(self, n_params: int, popsize: int | None = None) -> float:
+        """cma's samples (z, y, x and the list ``ask`` returns: about 6 population-
+        sized arrays) and its D x D matrices (covariance, eigenbasis and their
+        temporaries; none for the diagonal variant)."""
+        population = popsize or self.largest_batch(n_params)
+        matrices = 0 if self.diagonal else 5 * n_params * n_params
+        return FLOAT * (6 * population * n_params + matrices)
+
     def _strategy(self, n_params: int, popsize: int, rng: np.random.Generator):
         normals = StreamNormals()
         options = {
@@ -155,6 +168,11 @@ class CMAES:
         restarts = state.restarts
         if self.restarts and strategy.countiter > 0 and strategy.stop():
             popsize = round(strategy.popsize * self.popsize_factor)
+            limits.check_size(  # fails this trial, naming it, rather than the machine
+                f"optimizer.popsize: the IPOP restart {restarts + 1} population "
+                f"{popsize:,} x {strategy.N} parameters",
+                self.memory_estimate(strategy.N, popsize),
+            )
             strategy, normals = self._strategy(strategy.N, popsize, rng)
             restarts += 1
         normals.rng = rng

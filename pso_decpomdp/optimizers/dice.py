@@ -16,6 +16,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from pso_decpomdp.optimizers.base import (
+    FLOAT,
     check_positive,
     check_table_params,
     keep_best,
@@ -97,6 +98,15 @@ class DICE:
     def evaluation_budget(self) -> int | None:
         """N x iterations policies, or None to use the run's budget."""
         return None if self.iterations is None else self.n_samples * self.iterations
+
+    def largest_batch(self, n_params: int) -> int:
+        return self.n_samples
+
+    def memory_estimate(self, n_params: int) -> float:
+        """The sampled tables (cumulative draws, samples, candidates) and the elite's
+        one-hot frequencies."""
+        most_actions = max((a for _, a in self.table_shapes), default=1)
+        return FLOAT * n_params * (3 * self.n_samples + self.n_best * most_actions)
 
     def init(self, n_params: int, rng: np.random.Generator) -> DICEState:
         check_table_params(n_params, self.table_shapes)

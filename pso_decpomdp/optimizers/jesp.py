@@ -15,6 +15,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from pso_decpomdp.optimizers.base import (
+    FLOAT,
     check_positive,
     check_table_params,
     keep_best,
@@ -74,6 +75,13 @@ class JESP:
 
     def _random_tables(self, rng: np.random.Generator) -> np.ndarray:
         return random_tables(self.table_shapes, rng)
+
+    def largest_batch(self, n_params: int) -> int:
+        return min(self.batch_size, max(a**h for h, a in self.table_shapes))
+
+    def memory_estimate(self, n_params: int) -> float:
+        """A batch's digits and its candidates (the others' tables repeated)."""
+        return 3 * FLOAT * self.largest_batch(n_params) * n_params
 
     def init(self, n_params: int, rng: np.random.Generator) -> JESPState:
         check_table_params(n_params, self.table_shapes)

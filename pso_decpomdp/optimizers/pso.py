@@ -18,7 +18,13 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from pso_decpomdp.optimizers.base import better, check_positive, keep_best, tell_last
+from pso_decpomdp.optimizers.base import (
+    FLOAT,
+    better,
+    check_positive,
+    keep_best,
+    tell_last,
+)
 from pso_decpomdp.optimizers.pso_kernel import pso_move
 from pso_decpomdp.optimizers.topologies import ring_best
 
@@ -101,6 +107,14 @@ class PSO:
         for name in ("velocity_clamp", "position_bound"):
             if getattr(self, name) is not None:
                 check_positive(name, getattr(self, name))
+
+    def largest_batch(self, n_params: int) -> int:
+        return self.n_particles
+
+    def memory_estimate(self, n_params: int) -> float:
+        """Positions, velocities, personal bests, candidates, random draws (2) and the
+        move's temporaries: about 8 swarm-sized arrays."""
+        return 8 * FLOAT * self.n_particles * n_params
 
     def init(self, n_params: int, rng: np.random.Generator) -> PSOState:
         """Uniform initial swarm; no particle has been evaluated yet."""

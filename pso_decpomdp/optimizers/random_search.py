@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from pso_decpomdp.optimizers.base import check_positive, tell_last
+from pso_decpomdp.optimizers.base import FLOAT, check_positive, tell_last
 
 
 @dataclass(frozen=True)
@@ -31,6 +31,13 @@ class RandomSearch:
     def __post_init__(self) -> None:
         check_positive("n_particles", self.n_particles, integer=True)
         check_positive("init_position", self.init_position)
+
+    def largest_batch(self, n_params: int) -> int:
+        return self.n_particles
+
+    def memory_estimate(self, n_params: int) -> float:
+        """The draws and the evaluated batch."""
+        return 2 * FLOAT * self.n_particles * n_params
 
     def init(self, n_params: int, rng: np.random.Generator) -> RandomSearchState:
         return RandomSearchState(np.zeros(n_params), -np.inf, 0)

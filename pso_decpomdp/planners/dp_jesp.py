@@ -30,6 +30,7 @@ import numpy as np
 from pso_decpomdp.dpomdp.histories import history_offsets, joint_history_indices
 from pso_decpomdp.dpomdp.model import TabularDecPOMDP, strides
 from pso_decpomdp.optimizers.base import (
+    FLOAT,
     check_positive,
     check_table_params,
     random_tables,
@@ -204,6 +205,13 @@ class DPJESP:
 
     def _random_tables(self, rng: np.random.Generator) -> np.ndarray:
         return random_tables(self.table_shapes, rng)
+
+    def largest_batch(self, n_params: int) -> int:
+        return 1  # the current joint policy
+
+    def memory_estimate(self, n_params: int) -> float:
+        """The belief levels of the largest best response (``max_cells`` bounds it)."""
+        return FLOAT * 2 * max(r.cells() for r in self.responses)
 
     def init(self, n_params: int, rng: np.random.Generator) -> DPJESPState:
         check_table_params(n_params, self.table_shapes)

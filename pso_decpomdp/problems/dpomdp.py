@@ -221,12 +221,21 @@ class FiniteDecPOMDP:
 
     def memory_estimate(self, n_particles: int, policy: Any) -> float:
         """Rough bytes of one evaluation of ``n_particles``: a history policy's action
-        tables and network outputs (its hidden layer too) over every history, plus
-        Monte-Carlo's episode arrays (exact evaluation works in bounded chunks)."""
+        tables and network outputs (its hidden layer too) over every history; a
+        controller's copies and its (joint node, state) distributions; plus
+        Monte-Carlo's episode arrays (exact evaluation of tables works in bounded
+        chunks)."""
         total = 0.0
-        if policy_form(self, policy) == ACTION_TABLES:
+        form = policy_form(self, policy)
+        if form == ACTION_TABLES:
             per_history = 8.0 * (2 + max(self.n_actions) + getattr(policy, "hidden", 0))
             total += n_particles * sum(self.n_histories) * per_history
+        elif form == CONTROLLERS and self.evaluation == "exact":
+            # the controllers' (particle-last) copies and the (joint node, state)
+            # distribution of every particle, now and next
+            joint_nodes = policy.nodes ** self.n_agents
+            total += 8.0 * n_particles * (2 * policy.n_params
+                                          + 2 * joint_nodes * len(self.model.start))
         if self.evaluation == "montecarlo":
             total += 8.0 * n_particles * self.n_episodes * (self.n_agents + 6)
         return total
