@@ -41,7 +41,8 @@ paper: setup
 # The benchmark leaderboard (conf/leaderboard/<size>.yaml): every searcher on every
 # cell at equal budgets into outputs/leaderboard/<size>/ (running again resumes), then
 # reports/leaderboard/ and the README summary (size=default); size=quick: about 1 min.
-size ?= default
+# SIZE=quick works too (make's variables are case-sensitive; a typo is refused).
+size ?= $(if $(SIZE),$(SIZE),default)
 LEADERBOARD_ARGS ?=
 leaderboard: setup
 	$(PY) scripts/make_leaderboard.py size=$(size) $(LEADERBOARD_ARGS)

@@ -122,7 +122,8 @@ def check_run_options(cfg: DictConfig) -> None:
         raise ConfigError(f"record_iterations must be >= 0, got {list(cfg.record_iterations)}")
     try:  # results of every trial stay in memory until the CSVs are written
         limits.check_size(f"trials={cfg.trials} x iterations={cfg.iterations} (the "
-                          "result tables)", 60.0 * cfg.trials * (cfg.iterations + 20))
+                          "result tables)", limits.result_tables(cfg.trials,
+                                                                 cfg.iterations))
     except limits.SizeError as err:
         raise ConfigError(str(err)) from None
 
@@ -157,7 +158,7 @@ def check_budget(cfg: DictConfig, problem, policy, optimizer, evaluations: int) 
         limits.check_size(
             f"trials={cfg.trials} x {rows:,} iterations of {batch:,} candidates "
             f"(evaluations={evaluations:,}: the result tables)",
-            60.0 * cfg.trials * (rows + 20),
+            limits.result_tables(cfg.trials, rows),
         )
         limits.check_size(
             f"trials={cfg.trials} x {n_params:,} parameters (best_params.npz)",

@@ -74,6 +74,12 @@ def format_size(n_bytes: float) -> str:
     return f"{int(n_bytes)} B"
 
 
+def result_tables(trials: int, iterations: int) -> float:
+    """Bytes of a run's result rows, held until its CSVs are written: one row per
+    trial and iteration (and a trial's own row)."""
+    return 60.0 * trials * (iterations + 20)
+
+
 def check_size(what: str, n_bytes: float) -> None:
     """Refuse ``what`` (a phrase naming the key or the table) if it needs too much.
 

@@ -44,7 +44,8 @@ def _lock_holders(path: Path) -> list[int]:
 
 
 @contextmanager
-def locked(run_dir: Path) -> Iterator[None]:
+def locked(run_dir: Path,
+           hint: str = "wait for it or choose another hydra.run.dir") -> Iterator[None]:
     """Hold an exclusive lock on ``run_dir`` (``flock`` on ``run_dir/.lock``).
 
     The lock file is created once and never rewritten or removed, so taking the lock
@@ -65,8 +66,7 @@ def locked(run_dir: Path) -> Iterator[None]:
             holders = [p for p in _lock_holders(path) if p != os.getpid()]
             who = f"process {holders[0]}" if holders else "another process"
             raise LockError(
-                f"{run_dir} is in use by {who} (a run holds {path}); wait for it "
-                "or choose another hydra.run.dir"
+                f"{run_dir} is in use by {who} (it holds {path}); {hint}"
             ) from None
         yield
     finally:

@@ -9,16 +9,22 @@ The study is conf/leaderboard/<size>.yaml. Its results go to outputs/leaderboard
 reloaded, not recomputed); one Hydra multirun per (searcher, budget) with the joblib
 launcher (``--launcher slurm``: the same jobs as SLURM array jobs through submitit).
 Then the report goes to ``--out``; the repository's own report (reports/leaderboard,
-size=default) also refreshes the summary in README.md. Bad input ends with one line
-and exit status 2.
+size=default) also refreshes the summary in README.md. Relative paths are taken from
+the current directory. Bad input ends with one line and exit status 2, before
+anything is written; ``--out`` is replaced only if it holds nothing but an earlier
+report (pso_decpomdp/leaderboard/output.py). SIGTERM, SIGHUP and Ctrl-C reach the
+running multirun, whose jobs keep their finished trials; the study's time so far is
+in timing.json and the exit status is 130. One make leaderboard per results
+directory at a time (a lock).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
-import os
+import math
 import shlex
+import signal
 import subprocess
 import sys
 import time
@@ -26,12 +32,85 @@ from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
 LAUNCHERS = ("joblib", "slurm", "submitit_local")
+STOPPING = (signal.SIGTERM, signal.SIGINT, signal.SIGHUP)
 
 
 def launcher_overrides(name: str, n_jobs: int, extra: list[str]) -> list[str]:
     if name == "joblib":
         return ["hydra/launcher=joblib", f"hydra.launcher.n_jobs={n_jobs}", *extra]
     return [f"hydra/launcher={name}", *extra]
+
+
+class Timing:
+    """<results>/timing.json: the wall time of every invocation, this one's kept up to
+    date after each multirun (and on a stop), so a killed study still counts."""
+
+    def __init__(self, root: Path, record: bool) -> None:
+        from pso_decpomdp.leaderboard.plan import read_json_mapping
+        from pso_decpomdp.leaderboard.study import StudyError
+
+        self.path = root / "timing.json"
+        self.start = time.perf_counter()
+        self.record = record
+        runs = (read_json_mapping(self.path).get("runs", [])
+                if self.path.is_file() else [])
+        if not (isinstance(runs, list) and all(
+                isinstance(r, (int, float)) and not isinstance(r, bool)
+                and math.isfinite(r) and r >= 0 for r in runs)):
+            raise StudyError(f"{self.path}: 'runs' must be a list of seconds; restore "
+                             "or remove it")
+        self.runs = list(runs)
+
+    def begin(self) -> None:
+        self.runs.append(0.0)
+        self.update()
+
+    def update(self) -> None:
+        from pso_decpomdp.io import atomic_write_bytes
+
+        if self.record:
+            self.runs[-1] = time.perf_counter() - self.start
+            atomic_write_bytes(self.path, (json.dumps({"runs": self.runs}) + "\n").encode())
+
+    def text(self) -> str:
+        took = f"{sum(self.runs) / 60:.1f} min" if self.runs else ""
+        if len(self.runs) > 1:
+            took += f" over {len(self.runs)} invocations (resumed or extended)"
+        return took
+
+
+class Child:
+    """The running multirun; a stopping signal is passed on to it (it runs in a
+    process group of its own, so Ctrl-C reaches it once, from here)."""
+
+    def __init__(self) -> None:
+        self.process: subprocess.Popen | None = None
+        self.stopped: int | None = None
+        for signum in STOPPING:
+            signal.signal(signum, self._forward)
+
+    def _forward(self, signum, frame) -> None:
+        self.stopped = self.stopped or signum
+        if self.process is not None and self.process.poll() is None:
+            self.process.send_signal(signal.SIGTERM)
+
+    def run(self, command: list[str], env: dict[str, str]) -> int:
+        self.process = subprocess.Popen(command, env=env, process_group=0)
+        if self.stopped:  # a signal before the child existed
+            self.process.send_signal(signal.SIGTERM)
+        while True:
+            try:
+                return self.process.wait()
+            except KeyboardInterrupt:  # not raised: the handler forwards instead
+                continue
+
+
+def shown(path: Path) -> str:
+    """A path as the report shows it: relative to the repository when inside it."""
+    try:
+        return str(path.resolve().relative_to(REPO))
+    except ValueError:
+        return str(path)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -46,13 +125,14 @@ def main(argv: list[str] | None = None) -> int:
                     help="extra override for every multirun (e.g. hydra.launcher.partition=cpu)")
     ap.add_argument("--report-only", action="store_true", help="report, do not run")
     args = ap.parse_args(argv)
-    os.chdir(REPO)
 
+    from pso_decpomdp import rundir
+    from pso_decpomdp.leaderboard.output import check_out
     from pso_decpomdp.leaderboard.plan import (
+        LOCK,
+        check_root,
         claim_root,
         make_plan,
-        multirun_overrides,
-        worker_env,
         write_cells,
         write_plan,
     )
@@ -62,78 +142,113 @@ def main(argv: list[str] | None = None) -> int:
         parse_size,
         study_path,
     )
-    from pso_decpomdp.report.leaderboard import update_readme, write_leaderboard
-    from pso_decpomdp.report.leaderboard.build import summary_markdown, tables
-    from pso_decpomdp.report.leaderboard.results import load_leaderboard
-    from pso_decpomdp.report.loading import ResultsError
 
+    # Paths as the caller gave them (from their directory); defaults in the repository.
     try:
         size = parse_size(args.size)
-        root = args.results or Path("outputs/leaderboard") / size
+        root = (args.results.absolute() if args.results
+                else REPO / "outputs" / "leaderboard" / size)
         default_report = size == "default" and args.results is None
-        out = args.out or (
-            Path("reports/leaderboard") if default_report else root / "report")
+        out = args.out.absolute() if args.out else (
+            REPO / "reports" / "leaderboard" if default_report else root / "report")
         study = load_study(study_path(size))
         plan = make_plan(study)
-        if not args.report_only:
-            claim_root(plan, root)
-            write_cells(plan, root)
-            write_plan(plan, root)
+        if args.report_only:
+            if not root.is_dir():
+                what = "not a directory" if root.exists() else "no such results directory"
+                raise StudyError(f"--results {root}: {what}")
+        else:
+            check_root(plan, root)
+        check_out(out, root)
+        timing = Timing(root, record=not args.report_only)
     except StudyError as err:
         print(f"make leaderboard: error: {err}", file=sys.stderr)
         return 2
 
+    if args.report_only:
+        return report(args, root, out, timing, default_report)
+    root.mkdir(parents=True, exist_ok=True)
+    try:
+        with rundir.locked(root, hint="wait for it or choose another --results"):
+            claim_root(plan, root)
+            write_cells(plan, root)
+            write_plan(plan, root)
+            return run_study(args, plan, root, out, timing, default_report)
+    except rundir.LockError as err:
+        print(f"make leaderboard: error: {err} ({root / LOCK})", file=sys.stderr)
+        return 2
+
+
+def run_study(args, plan, root: Path, out: Path, timing: Timing,
+              default_report: bool) -> int:
+    """Every (searcher, budget) multirun, then the report; 130 if stopped."""
+    from pso_decpomdp.leaderboard.plan import multirun_overrides, worker_env
+
+    study = plan.study
     env = worker_env()
     launcher = launcher_overrides(args.launcher, study.n_jobs, args.hydra)
-    start = time.perf_counter()
+    child = Child()
+    timing.begin()
     failures = []
-    for searcher in [] if args.report_only else study.searchers:
+    for searcher in study.searchers:
         for budget in study.budgets:
+            if child.stopped:
+                break
             command = multirun_overrides(plan, searcher, budget, root, launcher)
             if not command:
                 continue
             print(f"make leaderboard: {searcher.name} at {budget:,}: "
                   f"decpomdp-pso {shlex.join(command)}", flush=True)
             begun = time.perf_counter()
-            done = subprocess.run([sys.executable, "-m", "pso_decpomdp.cli", *command],
-                                  env=env, check=False)
+            status = child.run([sys.executable, "-m", "pso_decpomdp.cli", *command], env)
+            timing.update()
             print(f"make leaderboard: {searcher.name} at {budget:,} done in "
-                  f"{time.perf_counter() - begun:.0f} s (exit {done.returncode})",
-                  flush=True)
-            if done.returncode != 0:
-                failures.append(f"{searcher.name} at {budget:,} (exit {done.returncode})")
-    # Wall time of every invocation (a resumed or extended study has several): the
-    # study's time is their sum, not the last one's.
-    timing = root / "timing.json"
-    runs = json.loads(timing.read_text()).get("runs", []) if timing.is_file() else []
-    if not args.report_only:
-        runs.append(time.perf_counter() - start)
-        timing.write_text(json.dumps({"runs": runs}) + "\n")
-    took_text = f"{sum(runs) / 60:.1f} min" if runs else ""
-    if len(runs) > 1:
-        took_text += f" over {len(runs)} invocations (resumed or extended)"
+                  f"{time.perf_counter() - begun:.0f} s (exit {status})", flush=True)
+            if status != 0:
+                failures.append(f"{searcher.name} at {budget:,} (exit {status})")
+    timing.update()
+    if child.stopped:
+        print(f"make leaderboard: interrupted (signal {child.stopped}) after "
+              f"{timing.runs[-1]:.0f} s; the finished trials are kept and timing.json "
+              "counts this invocation: run the same command again to resume",
+              file=sys.stderr)
+        return 130
     if failures:
         # Failed trials are in their trials.csv and in the report; a job that
         # wrote nothing stops the report below, naming its file.
         print(f"make leaderboard: some jobs failed: {'; '.join(failures)}", file=sys.stderr)
+    status = report(args, root, out, timing, default_report)
+    return status if status else (1 if failures else 0)
+
+
+def report(args, root: Path, out: Path, timing: Timing, default_report: bool) -> int:
+    """The report into ``out`` (replacing only an earlier report), README summary."""
+    from pso_decpomdp.leaderboard.output import replace_with
+    from pso_decpomdp.leaderboard.study import StudyError
+    from pso_decpomdp.report.leaderboard import update_readme, write_leaderboard
+    from pso_decpomdp.report.leaderboard.build import summary_markdown, tables
+    from pso_decpomdp.report.leaderboard.results import load_leaderboard
+    from pso_decpomdp.report.loading import ResultsError
+
+    took_text = timing.text()
     try:
-        for old in out.glob("*") if out.is_dir() else []:
-            if old.suffix in {".png", ".pdf", ".csv", ".md"}:
-                old.unlink()
-        written = write_leaderboard(root, out, took_text)
-        if default_report and out.resolve() == (REPO / "reports/leaderboard").resolve():
+        written = replace_with(out, root, lambda fresh: write_leaderboard(
+            root, fresh, took_text, label=shown(root)))
+        if default_report and out == REPO / "reports" / "leaderboard":
             board = load_leaderboard(root)
             text = summary_markdown(board, tables(board))
             if took_text:
                 text += f"\nWall time of the study: {took_text}.\n"
             if update_readme(REPO / "README.md", text):
                 print("make leaderboard: updated the summary in README.md")
-    except ResultsError as err:
+    except (ResultsError, StudyError) as err:
         print(f"make leaderboard: error: {err}", file=sys.stderr)
         return 2
-    took = f" (this invocation took {runs[-1]:.0f} s)" if runs and not args.report_only else ""
-    print(f"make leaderboard: {len(written)} files into {out}{took}; report: {written[-1]}")
-    return 1 if failures else 0
+    took = (f" (this invocation took {timing.runs[-1]:.0f} s)"
+            if timing.runs and not args.report_only else "")
+    print(f"make leaderboard: {len(written)} files into {out}{took}; "
+          f"report: {written[-1]}")
+    return 0
 
 
 if __name__ == "__main__":

@@ -11,6 +11,7 @@ import yaml
 from pso_decpomdp.leaderboard.plan import (
     budget_label,
     cell_yaml,
+    check_root,
     claim_root,
     exact_work,
     make_plan,
@@ -135,17 +136,17 @@ def test_unknown_size_names_the_known_ones():
 def test_results_of_another_study_version_are_refused(tmp_path):
     plan = make_plan(load_study(study_path("quick")))
     claim_root(plan, tmp_path / "lb")
-    claim_root(plan, tmp_path / "lb")  # the same study: resumes
+    check_root(plan, tmp_path / "lb")  # the same study: resumes
     marker = tmp_path / "lb" / "study.json"
     old = json.loads(marker.read_text()) | {"trials": 7}
     marker.write_text(json.dumps(old))
     with pytest.raises(StudyError, match=r"lb holds results of another study version "
                        r"\(trials: 7, this study: 3\)"):
-        claim_root(plan, tmp_path / "lb")
+        check_root(plan, tmp_path / "lb")
     (tmp_path / "other").mkdir()
     (tmp_path / "other" / "something.csv").write_text("x\n")
     with pytest.raises(StudyError, match="other is not empty and has no study.json"):
-        claim_root(plan, tmp_path / "other")
+        check_root(plan, tmp_path / "other")
 
 
 def test_make_leaderboard_refuses_bad_input_with_exit_2(tmp_path, capsys):
@@ -160,6 +161,7 @@ def test_make_leaderboard_refuses_bad_input_with_exit_2(tmp_path, capsys):
     assert err.startswith("make leaderboard: error: size=huge") and "\n" not in err
     assert script.main(["quick"]) == 2
     # A report of a directory without results names the missing file.
+    (tmp_path / "r").mkdir()
     assert script.main(["size=quick", "--results", str(tmp_path / "r"),
                         "--report-only"]) == 2
     assert "plan.json: file not found" in capsys.readouterr().err

@@ -25,6 +25,7 @@ from typing import Any
 import yaml
 
 from pso_decpomdp import benchmarks
+from pso_decpomdp.io import atomic_write_bytes
 from pso_decpomdp.leaderboard.study import (
     CONF,
     Searcher,
@@ -39,6 +40,8 @@ from pso_decpomdp.leaderboard.study import (
 
 # Bumped when the layout of a study's results changes: older directories are refused.
 RESULTS_FORMAT = 1
+# The study's lock in its results directory: one make leaderboard at a time.
+LOCK = ".lock"
 # Settings that change results: a results directory with others is another study.
 IDENTITY_KEYS = ("version", "name", "seed", "trials", "budgets")
 
@@ -251,7 +254,7 @@ def write_cells(plan: Plan, root: Path) -> Path:
     directory = root / "conf" / "cell"
     directory.mkdir(parents=True, exist_ok=True)
     for cell in plan.cells:
-        (directory / f"{cell.name}.yaml").write_text(cell_yaml(cell))
+        atomic_write_bytes(directory / f"{cell.name}.yaml", cell_yaml(cell).encode())
     return root / "conf"
 
 
@@ -310,20 +313,34 @@ def identity(study: Study) -> dict[str, Any]:
     }
 
 
-def claim_root(plan: Plan, root: Path) -> None:
-    """Create or reopen a study's results directory; refuse one of another study.
+def read_json_mapping(path: Path) -> dict[str, Any]:
+    """A JSON object from ``path``; StudyError (one line naming it) otherwise."""
+    try:
+        data = json.loads(Path(path).read_bytes())
+    except (ValueError, UnicodeDecodeError) as err:
+        raise StudyError(f"{path}: not valid JSON ({str(err)[:60]}); restore or "
+                         "remove it") from None
+    except OSError as err:
+        raise StudyError(f"{path}: {err.strerror or err}") from None
+    if not isinstance(data, dict):
+        raise StudyError(f"{path}: not a JSON object (got {type(data).__name__}); "
+                         "restore or remove it")
+    return data
+
+
+def check_root(plan: Plan, root: Path) -> None:
+    """Whether ``root`` may hold this study's results; reads only.
 
     ``<root>/study.json`` holds the settings that change results. A directory with
-    other settings, or with results but no study.json, is refused with one line.
+    other settings, or with files but no study.json, is refused with one line.
     """
     root = Path(root)
+    if root.exists() and not root.is_dir():
+        raise StudyError(f"--results {root}: not a directory")
     marker = root / "study.json"
     mine = identity(plan.study)
     if marker.is_file():
-        try:
-            theirs = json.loads(marker.read_text())
-        except json.JSONDecodeError:
-            raise StudyError(f"{marker}: not valid JSON") from None
+        theirs = read_json_mapping(marker)
         changed = [k for k in mine if theirs.get(k) != mine[k]]
         if changed:
             k = changed[0]
@@ -332,13 +349,23 @@ def claim_root(plan: Plan, root: Path) -> None:
                 f"{theirs.get(k)!r}, this study: {mine[k]!r}); choose another "
                 "--results directory or delete it"
             )
-    elif root.is_dir() and any(root.iterdir()):
+    elif root.is_dir() and any(p.name != LOCK for p in root.iterdir()):
         raise StudyError(
             f"{root} is not empty and has no study.json: not a leaderboard results "
             "directory; choose another --results directory"
         )
+    for name in ("trials.d", "runs", "conf"):  # symlinks would take results elsewhere
+        if (root / name).is_symlink():
+            raise StudyError(f"{root / name}: a symlink; the study writes only inside "
+                             "--results")
+
+
+def claim_root(plan: Plan, root: Path) -> None:
+    """Write ``<root>/study.json`` (atomically) once ``check_root`` has passed."""
+    root = Path(root)
     root.mkdir(parents=True, exist_ok=True)
-    marker.write_text(json.dumps(mine, indent=1) + "\n")
+    atomic_write_bytes(root / "study.json",
+                       (json.dumps(identity(plan.study), indent=1) + "\n").encode())
 
 
 def write_plan(plan: Plan, root: Path) -> Path:
@@ -364,5 +391,5 @@ def write_plan(plan: Plan, root: Path) -> Path:
         "finite_rule": asdict(plan.study.finite),
     }
     path = Path(root) / "plan.json"
-    path.write_text(json.dumps(data, indent=1) + "\n")
+    atomic_write_bytes(path, (json.dumps(data, indent=1) + "\n").encode())
     return path

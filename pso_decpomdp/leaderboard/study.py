@@ -9,6 +9,8 @@ line naming it (``StudyError``).
 
 from __future__ import annotations
 
+import math
+import re
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -18,7 +20,7 @@ import yaml
 from omegaconf import MISSING, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
-from pso_decpomdp import benchmarks
+from pso_decpomdp import benchmarks, limits
 
 # The top-level conf/ ships as the package pso_decpomdp.conf (see pyproject.toml).
 CONF = Path(str(resources.files("pso_decpomdp.conf")))
@@ -26,6 +28,12 @@ STUDY_DIR = CONF / "leaderboard"
 TUNED_DIR = CONF / "tuned" / "leaderboard"
 # A size limit: "budget" means the trial's budget of evaluated policies.
 BUDGET = "budget"
+# Keys the study itself sets on every job (or that say where results go): a cell's
+# or searcher's overrides may not set them.
+STUDY_KEYS = ("trials", "seed", "iterations", "evaluations", "trial_offset", "n_jobs",
+              "quiet", "output_root", "hydra")
+# Names that become directories (cells, searchers): one safe path component each.
+SAFE_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.+-]*")
 
 
 class StudyError(ValueError):
@@ -105,23 +113,34 @@ def parse_size(argument: str) -> str:
     return size
 
 
+def safe_name(name: Any) -> bool:
+    """A name that is one path component (it names directories under --results)."""
+    return isinstance(name, str) and SAFE_NAME.fullmatch(name) is not None
+
+
 def study_path(size: str) -> Path:
-    """conf/leaderboard/<size>.yaml; StudyError naming the sizes if there is none."""
-    path = STUDY_DIR / f"{size}.yaml"
-    if not path.is_file():
-        known = ", ".join(sorted(p.stem for p in STUDY_DIR.glob("*.yaml")))
-        raise StudyError(f"size={size}: no study conf/leaderboard/{size}.yaml (known: {known})")
-    return path
+    """conf/leaderboard/<size>.yaml; StudyError naming the sizes if there is none.
+
+    Only the names of conf/leaderboard's files are sizes: no path reaches outside.
+    """
+    known = sorted(p.stem for p in STUDY_DIR.glob("*.yaml"))
+    if size not in known:
+        raise StudyError(f"size={size}: no study conf/leaderboard/{size}.yaml (known: "
+                         f"{', '.join(known)})")
+    return STUDY_DIR / f"{size}.yaml"
 
 
 def load_study(path: Path) -> Study:
     """The study in ``path``, typed and checked; StudyError (one line) otherwise."""
     path = Path(path)
     try:
-        raw = yaml.safe_load(path.read_text())
+        raw = yaml.safe_load(path.read_text(encoding="utf-8"))
+        if not isinstance(raw, dict):
+            raise StudyError(f"{path}: not a study (a YAML mapping of version, name, "
+                             f"budgets, searchers, ...), got {type(raw).__name__}")
         merged = OmegaConf.merge(OmegaConf.structured(Study), raw)
         study: Study = OmegaConf.to_object(merged)
-    except (OSError, yaml.YAMLError) as err:
+    except (OSError, yaml.YAMLError, UnicodeDecodeError) as err:
         raise StudyError(f"{path}: {err}".splitlines()[0]) from None
     except OmegaConfBaseException as err:
         detail = str(err).splitlines()[0]
@@ -144,10 +163,25 @@ def size_limit(limit: str | None, budget: int) -> float:
 def check_study(study: Study, path: Path) -> None:
     """Refuse unknown names and impossible numbers, naming the key."""
     where = f"{path.name}:"
+    try:
+        limits.memory_limit()  # the size checks below need a valid limit
+    except ValueError as err:
+        raise StudyError(str(err)) from None
     if not study.budgets or any(b < 1 for b in study.budgets):
         raise StudyError(f"{where} budgets must be positive counts, got {study.budgets}")
     if study.trials < 1:
         raise StudyError(f"{where} trials must be >= 1, got {study.trials}")
+    if study.seed < 0:
+        raise StudyError(f"{where} seed must be >= 0 (a SeedSequence entropy), got "
+                         f"{study.seed}")
+    if study.n_jobs < 1:
+        raise StudyError(f"{where} n_jobs must be >= 1 (parallel jobs), got "
+                         f"{study.n_jobs}")
+    if not safe_name(study.name) or (study.tuned is not None
+                                     and not safe_name(study.tuned)):
+        raise StudyError(f"{where} name and tuned must be plain names (letters, "
+                         f"digits, _ . + -), got {study.name!r}, {study.tuned!r}")
+    _check_tuning(study, where)
     known = benchmarks.instances()
     if study.finite.instances != "all":
         if not isinstance(study.finite.instances, list):
@@ -159,6 +193,15 @@ def check_study(study: Study, path: Path) -> None:
                     f"(known: {', '.join(known)})"
                 )
     for cell in study.cells:  # duplicate names: make_plan, among all cells
+        if not safe_name(cell.name):
+            raise StudyError(
+                f"{where} cells: the name {cell.name!r} is not a plain name (letters, "
+                "digits, _ . + -, not starting with . or -): it names a directory"
+            )
+        _check_overrides(cell.overrides, f"{where} cells.{cell.name}")
+        if cell.optimum is not None and not math.isfinite(cell.optimum):
+            raise StudyError(f"{where} cells.{cell.name}.optimum must be a finite "
+                             f"number or null, got {cell.optimum}")
         if cell.optimum_kind not in ("optimum", "upper_bound"):
             raise StudyError(
                 f"{where} cells.{cell.name}.optimum_kind must be optimum or "
@@ -168,6 +211,14 @@ def check_study(study: Study, path: Path) -> None:
     seen: set[str] = set()
     for s in study.searchers:
         key = f"{where} searchers.{s.name}"
+        if not safe_name(s.name):
+            raise StudyError(
+                f"{where} searchers: the name {s.name!r} is not a plain name (letters, "
+                "digits, _ . + -, not starting with . or -): it names a directory"
+            )
+        if s.trials is not None and s.trials < 1:
+            raise StudyError(f"{key}.trials must be >= 1 or null, got {s.trials}")
+        _check_overrides(s.overrides, key)
         if s.name in seen:
             raise StudyError(f"{key}: the name is used twice")
         seen.add(s.name)
@@ -185,20 +236,67 @@ def check_study(study: Study, path: Path) -> None:
             value = getattr(s, limit)
             if value is not None and str(value) != BUDGET:
                 try:
-                    float(value)
+                    number = float(value)
                 except ValueError:
+                    number = math.nan
+                if not (math.isfinite(number) and number >= 1):
                     raise StudyError(
-                        f"{key}.{limit} must be 'budget' or a number, got {value!r}"
+                        f"{key}.{limit} must be 'budget' or a number >= 1, got {value!r}"
                     ) from None
         population = searcher_population(s, study.tuned)
         if population < 1:
             raise StudyError(f"{key}.population must be >= 1, got {population}")
+        trials = s.trials or study.trials
         for budget in study.budgets:
             if budget < population:
                 raise StudyError(
                     f"{key}: budget {budget} is below one population "
                     f"({population} candidates per iteration)"
                 )
+            try:  # what each job's run refuses; no job is started to fail
+                limits.check_size(
+                    f"{key}: trials={trials} x {budget // population:,} iterations "
+                    f"(budget {budget:,} / population {population}; the result "
+                    "tables of one job)",
+                    limits.result_tables(trials, budget // population),
+                )
+            except limits.SizeError as err:
+                raise StudyError(str(err)) from None
+        if study.tuning.cells and study.tuning.budget < population:
+            raise StudyError(
+                f"{where} tuning.budget {study.tuning.budget} is below one population "
+                f"of searchers.{s.name} ({population} candidates per iteration)"
+            )
+
+
+def _check_overrides(overrides: list[str], key: str) -> None:
+    for item in overrides:
+        name, sep, _ = str(item).partition("=")
+        name = name.lstrip("+~")
+        if not sep and not str(item).startswith("~"):
+            raise StudyError(f"{key}.overrides: {item!r} is not key=value")
+        if name.split(".")[0] in STUDY_KEYS:
+            raise StudyError(
+                f"{key}.overrides: {item!r} sets {name}, which the study sets for every "
+                "job (trials, seed, budgets) or which says where results go"
+            )
+
+
+def _check_tuning(study: Study, where: str) -> None:
+    tuning = study.tuning
+    for name in ("budget", "trials", "n_trials"):
+        if getattr(tuning, name) < 1:
+            raise StudyError(f"{where} tuning.{name} must be >= 1, got "
+                             f"{getattr(tuning, name)}")
+    if tuning.seed < 0:
+        raise StudyError(f"{where} tuning.seed must be >= 0, got {tuning.seed}")
+    try:
+        limits.check_size(
+            f"{where} tuning: trials={tuning.trials} x budget={tuning.budget:,}",
+            limits.result_tables(tuning.trials, tuning.budget),
+        )
+    except limits.SizeError as err:
+        raise StudyError(str(err)) from None
 
 
 def tuned_path(tuned: str | None, searcher: str) -> Path | None:

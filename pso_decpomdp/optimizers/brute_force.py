@@ -14,7 +14,12 @@ from math import prod
 
 import numpy as np
 
-from pso_decpomdp.optimizers.base import FLOAT, check_positive, keep_best, table_shapes_of
+from pso_decpomdp.optimizers.base import (
+    FLOAT,
+    check_positive,
+    keep_best,
+    table_shapes_of,
+)
 
 
 @dataclass(frozen=True)

@@ -183,10 +183,12 @@ def settings_markdown(board: Leaderboard) -> str:
 
 
 def write_leaderboard(
-    root: Path, out: Path, took: str = "", command: str | None = None
+    root: Path, out: Path, took: str = "", command: str | None = None,
+    label: str | None = None,
 ) -> list[Path]:
     """Every table, figure and README.md of the study in ``root`` into ``out``;
-    ``took`` says how long the study's runs took (e.g. "16.1 min")."""
+    ``took`` says how long the study's runs took (e.g. "16.1 min"), ``label`` how
+    the report names ``root`` (default: as given)."""
     board = load_leaderboard(root)
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -216,7 +218,7 @@ def write_leaderboard(
     parts = [
         "# The benchmark leaderboard\n",
         (f"Written by `make leaderboard` on {stamp} on a machine with {os.cpu_count()} "
-         f"cores, from the CSVs under `{root}` only.{took}\n"),
+         f"cores, from the CSVs under `{label or root}` only.{took}\n"),
     ]
     if command:
         parts.append(f"Command: `{command}`\n")
