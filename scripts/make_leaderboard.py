@@ -66,7 +66,7 @@ class Timing:
         self.update()
 
     def update(self) -> None:
-        from pso_decpomdp.io import atomic_write_bytes
+        from pso_decpomdp.rundir.io import atomic_write_bytes
 
         if self.record:
             self.runs[-1] = time.perf_counter() - self.start
@@ -126,7 +126,6 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--report-only", action="store_true", help="report, do not run")
     args = ap.parse_args(argv)
 
-    from pso_decpomdp import rundir
     from pso_decpomdp.leaderboard.output import check_out
     from pso_decpomdp.leaderboard.plan import (
         LOCK,
@@ -142,6 +141,7 @@ def main(argv: list[str] | None = None) -> int:
         parse_size,
         study_path,
     )
+    from pso_decpomdp.rundir import lifecycle
 
     # Paths as the caller gave them (from their directory); defaults in the repository.
     try:
@@ -169,12 +169,12 @@ def main(argv: list[str] | None = None) -> int:
         return report(args, root, out, timing, default_report)
     root.mkdir(parents=True, exist_ok=True)
     try:
-        with rundir.locked(root, hint="wait for it or choose another --results"):
+        with lifecycle.locked(root, hint="wait for it or choose another --results"):
             claim_root(plan, root)
             write_cells(plan, root)
             write_plan(plan, root)
             return run_study(args, plan, root, out, timing, default_report)
-    except rundir.LockError as err:
+    except lifecycle.LockError as err:
         print(f"make leaderboard: error: {err} ({root / LOCK})", file=sys.stderr)
         return 2
 
@@ -200,7 +200,7 @@ def run_study(args, plan, root: Path, out: Path, timing: Timing,
             print(f"make leaderboard: {searcher.name} at {budget:,}: "
                   f"decpomdp-pso {shlex.join(command)}", flush=True)
             begun = time.perf_counter()
-            status = child.run([sys.executable, "-m", "pso_decpomdp.cli", *command], env)
+            status = child.run([sys.executable, "-m", "pso_decpomdp.experiment.cli", *command], env)
             timing.update()
             print(f"make leaderboard: {searcher.name} at {budget:,} done in "
                   f"{time.perf_counter() - begun:.0f} s (exit {status})", flush=True)

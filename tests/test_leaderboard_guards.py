@@ -12,7 +12,6 @@ import pytest
 import yaml
 from test_leaderboard_report import write_study
 
-from pso_decpomdp import limits
 from pso_decpomdp.leaderboard.output import MANIFEST
 from pso_decpomdp.leaderboard.plan import check_root, make_plan
 from pso_decpomdp.leaderboard.study import (
@@ -21,6 +20,7 @@ from pso_decpomdp.leaderboard.study import (
     load_study,
     study_path,
 )
+from pso_decpomdp.rundir import limits
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -218,11 +218,11 @@ def test_makes_size_variable_takes_capitals_too():
 
 
 def test_a_second_leaderboard_on_the_same_results_is_refused(script, tmp_path, capsys):
-    from pso_decpomdp import rundir
+    from pso_decpomdp.rundir import lifecycle
 
     root = tmp_path / "lb"
     root.mkdir()
-    with rundir.locked(root, hint="x"):  # as a running make leaderboard holds it
+    with lifecycle.locked(root, hint="x"):  # as a running make leaderboard holds it
         assert script.main(["size=quick", "--results", str(root)]) == 2
     line = _line(capsys)
     assert f"{root} is in use by" in line and "choose another --results" in line

@@ -7,7 +7,8 @@ from __future__ import annotations
 import pytest
 from hydra import compose, initialize_config_module
 
-from pso_decpomdp import cli, limits
+from pso_decpomdp.experiment import cli
+from pso_decpomdp.rundir import limits
 
 
 @pytest.fixture(scope="module")

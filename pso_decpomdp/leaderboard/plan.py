@@ -25,7 +25,6 @@ from typing import Any
 import yaml
 
 from pso_decpomdp import benchmarks
-from pso_decpomdp.io import atomic_write_bytes
 from pso_decpomdp.leaderboard.study import (
     CONF,
     Searcher,
@@ -37,6 +36,7 @@ from pso_decpomdp.leaderboard.study import (
     tuned_provenance,
     tuned_values,
 )
+from pso_decpomdp.rundir.io import atomic_write_bytes
 
 # Bumped when the layout of a study's results changes: older directories are refused.
 RESULTS_FORMAT = 1

@@ -20,7 +20,8 @@ import yaml
 from omegaconf import MISSING, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
-from pso_decpomdp import benchmarks, limits
+from pso_decpomdp import benchmarks
+from pso_decpomdp.rundir import limits
 
 # The top-level conf/ ships as the package pso_decpomdp.conf (see pyproject.toml).
 CONF = Path(str(resources.files("pso_decpomdp.conf")))

@@ -31,7 +31,7 @@ class Optimizer(Protocol):
     using a state a second time raises instead of silently giving another answer.
 
     Sizes are declared, so a run is refused before it allocates (cli.check_budget,
-    pso_decpomdp/limits.py): ``largest_batch(n_params)`` is the most candidates one
+    pso_decpomdp/rundir/limits.py): ``largest_batch(n_params)`` is the most candidates one
     ``ask`` returns, ``memory_estimate(n_params)`` the bytes its state and one
     ask/tell take (candidates included).
     """

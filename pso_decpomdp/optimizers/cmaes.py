@@ -36,8 +36,8 @@ import cma
 import numpy as np
 from threadpoolctl import ThreadpoolController
 
-from pso_decpomdp import limits
 from pso_decpomdp.optimizers.base import FLOAT, check_positive, keep_best, tell_last
+from pso_decpomdp.rundir import limits
 
 
 @cache

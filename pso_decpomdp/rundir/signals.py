@@ -8,7 +8,7 @@ KeyboardInterrupt and sets a flag: Python drops an exception raised while a fina
 the run anyway. ``deferred`` holds the signals back while a set of result files is
 being written, so an interrupt never leaves them half-updated.
 
-Two refinements for a multirun (see pso_decpomdp/jobs.py):
+Two refinements for a multirun (see pso_decpomdp/experiment/jobs.py):
 
 - a process that launched jobs into other processes (the joblib launcher) does not
   unwind on the first signal: its ``forwarder`` passes the signal on to the running

@@ -26,8 +26,8 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
-from pso_decpomdp import signals
-from pso_decpomdp.io import atomic_write_bytes
+from pso_decpomdp.rundir import signals
+from pso_decpomdp.rundir.io import atomic_write_bytes
 
 ENV_VAR = "DECPOMDP_PSO_JOBS"
 INTERRUPTED = 130
