@@ -21,88 +21,19 @@ directory at a time (a lock).
 from __future__ import annotations
 
 import argparse
-import json
-import math
 import shlex
-import signal
-import subprocess
 import sys
 import time
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
 LAUNCHERS = ("joblib", "slurm", "submitit_local")
-STOPPING = (signal.SIGTERM, signal.SIGINT, signal.SIGHUP)
 
 
 def launcher_overrides(name: str, n_jobs: int, extra: list[str]) -> list[str]:
     if name == "joblib":
         return ["hydra/launcher=joblib", f"hydra.launcher.n_jobs={n_jobs}", *extra]
     return [f"hydra/launcher={name}", *extra]
-
-
-class Timing:
-    """<results>/timing.json: the wall time of every invocation, this one's kept up to
-    date after each multirun (and on a stop), so a killed study still counts."""
-
-    def __init__(self, root: Path, record: bool) -> None:
-        from pso_decpomdp.leaderboard.plan import read_json_mapping
-        from pso_decpomdp.leaderboard.study import StudyError
-
-        self.path = root / "timing.json"
-        self.start = time.perf_counter()
-        self.record = record
-        runs = (read_json_mapping(self.path).get("runs", [])
-                if self.path.is_file() else [])
-        if not (isinstance(runs, list) and all(
-                isinstance(r, (int, float)) and not isinstance(r, bool)
-                and math.isfinite(r) and r >= 0 for r in runs)):
-            raise StudyError(f"{self.path}: 'runs' must be a list of seconds; restore "
-                             "or remove it")
-        self.runs = list(runs)
-
-    def begin(self) -> None:
-        self.runs.append(0.0)
-        self.update()
-
-    def update(self) -> None:
-        from pso_decpomdp.rundir.io import atomic_write_bytes
-
-        if self.record:
-            self.runs[-1] = time.perf_counter() - self.start
-            atomic_write_bytes(self.path, (json.dumps({"runs": self.runs}) + "\n").encode())
-
-    def text(self) -> str:
-        took = f"{sum(self.runs) / 60:.1f} min" if self.runs else ""
-        if len(self.runs) > 1:
-            took += f" over {len(self.runs)} invocations (resumed or extended)"
-        return took
-
-
-class Child:
-    """The running multirun; a stopping signal is passed on to it (it runs in a
-    process group of its own, so Ctrl-C reaches it once, from here)."""
-
-    def __init__(self) -> None:
-        self.process: subprocess.Popen | None = None
-        self.stopped: int | None = None
-        for signum in STOPPING:
-            signal.signal(signum, self._forward)
-
-    def _forward(self, signum, frame) -> None:
-        self.stopped = self.stopped or signum
-        if self.process is not None and self.process.poll() is None:
-            self.process.send_signal(signal.SIGTERM)
-
-    def run(self, command: list[str], env: dict[str, str]) -> int:
-        self.process = subprocess.Popen(command, env=env, process_group=0)
-        if self.stopped:  # a signal before the child existed
-            self.process.send_signal(signal.SIGTERM)
-        while True:
-            try:
-                return self.process.wait()
-            except KeyboardInterrupt:  # not raised: the handler forwards instead
-                continue
 
 
 def shown(path: Path) -> str:
@@ -126,6 +57,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--report-only", action="store_true", help="report, do not run")
     args = ap.parse_args(argv)
 
+    from pso_decpomdp.leaderboard.invocation import Timing
     from pso_decpomdp.leaderboard.output import check_out
     from pso_decpomdp.leaderboard.plan import (
         LOCK,
@@ -179,9 +111,10 @@ def main(argv: list[str] | None = None) -> int:
         return 2
 
 
-def run_study(args, plan, root: Path, out: Path, timing: Timing,
+def run_study(args, plan, root: Path, out: Path, timing,
               default_report: bool) -> int:
     """Every (searcher, budget) multirun, then the report; 130 if stopped."""
+    from pso_decpomdp.leaderboard.invocation import Child
     from pso_decpomdp.leaderboard.plan import multirun_overrides, worker_env
 
     study = plan.study
@@ -207,6 +140,7 @@ def run_study(args, plan, root: Path, out: Path, timing: Timing,
             if status != 0:
                 failures.append(f"{searcher.name} at {budget:,} (exit {status})")
     timing.update()
+    child.close()
     if child.stopped:
         print(f"make leaderboard: interrupted (signal {child.stopped}) after "
               f"{timing.runs[-1]:.0f} s; the finished trials are kept and timing.json "
@@ -221,7 +155,7 @@ def run_study(args, plan, root: Path, out: Path, timing: Timing,
     return status if status else (1 if failures else 0)
 
 
-def report(args, root: Path, out: Path, timing: Timing, default_report: bool) -> int:
+def report(args, root: Path, out: Path, timing, default_report: bool) -> int:
     """The report into ``out`` (replacing only an earlier report), README summary."""
     from pso_decpomdp.leaderboard.output import replace_with
     from pso_decpomdp.leaderboard.study import StudyError

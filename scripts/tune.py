@@ -17,7 +17,6 @@ from __future__ import annotations
 import argparse
 import os
 import shlex
-import subprocess
 import sys
 from datetime import UTC, datetime
 from pathlib import Path
@@ -86,12 +85,18 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("size", nargs="?", default="size=default")
     ap.add_argument("--n-trials", type=int, help="default: the study's tuning.n_trials")
     ap.add_argument("--n-jobs", type=int, default=2, help="Optuna trials in parallel")
-    ap.add_argument("--storage", type=Path, default=Path("outputs/tune/optuna.db"))
+    ap.add_argument("--storage", type=Path,
+                    help="default outputs/tune/optuna.db (in the repository)")
     ap.add_argument("--no-write", action="store_true", help="do not write conf/tuned")
     args = ap.parse_args(argv)
+    # A given path is the caller's (from their directory); the default the repository's.
+    args.storage = (args.storage.absolute() if args.storage
+                    else REPO / "outputs" / "tune" / "optuna.db")
     os.chdir(REPO)
 
+    from pso_decpomdp.leaderboard.invocation import Child
     from pso_decpomdp.leaderboard.plan import make_plan, worker_env
+    from pso_decpomdp.leaderboard.storage import check_storage
     from pso_decpomdp.leaderboard.study import (
         StudyError,
         load_study,
@@ -115,6 +120,11 @@ def main(argv: list[str] | None = None) -> int:
                              "nothing to tune")
         if not study.tuning.cells:
             raise StudyError("tuning.cells is empty: no cell to tune on")
+        if args.n_trials is not None and args.n_trials < 1:
+            raise StudyError(f"--n-trials must be >= 1, got {args.n_trials}")
+        if args.n_jobs < 1:
+            raise StudyError(f"--n-jobs must be >= 1, got {args.n_jobs}")
+        check_storage(args.storage)
     except StudyError as err:
         print(f"make tune: error: {err}", file=sys.stderr)
         return 2
@@ -125,20 +135,34 @@ def main(argv: list[str] | None = None) -> int:
     printed = ("python -m pso_decpomdp.leaderboard.tune " + shlex.join(command)).replace(
         f"{REPO}/", "")
     print(f"make tune: {printed}", flush=True)
-    done = subprocess.run([sys.executable, "-m", "pso_decpomdp.leaderboard.tune", *command],
-                          env=worker_env(), check=False)
-    if done.returncode != 0:
-        print(f"make tune: the tuning multirun failed (exit {done.returncode})",
+    child = Child()  # SIGTERM, SIGHUP and Ctrl-C reach the sweep (and its workers)
+    status = child.run([sys.executable, "-m", "pso_decpomdp.leaderboard.tune", *command],
+                       worker_env())
+    child.close()
+    if child.stopped:
+        print(f"make tune: interrupted (signal {child.stopped}); the finished Optuna "
+              f"trials are in {args.storage}: run the same command again to extend it",
               file=sys.stderr)
-        return done.returncode
+        return 130
+    if status != 0:
+        print(f"make tune: the tuning multirun failed (exit {status})", file=sys.stderr)
+        return status
 
     import optuna
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
-    record = optuna.load_study(study_name=f"{size}-{searcher.name}",
-                               storage=f"sqlite:///{args.storage.resolve()}")
-    complete = [t for t in record.trials if t.state.name == "COMPLETE"]
-    best = record.best_trial
+    try:
+        check_storage(args.storage)  # damaged or locked meanwhile: one line too
+        record = optuna.load_study(study_name=f"{size}-{searcher.name}",
+                                   storage=f"sqlite:///{args.storage.resolve()}")
+        complete = [t for t in record.trials if t.state.name == "COMPLETE"]
+        best = record.best_trial
+    except StudyError as err:
+        print(f"make tune: error: {err}", file=sys.stderr)
+        return 2
+    except (KeyError, ValueError) as err:  # no such study, or no finished trial
+        print(f"make tune: error: --storage {args.storage}: {err}", file=sys.stderr)
+        return 2
     baseline = default_score(size, searcher)
     tuning = study.tuning
     lines = [

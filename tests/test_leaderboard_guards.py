@@ -228,3 +228,66 @@ def test_a_second_leaderboard_on_the_same_results_is_refused(script, tmp_path, c
     assert f"{root} is in use by" in line and "choose another --results" in line
     assert sorted(p.name for p in root.iterdir()) == [".lock"]
     assert os.environ.get("DECPOMDP_PSO_JOBS") is None
+
+
+@pytest.fixture(scope="module")
+def tune_script():
+    spec = importlib.util.spec_from_file_location("tune_script", REPO / "scripts/tune.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def _sqlite(path: Path) -> Path:
+    import sqlite3
+
+    with sqlite3.connect(path) as connection:
+        connection.execute("CREATE TABLE studies (id INTEGER PRIMARY KEY, name TEXT)")
+        connection.executemany("INSERT INTO studies (name) VALUES (?)",
+                               [(f"s{i}" * 200,) for i in range(200)])
+    return path
+
+
+def _damage(kind: str, path: Path):
+    import sqlite3
+
+    if kind == "corrupt":
+        path.write_bytes(b"not a database at all" * 100)
+    elif kind == "truncated":
+        data = _sqlite(path).read_bytes()
+        path.write_bytes(data[: len(data) // 3])
+    elif kind == "directory":
+        path.mkdir()
+    elif kind == "locked":
+        connection = sqlite3.connect(_sqlite(path), isolation_level=None)
+        connection.execute("BEGIN EXCLUSIVE")
+        return connection
+    return None
+
+
+@pytest.mark.parametrize("kind, message", [
+    ("corrupt", "not an SQLite study"), ("truncated", "damaged|not an SQLite"),
+    ("locked", "locked by another process"), ("directory", "not a file")])
+def test_make_tune_on_a_bad_storage_is_one_line_naming_it(tune_script, tmp_path,
+                                                          capsys, kind, message):
+    import re
+
+    storage = tmp_path / "optuna.db"
+    holder = _damage(kind, storage)
+    try:
+        assert tune_script.main(["pso", "size=quick", "--storage", str(storage)]) == 2
+    finally:
+        if holder is not None:
+            holder.close()
+    line = _line(capsys)
+    assert line.startswith(f"make tune: error: --storage {storage}: ")
+    assert re.search(message, line), line
+    assert not (tmp_path / "quick-pso").exists()  # no sweep started
+
+
+def test_make_tune_takes_a_relative_storage_from_the_callers_directory(
+        tune_script, tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "db").write_bytes(b"garbage" * 50)
+    assert tune_script.main(["pso", "size=quick", "--storage", "db"]) == 2
+    assert f"--storage {tmp_path / 'db'}" in _line(capsys)

@@ -7,9 +7,11 @@ so each signal lands when exactly the first trial of every job is stored.
 
 from __future__ import annotations
 
+import json
 import os
 import signal
 import subprocess
+import sys
 import time
 from pathlib import Path
 
@@ -99,3 +101,48 @@ def test_a_failed_job_fails_the_multirun_without_the_aggregation_callback(tmp_pa
     assert "1 of 2 jobs failed (job 0: optimizer.w must be" in done.stderr
     assert "Traceback" not in done.stderr
     assert not (sweep / ".jobs").exists()
+
+
+STUDY = """\
+version: 1
+name: gated
+trials: 3
+budgets: [50]
+n_jobs: 1
+finite: {instances: []}
+cells:
+  - name: tiger
+    overrides: [problem=tiger, problem._target_=gated_problem.GatedTiger]
+    optimum: 144.0
+searchers:
+  - {name: pso, optimizer: pso, policy: mlp, population: 5}
+tuning: {cells: [], budget: 50}
+"""
+
+
+def test_stopping_make_leaderboard_stops_its_multirun_and_records_its_time(tmp_path):
+    (tmp_path / "studies").mkdir()
+    (tmp_path / "studies" / "gated.yaml").write_text(STUDY)
+    results = tmp_path / "results"
+    program = (
+        "import sys, runpy; from pathlib import Path\n"
+        "from pso_decpomdp.leaderboard import study\n"
+        f"study.STUDY_DIR = Path({str(tmp_path / 'studies')!r})\n"
+        f"sys.argv = ['make_leaderboard.py', 'size=gated', '--results', {str(results)!r}]\n"
+        f"runpy.run_path({str(REPO / 'scripts' / 'make_leaderboard.py')!r}, "
+        "run_name='__main__')\n"
+    )
+    env = {**os.environ, "PYTHONPATH": str(REPO / "tests"), "GATE_AFTER": "10"}
+    proc = subprocess.Popen([sys.executable, "-c", program], cwd=tmp_path, env=env,
+                            text=True, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    job = results / "runs" / "pso-50" / "tiger"
+    _wait_for([job / "trials.d" / "trial_000000.npz"], proc)
+    family = [p for c in _children(proc.pid) for p in [c, *_children(c)]]
+    proc.send_signal(signal.SIGTERM)
+    assert proc.wait(timeout=60) == 130
+    err = proc.stderr.read()
+    assert "make leaderboard: interrupted" in err and "Traceback" not in err
+    assert list(pd.read_csv(job / "trials.csv").trial) == [0]
+    runs = json.loads((results / "timing.json").read_text())["runs"]
+    assert len(runs) == 1 and runs[0] > 0
+    assert _alive(family) == []

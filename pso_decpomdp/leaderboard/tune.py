@@ -20,9 +20,10 @@ from hydra import compose
 from omegaconf import DictConfig, OmegaConf
 
 from pso_decpomdp.experiment import cli
-from pso_decpomdp.experiment.runner import run_trials
+from pso_decpomdp.experiment.runner import run_trials, stop_workers
 from pso_decpomdp.leaderboard.plan import make_plan
 from pso_decpomdp.leaderboard.study import StudyError, load_study, study_path
+from pso_decpomdp.rundir import signals
 
 
 def _value(value: Any) -> str:
@@ -95,5 +96,18 @@ def _main(cfg: DictConfig) -> float:
         raise SystemExit(2) from None
 
 
+def main() -> None:
+    """The sweep's process: SIGTERM, SIGHUP and Ctrl-C end it with status 130 and no
+    worker process left behind (the Optuna study keeps every finished trial)."""
+    signals.install()
+    try:
+        _main()
+    except KeyboardInterrupt:
+        print("make tune: interrupted", file=sys.stderr)
+        raise SystemExit(130) from None
+    finally:
+        stop_workers()
+
+
 if __name__ == "__main__":
-    _main()
+    main()
