@@ -19,6 +19,7 @@ from hydra.types import RunMode
 from hydra.utils import get_class, instantiate
 from omegaconf import DictConfig, OmegaConf
 
+from pso_decpomdp.benchmarks import exceeds_optimum
 from pso_decpomdp.experiment import callbacks, jobs
 from pso_decpomdp.experiment.config import register_schemas
 from pso_decpomdp.experiment.runner import (
@@ -285,7 +286,10 @@ def write_results(
     """Rebuild every result file of ``out_dir`` from the finished trials, atomically."""
     if not results:
         return
-    for name, frame in results_frames(results, labels, seed).items():
+    frames = results_frames(results, labels, seed)
+    bound = getattr(problem, "fitness_bound", None)  # the report refuses values above
+    frames["trials"]["fitness_bound"] = np.nan if bound is None else float(bound)
+    for name, frame in frames.items():
         atomic_write_csv(frame, out_dir / f"{name}.csv")
     if hasattr(problem, "layout"):  # obstacles and starts, for the path figures
         atomic_write_csv(problem.layout(), out_dir / "layout.csv")
@@ -306,6 +310,7 @@ def run(cfg: DictConfig, out_dir: Path, overrides: list[str] | None = None) -> f
     and on any error, so nothing finished is lost or hidden.
     """
     check_run_options(cfg)
+    _refuse_a_linked_log(out_dir)
     config = OmegaConf.to_container(cfg, resolve=True)
     with lifecycle.locked(out_dir):
         store = TrialStore(out_dir)
@@ -315,6 +320,7 @@ def run(cfg: DictConfig, out_dir: Path, overrides: list[str] | None = None) -> f
             evaluations = trial_budget(cfg, optimizer)
             check_budget(cfg, problem, policy, optimizer, evaluations)
             stored = store.load()
+            check_stored_values(store, stored, getattr(problem, "fitness_bound", None))
         except ResumeError as err:
             raise ConfigError(str(err)) from None
         with signals.deferred():
@@ -328,6 +334,35 @@ def run(cfg: DictConfig, out_dir: Path, overrides: list[str] | None = None) -> f
             log.info("removed %d stale temporary file(s) of an interrupted run", len(stale))
         return _run_trials(cfg, out_dir, store, stored, problem, policy, optimizer,
                            evaluations)
+
+
+def check_stored_values(store: TrialStore, stored: dict, bound: float | None) -> None:
+    """Refuse a stored trial whose best fitness is above what the problem can score
+    (its checksum may match: a forged or mis-evaluated file is still wrong)."""
+    if bound is None:
+        return
+    for trial, result in sorted(stored.items()):
+        if result.status == "ok" and exceeds_optimum(result.best_fitness, bound):
+            raise ResumeError(
+                f"{store.path(trial)}: trial {trial} stored best fitness "
+                f"{result.best_fitness:.9g}, above the most this problem can score "
+                f"({bound:.9g}); remove the file to recompute the trial"
+            )
+
+
+def _refuse_a_linked_log(out_dir: Path) -> None:
+    """A cli.log that is a symlink would put the log outside the run directory: stop
+    Hydra's handler from writing through it, and refuse the run."""
+    log_file = Path(out_dir) / "cli.log"
+    if not log_file.is_symlink():
+        return
+    for logger in (logging.getLogger(), log):
+        for handler in list(logger.handlers):
+            if getattr(handler, "baseFilename", None) == str(log_file.absolute()):
+                logger.removeHandler(handler)
+                handler.close()
+    raise ConfigError(f"{log_file}: a symlink; a run writes only inside its run "
+                      "directory: remove it or choose another hydra.run.dir")
 
 
 def _labels(cfg: DictConfig, problem, optimizer) -> dict:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import shlex
 from collections import Counter
 from pathlib import Path
 
@@ -50,7 +51,9 @@ def run_summary(
         reached = sum(reaches_optimum(v, optimum) for v in best)
         lines.append(f"  known optimum {optimum:g}: reached by {reached} of {best.size}")
     lines.append(f"results: {out_dir}")
-    lines.append(
-        f"figures: decpomdp-pso-report figures {out_dir}  (or make figures RUN={out_dir})"
-    )
+    # Shell-quoted, so the line can be pasted whatever the path holds (spaces, $);
+    # make's RUN= splits at spaces, so it is offered only for a plain path.
+    quoted = shlex.quote(str(out_dir))
+    make = f"  (or make figures RUN={out_dir})" if quoted == str(out_dir) else ""
+    lines.append(f"figures: decpomdp-pso-report figures {quoted}{make}")
     return "\n".join(lines)

@@ -17,6 +17,7 @@ to ``MAX_HORIZON``.
 from __future__ import annotations
 
 import logging
+import stat
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
@@ -207,6 +208,16 @@ class FiniteDecPOMDP:
         return None if known is None else known.value
 
     @property
+    def fitness_bound(self) -> float:
+        """No policy scores more: the published optimum (exact evaluation), else
+        sum_t gamma^t max R, which no sampled episode exceeds either."""
+        known = self.known_optimum
+        if known is not None and self.evaluation == "exact":
+            return known
+        steps = sum(self.gamma**t for t in range(self.horizon))
+        return float(steps * self.model.R.max())
+
+    @property
     def labels(self) -> dict[str, Any]:
         """Constant columns of the result CSVs: which model, horizon and evaluation."""
         evaluation = (
@@ -268,6 +279,31 @@ class FiniteDecPOMDP:
         return self.evaluator.exact(self.action_tables(policy, params))
 
 
+def model_file_problem(path: Path) -> str | None:
+    """Why ``path`` cannot be read as a model file, or None: it must be a regular
+    file (a FIFO would block, /dev/zero never ends) that fits the memory limit."""
+    try:
+        mode = path.stat().st_mode
+    except FileNotFoundError:
+        return "not found"
+    except OSError as err:
+        return f"cannot be read ({err.strerror})"
+    if stat.S_ISDIR(mode):
+        return "is a directory, not a .dpomdp file"
+    if not stat.S_ISREG(mode):
+        kind = ("a FIFO (named pipe)" if stat.S_ISFIFO(mode) else
+                "a character device" if stat.S_ISCHR(mode) else
+                "a block device" if stat.S_ISBLK(mode) else
+                "a socket" if stat.S_ISSOCK(mode) else "not a regular file")
+        return f"is {kind}, not a regular .dpomdp file"
+    size = path.stat().st_size
+    try:  # the text and its tokens are held while parsing
+        limits.check_size(f"{size:,} bytes", 16.0 * size)
+    except limits.SizeError as err:
+        return f"is too large to parse: {err}"
+    return None
+
+
 @dataclass(frozen=True, kw_only=True)
 class DPOMDP(FiniteDecPOMDP):
     """A ``.dpomdp`` model (problem=dpomdp): a bundled benchmark by name, or a file.
@@ -306,9 +342,10 @@ class DPOMDP(FiniteDecPOMDP):
             path = benchmarks.instance_path(self.instance)
         else:
             path = Path(self.file).expanduser()
-            if not path.is_file():
+            problem = model_file_problem(path)
+            if problem is not None:
                 raise ValueError(
-                    f"file {self.file!r} not found (resolved to {path.resolve()}; "
+                    f"file {self.file!r} {problem} (resolved to {path.resolve()}; "
                     "relative paths start at the working directory)"
                 )
         model = load_dpomdp(path)

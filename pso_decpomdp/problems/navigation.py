@@ -320,6 +320,11 @@ class Navigation:
         )
         return total / len(pairs)
 
+    @property
+    def fitness_bound(self) -> float:
+        """No policy scores more than the start spread (the agents end >= 0 apart)."""
+        return self.start_spread()
+
     def start_spread(self) -> float:
         """Mean pairwise distance at the start (7.3 / 10.967 for the default layout)."""
         return self._start_spread

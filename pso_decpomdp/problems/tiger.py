@@ -115,6 +115,7 @@ class PaperTiger:
     policy_forms: ClassVar[tuple[str, ...]] = (ACTION_TABLES,)
     model = None  # no tabular model for planners
     known_optimum = 144.0  # unique maximum, proven by brute force (tests/test_tiger.py)
+    fitness_bound = 144.0  # no policy scores more: a stored value above it is refused
 
     def __post_init__(self) -> None:
         if len(self.obs_codes) != 2 or self.obs_codes[0] == self.obs_codes[1]:

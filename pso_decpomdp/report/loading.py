@@ -14,8 +14,11 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pandas as pd
 import yaml
+
+from pso_decpomdp.benchmarks import OPTIMUM_RTOL
 
 TRIALS_COLUMNS = (
     "problem",
@@ -108,7 +111,36 @@ def read_table(path: Path, columns: tuple[str, ...]) -> pd.DataFrame:
                 f"{frame[column][bad].iloc[0]!r} on line {row}"
             )
         frame[column] = values
+    _check_trials(path, frame)
     return frame
+
+
+STATUSES = ("ok", "failed")
+
+
+def _check_trials(path: Path, frame: pd.DataFrame) -> None:
+    """A trials table's ``status`` is ok or failed, and no finished trial is above the
+    ``fitness_bound`` the run recorded (the most its problem can score)."""
+    if "status" in frame.columns:
+        unknown = ~frame["status"].isin(STATUSES)
+        if unknown.any():
+            row = int(unknown.idxmax())
+            raise ResultsError(
+                f"{path}: status must be ok or failed, got {frame['status'][row]!r} on "
+                f"line {row + 2}"
+            )
+    if "fitness_bound" in frame.columns and "best_fitness" in frame.columns:
+        bound = pd.to_numeric(frame["fitness_bound"], errors="coerce")
+        value = pd.to_numeric(frame["best_fitness"], errors="coerce")
+        ok = frame["status"] == "ok" if "status" in frame.columns else True
+        above = ok & (value > bound + OPTIMUM_RTOL * np.maximum(1.0, bound.abs()))
+        if above.any():
+            row = int(above.idxmax())
+            raise ResultsError(
+                f"{path}: trial on line {row + 2} has best_fitness {value[row]:.9g}, "
+                f"above the most its problem can score ({bound[row]:.9g}): a forged "
+                "or mis-evaluated result"
+            )
 
 
 def read_finished_trials(path: Path) -> pd.DataFrame:

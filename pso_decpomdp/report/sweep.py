@@ -78,11 +78,18 @@ def collect_sweep(
         frames.append(frame)
     if not frames:
         raise ResultsError(f"{multirun_dir}: no job has finished a {table}.csv yet")
+    # Integer columns (trial, seed, n_evaluations, ...) stay integers beside a failed
+    # job's row, which has none of them: pandas would make them floats.
+    integers = {c for f in frames for c in f.columns
+                if pd.api.types.is_integer_dtype(f[c])}
     merged = pd.concat(frames, ignore_index=True)
     merged = merged[[c for c in _TABLES[table] if c in merged]
                     + [c for c in merged if c not in _TABLES[table]]]
-    if failed and "trial" in merged:  # keep ids integers beside the failed jobs' rows
-        merged["trial"] = merged["trial"].astype("Int64")
+    for column in integers:
+        values = merged[column]
+        whole = values.dropna()
+        if values.isna().any() and (whole == whole.round()).all():
+            merged[column] = values.astype("Int64")
     merged.attrs["skipped_jobs"] = skipped
     merged.attrs["failed_jobs"] = failed
     return merged

@@ -150,6 +150,12 @@ class TrialStore:
             ResumeError: the directory holds results of another config, results that
                 no fingerprint vouches for, or a damaged run.json.
         """
+        for name in ("trials.d", "run.json", ".hydra"):
+            if (self.run_dir / name).is_symlink():  # results would land elsewhere
+                raise ResumeError(
+                    f"{self.run_dir / name}: a symlink; a run writes only inside its "
+                    "run directory: remove it or choose another hydra.run.dir"
+                )
         mine = fingerprint(config)
         theirs = self._read_meta()
         if theirs is not None:

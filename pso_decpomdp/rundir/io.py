@@ -28,7 +28,8 @@ def atomic_file(path: Path, mode: str = "w") -> Iterator[IO]:
     """A stream to a temporary file beside ``path``, renamed onto it on success.
 
     On any error (or an interrupt) the temporary file is removed and ``path`` is left
-    as it was.
+    as it was. An OSError that names no file (a full disk fails a write, not an open)
+    is raised again naming ``path``, so the one-line error says which file it was.
     """
     path = Path(path)
     handle, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
@@ -39,6 +40,11 @@ def atomic_file(path: Path, mode: str = "w") -> Iterator[IO]:
             os.fsync(stream.fileno())
         os.chmod(tmp, FILE_MODE)
         os.replace(tmp, path)
+    except OSError as err:
+        Path(tmp).unlink(missing_ok=True)
+        if err.filename is None:
+            raise OSError(err.errno, err.strerror or str(err), str(path)) from err
+        raise
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
