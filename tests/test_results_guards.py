@@ -193,3 +193,16 @@ def test_the_printed_figures_command_is_shell_quoted(tmp_path):
         "decpomdp-pso-report", "figures", str(out)]
     plain = run_summary(np.array([1.0]), n_trials=1, optimum=None, out_dir=Path("o/r"))
     assert "(or make figures RUN=o/r)" in plain
+
+
+# -- hydra.run.dir ------------------------------------------------------------------
+
+def test_a_run_directory_holding_other_files_is_refused_before_writing(tmp_path,
+                                                                       hydra_config):
+    (tmp_path / "README.md").write_text("a project\n")
+    (tmp_path / "cli.log").write_text("")  # what Hydra itself made
+    cfg = compose("config", overrides=["trials=1", "iterations=1", "n_particles=3"])
+    with pytest.raises(cli.ConfigError, match=r"holds files that are not a run's "
+                       r"\(README.md\); a run writes only into a new or empty"):
+        cli.run(cfg, tmp_path)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["README.md", "cli.log"]

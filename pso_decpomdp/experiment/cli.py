@@ -311,6 +311,7 @@ def run(cfg: DictConfig, out_dir: Path, overrides: list[str] | None = None) -> f
     """
     check_run_options(cfg)
     _refuse_a_linked_log(out_dir)
+    check_run_directory(out_dir)
     config = OmegaConf.to_container(cfg, resolve=True)
     with lifecycle.locked(out_dir):
         store = TrialStore(out_dir)
@@ -348,6 +349,31 @@ def check_stored_values(store: TrialStore, stored: dict, bound: float | None) ->
                 f"{result.best_fitness:.9g}, above the most this problem can score "
                 f"({bound:.9g}); remove the file to recompute the trial"
             )
+
+
+# What a run directory may hold besides its results: its lock, Hydra's log, the
+# snapshot, the trial files, a refused job's error, temporaries of a killed write.
+_RUN_OWN = {".lock", "cli.log", ".hydra", "trials.d", "run.json", "job_error.json",
+            "iterations.csv", "paths.csv"}
+
+
+def check_run_directory(out_dir: Path) -> None:
+    """A run writes only into a new or empty directory, or a run's own: refuse one
+    that holds anything else (``hydra.run.dir=.`` in a project), before writing."""
+    out_dir = Path(out_dir)
+    if not out_dir.is_dir() or (out_dir / "run.json").exists():
+        return
+    foreign = sorted(
+        p.name for p in out_dir.iterdir()
+        if p.name not in _RUN_OWN and p.name not in RESULT_FILES
+        and not (p.name.startswith(".") and p.name.endswith(".tmp"))
+    )
+    if foreign:
+        shown = ", ".join(foreign[:4]) + (" ..." if len(foreign) > 4 else "")
+        raise ConfigError(
+            f"{out_dir} holds files that are not a run's ({shown}); a run writes only "
+            "into a new or empty directory or its own: choose another hydra.run.dir"
+        )
 
 
 def _refuse_a_linked_log(out_dir: Path) -> None:
