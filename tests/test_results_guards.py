@@ -14,6 +14,7 @@ import pytest
 from hydra import compose, initialize_config_module
 
 from pso_decpomdp.experiment import cli
+from pso_decpomdp.experiment.run import _refuse_a_linked_log as refuse_a_linked_log
 from pso_decpomdp.experiment.runner import TrialResult
 from pso_decpomdp.experiment.summary import run_summary
 from pso_decpomdp.problems.dpomdp import DPOMDP, model_file_problem
@@ -87,7 +88,7 @@ def test_a_symlinked_cli_log_is_refused_and_not_written_through(tmp_path):
     run.mkdir()
     (run / "cli.log").symlink_to(target)
     with pytest.raises(cli.ConfigError, match="cli.log: a symlink"):
-        cli._refuse_a_linked_log(run)
+        refuse_a_linked_log(run)
     assert target.read_text() == ""
 
 
