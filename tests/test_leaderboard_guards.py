@@ -212,9 +212,15 @@ def test_a_bad_memory_limit_refuses_the_study(tmp_path, monkeypatch):
         load_study(study_path("quick"))
 
 
-def test_makes_size_variable_takes_capitals_too():
-    makefile = (REPO / "Makefile").read_text()
-    assert "size ?= $(if $(SIZE),$(SIZE),default)" in makefile
+@pytest.mark.parametrize("variable", ["size", "SIZE"])
+def test_make_leaderboard_takes_size_in_either_case(variable):
+    import subprocess
+
+    done = subprocess.run(["make", "-n", "-C", str(REPO), "leaderboard",
+                           f"{variable}=quick"], capture_output=True, text=True,
+                          check=False, timeout=60)
+    assert done.returncode == 0, done.stderr
+    assert "scripts/make_leaderboard.py size=quick" in done.stdout
 
 
 def test_a_second_leaderboard_on_the_same_results_is_refused(script, tmp_path, capsys):

@@ -80,3 +80,17 @@ def test_the_limit_says_where_it_comes_from(monkeypatch):
     with pytest.raises(limits.SizeError, match=r"of 1 MB \(set by "
                        r"DECPOMDP_PSO_MAX_MEMORY=1MB\)"):
         limits.check_size("x", 2e6)
+
+
+def test_the_n_jobs_cap_is_logged_once_per_run(hydra_config, caplog):
+    """The size check counts the workers silently; only the run's start logs it."""
+    import logging
+
+    from pso_decpomdp.experiment.runner import worker_count
+
+    cfg = compose("config", overrides=["trials=4", "n_jobs=1000"])
+    problem, policy, optimizer = cli.build(cfg)
+    with caplog.at_level(logging.WARNING, logger="pso_decpomdp"):
+        cli.check_budget(cfg, problem, policy, optimizer, cli.trial_budget(cfg, optimizer))
+        worker_count(cfg.n_jobs, cfg.trials)
+    assert caplog.text.count("n_jobs=1000 is more than the") == 1

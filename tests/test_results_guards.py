@@ -14,7 +14,7 @@ import pytest
 from hydra import compose, initialize_config_module
 
 from pso_decpomdp.experiment import cli
-from pso_decpomdp.experiment.run import _refuse_a_linked_log as refuse_a_linked_log
+from pso_decpomdp.experiment.run import refuse_a_linked_log
 from pso_decpomdp.experiment.runner import TrialResult
 from pso_decpomdp.experiment.summary import run_summary
 from pso_decpomdp.problems.dpomdp import DPOMDP, model_file_problem

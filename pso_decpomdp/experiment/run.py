@@ -40,7 +40,7 @@ def run(cfg: DictConfig, out_dir: Path, overrides: list[str] | None = None) -> f
     and on any error, so nothing finished is lost or hidden.
     """
     check_run_options(cfg)
-    _refuse_a_linked_log(out_dir)
+    refuse_a_linked_log(out_dir)
     check_run_directory(out_dir)
     config = OmegaConf.to_container(cfg, resolve=True)
     with lifecycle.locked(out_dir):
@@ -106,7 +106,7 @@ def check_run_directory(out_dir: Path) -> None:
         )
 
 
-def _refuse_a_linked_log(out_dir: Path) -> None:
+def refuse_a_linked_log(out_dir: Path) -> None:
     """A cli.log that is a symlink would put the log outside the run directory: stop
     Hydra's handler from writing through it, and refuse the run."""
     log_file = Path(out_dir) / "cli.log"

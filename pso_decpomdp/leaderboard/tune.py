@@ -103,10 +103,10 @@ def main() -> None:
     try:
         _main()
     except KeyboardInterrupt:
+        stop_workers(kill=True)
         print("make tune: interrupted", file=sys.stderr)
         raise SystemExit(130) from None
-    finally:
-        stop_workers()
+    stop_workers(kill=False)  # idle workers let go (no semaphores left behind)
 
 
 if __name__ == "__main__":
