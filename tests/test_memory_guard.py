@@ -27,6 +27,10 @@ def _checked(*overrides: str) -> None:
 @pytest.mark.parametrize("overrides, named", [
     (["optimizer=cmaes", "optimizer.popsize=10000000", "evaluations=200000000"],
      "optimizer.popsize=10,000,000 candidates"),
+    # the case: cma's ask allocates the whole population, however few of it
+    # the budget evaluates
+    (["optimizer=cmaes", "optimizer.popsize=10000000", "evaluations=200"],
+     "optimizer.popsize=10,000,000 candidates"),
     (["optimizer=random", "n_particles=100000000", "iterations=2"],
      "n_particles=100,000,000 candidates"),
     (["problem=dectiger", "policy=tabular", "optimizer=dice",

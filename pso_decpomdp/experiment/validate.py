@@ -95,7 +95,8 @@ def check_budget(cfg: DictConfig, problem, policy, optimizer, evaluations: int) 
     """
     n_params = policy.n_params
     workers = worker_count(cfg.n_jobs, cfg.trials, warn=False)
-    batch = max(1, min(int(optimizer.largest_batch(n_params)), evaluations))
+    asked = max(1, int(optimizer.largest_batch(n_params)))  # what ask allocates
+    batch = min(asked, evaluations)  # what is evaluated (the runner cuts the rest)
     per_worker = float(optimizer.memory_estimate(n_params))
     estimate = getattr(problem, "memory_estimate", None)
     if estimate is not None:
@@ -106,7 +107,7 @@ def check_budget(cfg: DictConfig, problem, policy, optimizer, evaluations: int) 
     parameters = f"{n_params:,} parameters" + (f" ({', '.join(sizes)})" if sizes else "")
     try:
         limits.check_size(
-            f"{population}={batch:,} candidates x {parameters} x "
+            f"{population}={asked:,} candidates x {parameters} x "
             f"{workers} worker(s), with one evaluation of them each",
             workers * per_worker,
         )
