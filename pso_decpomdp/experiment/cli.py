@@ -17,6 +17,7 @@ from hydra.core.hydra_config import HydraConfig
 from hydra.types import RunMode
 from omegaconf import DictConfig, OmegaConf
 
+from pso_decpomdp import registry
 from pso_decpomdp.experiment import callbacks, jobs
 from pso_decpomdp.experiment.build import build
 from pso_decpomdp.experiment.config import register_schemas
@@ -33,7 +34,8 @@ from pso_decpomdp.rundir import lifecycle, signals
 
 __all__ = [
     "RESULT_FILES", "ConfigError", "TrialsFailed", "build", "check_budget",
-    "check_run_options", "check_stored_values", "main", "run", "trial_budget",
+    "check_run_options", "check_stored_values", "main", "register_schemas", "run",
+    "trial_budget",
     "write_results",
 ]
 
@@ -44,7 +46,6 @@ def _run_id() -> str:
 
 
 OmegaConf.register_new_resolver("run_id", _run_id, use_cache=True, replace=True)
-register_schemas()
 
 
 def _fail(err: Exception, status: int) -> float:
@@ -118,7 +119,10 @@ def main() -> None:
 
     A multirun's exit status comes from its jobs' reports (experiment/jobs.py),
     whatever callbacks the config lists: 130 if it was stopped, 1 if a job failed.
+    Only the schemas of the options the command line chooses are registered, so only
+    their classes are imported (compose-API callers call ``register_schemas()``).
     """
+    register_schemas(registry.chosen(sys.argv[1:]))
     launched = jobs.Jobs()
     signals.set_forwarder(launched.forward)
     finished = False

@@ -11,7 +11,7 @@ import logging
 import os
 import time
 from collections.abc import Iterable, Iterator, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from functools import partial
 from typing import Any
 
@@ -20,6 +20,7 @@ import pandas as pd
 from joblib import Parallel, delayed
 from tqdm.auto import tqdm
 
+from pso_decpomdp import result_files
 from pso_decpomdp.optimizers.base import Optimizer
 from pso_decpomdp.policies.mlp import MLPPolicy
 from pso_decpomdp.problems.base import Problem
@@ -41,9 +42,11 @@ class TrialResult:
     paths: pd.DataFrame | None
     status: str = "ok"  # "ok" or "failed"
     error: str = ""  # the exception of a failed trial
+    # The problem's final_scores of best_params (e.g. held-out return): extra columns.
+    scores: dict[str, float] = field(default_factory=dict)
 
 
-HISTORY_COLUMNS = ["iteration", "n_evaluations", "best_fitness", "mean_fitness", "best_so_far"]
+HISTORY_COLUMNS = list(result_files.HISTORY)
 
 
 def trial_streams(seed: int, trial: int) -> tuple[np.random.Generator, np.random.Generator]:
@@ -115,7 +118,7 @@ def optimize(
     rows: list[tuple[int, int, float, float, float]] = []
     paths = []
     n_evaluations = n_nonfinite = 0
-    record = set(record_iterations) if hasattr(problem, "paths") else set()
+    record = set(record_iterations) if problem.draws_paths else set()
     iteration = 0
     while n_evaluations < evaluations:
         candidates, state = optimizer.ask(state, rng_ask)
@@ -132,15 +135,18 @@ def optimize(
             paths.append(frame.assign(iteration=iteration))
         iteration += 1
     history = pd.DataFrame(rows, columns=HISTORY_COLUMNS)
+    best_params = np.asarray(state.best_position, dtype=np.float64).copy()
+    scores = problem.final_scores(policy, best_params, seed, trial)
     return TrialResult(
         trial=trial,
         best_fitness=float(state.best_fitness),
         n_evaluations=n_evaluations,
         n_nonfinite=n_nonfinite,
         wall_time_s=time.perf_counter() - start,
-        best_params=np.asarray(state.best_position, dtype=np.float64).copy(),
+        best_params=best_params,
         history=history,
         paths=pd.concat(paths, ignore_index=True) if paths else None,
+        scores={name: float(value) for name, value in scores.items()},
     )
 
 
@@ -227,8 +233,13 @@ def results_frames(
             "wall_time_s": [r.wall_time_s for r in results],
             "status": [r.status for r in results],
             "error": [r.error for r in results],
-        }
+        },
+        columns=[*result_files.TRIAL, *result_files.TRIAL_STATUS],
     )
+    # The problem's final scores (a failed trial has none: NaN), in first-seen order.
+    names = list(dict.fromkeys(name for r in results for name in r.scores))
+    for name in names:
+        trials[name] = [r.scores.get(name, np.nan) for r in results]
     histories = [r.history.assign(trial=r.trial) for r in results if r.status == "ok"]
     iterations = pd.concat(
         histories or [pd.DataFrame(columns=["trial", *HISTORY_COLUMNS])], ignore_index=True
@@ -238,7 +249,7 @@ def results_frames(
     path_frames = [r.paths.assign(trial=r.trial) for r in results if r.paths is not None]
     if path_frames:
         paths = pd.concat(path_frames, ignore_index=True)
-        frames["paths"] = paths[["trial", "iteration", "agent", "t", "x", "y"]]
+        frames["paths"] = paths[["trial", *result_files.PATH]]
     for frame in frames.values():
         for i, (key, value) in enumerate(labels.items()):
             frame.insert(i, key, value)

@@ -98,9 +98,7 @@ def check_budget(cfg: DictConfig, problem, policy, optimizer, evaluations: int) 
     asked = max(1, int(optimizer.largest_batch(n_params)))  # what ask allocates
     batch = min(asked, evaluations)  # what is evaluated (the runner cuts the rest)
     per_worker = float(optimizer.memory_estimate(n_params))
-    estimate = getattr(problem, "memory_estimate", None)
-    if estimate is not None:
-        per_worker += estimate(batch, policy)
+    per_worker += problem.memory_estimate(batch, policy)
     rows = -(-evaluations // batch)  # iterations of one trial
     population = _population_key(cfg, optimizer)
     sizes = [f"policy.{k}={cfg.policy[k]}" for k in ("nodes", "hidden") if k in cfg.policy]
@@ -136,12 +134,12 @@ def trial_budget(cfg: DictConfig, optimizer) -> int:
     """Evaluated policies per trial: the optimizer's own fixed budget where it has one
     (brute force: every table; DICE: N x its iterations), else ``evaluations``, else
     ``n_particles x iterations`` (PSO's count, so every searcher gets PSO's budget)."""
-    own = getattr(optimizer, "evaluation_budget", None)
+    own = optimizer.evaluation_budget
     if own is not None:
         if cfg.evaluations is not None:
             raise ConfigError(
                 f"evaluations: {type(optimizer).__name__} fixes its own budget "
-                f"({own:,} policies per trial){getattr(optimizer, 'budget_hint', '')}; "
+                f"({own:,} policies per trial){optimizer.budget_hint}; "
                 "leave evaluations=null"
             )
         return int(own)

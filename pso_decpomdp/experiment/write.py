@@ -7,12 +7,10 @@ from pathlib import Path
 import numpy as np
 
 from pso_decpomdp.experiment.runner import results_frames
+from pso_decpomdp.result_files import RESULT_FILES
 from pso_decpomdp.rundir.io import atomic_write_csv, atomic_write_npz
 
-RESULT_FILES = (
-    "trials.csv", "iterations.csv", "paths.csv", "best_params.npz", "layout.csv"
-)
-
+__all__ = ["RESULT_FILES", "write_results"]
 
 
 def write_results(
@@ -26,8 +24,9 @@ def write_results(
     frames["trials"]["fitness_bound"] = np.nan if bound is None else float(bound)
     for name, frame in frames.items():
         atomic_write_csv(frame, out_dir / f"{name}.csv")
-    if hasattr(problem, "layout"):  # obstacles and starts, for the path figures
-        atomic_write_csv(problem.layout(), out_dir / "layout.csv")
+    layout = problem.layout()  # obstacles and starts, for the path figures
+    if layout is not None:
+        atomic_write_csv(layout, out_dir / "layout.csv")
     atomic_write_npz(
         out_dir / "best_params.npz",
         trial=np.array([r.trial for r in results]),

@@ -36,7 +36,13 @@ import cma
 import numpy as np
 from threadpoolctl import ThreadpoolController
 
-from pso_decpomdp.optimizers.base import FLOAT, check_positive, keep_best, tell_last
+from pso_decpomdp.optimizers.base import (
+    FLOAT,
+    Optimizer,
+    check_positive,
+    keep_best,
+    tell_last,
+)
 from pso_decpomdp.rundir import limits
 
 
@@ -90,7 +96,7 @@ class CMAESState:
 
 
 @dataclass(frozen=True)
-class CMAES:
+class CMAES(Optimizer):
     """CMA-ES hyperparameters, fixed for a run.
 
     Args:
@@ -102,6 +108,8 @@ class CMAES:
         diagonal: the separable variant (diagonal covariance, O(D) per sample),
             for large networks.
     """
+
+    display_name = "CMA-ES"
 
     popsize: int | None = None
     sigma0: float = 0.5

@@ -20,6 +20,7 @@ import numpy as np
 
 from pso_decpomdp.optimizers.base import (
     FLOAT,
+    Optimizer,
     better,
     check_positive,
     keep_best,
@@ -66,7 +67,7 @@ def pso_step(
 
 
 @dataclass(frozen=True)
-class PSO:
+class PSO(Optimizer):
     """PSO hyperparameters, fixed for a run.
 
     Args:
@@ -81,6 +82,10 @@ class PSO:
         velocity_clamp: clip each velocity component to +-this; None for no clamp.
         position_bound: clip each position to +-this; None for no bound.
     """
+
+    display_name = "PSO"
+
+    takes_n_particles = True  # the swarm size is the run's n_particles
 
     n_particles: int
     w: float = 0.4
