@@ -78,6 +78,7 @@ nav:
       - The leaderboard report: repo/reports/leaderboard/README.md
   - Scale and robustness:
       - Sweeps, SLURM, resume, size limits: scale.md
+      - What stops, what is refused, what is kept: robustness.md
   - Performance: performance.md
   - The code:
       - Layout: layout.md

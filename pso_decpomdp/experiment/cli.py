@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import os
 import secrets
+import shutil
 import sys
 from pathlib import Path
 
@@ -17,10 +18,11 @@ from hydra.types import RunMode
 from omegaconf import DictConfig, OmegaConf
 
 from pso_decpomdp import registry
-from pso_decpomdp.experiment import callbacks
+from pso_decpomdp.experiment import callbacks, jobs
 from pso_decpomdp.experiment.build import build
 from pso_decpomdp.experiment.config import register_schemas
-from pso_decpomdp.experiment.run import TrialsFailed, run
+from pso_decpomdp.experiment.run import TrialsFailed, check_stored_values, run
+from pso_decpomdp.experiment.runner import stop_workers
 from pso_decpomdp.experiment.validate import (
     ConfigError,
     check_budget,
@@ -28,11 +30,12 @@ from pso_decpomdp.experiment.validate import (
     trial_budget,
 )
 from pso_decpomdp.experiment.write import RESULT_FILES, write_results
-from pso_decpomdp.rundir import lifecycle
+from pso_decpomdp.rundir import lifecycle, signals
 
 __all__ = [
     "RESULT_FILES", "ConfigError", "TrialsFailed", "build", "check_budget",
-    "check_run_options", "main", "register_schemas", "run", "trial_budget",
+    "check_run_options", "check_stored_values", "main", "register_schemas", "run",
+    "trial_budget",
     "write_results",
 ]
 
@@ -47,22 +50,26 @@ OmegaConf.register_new_resolver("run_id", _run_id, use_cache=True, replace=True)
 
 def _fail(err: Exception, status: int) -> float:
     """End a single run with one line; in a multirun, record the job as failed and
-    return, so Hydra runs the sweep's other jobs (``callbacks.AggregateSweep``
-    then exits non-zero and names it)."""
+    return, so Hydra runs the sweep's other jobs (``main`` then exits non-zero and
+    names it)."""
     line = f"decpomdp-pso: error: {err}"
     hydra_cfg = HydraConfig.get()
     if hydra_cfg.mode != RunMode.MULTIRUN:
         print(line, file=sys.stderr)
         raise SystemExit(status) from None
-    job = hydra_cfg.job.num
-    print(f"{line} (job {job})", file=sys.stderr)
-    callbacks.report_job(Path(hydra_cfg.sweep.dir), Path(hydra_cfg.runtime.output_dir),
-                         job, status, str(err), list(hydra_cfg.overrides.task))
+    print(f"{line} (job {hydra_cfg.job.num})", file=sys.stderr)
+    _report(status, str(err))
     return float("nan")
 
 
-@hydra.main(version_base="1.3", config_path="pkg://pso_decpomdp.conf", config_name="config")
-def _hydra_main(cfg: DictConfig) -> float:
+def _report(status: int, error: str) -> None:
+    hydra_cfg = HydraConfig.get()
+    callbacks.report_job(Path(hydra_cfg.sweep.dir), Path(hydra_cfg.runtime.output_dir),
+                         hydra_cfg.job.num, status, error,
+                         list(hydra_cfg.overrides.task))
+
+
+def _run_job(cfg: DictConfig) -> float:
     hydra_cfg = HydraConfig.get()
     out_dir = Path(hydra_cfg.runtime.output_dir)
     try:
@@ -75,19 +82,66 @@ def _hydra_main(cfg: DictConfig) -> float:
         where = f"{err.filename}: " if err.filename else f"{out_dir}: "
         return _fail(RuntimeError(f"{where}{err.strerror or err}"), 1)
     if hydra_cfg.mode == RunMode.MULTIRUN:
-        callbacks.report_job(Path(hydra_cfg.sweep.dir), out_dir, hydra_cfg.job.num, 0,
-                             "", list(hydra_cfg.overrides.task))
+        _report(0, "")
     return value
+
+
+def _multirun_job(cfg: DictConfig) -> float:
+    """One job of a multirun: a stop (a signal here or to the launcher) ends it with
+    its CSVs written and reports it as interrupted, so the sweep still ends with
+    its sweep.csv and status 130."""
+    jobs.job_started()
+    try:
+        if jobs.stop_requested():
+            _report(jobs.INTERRUPTED, "interrupted before it started")
+            return float("nan")
+        try:
+            return _run_job(cfg)
+        except (KeyboardInterrupt, SystemExit) as err:
+            if isinstance(err, SystemExit) and err.code != jobs.INTERRUPTED:
+                raise
+            jobs.job_ended()  # from here a signal is only recorded
+            _report(jobs.INTERRUPTED, "interrupted")
+            return float("nan")
+    finally:
+        jobs.job_ended()
+
+
+@hydra.main(version_base="1.3", config_path="pkg://pso_decpomdp.conf", config_name="config")
+def _hydra_main(cfg: DictConfig) -> float:
+    if HydraConfig.get().mode == RunMode.MULTIRUN:
+        return _multirun_job(cfg)
+    return _run_job(cfg)
 
 
 def main() -> None:
     """Run the Hydra app (the console script is ``pso_decpomdp.experiment.entry.main``).
 
+    A multirun's exit status comes from its jobs' reports (experiment/jobs.py),
+    whatever callbacks the config lists: 130 if it was stopped, 1 if a job failed.
     Only the schemas of the options the command line chooses are registered, so only
     their classes are imported (compose-API callers call ``register_schemas()``).
     """
     register_schemas(registry.chosen(sys.argv[1:]))
-    _hydra_main()
+    launched = jobs.Jobs()
+    signals.set_forwarder(launched.forward)
+    finished = False
+    try:
+        _hydra_main()
+        status, line = launched.outcome()
+        for sweep_dir in launched.sweep_dirs():  # in case no callback removed it
+            shutil.rmtree(sweep_dir / callbacks.STATUS_DIR, ignore_errors=True)
+        finished = True
+    finally:
+        signals.set_forwarder(None)
+        launched.close()
+        # A joblib launcher's workers end with this process: idle ones let go,
+        # busy ones (a second signal) killed.
+        stop_workers(kill=not finished)
+    if line:
+        print(line, file=sys.stderr)
+    if status:
+        raise SystemExit(status)
 
 
 if __name__ == "__main__":

@@ -188,28 +188,31 @@ def run_trials(
             stop_workers()
 
 
-def worker_count(n_jobs: int, n_tasks: int) -> int:
-    """Processes to start: at most one per core and one per trial (warns if capped).
+def worker_count(n_jobs: int, n_tasks: int, warn: bool = True) -> int:
+    """Processes to start: at most one per core and one per trial (``warn``: log it
+    if capped; the run's size check asks first, silently, so it is logged once).
 
     Negative counts follow joblib (-1 = every core, -2 = all but one).
     """
     cores = os.cpu_count() or 1
     wanted = n_jobs if n_jobs > 0 else max(1, cores + 1 + n_jobs)
     count = max(1, min(wanted, cores, n_tasks))
-    if n_jobs > cores:
+    if n_jobs > cores and warn:
         log.warning("n_jobs=%d is more than the %d cores: using %d process(es)",
                     n_jobs, cores, count)
     return count
 
 
-def stop_workers() -> None:
+def stop_workers(kill: bool = True) -> None:
     """End joblib's reusable worker processes now, instead of after their idle timeout
-    (they would outlive an interrupted run by minutes)."""
+    (they would outlive an interrupted run by minutes). ``kill=False``: idle workers
+    are let go and waited for (no semaphores left for the resource tracker)."""
     from joblib.externals.loky import reusable_executor
 
     executor = reusable_executor._executor
     if executor is not None:
-        executor.shutdown(wait=False, kill_workers=True)
+        executor.shutdown(wait=not kill, kill_workers=kill)
+        reusable_executor._executor = None
 
 
 def results_frames(

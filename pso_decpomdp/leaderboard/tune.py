@@ -20,9 +20,10 @@ from hydra import compose
 from omegaconf import DictConfig, OmegaConf
 
 from pso_decpomdp.experiment import cli
-from pso_decpomdp.experiment.runner import run_trials
+from pso_decpomdp.experiment.runner import run_trials, stop_workers
 from pso_decpomdp.leaderboard.plan import make_plan
 from pso_decpomdp.leaderboard.study import StudyError, load_study, study_path
+from pso_decpomdp.rundir import signals
 
 cli.register_schemas()  # every cell composes its own problem, policy and optimizer
 
@@ -78,6 +79,7 @@ def objective(cfg: DictConfig) -> float:
         )
         problem, policy, optimizer = cli.build(run_cfg)
         evaluations = cli.trial_budget(run_cfg, optimizer)
+        cli.check_budget(run_cfg, problem, policy, optimizer, evaluations)
         for result in run_trials(problem, policy, optimizer,
                                  trial_ids=range(tuning.trials), evaluations=evaluations,
                                  seed=tuning.seed, quiet=True):
@@ -96,5 +98,18 @@ def _main(cfg: DictConfig) -> float:
         raise SystemExit(2) from None
 
 
+def main() -> None:
+    """The sweep's process: SIGTERM, SIGHUP and Ctrl-C end it with status 130 and no
+    worker process left behind (the Optuna study keeps every finished trial)."""
+    signals.install()
+    try:
+        _main()
+    except KeyboardInterrupt:
+        stop_workers(kill=True)
+        print("make tune: interrupted", file=sys.stderr)
+        raise SystemExit(130) from None
+    stop_workers(kill=False)  # idle workers let go (no semaphores left behind)
+
+
 if __name__ == "__main__":
-    _main()
+    main()

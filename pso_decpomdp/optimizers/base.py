@@ -42,6 +42,11 @@ class Optimizer:
         budget_hint: how to change that budget, appended to the refusal of
             ``evaluations=`` beside it.
         display_name: its name in tables and figures ("": the config option's).
+
+    Declared sizes, so a run is refused before it allocates (validate.check_budget,
+    rundir/limits.py): ``largest_batch(n_params)`` is the most candidates one ``ask``
+    returns, ``memory_estimate(n_params)`` the bytes its state and one ask/tell take
+    (candidates included). Every optimizer defines both.
     """
 
     searches: ClassVar[ParamKind] = WEIGHTS
@@ -64,6 +69,16 @@ class Optimizer:
 
     def tell(self, state: Any, candidates: np.ndarray, fitness: np.ndarray) -> Any:
         raise NotImplementedError(f"{type(self).__name__} does not define tell")
+
+    def largest_batch(self, n_params: int) -> int:
+        raise NotImplementedError(f"{type(self).__name__} does not define largest_batch")
+
+    def memory_estimate(self, n_params: int) -> float:
+        raise NotImplementedError(
+            f"{type(self).__name__} does not define memory_estimate")
+
+
+FLOAT = 8.0  # bytes of one float64
 
 
 def check_positive(name: str, value: Any, *, integer: bool = False) -> None:
