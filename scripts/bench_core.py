@@ -14,7 +14,6 @@ from pathlib import Path
 
 import numpy as np
 
-from pso_decpomdp.optimizers.pso import pso_step
 from pso_decpomdp.optimizers.pso_kernel import pso_move
 from pso_decpomdp.optimizers.reference import pso_step_reference
 from pso_decpomdp.policies.mlp import MLPPolicy
@@ -41,23 +40,31 @@ def main() -> None:
     params = rng.uniform(-1, 1, (2000, policy.n_params))
     fast = best_time(lambda: problem.evaluate(policy, params, rng))
     small = params[:40]
-    slow = best_time(lambda: reference.tiger_evaluate_reference(policy, small), repeat=2)
+    slow = best_time(
+        lambda: reference.tiger_evaluate_reference(policy, small), repeat=2
+    )
     rows.append(("Tiger evaluate (policies/s)", 2000 / fast, 40 / slow))
 
     shape = (2000, 126)
     x, v, p, g = (rng.normal(size=shape) for _ in range(4))
     phi1, phi2 = rng.uniform(0, 1.5, shape), rng.uniform(0, 1.5, shape)
-    fast = best_time(lambda: pso_step(x, v, p, g, 0.7, phi1, phi2))
     cut = (slice(0, 100),)
     slow = best_time(
-        lambda: pso_step_reference(x[cut], v[cut], p[cut], g[cut], 0.7, phi1[cut], phi2[cut]),
+        lambda: pso_step_reference(
+            x[cut], v[cut], p[cut], g[cut], 0.7, phi1[cut], phi2[cut]
+        ),
         repeat=2,
     )
-    rows.append(("PSO step, numpy (particle-dims/s)", 2000 * 126 / fast, 100 * 126 / slow))
     draws = np.stack([phi1, phi2]) / 1.5
     pso_move(x, v, p, g, 0.7, 1.5, 1.5, draws)  # compile outside the timing
     fused = best_time(lambda: pso_move(x, v, p, g, 0.7, 1.5, 1.5, draws))
-    rows.append(("PSO step, fused numba (particle-dims/s)", 2000 * 126 / fused, 100 * 126 / slow))
+    rows.append(
+        (
+            "PSO step, fused numba (particle-dims/s)",
+            2000 * 126 / fused,
+            100 * 126 / slow,
+        )
+    )
 
     brute = best_time(tiger.brute_force_values, repeat=2)
     rows.append(("Tiger brute force, 531,441 tables (s)", brute, float("nan")))
@@ -76,7 +83,8 @@ def main() -> None:
     OUT.parent.mkdir(exist_ok=True)
     OUT.write_text(
         "# Core benchmarks (`make bench`, scripts/bench_core.py)\n\n"
-        f"{datetime.now(UTC):%Y-%m-%d %H:%M} UTC, {platform.processor() or platform.machine()}, "
+        f"{datetime.now(UTC):%Y-%m-%d %H:%M} UTC, "
+        f"{platform.processor() or platform.machine()}, "
         f"{os.cpu_count()} cores, numpy {np.__version__}, load average {load:.2f}. "
         "Single process; best of several runs. The reference columns time the "
         "plain-loop implementations on a subset and report the same unit.\n\n"

@@ -5,7 +5,8 @@ of random deterministic joint policy tables by
 - new: ``Evaluator.exact`` (the compiled walk in dpomdp/evaluation/exact.py),
 - old: ``Evaluator.exact_vectorized`` (the earlier numpy forward pass),
 - depth-first: the plain numba baseline of the issue (dpomdp/evaluation/depth_first.py),
-- reference: the readable recursion of dpomdp/evaluation/reference.py (one policy at a time);
+- reference: the readable recursion of dpomdp/evaluation/reference.py (one policy at a
+time);
 the same for MLP swarms (table extraction from the networks included), and the
 Monte-Carlo rollouts in episodes per second. Every rate is the best of three timed
 runs, each long enough to time (calls repeated); all paths run in one process, so
@@ -275,7 +276,8 @@ def tables_md(rows, work_rows, madds: float) -> dict[str, str]:
         new, old, dnum, dcomp = r["mlp"]
         mlp.append(
             f"| {r['cell']} | {r['batch']:,} | {fmt(new)} | {fmt(old)} | {fmt(dnum)} "
-            f"| {fmt(dcomp)} | {new / old:,.1f}× | {dnum / new:.2f} | {dcomp / new:.2f} |"
+            f"| {fmt(dcomp)} | {new / old:,.1f}× | {dnum / new:.2f} | "
+            f"{dcomp / new:.2f} |"
         )
     mc = [
         "| cell | batch | new episodes/s | old episodes/s | new / old |",
@@ -392,7 +394,9 @@ bound is not a hard ceiling for either.
     out = ROOT / "timings" / "dpomdp.md"
     out.write_text(text)
     print(text)
-    replace_marked(ROOT / "README.md", README_START, README_END, f"{load}\n\n{t['exact']}")
+    replace_marked(
+        ROOT / "README.md", README_START, README_END, f"{load}\n\n{t['exact']}"
+    )
 
 
 if __name__ == "__main__":

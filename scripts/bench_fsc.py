@@ -1,10 +1,12 @@
 """Exact evaluation of joint finite-state controllers: joint controllers per second.
 
 Dec-Tiger at h = 100 with K = 2, 4, 6 nodes per agent, batches of 40 and 2,000
-random stochastic controllers: the project's kernel (dpomdp/evaluation/fsc_kernel.py) beside
+random stochastic controllers: the project's kernel (dpomdp/evaluation/fsc_kernel.py)
+beside
 an independent, deliberately simple numba kernel written here (two agents, dense T,
 particles in SIMD lanes, one thread: the comparison the issue asks for), and the
-plain-loop reference (dpomdp/evaluation/fsc_reference.py). Then the kernel on the benchmarks of
+plain-loop reference (dpomdp/evaluation/fsc_reference.py). Then the kernel on the
+benchmarks of
 the README's FSC results at their horizons. Prints the tables and writes
 timings/fsc.md; the machine may be shared, so the load average is recorded.
 """
@@ -32,7 +34,8 @@ REFERENCE_HORIZON = 20  # the loop reference is timed here and scaled to h = 100
 
 @njit(cache=True, fastmath={"contract"}, error_model="numpy")
 def simple_values(pi1, pi2, eta1, eta2, start, T, O, R, horizon, discount):
-    """Two agents, dense T (JA, S, S'); pi (K, A, P), eta (K, O, K, P), particles last."""
+    """Two agents, dense T (JA, S, S'); pi (K, A, P), eta (K, O, K, P), particles
+    last."""
     k, n_a1, n_p = pi1.shape
     n_a2, n_o1, n_o2, n_s = pi2.shape[1], eta1.shape[1], eta2.shape[1], start.shape[0]
     b = np.zeros((n_s, k, k, n_p))
@@ -186,7 +189,8 @@ def main() -> None:
     lines += [
         "",
         (
-            "kernel: `dpomdp/evaluation/fsc_kernel.py` (blocks of 64 particles in the SIMD "
+            "kernel: `dpomdp/evaluation/fsc_kernel.py` (blocks of 64 particles in the "
+            "SIMD "
             "lanes, joint actions grouped by equal T and O, any number of agents). "
             "simple kernel: the independent comparison in this script (two agents, "
             "dense T, the whole batch in the lanes, the natural loop order); both "

@@ -72,7 +72,9 @@ def main() -> None:
         trial = np.inf
         for _ in range(trials):  # the same trial; keep the least disturbed run
             start = time.perf_counter()
-            result = run_trial(0, 0, variant, policy, optimizer, N_PARTICLES * ITERATIONS)
+            result = run_trial(
+                0, 0, variant, policy, optimizer, N_PARTICLES * ITERATIONS
+            )
             trial = min(trial, time.perf_counter() - start)
         rows[backend] = (best, median, cpu, trial, result.best_fitness)
     # The optimizer's own share of a trial: ask/tell without any rollout.

@@ -98,7 +98,8 @@ def main() -> None:
          "jobs). Fitness: a cheap sphere, so only the searcher is timed. µs = "
          "microseconds per evaluated policy."),
         "",
-        "| searcher | parameters | batch | own µs/policy | of which eigendecomposition |",
+        ("| searcher | parameters | batch | own µs/policy "
+         "| of which eigendecomposition |"),
         "|---|---|---|---|---|",
     ]
     searchers = [
@@ -118,7 +119,9 @@ def main() -> None:
         fitness = sphere
         batch, seconds = searcher_cost(opt, n_params, fitness)
         share = f"{eigh_share(opt, n_params):.0%}" if isinstance(opt, CMAES) else ""
-        lines.append(f"| {label} | {n_params} | {batch} | {seconds * 1e6:,.2f} | {share} |")
+        lines.append(
+            f"| {label} | {n_params} | {batch} | {seconds * 1e6:,.2f} | {share} |"
+        )
         print(lines[-1], flush=True)
     lines += [
         "",
@@ -127,14 +130,21 @@ def main() -> None:
         "| policy | batch | evaluation µs/policy | policies/s |",
         "|---|---|---|---|",
     ]
-    for policy, batches, low, high in ((mlp, (1, 40, 2000), -1.0, 1.0),
-                                       (tabular, (1, 50, 65536), 0, 3)):
+    for policy, batches, low, high in (
+        (mlp, (1, 40, 2000), -1.0, 1.0),
+        (tabular, (1, 50, 65536), 0, 3),
+    ):
         for batch in batches:
-            params = (rng.uniform(low, high, (batch, policy.n_params)) if policy is mlp
-                      else rng.integers(low, high, (batch, policy.n_params)).astype(float))
+            params = (
+                rng.uniform(low, high, (batch, policy.n_params))
+                if policy is mlp
+                else rng.integers(low, high, (batch, policy.n_params)).astype(float)
+            )
             seconds = per_policy(partial(problem.evaluate, policy, params, None), batch)
             name = "MLP (166 weights)" if policy is mlp else "table (30 entries)"
-            lines.append(f"| {name} | {batch:,} | {seconds * 1e6:,.2f} | {1 / seconds:,.0f} |")
+            lines.append(
+                f"| {name} | {batch:,} | {seconds * 1e6:,.2f} | {1 / seconds:,.0f} |"
+            )
             print(lines[-1], flush=True)
     lines += [
         "",

@@ -36,14 +36,26 @@ def launcher_overrides(name: str, n_jobs: int, extra: list[str]) -> list[str]:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("size", nargs="?", default="size=default",
-                    help="size=<name> of conf/leaderboard/<name>.yaml (default, quick)")
+    ap.add_argument(
+        "size",
+        nargs="?",
+        default="size=default",
+        help="size=<name> of conf/leaderboard/<name>.yaml (default, quick)",
+    )
     ap.add_argument("--results", type=Path, help="default outputs/leaderboard/<size>")
-    ap.add_argument("--out", type=Path, help="default reports/leaderboard (size=default)"
-                    " or <results>/report")
+    ap.add_argument(
+        "--out",
+        type=Path,
+        help="default reports/leaderboard (size=default) or <results>/report",
+    )
     ap.add_argument("--launcher", choices=LAUNCHERS, default="joblib")
-    ap.add_argument("--hydra", action="append", default=[], metavar="KEY=VALUE",
-                    help="extra override for every multirun (e.g. hydra.launcher.partition=cpu)")
+    ap.add_argument(
+        "--hydra",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="extra override for every multirun (e.g. hydra.launcher.partition=cpu)",
+    )
     ap.add_argument("--report-only", action="store_true", help="report, do not run")
     args = ap.parse_args(argv)
     os.chdir(REPO)
@@ -92,16 +104,26 @@ def main(argv: list[str] | None = None) -> int:
             command = multirun_overrides(plan, searcher, budget, root, launcher)
             if not command:
                 continue
-            print(f"make leaderboard: {searcher.name} at {budget:,}: "
-                  f"decpomdp-pso {shlex.join(command)}", flush=True)
+            print(
+                f"make leaderboard: {searcher.name} at {budget:,}: "
+                f"decpomdp-pso {shlex.join(command)}",
+                flush=True,
+            )
             begun = time.perf_counter()
-            done = subprocess.run([sys.executable, "-m", "pso_decpomdp.experiment.cli", *command],
-                                  env=env, check=False)
-            print(f"make leaderboard: {searcher.name} at {budget:,} done in "
-                  f"{time.perf_counter() - begun:.0f} s (exit {done.returncode})",
-                  flush=True)
+            done = subprocess.run(
+                [sys.executable, "-m", "pso_decpomdp.experiment.cli", *command],
+                env=env,
+                check=False,
+            )
+            print(
+                f"make leaderboard: {searcher.name} at {budget:,} done in "
+                f"{time.perf_counter() - begun:.0f} s (exit {done.returncode})",
+                flush=True,
+            )
             if done.returncode != 0:
-                failures.append(f"{searcher.name} at {budget:,} (exit {done.returncode})")
+                failures.append(
+                    f"{searcher.name} at {budget:,} (exit {done.returncode})"
+                )
     # Wall time of every invocation (a resumed or extended study has several): the
     # study's time is their sum, not the last one's.
     timing = root / "timing.json"
@@ -115,7 +137,10 @@ def main(argv: list[str] | None = None) -> int:
     if failures:
         # Failed trials are in their trials.csv and in the report; a job that
         # wrote nothing stops the report below, naming its file.
-        print(f"make leaderboard: some jobs failed: {'; '.join(failures)}", file=sys.stderr)
+        print(
+            f"make leaderboard: some jobs failed: {'; '.join(failures)}",
+            file=sys.stderr,
+        )
     try:
         for old in out.glob("*") if out.is_dir() else []:
             if old.suffix in {".png", ".pdf", ".csv", ".md"}:
@@ -131,8 +156,15 @@ def main(argv: list[str] | None = None) -> int:
     except ResultsError as err:
         print(f"make leaderboard: error: {err}", file=sys.stderr)
         return 2
-    took = f" (this invocation took {runs[-1]:.0f} s)" if runs and not args.report_only else ""
-    print(f"make leaderboard: {len(written)} files into {out}{took}; report: {written[-1]}")
+    took = (
+        f" (this invocation took {runs[-1]:.0f} s)"
+        if runs and not args.report_only
+        else ""
+    )
+    print(
+        f"make leaderboard: {len(written)} files into {out}{took}; report: "
+        f"{written[-1]}"
+    )
     return 1 if failures else 0
 
 

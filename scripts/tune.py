@@ -1,4 +1,5 @@
-"""Tune one leaderboard searcher with Hydra's Optuna sweeper: ``make tune SEARCHER=pso``.
+"""Tune one leaderboard searcher with Hydra's Optuna sweeper: ``make tune
+SEARCHER=pso``.
 
     python scripts/tune.py SEARCHER [size=default] [--n-trials N] [--n-jobs 2]
         [--storage outputs/tune/optuna.db] [--no-write]
@@ -122,35 +123,53 @@ def main(argv: list[str] | None = None) -> int:
     args.storage.parent.mkdir(parents=True, exist_ok=True)
     command = sweep_command(study, searcher, size, args.storage, n_trials, args.n_jobs)
     # Printed (and recorded) with paths relative to the repository.
-    printed = ("python -m pso_decpomdp.leaderboard.tune " + shlex.join(command)).replace(
-        f"{REPO}/", "")
+    printed = (
+        "python -m pso_decpomdp.leaderboard.tune " + shlex.join(command)
+    ).replace(f"{REPO}/", "")
     print(f"make tune: {printed}", flush=True)
-    done = subprocess.run([sys.executable, "-m", "pso_decpomdp.leaderboard.tune", *command],
-                          env=worker_env(), check=False)
+    done = subprocess.run(
+        [sys.executable, "-m", "pso_decpomdp.leaderboard.tune", *command],
+        env=worker_env(),
+        check=False,
+    )
     if done.returncode != 0:
-        print(f"make tune: the tuning multirun failed (exit {done.returncode})",
-              file=sys.stderr)
+        print(
+            f"make tune: the tuning multirun failed (exit {done.returncode})",
+            file=sys.stderr,
+        )
         return done.returncode
 
     import optuna
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
-    record = optuna.load_study(study_name=f"{size}-{searcher.name}",
-                               storage=f"sqlite:///{args.storage.resolve()}")
+    record = optuna.load_study(
+        study_name=f"{size}-{searcher.name}",
+        storage=f"sqlite:///{args.storage.resolve()}",
+    )
     complete = [t for t in record.trials if t.state.name == "COMPLETE"]
     best = record.best_trial
     baseline = default_score(size, searcher)
     tuning = study.tuning
     lines = [
-        (f"Tuned for the leaderboard on {datetime.now(UTC):%Y-%m-%d} by scripts/tune.py "
-         f"{searcher.name} size={size} (make tune SEARCHER={searcher.name}):"),
+        (
+            f"Tuned for the leaderboard on {datetime.now(UTC):%Y-%m-%d} by "
+            "scripts/tune.py "
+            f"{searcher.name} size={size} (make tune SEARCHER={searcher.name}):"
+        ),
         f"  {printed}",
-        (f"Optuna TPE (hydra-optuna-sweeper), {len(complete)} trials in study "
-         f"{size}-{searcher.name} of {args.storage}; best: trial {best.number}."),
-        (f"Tuning cells: {', '.join(tuning.cells)}; {tuning.trials} trials x "
-         f"{tuning.budget:,} evaluated policies per cell, seed {tuning.seed}."),
-        (f"Score (mean relative gap to the optimum, lower is better): {best.value:.4g}; "
-         f"the defaults score {baseline:.4g}."),
+        (
+            f"Optuna TPE (hydra-optuna-sweeper), {len(complete)} trials in study "
+            f"{size}-{searcher.name} of {args.storage}; best: trial {best.number}."
+        ),
+        (
+            f"Tuning cells: {', '.join(tuning.cells)}; {tuning.trials} trials x "
+            f"{tuning.budget:,} evaluated policies per cell, seed {tuning.seed}."
+        ),
+        (
+            "Score (mean relative gap to the optimum, lower is better): "
+            f"{best.value:.4g}; "
+            f"the defaults score {baseline:.4g}."
+        ),
     ]
     print("make tune: " + "\nmake tune: ".join(lines))
     if not args.no_write:

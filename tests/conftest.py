@@ -23,14 +23,21 @@ def rng() -> np.random.Generator:
     return np.random.default_rng(12345)
 
 
-def run_cli(*overrides: str, cwd: Path, timeout: float = 300) -> subprocess.CompletedProcess:
+def run_cli(
+    *overrides: str, cwd: Path, timeout: float = 300
+) -> subprocess.CompletedProcess:
     """Run the installed ``decpomdp-pso`` in ``cwd`` with quiet output under ``cwd``."""
     env = {**os.environ, "HYDRA_FULL_ERROR": "0"}
     flags = [o for o in overrides if o.startswith("-")]  # argparse wants flags first
     rest = [o for o in overrides if not o.startswith("-")]
     return subprocess.run(
         [str(CLI), *flags, f"output_root={cwd / 'outputs'}", "quiet=true", *rest],
-        check=False, cwd=cwd, capture_output=True, text=True, timeout=timeout, env=env,
+        check=False,
+        cwd=cwd,
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+        env=env,
     )
 
 

@@ -9,7 +9,8 @@ from pso_decpomdp.problems.tiger import PaperTiger
 
 @dataclass(frozen=True)
 class FaultyTiger(PaperTiger):
-    """Each evaluation fails with probability 0.2, drawn from the trial's eval stream."""
+    """Each evaluation fails with probability 0.2, drawn from the trial's eval
+    stream."""
 
     def evaluate(self, policy, params, rng):
         if rng.random() < 0.2:

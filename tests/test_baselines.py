@@ -135,7 +135,9 @@ def test_dp_best_response_equals_the_exhaustive_one_on_random_models(sizes, hori
         ]
         for agent in range(model.n_agents):
             table, value = BestResponse(model, horizon, agent, discount).solve(tables)
-            best = exhaustive_best_response(evaluator, tables, agent, model.n_actions[agent])
+            best = exhaustive_best_response(
+                evaluator, tables, agent, model.n_actions[agent]
+            )
             assert value == pytest.approx(best, abs=1e-10)
             tables_br = [t[None] for t in tables]
             tables_br[agent] = table[None]

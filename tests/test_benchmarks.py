@@ -30,7 +30,9 @@ def test_license_and_provenance_ship_beside_the_files():
 def test_instances_are_the_valid_models():
     names = benchmarks.instances()
     assert "example" not in names  # the parser's syntax demo, not a model
-    assert {"dectiger", "GridSmall", "broadcastChannel", "fireFighting_2_4_3"} <= set(names)
+    assert {"dectiger", "GridSmall", "broadcastChannel", "fireFighting_2_4_3"} <= set(
+        names
+    )
     assert len(names) == 14
 
 
@@ -74,7 +76,9 @@ def test_problem_by_name_records_its_optimum():
     problem = DPOMDP(instance="GridSmall", horizon=2)
     assert problem.labels["instance"] == "GridSmall"
     assert problem.labels["optimum"] == 0.91
-    assert DPOMDP(instance="GridSmall", horizon=2, discount="file").optimum.value == 0.856
+    assert (
+        DPOMDP(instance="GridSmall", horizon=2, discount="file").optimum.value == 0.856
+    )
     assert DecTiger(horizon=3).labels["optimum"] == 5.190812
 
 
@@ -84,11 +88,15 @@ def test_a_copied_file_keeps_its_optimum_and_an_edited_one_loses_it(tmp_path):
     assert DPOMDP(file=str(copy), horizon=3).labels["optimum"] == 5.190812
     copy.write_text(copy.read_text() + "\n# edited\n")
     labels = DPOMDP(file=str(copy), horizon=3).labels
-    assert labels["instance"] == "mine" and labels["optimum"] != labels["optimum"]  # NaN
+    assert (
+        labels["instance"] == "mine" and labels["optimum"] != labels["optimum"]
+    )  # NaN
 
 
 @pytest.mark.parametrize(
-    "options", [{}, {"instance": "dectiger", "file": "x.dpomdp"}], ids=["neither", "both"]
+    "options",
+    [{}, {"instance": "dectiger", "file": "x.dpomdp"}],
+    ids=["neither", "both"],
 )
 def test_instance_and_file_exclusive(options):
     with pytest.raises(ValueError, match="exactly one of problem.instance"):
@@ -106,8 +114,15 @@ def test_report_lists_every_bundled_benchmark(capsys):
     table = pd.read_csv(io.StringIO(capsys.readouterr().out))
     assert list(table.instance) == list(benchmarks.instances())
     row = table.set_index("instance").loc["GridSmall"]
-    assert (row.agents, row.states, row.actions, row.observations) == (2, 16, "5,5", "2,2")
+    assert (row.agents, row.states, row.actions, row.observations) == (
+        2,
+        16,
+        "5,5",
+        "2,2",
+    )
     assert row.discount == 0.9
     assert "h4 2.241577" in row["published optima (γ = 1)"]
-    fire = table.set_index("instance").loc["fireFighting_2_3_3", "published optima (γ = 1)"]
+    fire = table.set_index("instance").loc[
+        "fireFighting_2_3_3", "published optima (γ = 1)"
+    ]
     assert "h15–h1000 (198 values)" in fire

@@ -1,4 +1,5 @@
-"""End-to-end runs of the installed ``decpomdp-pso`` command in temporary directories."""
+"""End-to-end runs of the installed ``decpomdp-pso`` command in temporary
+directories."""
 
 import subprocess
 import sys
@@ -35,7 +36,9 @@ def test_same_seed_same_csvs_for_one_and_two_jobs(tmp_path):
         out = tmp_path / f"jobs{n_jobs}"
         done = run_cli(*TINY, f"n_jobs={n_jobs}", f"hydra.run.dir={out}", cwd=tmp_path)
         assert done.returncode == 0, done.stderr
-        tables.append({n: pd.read_csv(out / f"{n}.csv") for n in ("trials", "iterations")})
+        tables.append(
+            {n: pd.read_csv(out / f"{n}.csv") for n in ("trials", "iterations")}
+        )
     pd.testing.assert_frame_equal(tables[0]["iterations"], tables[1]["iterations"])
     pd.testing.assert_frame_equal(
         tables[0]["trials"].drop(columns="wall_time_s"),
@@ -80,7 +83,9 @@ def test_results_without_a_fingerprint_are_never_overwritten(tmp_path):
     out.mkdir()
     (out / "trials.csv").write_text("somebody's results\n")
     again = run_cli(*TINY, f"hydra.run.dir={out}", cwd=tmp_path)
-    assert again.returncode != 0 and "already holds results (trials.csv)" in again.stderr
+    assert (
+        again.returncode != 0 and "already holds results (trials.csv)" in again.stderr
+    )
     assert (out / "trials.csv").read_text() == "somebody's results\n"
 
 
@@ -89,16 +94,22 @@ def test_multirun_sweep_with_the_basic_launcher(tmp_path):
     assert done.returncode == 0, done.stderr
     runs = run_dirs(tmp_path / "outputs" / "multirun")
     assert [r.name for r in runs] == ["0", "1"]
-    ws = [yaml.safe_load((r / ".hydra" / "config.yaml").read_text())["optimizer"]["w"]
-          for r in runs]
+    ws = [
+        yaml.safe_load((r / ".hydra" / "config.yaml").read_text())["optimizer"]["w"]
+        for r in runs
+    ]
     assert ws == [0.4, 0.7]
     (sweep_dir,) = {r.parent for r in runs}
-    sweep = pd.read_csv(sweep_dir / "sweep.csv")  # written by the end-of-multirun callback
+    sweep = pd.read_csv(
+        sweep_dir / "sweep.csv"
+    )  # written by the end-of-multirun callback
     assert list(sweep["optimizer.w"]) == [0.4] * 3 + [0.7] * 3
     for run in runs:
         rows = sweep[sweep.job == int(run.name)].drop(columns=["job", "optimizer.w"])
         pd.testing.assert_frame_equal(
-            rows.reset_index(drop=True), pd.read_csv(run / "trials.csv"), check_dtype=False
+            rows.reset_index(drop=True),
+            pd.read_csv(run / "trials.csv"),
+            check_dtype=False,
         )
 
 
@@ -138,19 +149,54 @@ def test_random_search_runs_with_the_same_budget(tmp_path):
 def test_regular_install_finds_its_configs_from_another_directory(tmp_path):
     """Build a wheel, install it (no editable finder involved) and run it elsewhere."""
     wheel_dir, target = tmp_path / "wheel", tmp_path / "site"
-    subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation",
-                    "-q", "-w", str(wheel_dir), str(REPO)], check=True, timeout=300)
+    subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "pip",
+            "wheel",
+            "--no-deps",
+            "--no-build-isolation",
+            "-q",
+            "-w",
+            str(wheel_dir),
+            str(REPO),
+        ],
+        check=True,
+        timeout=300,
+    )
     (wheel,) = wheel_dir.glob("*.whl")
-    subprocess.run([sys.executable, "-m", "pip", "install", "--no-deps", "-q", "--target",
-                    str(target), str(wheel)], check=True, timeout=300)
+    subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "pip",
+            "install",
+            "--no-deps",
+            "-q",
+            "--target",
+            str(target),
+            str(wheel),
+        ],
+        check=True,
+        timeout=300,
+    )
     work = tmp_path / "elsewhere"
     work.mkdir()
-    code = ("import pso_decpomdp, sys; print(pso_decpomdp.__file__); "
-            "from pso_decpomdp.experiment.cli import main; sys.argv[0] = 'decpomdp-pso'; main()")
+    code = (
+        "import pso_decpomdp, sys; print(pso_decpomdp.__file__); "
+        "from pso_decpomdp.experiment.cli import main; sys.argv[0] = 'decpomdp-pso'; "
+        "main()"
+    )
+
     def installed(*args: str) -> subprocess.CompletedProcess:
         return subprocess.run(
-            [sys.executable, "-c", code, *args], check=False, cwd=work,
-            capture_output=True, text=True, timeout=300,
+            [sys.executable, "-c", code, *args],
+            check=False,
+            cwd=work,
+            capture_output=True,
+            text=True,
+            timeout=300,
             env={"PYTHONPATH": str(target), "PATH": "/usr/bin:/bin"},
         )
 

@@ -15,8 +15,14 @@ TINY = ("trials=2", "iterations=2", "n_particles=3")
         ("+policy.foo=1", "policy.foo is not a config key"),
         ("+optimzer.w=0.9", "optimzer is not a config key (did you mean optimizer?)"),
         ("trials=1e9", "trials=1e9"),
-        ("optimizer.init_velocity=nan", "optimizer.init_velocity must be a finite number"),
-        ("optimizer.init_position=inf", "optimizer.init_position must be a finite number"),
+        (
+            "optimizer.init_velocity=nan",
+            "optimizer.init_velocity must be a finite number",
+        ),
+        (
+            "optimizer.init_position=inf",
+            "optimizer.init_position must be a finite number",
+        ),
         ("seed=-1", "seed must be >= 0"),
         ("trials=1000000000", "trials=1000000000 x iterations=2 (the result tables)"),
     ],

@@ -21,13 +21,13 @@ def options(group):
 
 def schema_of(group, option):
     text = yaml.safe_load((CONF / group / f"{option}.yaml").read_text())
-    (name,) = [d for d in text["defaults"] if isinstance(d, str) and d.endswith("_schema")]
+    (name,) = [
+        d for d in text["defaults"] if isinstance(d, str) and d.endswith("_schema")
+    ]
     return text, SCHEMAS[(group, name)]
 
 
-@pytest.mark.parametrize(
-    "group, option", [(g, o) for g in GROUPS for o in options(g)]
-)
+@pytest.mark.parametrize("group, option", [(g, o) for g in GROUPS for o in options(g)])
 def test_yaml_lists_exactly_the_schema_fields(group, option):
     text, schema = schema_of(group, option)
     keys = set(text) - {"defaults"}

@@ -1,4 +1,5 @@
-"""policy=fsc: the controller layout, exact evaluation against loops, trees and samples."""
+"""policy=fsc: the controller layout, exact evaluation against loops, trees and
+samples."""
 
 from __future__ import annotations
 

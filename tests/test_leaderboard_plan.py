@@ -92,8 +92,11 @@ def test_multirun_has_equal_budgets_and_fixed_dirs(tmp_path):
     args = multirun_overrides(plan, pso, 2000, tmp_path, ["hydra/launcher=joblib"])
     assert "n_particles=40" in args and "iterations=50" in args  # 40 x 50 = 2000
     cells = next(a for a in args if a.startswith("+cell="))
-    assert cells == "+cell=broadcastChannel-h3,dectiger-h3,broadcastChannel-h2,dectiger-h2,"\
-        "tiger,navigation-euclidean"  # the costliest first
+    assert (
+        cells
+        == "+cell=broadcastChannel-h3,dectiger-h3,broadcastChannel-h2,dectiger-h2,"
+        "tiger,navigation-euclidean"
+    )  # the costliest first
     assert f"hydra.sweep.dir={(tmp_path / 'runs/pso-2000').resolve()}" in args
     assert "hydra.sweep.subdir=${hydra:runtime.choices.cell}" in args
     assert budget_label(100000) == "1e5" and budget_label(2000) == "2000"
@@ -172,10 +175,19 @@ def test_a_tuning_trial_keeps_the_budget_whatever_holds_the_population():
     from pso_decpomdp.leaderboard.tune import cell_overrides
 
     plan = make_plan(load_study(study_path("quick")))
-    cfg = OmegaConf.create({"optimizer": {"_target_": "x", "n_samples": 25, "alpha": 0.3},
-                            "policy": {}, "n_particles": 50})
-    dice = Searcher(name="dice", optimizer="random", policy="tabular",
-                    population_keys=["optimizer.n_samples", "n_particles"])
+    cfg = OmegaConf.create(
+        {
+            "optimizer": {"_target_": "x", "n_samples": 25, "alpha": 0.3},
+            "policy": {},
+            "n_particles": 50,
+        }
+    )
+    dice = Searcher(
+        name="dice",
+        optimizer="random",
+        policy="tabular",
+        population_keys=["optimizer.n_samples", "n_particles"],
+    )
     args = cell_overrides(cfg, dice, plan.cell("dectiger-h2"), 1000, 3, 1)
     # 25 per iteration x 40 iterations = the budget, in both population keys.
     assert "iterations=40" in args

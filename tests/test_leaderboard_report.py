@@ -33,32 +33,81 @@ def write_study(root: Path, values: dict[tuple[str, str], list[float]],
         job = root / directory
         job.mkdir(parents=True)
         n = len(finals) + n_failed
-        trials = pd.DataFrame({
-            "problem": "dpomdp", "optimizer": searcher, "trial": range(n), "seed": 0,
-            "best_fitness": list(finals) + [np.nan] * n_failed,
-            "n_evaluations": 100, "n_nonfinite": 0, "wall_time_s": 0.5,
-            "status": ["ok"] * len(finals) + ["failed"] * n_failed,
-            "error": [""] * len(finals) + ["RuntimeError: boom"] * n_failed,
-        })
+        trials = pd.DataFrame(
+            {
+                "problem": "dpomdp",
+                "optimizer": searcher,
+                "trial": range(n),
+                "seed": 0,
+                "best_fitness": list(finals) + [np.nan] * n_failed,
+                "n_evaluations": 100,
+                "n_nonfinite": 0,
+                "wall_time_s": 0.5,
+                "status": ["ok"] * len(finals) + ["failed"] * n_failed,
+                "error": [""] * len(finals) + ["RuntimeError: boom"] * n_failed,
+            }
+        )
         trials.to_csv(job / "trials.csv", index=False)
         rows = [
             ("dpomdp", searcher, t, it, 10 * (it + 1), v, v, v - (4 - it))
-            for t, v in enumerate(finals) for it in range(5)
+            for t, v in enumerate(finals)
+            for it in range(5)
         ]
-        pd.DataFrame(rows, columns=["problem", "optimizer", "trial", "iteration",
-                                    "n_evaluations", "best_fitness", "mean_fitness",
-                                    "best_so_far"]).to_csv(job / "iterations.csv",
-                                                           index=False)
-        jobs.append({"searcher": searcher, "budget": 100, "cell": cell,
-                     "directory": directory, "trials": n})
+        pd.DataFrame(
+            rows,
+            columns=[
+                "problem",
+                "optimizer",
+                "trial",
+                "iteration",
+                "n_evaluations",
+                "best_fitness",
+                "mean_fitness",
+                "best_so_far",
+            ],
+        ).to_csv(job / "iterations.csv", index=False)
+        jobs.append(
+            {
+                "searcher": searcher,
+                "budget": 100,
+                "cell": cell,
+                "directory": directory,
+                "trials": n,
+            }
+        )
     plan = {
-        "identity": {"results_format": 1, "version": 1, "name": "synthetic", "seed": 0,
-                     "trials": 3, "budgets": [100]},
-        "cells": [{"name": c, "optimum": optimum, "optimum_kind": "optimum",
-                   "source": "test", "overrides": [], "policies": ["mlp"]} for c in cells],
-        "searchers": {s: {"optimizer": s, "policy": "mlp", "population": 10,
-                          "tuned": {}, "tuned_provenance": []} for s in searchers},
-        "jobs": jobs, "excluded": [], "tuning_cells": [],
+        "identity": {
+            "results_format": 1,
+            "version": 1,
+            "name": "synthetic",
+            "seed": 0,
+            "trials": 3,
+            "budgets": [100],
+        },
+        "cells": [
+            {
+                "name": c,
+                "optimum": optimum,
+                "optimum_kind": "optimum",
+                "source": "test",
+                "overrides": [],
+                "policies": ["mlp"],
+            }
+            for c in cells
+        ],
+        "searchers": {
+            s: {
+                "optimizer": s,
+                "policy": "mlp",
+                "population": 10,
+                "tuned": {},
+                "tuned_provenance": [],
+            }
+            for s in searchers
+        },
+        "jobs": jobs,
+        "excluded": [],
+        "tuning_cells": [],
     }
     (root / "plan.json").write_text(json.dumps(plan))
     return root
@@ -100,8 +149,11 @@ def test_rounding_above_the_optimum_is_not_an_error(tmp_path):
 
 
 def test_failed_trials_are_counted_and_shown(tmp_path):
-    root = write_study(tmp_path, {("c", "pso"): [OPT, 4.0], ("c", "random"): [1.0, 2.0]},
-                       failed={("c", "pso"): 1})
+    root = write_study(
+        tmp_path,
+        {("c", "pso"): [OPT, 4.0], ("c", "random"): [1.0, 2.0]},
+        failed={("c", "pso"): 1},
+    )
     board = load_leaderboard(root)
     assert (board.trials["status"] == "failed").sum() == 1
     summary = tables(board)["summary"]
@@ -155,25 +207,38 @@ def test_best_is_bold_and_tested_against_the_others(tmp_path):
     assert "**5.191 ± 0**" in (out / "README.md").read_text()
     head = pd.read_csv(out / "headline.csv").set_index("searcher")
     assert head.loc["pso", "sole_best_on"] == 1 and head.loc["random", "best_on"] == 0
-    for stem in ("leaderboard_heatmap", "leaderboard_profile", "leaderboard_anytime_100"):
+    for stem in (
+        "leaderboard_heatmap",
+        "leaderboard_profile",
+        "leaderboard_anytime_100",
+    ):
         assert out / f"{stem}.png" in written
 
 
-@pytest.mark.parametrize("damage, message", [
-    (lambda job: (job / "trials.csv").unlink(), "trials.csv: file not found"),
-    (lambda job: (job / "iterations.csv").write_text("trial,x\n1,2\n"),
-     "iterations.csv: missing column"),
-    (lambda job: (job / "trials.csv").write_text(""), "trials.csv: file is empty"),
-])
+@pytest.mark.parametrize(
+    "damage, message",
+    [
+        (lambda job: (job / "trials.csv").unlink(), "trials.csv: file not found"),
+        (
+            lambda job: (job / "iterations.csv").write_text("trial,x\n1,2\n"),
+            "iterations.csv: missing column",
+        ),
+        (lambda job: (job / "trials.csv").write_text(""), "trials.csv: file is empty"),
+    ],
+)
 def test_a_missing_or_malformed_result_file_is_named(tmp_path, damage, message):
-    root = write_study(tmp_path, {("c", "pso"): [1.0, 2.0], ("c", "random"): [1.0, 2.0]})
+    root = write_study(
+        tmp_path, {("c", "pso"): [1.0, 2.0], ("c", "random"): [1.0, 2.0]}
+    )
     damage(root / "runs/pso-100/c")
     with pytest.raises(ResultsError, match=message):
         load_leaderboard(root)
 
 
 def test_an_unfinished_job_is_named(tmp_path):
-    root = write_study(tmp_path, {("c", "pso"): [1.0, 2.0], ("c", "random"): [1.0, 2.0]})
+    root = write_study(
+        tmp_path, {("c", "pso"): [1.0, 2.0], ("c", "random"): [1.0, 2.0]}
+    )
     plan = json.loads((root / "plan.json").read_text())
     plan["jobs"][0]["trials"] = 5
     (root / "plan.json").write_text(json.dumps(plan))

@@ -45,12 +45,20 @@ def test_dectiger_at_horizon_50_is_refused_before_allocating(tmp_path):
 
 def test_history_tables_over_the_memory_limit_are_refused(tmp_path, monkeypatch):
     monkeypatch.setenv(limits.ENV_VAR, "100MB")  # 2^19 histories per agent: ~400 MB
-    done = run_cli(*TINY, "problem=dectiger", "problem.horizon=20",
-                   "problem.evaluation=montecarlo", cwd=tmp_path, timeout=60)
+    done = run_cli(
+        *TINY,
+        "problem=dectiger",
+        "problem.horizon=20",
+        "problem.evaluation=montecarlo",
+        cwd=tmp_path,
+        timeout=60,
+    )
     assert done.returncode == 2
     line = done.stderr.strip()
     assert line.startswith("decpomdp-pso: error: problem.horizon 20 (")
-    assert "observation histories per agent" in line and "memory limit of 100 MB" in line
+    assert (
+        "observation histories per agent" in line and "memory limit of 100 MB" in line
+    )
 
 
 def test_history_tables_under_the_limit_still_build(monkeypatch):

@@ -31,7 +31,8 @@ def test_navigation_yaml_lists_every_constructor_argument():
     assert (
         keys
         == fields
-        == {f.name for f in dataclasses.fields(SCHEMAS["problem", "navigation_schema"])} - {"_target_"}
+        == {f.name for f in dataclasses.fields(SCHEMAS["problem", "navigation_schema"])}
+        - {"_target_"}
     )
     assert instantiate(cfg.problem, _convert_="all") == Navigation()
 

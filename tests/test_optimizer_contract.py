@@ -108,10 +108,18 @@ def yaml_cases(path: Path) -> list[Case]:
     cls = get_class(options.pop("_target_"))
     if cls.needs_model:
         problem, n_params = DecTigerTables(), TIGER_PARAMS
-        filled = {"model": TIGER.model, "horizon": TIGER.horizon,
-                  "discount": TIGER.gamma, "table_shapes": TIGER_SHAPES}
+        filled = {
+            "model": TIGER.model,
+            "horizon": TIGER.horizon,
+            "discount": TIGER.gamma,
+            "table_shapes": TIGER_SHAPES,
+        }
     elif cls.searches == TABLES:
-        problem, n_params, filled = TableDistance(), TABLE_PARAMS, {"table_shapes": SHAPES}
+        problem, n_params, filled = (
+            TableDistance(),
+            TABLE_PARAMS,
+            {"table_shapes": SHAPES},
+        )
     else:
         problem, n_params, filled = Sphere(), 5, {}
     if cls.takes_n_particles:
@@ -119,13 +127,19 @@ def yaml_cases(path: Path) -> list[Case]:
     lines = re.findall(r"^# test:(.*)$", path.read_text(), re.MULTILINE) or [""]
     cases = []
     for i, line in enumerate(lines):
-        extra = {k: yaml.safe_load(v) for k, v in (w.split("=", 1) for w in line.split())}
+        extra = {
+            k: yaml.safe_load(v) for k, v in (w.split("=", 1) for w in line.split())
+        }
         evaluations = extra.pop("evaluations", None)
         kwargs = {**options, **extra, **filled}
         make = partial(cls, **kwargs)
         if evaluations is None:  # 25 batches and a cut one
-            batch = len(make().ask(make().init(n_params, np.random.default_rng(0)),
-                                   np.random.default_rng(0))[0])
+            batch = len(
+                make().ask(
+                    make().init(n_params, np.random.default_rng(0)),
+                    np.random.default_rng(0),
+                )[0]
+            )
             evaluations = 25 * batch + 3
         name = path.stem if i == 0 else f"{path.stem}_{i + 1}"
         cases.append(Case(name, make, problem, n_params, evaluations))
@@ -137,8 +151,14 @@ IDS = [c.name for c in CASES]
 
 
 def trial(case: Case, seed: int = 3, problem=None, evaluations=None):
-    return optimize(0, seed, problem or case.problem, Params(case.n_params), case.make(),
-                    evaluations or case.evaluations)
+    return optimize(
+        0,
+        seed,
+        problem or case.problem,
+        Params(case.n_params),
+        case.make(),
+        evaluations or case.evaluations,
+    )
 
 
 def test_every_configured_optimizer_has_a_case():
@@ -207,8 +227,12 @@ def test_same_seed_same_result(case):
 def test_resume_gives_the_trial_it_would_have_given(case, tmp_path):
     """Resume re-runs only missing trials: a trial must not depend on the others,
     and a stored trial must load back unchanged."""
-    run = {"problem": case.problem, "policy": Params(case.n_params), "optimizer": case.make(),
-               "evaluations": case.evaluations}
+    run = {
+        "problem": case.problem,
+        "policy": Params(case.n_params),
+        "optimizer": case.make(),
+        "evaluations": case.evaluations,
+    }
     together = list(run_trials(trial_ids=[0, 1, 2], seed=7, quiet=True, **run))
     alone = run_trial(2, 7, **run)
     pd.testing.assert_frame_equal(alone.history, together[2].history)

@@ -1,7 +1,8 @@
 import numpy as np
 import pytest
 
-from pso_decpomdp.optimizers.pso import PSO, pso_step
+from pso_decpomdp.optimizers.pso import PSO
+from pso_decpomdp.optimizers.pso_kernel import pso_move
 from pso_decpomdp.optimizers.random_search import RandomSearch
 from pso_decpomdp.optimizers.reference import pso_step_reference, ring_best_reference
 from pso_decpomdp.optimizers.topologies import ring_best
@@ -21,8 +22,9 @@ def sphere_fitness(x):
 def test_vectorized_step_equals_loop_on_identical_draws(rng):
     shape = (9, 5)
     x, v, pbest, nbest = (rng.normal(size=shape) for _ in range(4))
-    phi1, phi2 = rng.uniform(0, 1.5, shape), rng.uniform(0, 0.6, shape)
-    fast = pso_step(x, v, pbest, nbest, 0.7, phi1, phi2)
+    draws = rng.random((2, *shape))
+    phi1, phi2 = 1.5 * draws[0], 0.6 * draws[1]
+    fast = pso_move(x, v, pbest, nbest, 0.7, 1.5, 0.6, draws)
     ref = pso_step_reference(x, v, pbest, nbest, 0.7, phi1, phi2)
     for a, b in zip(fast, ref):
         np.testing.assert_allclose(a, b, rtol=0, atol=1e-15)
@@ -40,7 +42,9 @@ def test_ask_draws_phi_from_the_stated_ranges(rng):
     phi1 = replay.uniform(0, 1.2, (6, 4))
     phi2 = replay.uniform(0, 0.9, (6, 4))
     nbest = np.broadcast_to(state.best_position, (6, 4))  # the best so far
-    v, x = pso_step_reference(state.position, state.velocity, state.pbest, nbest, 0.5, phi1, phi2)
+    v, x = pso_step_reference(
+        state.position, state.velocity, state.pbest, nbest, 0.5, phi1, phi2
+    )
     np.testing.assert_allclose(moved, x, atol=1e-15)
     np.testing.assert_allclose(new_state.velocity, v, atol=1e-15)
 
@@ -50,7 +54,8 @@ def test_ring_best_matches_loop_reference(rng):
     fitness = rng.integers(0, 4, size=10).astype(float)  # many ties
     for radius in (1, 2, 4):
         np.testing.assert_array_equal(
-            ring_best(pbest, fitness, radius), ring_best_reference(pbest, fitness, radius)
+            ring_best(pbest, fitness, radius),
+            ring_best_reference(pbest, fitness, radius),
         )
 
 
@@ -69,7 +74,9 @@ def test_global_attractor_is_the_best_so_far_and_a_tie_keeps_the_incumbent(rng):
     draws = np.random.default_rng(5)
     moved, _ = opt.ask(state, draws)
     phi2 = np.random.default_rng(5).random((2, 4, 2))[1]
-    np.testing.assert_allclose(moved, state.position + phi2 * (incumbent - state.position))
+    np.testing.assert_allclose(
+        moved, state.position + phi2 * (incumbent - state.position)
+    )
 
 
 def test_initial_swarm_follows_spec_ranges(rng):
@@ -90,7 +97,9 @@ def test_best_so_far_never_worsens_and_budget_is_exact(name, rng):
         evaluations += len(fitness)
         state = opt.tell(state, candidates, fitness)
         assert state.best_fitness >= previous
-        assert state.best_fitness == pytest.approx(sphere_fitness(state.best_position[None])[0])
+        assert state.best_fitness == pytest.approx(
+            sphere_fitness(state.best_position[None])[0]
+        )
         previous = state.best_fitness
     assert evaluations == 8 * 15 and state.iteration == 15
 
@@ -144,7 +153,9 @@ def test_pso_converges_on_a_sphere(rng):
 
 
 def test_velocity_clamp_and_position_bound_hold(rng):
-    opt = PSO(n_particles=8, w=0.9, c1=2.0, c2=2.0, velocity_clamp=0.05, position_bound=1.2)
+    opt = PSO(
+        n_particles=8, w=0.9, c1=2.0, c2=2.0, velocity_clamp=0.05, position_bound=1.2
+    )
     state = opt.init(3, rng)
     for _ in range(10):
         c, state = opt.ask(state, rng)
@@ -155,8 +166,13 @@ def test_velocity_clamp_and_position_bound_hold(rng):
 
 @pytest.mark.parametrize(
     "kwargs, key",
-    [({"n_particles": 0}, "n_particles"), ({"w": -0.1}, "w"), ({"c1": float("nan")}, "c1"),
-     ({"topology": "star"}, "topology"), ({"velocity_clamp": 0.0}, "velocity_clamp")],
+    [
+        ({"n_particles": 0}, "n_particles"),
+        ({"w": -0.1}, "w"),
+        ({"c1": float("nan")}, "c1"),
+        ({"topology": "star"}, "topology"),
+        ({"velocity_clamp": 0.0}, "velocity_clamp"),
+    ],
 )
 def test_invalid_hyperparameters_name_the_field(kwargs, key):
     with pytest.raises(ValueError, match=key):
@@ -170,14 +186,12 @@ def test_random_search_draws_from_pso_initial_distribution(rng):
     assert abs(candidates.mean()) < 0.02 and abs(candidates.var() - 1 / 3) < 0.02
 
 
-def test_fused_kernel_equals_the_numpy_step_bit_for_bit(rng):
-    from pso_decpomdp.optimizers.pso_kernel import pso_move
-
+def test_fused_kernel_equals_the_loop_reference_bit_for_bit(rng):
     shape = (13, 7)
     x, v, pbest = (rng.normal(size=shape) for _ in range(3))
     nbest = np.broadcast_to(rng.normal(size=7), shape)  # gbest, as ask() passes it
     draws = rng.random((2, *shape))
     fused = pso_move(x, v, pbest, nbest, 0.7, 1.5, 0.6, draws)
-    numpy = pso_step(x, v, pbest, nbest, 0.7, 1.5 * draws[0], 0.6 * draws[1])
-    for a, b in zip(fused, numpy):
+    loops = pso_step_reference(x, v, pbest, nbest, 0.7, 1.5 * draws[0], 0.6 * draws[1])
+    for a, b in zip(fused, loops):
         np.testing.assert_array_equal(a, b)

@@ -98,7 +98,9 @@ def test_dice_moves_xi_towards_the_best_samples_by_alpha():
     tables = np.array([[0, 0], [1, 1], [1, 0], [0, 1]], float)
     state = opt.tell(state, tables, np.array([1.0, 3.0, 2.0, 3.0]))  # best: rows 1, 3
     np.testing.assert_allclose(state.probabilities[0], [[0.75 * 0.5 + 0.25 * 0.5] * 2])
-    np.testing.assert_allclose(state.probabilities[1], [[0.75 * 0.5, 0.75 * 0.5 + 0.25]])
+    np.testing.assert_allclose(
+        state.probabilities[1], [[0.75 * 0.5, 0.75 * 0.5 + 0.25]]
+    )
     np.testing.assert_array_equal(state.best_position, [1, 1])  # a tie keeps the first
 
 
@@ -119,16 +121,27 @@ def build(*overrides):
 @pytest.mark.parametrize(
     "overrides, message",
     [
-        (["optimizer=dice", "optimizer.n_samples=5", "optimizer.n_best=6"],
-         "optimizer.n_best must be <= n_samples"),
+        (
+            ["optimizer=dice", "optimizer.n_samples=5", "optimizer.n_best=6"],
+            "optimizer.n_best must be <= n_samples",
+        ),
         (["optimizer=dice", "optimizer.alpha=0"], "optimizer.alpha must be in (0, 1]"),
-        (["optimizer=dice", "optimizer.alpha=1.5"], "optimizer.alpha must be in (0, 1]"),
+        (
+            ["optimizer=dice", "optimizer.alpha=1.5"],
+            "optimizer.alpha must be in (0, 1]",
+        ),
         (["optimizer=cmaes", "optimizer.sigma0=0"], "optimizer.sigma0 must be > 0"),
         (["optimizer=cmaes", "optimizer.popsize=1"], "optimizer.popsize must be >= 2"),
         (["optimizer=dice", "policy=mlp"], "optimizer: DICE searches action tables"),
-        (["optimizer=dp_jesp", "policy=mlp"], "optimizer: DPJESP searches action tables"),
+        (
+            ["optimizer=dp_jesp", "policy=mlp"],
+            "optimizer: DPJESP searches action tables",
+        ),
         (["optimizer=cmaes", "policy=tabular"], "policy: tabular is searched by"),
-        (["optimizer=dp_jesp", "problem.horizon=9"], "optimizer.max_cells (50,000,000) is too small"),
+        (
+            ["optimizer=dp_jesp", "problem.horizon=9"],
+            "optimizer.max_cells (50,000,000) is too small",
+        ),
     ],
 )
 def test_impossible_options_name_their_key(overrides, message):
@@ -139,17 +152,24 @@ def test_impossible_options_name_their_key(overrides, message):
 
 def test_a_planner_needs_a_finite_model():
     with initialize_config_module("pso_decpomdp.conf", version_base="1.3"):
-        cfg = compose("config", overrides=["problem=tiger", "optimizer=dp_jesp",
-                                           "policy=mlp"])
-    with pytest.raises(cli.ConfigError, match="optimizer: DPJESP searches action tables"):
+        cfg = compose(
+            "config", overrides=["problem=tiger", "optimizer=dp_jesp", "policy=mlp"]
+        )
+    with pytest.raises(
+        cli.ConfigError, match="optimizer: DPJESP searches action tables"
+    ):
         cli.build(cfg)
 
 
 @pytest.mark.parametrize(
     "overrides, budget",
-    [([], 200 * 50), (["evaluations=777"], 777), (["optimizer=dice"], 50 * 50),
-     (["optimizer=dice", "optimizer.iterations=null", "evaluations=123"], 123),
-     (["optimizer=brute_force", "problem.horizon=2"], 3**3 * 3**3)],
+    [
+        ([], 200 * 50),
+        (["evaluations=777"], 777),
+        (["optimizer=dice"], 50 * 50),
+        (["optimizer=dice", "optimizer.iterations=null", "evaluations=123"], 123),
+        (["optimizer=brute_force", "problem.horizon=2"], 3**3 * 3**3),
+    ],
 )
 def test_trial_budget(overrides, budget):
     with initialize_config_module("pso_decpomdp.conf", version_base="1.3"):

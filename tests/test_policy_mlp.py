@@ -65,7 +65,9 @@ def test_action_tables_take_the_argmax_and_heading_is_pi_tanh(rng):
     hp = rng.normal(size=(3, heading_policy.n_params))
     heading = heading_policy.act_heading(hp, obs)
     assert heading.shape == (3, 5, 2)
-    np.testing.assert_allclose(heading, np.pi * np.tanh(heading_policy.forward(hp, obs)[..., 0]))
+    np.testing.assert_allclose(
+        heading, np.pi * np.tanh(heading_policy.forward(hp, obs)[..., 0])
+    )
     assert np.all(np.abs(heading) < np.pi)
 
 

@@ -154,7 +154,11 @@ def test_failed_trials_are_left_out_of_figures_and_statistics(tmp_path):
     job = write_job(tmp_path / "run", "tiger", "pso", [144.0, 100.0, 100.0])
     trials = pd.read_csv(job / "trials.csv")
     trials["status"], trials["error"] = "ok", ""
-    trials.loc[1, ["best_fitness", "status", "error"]] = [float("nan"), "failed", "boom"]
+    trials.loc[1, ["best_fitness", "status", "error"]] = [
+        float("nan"),
+        "failed",
+        "boom",
+    ]
     trials.to_csv(job / "trials.csv", index=False)
     run = load_run(job)
     assert list(run.trials.best_fitness) == [144.0, 100.0]

@@ -18,7 +18,8 @@ GATE = {"GATE_AFTER": str(3 * 5)}  # three trials of 5 evaluations
 
 
 def tables(run_dir):
-    """Result tables without timing columns, which are the only ones allowed to differ."""
+    """Result tables without timing columns, which are the only ones allowed to
+    differ."""
     out = {n: pd.read_csv(run_dir / f"{n}.csv") for n in ("trials", "iterations")}
     out["trials"] = out["trials"].drop(columns="wall_time_s")
     return out
@@ -113,8 +114,14 @@ def test_a_study_split_across_jobs_merges_to_the_whole(tmp_path):
     parts = []
     for offset in (0, 2):
         part = tmp_path / f"part{offset}"
-        done = run_cli("iterations=4", "n_particles=5", "trials=2", f"trial_offset={offset}",
-                       f"hydra.run.dir={part}", cwd=tmp_path)
+        done = run_cli(
+            "iterations=4",
+            "n_particles=5",
+            "trials=2",
+            f"trial_offset={offset}",
+            f"hydra.run.dir={part}",
+            cwd=tmp_path,
+        )
         assert done.returncode == 0, done.stderr
         parts.append(tables(part))
     merged = {n: pd.concat([p[n] for p in parts], ignore_index=True) for n in parts[0]}
@@ -159,10 +166,25 @@ def test_a_failed_job_does_not_stop_the_rest_of_the_sweep(tmp_path):
     sweep = tmp_path / "sweep"
     env = {**os.environ, "PYTHONPATH": str(REPO / "tests")}
     done = subprocess.run(
-        [str(CLI), "-m", "problem._target_=faulty_problem.FaultyTiger", "trials=3",
-         "iterations=4", "n_particles=5", "seed=1,2", "quiet=true",
-         f"hydra.sweep.dir={sweep}"],
-        check=False, cwd=tmp_path, capture_output=True, text=True, env=env, timeout=120,
+        [
+            str(CLI),
+            "-m",
+            "problem._target_=faulty_problem.FaultyTiger",
+            "trials=3",
+            "iterations=4",
+            "n_particles=5",
+            "seed=1,2",
+            "quiet=true",
+            f"hydra.sweep.dir={sweep}",
+        ],
+        check=False,
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=120,
     )
     assert done.returncode == 1 and "trials failed" in done.stderr
-    assert (sweep / "0" / "trials.csv").exists() and (sweep / "1" / "trials.csv").exists()
+    assert (sweep / "0" / "trials.csv").exists() and (
+        sweep / "1" / "trials.csv"
+    ).exists()

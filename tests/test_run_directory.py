@@ -108,7 +108,9 @@ def test_a_damaged_or_unknown_trial_file_is_refused_naming_it(tmp_path, damage):
     assert snapshot(out) == before
 
 
-@pytest.mark.parametrize("content", [b"", b'{"format": 2, "sha2', b"[1, 2]", b"\xff\xfe"])
+@pytest.mark.parametrize(
+    "content", [b"", b'{"format": 2, "sha2', b"[1, 2]", b"\xff\xfe"]
+)
 def test_a_damaged_run_json_is_one_line(tmp_path, content):
     out = finished_run(tmp_path)
     (out / "run.json").write_bytes(content)
@@ -132,7 +134,13 @@ def test_checksums_in_run_json_match_the_trial_files(tmp_path):
 # -- 2. a refused run leaves every file as it was; labels from run.json only --------
 def test_a_refused_sweep_changes_no_file_and_the_report_keeps_its_labels(tmp_path):
     sweep = tmp_path / "S"
-    base = ("-m", "trials=2", "iterations=3", "n_particles=5", f"hydra.sweep.dir={sweep}")
+    base = (
+        "-m",
+        "trials=2",
+        "iterations=3",
+        "n_particles=5",
+        f"hydra.sweep.dir={sweep}",
+    )
     assert run_cli(*base, "optimizer.w=0.4,0.9", cwd=tmp_path).returncode == 0
     before = snapshot(sweep)
     refused = run_cli(*base, "optimizer.w=0.1,0.2", cwd=tmp_path)
@@ -243,9 +251,12 @@ def test_sigterm_during_start_up_exits_130(tmp_path):
 
 
 def test_sigterm_while_the_final_csvs_are_written_keeps_them_consistent(tmp_path):
-    patch = ("import os, signal; import pso_decpomdp.experiment.cli as c; real = c.atomic_write_csv; "
-             "c.atomic_write_csv = lambda f, p: (os.kill(os.getpid(), signal.SIGTERM), "
-             "real(f, p))")
+    patch = (
+        "import os, signal; import pso_decpomdp.experiment.write as c; real = "
+        "c.atomic_write_csv; "
+        "c.atomic_write_csv = lambda f, p: (os.kill(os.getpid(), signal.SIGTERM), "
+        "real(f, p))"
+    )
     out = tmp_path / "run"
     proc = _entry(patch, *TINY, f"hydra.run.dir={out}", cwd=tmp_path)
     _, err = proc.communicate(timeout=120)
@@ -331,7 +342,8 @@ def test_an_output_root_that_cannot_hold_runs_is_one_line(tmp_path, where):
     assert code == 2 and len(lines) == 1 and f"cannot write {root}/" in lines[0]
 
 
-# -- 10. no silent shrinking ------------------------------------------------------------
+# -- 10. no silent shrinking
+# ------------------------------------------------------------
 def test_fewer_trials_into_a_finished_directory_keep_every_trial_visible(tmp_path):
     out = tmp_path / "run"
     assert run_cli("trials=6", "iterations=3", "n_particles=5", f"hydra.run.dir={out}",
@@ -356,12 +368,24 @@ def test_a_run_where_every_fitness_is_nan_does_not_exit_0(tmp_path):
     out = tmp_path / "run"
     env = {**os.environ, "PYTHONPATH": str(REPO / "tests"), "HYDRA_FULL_ERROR": "0"}
     done = subprocess.run(
-        [str(CLI), "problem._target_=faulty_problem.NonFiniteTiger", *TINY,
-         "quiet=true", f"hydra.run.dir={out}"],
-        check=False, cwd=tmp_path, capture_output=True, text=True, env=env, timeout=120,
+        [
+            str(CLI),
+            "problem._target_=faulty_problem.NonFiniteTiger",
+            *TINY,
+            "quiet=true",
+            f"hydra.run.dir={out}",
+        ],
+        check=False,
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=120,
     )
     assert done.returncode == 1
     assert "3 of 3 trials failed" in one_error_line(done)
     trials = pd.read_csv(out / "trials.csv")
     assert set(trials.status) == {"failed"}
-    assert trials.error.str.startswith("every fitness was NaN or infinite (15 of 15").all()
+    assert trials.error.str.startswith(
+        "every fitness was NaN or infinite (15 of 15"
+    ).all()

@@ -45,8 +45,17 @@ def test_serial_and_parallel_runs_give_identical_tables():
 def test_a_trial_does_not_depend_on_the_other_trials():
     opt = PSO(n_particles=6)
     alone = run_trial(2, 11, PROBLEM, POLICY, opt, 30)
-    together = list(run_trials(PROBLEM, POLICY, opt, trial_ids=[0, 1, 2], evaluations=30,
-                               seed=11, quiet=True))[2]
+    together = list(
+        run_trials(
+            PROBLEM,
+            POLICY,
+            opt,
+            trial_ids=[0, 1, 2],
+            evaluations=30,
+            seed=11,
+            quiet=True,
+        )
+    )[2]
     np.testing.assert_array_equal(alone.best_params, together.best_params)
     assert alone.best_fitness == together.best_fitness
 
@@ -54,23 +63,45 @@ def test_a_trial_does_not_depend_on_the_other_trials():
 def test_history_is_consistent_with_the_budget():
     frames = study(1)
     it = frames["iterations"]
-    assert list(it.columns) == ["problem", "optimizer", "trial", "iteration", "n_evaluations",
-                                "best_fitness", "mean_fitness", "best_so_far"]
+    assert list(it.columns) == [
+        "problem",
+        "optimizer",
+        "trial",
+        "iteration",
+        "n_evaluations",
+        "best_fitness",
+        "mean_fitness",
+        "best_so_far",
+    ]
     for _, rows in it.groupby("trial"):
         assert list(rows.n_evaluations) == [6, 12, 18, 24, 30]
         assert rows.best_so_far.is_monotonic_increasing
-        np.testing.assert_array_equal(rows.best_so_far, np.maximum.accumulate(rows.best_fitness))
+        np.testing.assert_array_equal(
+            rows.best_so_far, np.maximum.accumulate(rows.best_fitness)
+        )
         assert np.all(rows.mean_fitness <= rows.best_fitness)
     trials = frames["trials"]
-    assert list(trials.columns) == ["problem", "optimizer", "trial", "seed", "best_fitness",
-                                    "n_evaluations", "n_nonfinite", "wall_time_s", "status", "error"]
+    assert list(trials.columns) == [
+        "problem",
+        "optimizer",
+        "trial",
+        "seed",
+        "best_fitness",
+        "n_evaluations",
+        "n_nonfinite",
+        "wall_time_s",
+        "status",
+        "error",
+    ]
     final = it.groupby("trial").best_so_far.last().to_numpy()
     np.testing.assert_array_equal(trials.best_fitness, final)
 
 
 def test_best_params_reproduce_the_best_fitness():
     result = run_trial(0, 5, PROBLEM, POLICY, RandomSearch(n_particles=10), 40)
-    rescored = PROBLEM.evaluate(POLICY, result.best_params[None], np.random.default_rng(0))
+    rescored = PROBLEM.evaluate(
+        POLICY, result.best_params[None], np.random.default_rng(0)
+    )
     assert rescored[0] == result.best_fitness
 
 

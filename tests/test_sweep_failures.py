@@ -32,9 +32,16 @@ def test_a_job_with_a_bad_config_does_not_stop_the_others(tmp_path, launcher):
     assert failed.error.iloc[0].startswith("optimizer.w must be")
     assert sorted(table[table.status == "ok"]["optimizer.w"].unique()) == [0.5, 0.7]
     # The report command names the failed job too, and so does a rerun that fixes it.
-    report = subprocess.run([str(REPORT), "sweep", str(sweep)], capture_output=True,
-                            text=True, check=False, timeout=120)
-    assert report.returncode == 0 and "job 0 failed: optimizer.w must be" in report.stderr
+    report = subprocess.run(
+        [str(REPORT), "sweep", str(sweep)],
+        capture_output=True,
+        text=True,
+        check=False,
+        timeout=120,
+    )
+    assert (
+        report.returncode == 0 and "job 0 failed: optimizer.w must be" in report.stderr
+    )
     with pytest.warns(UserWarning, match="job failed, not in the figures: optimizer.w"):
         data = load_run(sweep)
     assert set(data.trials.job) == {"1", "2"}
@@ -58,11 +65,23 @@ def test_a_job_whose_trials_failed_is_one_line_and_the_sweep_goes_on(tmp_path):
 
 def test_sweep_out_pointing_at_a_directory_is_one_line(tmp_path):
     sweep = tmp_path / "S"
-    assert run_cli("-m", *TINY, "optimizer.w=0.4,0.7", f"hydra.sweep.dir={sweep}",
-                   cwd=tmp_path).returncode == 0
+    assert (
+        run_cli(
+            "-m", *TINY, "optimizer.w=0.4,0.7", f"hydra.sweep.dir={sweep}", cwd=tmp_path
+        ).returncode
+        == 0
+    )
     target = tmp_path / "existing"
     target.mkdir()
-    done = subprocess.run([str(REPORT), "sweep", str(sweep), "--out", str(target)],
-                          capture_output=True, text=True, check=False, timeout=120)
+    done = subprocess.run(
+        [str(REPORT), "sweep", str(sweep), "--out", str(target)],
+        capture_output=True,
+        text=True,
+        check=False,
+        timeout=120,
+    )
     assert done.returncode == 2
-    assert done.stderr.strip() == f"error: {target}: is a directory; --out takes a file name"
+    assert (
+        done.stderr.strip()
+        == f"error: {target}: is a directory; --out takes a file name"
+    )

@@ -15,7 +15,10 @@ def table(first, second):
     """Joint table from per-agent (HL, HR) first actions and a 2x2 second-step rule."""
     rows = []
     for agent in range(2):
-        rows.append(list(first[agent]) + [second[agent][o1][o2] for o1 in (0, 1) for o2 in (0, 1)])
+        rows.append(
+            list(first[agent])
+            + [second[agent][o1][o2] for o1 in (0, 1) for o2 in (0, 1)]
+        )
     return np.array([rows])
 
 
@@ -28,7 +31,10 @@ def test_reward_table_is_nair_et_al():
     SL, SR = tiger.TIGER_LEFT, tiger.TIGER_RIGHT
     assert tiger.joint_reward(SL, LISTEN, LISTEN) == -2
     assert tiger.joint_reward(SL, L, L) == -50 and tiger.joint_reward(SL, R, R) == 20
-    assert tiger.joint_reward(SR, R, LISTEN) == -101 and tiger.joint_reward(SR, LISTEN, L) == 9
+    assert (
+        tiger.joint_reward(SR, R, LISTEN) == -101
+        and tiger.joint_reward(SR, LISTEN, L) == 9
+    )
     assert tiger.joint_reward(SL, L, R) == -100 == tiger.joint_reward(SR, R, L)
 
 

@@ -41,7 +41,8 @@ def instances() -> dict[str, Path]:
 
 
 def instance_path(name: str) -> Path:
-    """Path of the bundled benchmark ``name``; ValueError listing the names if unknown."""
+    """Path of the bundled benchmark ``name``; ValueError listing the names if
+    unknown."""
     known = instances()
     if name not in known:
         raise ValueError(
@@ -93,7 +94,8 @@ def optima() -> dict[tuple[str, int, str], Optimum]:
 def optimum(
     instance: str | None, horizon: int, discount: str = "one"
 ) -> Optimum | None:
-    """The published optimum of a bundled instance at ``horizon``, or None if unknown."""
+    """The published optimum of a bundled instance at ``horizon``, or None if
+    unknown."""
     if instance is None:
         return None
     return optima().get((instance, int(horizon), discount))
@@ -105,7 +107,8 @@ def exceeds_optimum(value: float, optimum_value: float) -> bool:
 
 
 def reaches_optimum(value: float, optimum_value: float) -> bool:
-    """True if ``value`` is the optimum within the published rounding (1e-6 relative)."""
+    """True if ``value`` is the optimum within the published rounding (1e-6
+    relative)."""
     return math.isfinite(value) and (
         value >= optimum_value - OPTIMUM_RTOL * max(1.0, abs(optimum_value))
     )

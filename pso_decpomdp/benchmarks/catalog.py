@@ -19,7 +19,9 @@ LISTED_HORIZONS = 10
 def _optima_text(values: dict[int, float]) -> str:
     if not values:
         return "–"
-    short = [f"h{h} {v:.10g}" for h, v in sorted(values.items()) if h <= LISTED_HORIZONS]
+    short = [
+        f"h{h} {v:.10g}" for h, v in sorted(values.items()) if h <= LISTED_HORIZONS
+    ]
     long = sorted(h for h in values if h > LISTED_HORIZONS)
     if len(long) > LISTED_HORIZONS:
         short.append(f"h{long[0]}–h{long[-1]} ({len(long)} values)")
@@ -29,7 +31,8 @@ def _optima_text(values: dict[int, float]) -> str:
 
 
 def benchmark_table() -> pd.DataFrame:
-    """Every bundled instance with agents, |S|, |A_i|, |Ω_i|, discount and optima (γ = 1)."""
+    """Every bundled instance with agents, |S|, |A_i|, |Ω_i|, discount and optima (γ =
+    1)."""
     published: dict[str, dict[int, float]] = defaultdict(dict)
     for (instance, horizon, discount), known in optima().items():
         if discount == "one":
@@ -55,6 +58,10 @@ def markdown(table: pd.DataFrame) -> str:
     """The table as GitHub markdown (no extra dependency)."""
     header = "| " + " | ".join(table.columns) + " |"
     rule = "|" + "|".join("---" for _ in table.columns) + "|"
-    body = ["| " + " | ".join(f"{v:g}" if isinstance(v, float) else str(v)
-                              for v in row) + " |" for row in table.itertuples(index=False)]
+    body = [
+        "| "
+        + " | ".join(f"{v:g}" if isinstance(v, float) else str(v) for v in row)
+        + " |"
+        for row in table.itertuples(index=False)
+    ]
     return "\n".join([header, rule, *body])

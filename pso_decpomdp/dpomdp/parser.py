@@ -11,7 +11,8 @@ line and the offending token.
 Checks beyond the grammar: numbers are ASCII and finite, every probability lies in
 [0, 1] and every distribution (start, T rows, O rows) sums to 1 within
 ``PROBABILITY_TOLERANCE``, the discount lies in (0, 1], names are unique, and the
-declared sizes are checked against the memory limit (``pso_decpomdp.rundir.limits``) before
+declared sizes are checked against the memory limit (``pso_decpomdp.rundir.limits``)
+before
 any table is allocated.
 """
 
@@ -274,7 +275,8 @@ def _start(lines: _Lines, states: _Index) -> np.ndarray:
 
 
 def _check_table_sizes(lines: _Lines, n_states: int, action_names, observation_names):
-    """Refuse, before allocating, models whose O (JA x S x JO) or R (S x JA) is too big."""
+    """Refuse, before allocating, models whose O (JA x S x JO) or R (S x JA) is too
+    big."""
     n_ja = int(np.prod([len(a) for a in action_names], dtype=object))
     n_jo = int(np.prod([len(o) for o in observation_names], dtype=object))
     item = lines.peek()
@@ -646,7 +648,8 @@ class _Body:
 
 
 def decode_text(data: bytes, source: str) -> str:
-    """UTF-8 text of a file; a byte that is not UTF-8 is a DpomdpError naming its line."""
+    """UTF-8 text of a file; a byte that is not UTF-8 is a DpomdpError naming its
+    line."""
     try:
         return data.decode("utf-8")
     except UnicodeDecodeError as err:

@@ -24,13 +24,17 @@ def _build(group: str, node: DictConfig, objects: dict | None = None, **extra):
     """
     try:
         if objects:
-            return instantiate(node, _convert_="all", _partial_=True, **extra)(**objects)
+            return instantiate(node, _convert_="all", _partial_=True, **extra)(
+                **objects
+            )
         return instantiate(node, _convert_="all", **extra)
     except Exception as err:  # noqa: BLE001 (Hydra wraps every constructor error)
         message = str(err.__cause__ or err)
         # Library messages start with the offending field: make it a full config key.
         key = message.split(" ", 1)[0].split("[", 1)[0]
-        raise ConfigError(f"{group}.{message}" if key in node else f"{group}: {message}") from None
+        raise ConfigError(
+            f"{group}.{message}" if key in node else f"{group}: {message}"
+        ) from None
 
 
 def build(cfg: DictConfig):
@@ -55,7 +59,9 @@ def build(cfg: DictConfig):
         raise ConfigError(_kind_mismatch(optimizer_class, kind))
     options = OmegaConf.to_container(cfg.policy, resolve=True)
     options.pop("_target_")
-    policy = _build_with("policy", options, lambda: policy_class.for_problem(problem, **options))
+    policy = _build_with(
+        "policy", options, lambda: policy_class.for_problem(problem, **options)
+    )
     options, objects = _optimizer_options(cfg, optimizer_class, kind, problem, policy)
     optimizer = _build("optimizer", cfg.optimizer, objects, **options)
     return problem, policy, optimizer
@@ -74,11 +80,14 @@ def _optimizer_options(cfg: DictConfig, cls: type, kind: str, problem, policy):
     if cls.needs_model:
         if problem.model is None:
             raise ConfigError(
-                f"optimizer: {cls.__name__} plans with the model of a finite Dec-POMDP; "
+                f"optimizer: {cls.__name__} plans with the model of a finite "
+                "Dec-POMDP; "
                 "use problem=dpomdp or problem=dectiger"
             )
         objects = {
-            "model": problem.model, "horizon": problem.horizon, "discount": problem.gamma
+            "model": problem.model,
+            "horizon": problem.horizon,
+            "discount": problem.gamma,
         }
     return options, objects
 
@@ -105,17 +114,22 @@ def _build_with(group: str, node, make):
     except ValueError as err:
         message = str(err)
         key = message.split(" ", 1)[0].split("[", 1)[0]
-        raise ConfigError(f"{group}.{message}" if key in node else f"{group}: {message}") from None
+        raise ConfigError(
+            f"{group}.{message}" if key in node else f"{group}: {message}"
+        ) from None
 
 
 def _kind_mismatch(optimizer_class: type, kind: str) -> str:
     """The refusal of a searcher and a policy of different parameter kinds; the
     options it suggests are read from the registry (conf/<group>/*.yaml)."""
     name = optimizer_class.__name__
-    policies = [f"policy={p}" for p in registry.options_where(
-        "policy", lambda c: c.params_kind == kind)]
+    policies = [
+        f"policy={p}"
+        for p in registry.options_where("policy", lambda c: c.params_kind == kind)
+    ]
     if kind == TABLES:
-        return f"optimizer: {name} searches action tables; use {registry.or_list(policies)}"
+        use = registry.or_list(policies)
+        return f"optimizer: {name} searches action tables; use {use}"
     tables = registry.options_where("policy", lambda c: c.params_kind == TABLES)
     searchers = registry.options_where("optimizer", lambda c: c.searches == TABLES)
     return (

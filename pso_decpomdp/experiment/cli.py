@@ -56,12 +56,20 @@ def _fail(err: Exception, status: int) -> float:
         raise SystemExit(status) from None
     job = hydra_cfg.job.num
     print(f"{line} (job {job})", file=sys.stderr)
-    callbacks.report_job(Path(hydra_cfg.sweep.dir), Path(hydra_cfg.runtime.output_dir),
-                         job, status, str(err), list(hydra_cfg.overrides.task))
+    callbacks.report_job(
+        Path(hydra_cfg.sweep.dir),
+        Path(hydra_cfg.runtime.output_dir),
+        job,
+        status,
+        str(err),
+        list(hydra_cfg.overrides.task),
+    )
     return float("nan")
 
 
-@hydra.main(version_base="1.3", config_path="pkg://pso_decpomdp.conf", config_name="config")
+@hydra.main(
+    version_base="1.3", config_path="pkg://pso_decpomdp.conf", config_name="config"
+)
 def _hydra_main(cfg: DictConfig) -> float:
     hydra_cfg = HydraConfig.get()
     out_dir = Path(hydra_cfg.runtime.output_dir)

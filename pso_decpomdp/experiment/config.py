@@ -62,13 +62,18 @@ def schema(group: str, target: str) -> type:
         if not f.init or f.name in FILLED_IN[group]:
             continue
         default = f.default
-        if default is dataclasses.MISSING and f.default_factory is not dataclasses.MISSING:
+        if (
+            default is dataclasses.MISSING
+            and f.default_factory is not dataclasses.MISSING
+        ):
             default = f.default_factory()
         if isinstance(default, tuple):
             default = _as_lists(default)
         kind = _config_type(hints[f.name])
         if isinstance(default, list):
-            specs.append((f.name, kind, field(default_factory=lambda d=default: list(d))))
+            specs.append(
+                (f.name, kind, field(default_factory=lambda d=default: list(d)))
+            )
         else:
             specs.append((f.name, kind, field(default=default)))
     return dataclasses.make_dataclass(f"{cls.__name__}Config", specs)

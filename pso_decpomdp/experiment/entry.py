@@ -33,7 +33,9 @@ def main() -> None:
     """``decpomdp-pso``: run the Hydra app; SIGTERM/Ctrl-C end with status 130."""
     signals.install()
     full_error = os.environ.get("HYDRA_FULL_ERROR") == "1"
-    os.environ["HYDRA_FULL_ERROR"] = "1"  # let errors reach us instead of Hydra's report
+    os.environ["HYDRA_FULL_ERROR"] = (
+        "1"  # let errors reach us instead of Hydra's report
+    )
     try:
         from hydra.errors import HydraException
         from omegaconf.errors import OmegaConfBaseException

@@ -31,7 +31,8 @@ class TrialsFailed(RuntimeError):
 
 
 def run(cfg: DictConfig, out_dir: Path, overrides: list[str] | None = None) -> float:
-    """Run (or resume) the configured study in ``out_dir``; returns the mean best fitness.
+    """Run (or resume) the configured study in ``out_dir``; returns the mean best
+    fitness.
 
     The directory is locked for the whole run and checked before anything is written
     into it, so a refused run leaves it as it was. Every finished trial is stored at
@@ -58,9 +59,12 @@ def run(cfg: DictConfig, out_dir: Path, overrides: list[str] | None = None) -> f
                     out_dir, cfg, HydraConfig.instance().cfg, store.meta["overrides"]
                 )
         if stale:
-            log.info("removed %d stale temporary file(s) of an interrupted run", len(stale))
-        return _run_trials(cfg, out_dir, store, stored, problem, policy, optimizer,
-                           evaluations)
+            log.info(
+                "removed %d stale temporary file(s) of an interrupted run", len(stale)
+            )
+        return _run_trials(
+            cfg, out_dir, store, stored, problem, policy, optimizer, evaluations
+        )
 
 
 def _labels(cfg: DictConfig, problem, optimizer) -> dict:

@@ -47,7 +47,9 @@ class TrialResult:
 HISTORY_COLUMNS = list(result_files.HISTORY)
 
 
-def trial_streams(seed: int, trial: int) -> tuple[np.random.Generator, np.random.Generator]:
+def trial_streams(
+    seed: int, trial: int
+) -> tuple[np.random.Generator, np.random.Generator]:
     """(rng_ask, rng_eval) of a trial: independent children of its own SeedSequence."""
     sequence = np.random.SeedSequence(entropy=seed, spawn_key=(trial,))
     ask_seq, eval_seq = sequence.spawn(2)
@@ -55,7 +57,8 @@ def trial_streams(seed: int, trial: int) -> tuple[np.random.Generator, np.random
 
 
 def sanitize_fitness(fitness: np.ndarray) -> tuple[np.ndarray, int]:
-    """Stated rule: a NaN or infinite fitness counts as -inf, the worst; returns count."""
+    """Stated rule: a NaN or infinite fitness counts as -inf, the worst; returns
+    count."""
     fitness = np.asarray(fitness, dtype=np.float64)
     nonfinite = ~np.isfinite(fitness)
     return np.where(nonfinite, -np.inf, fitness), int(nonfinite.sum())
@@ -78,15 +81,22 @@ def run_trial(
         )
     except Exception as err:  # noqa: BLE001 (one bad trial must not stop the rest)
         return TrialResult(
-            trial=trial, best_fitness=float("nan"), n_evaluations=0, n_nonfinite=0,
-            wall_time_s=time.perf_counter() - start, best_params=np.zeros(policy.n_params),
-            history=pd.DataFrame(columns=HISTORY_COLUMNS), paths=None,
-            status="failed", error=f"{type(err).__name__}: {err}",
+            trial=trial,
+            best_fitness=float("nan"),
+            n_evaluations=0,
+            n_nonfinite=0,
+            wall_time_s=time.perf_counter() - start,
+            best_params=np.zeros(policy.n_params),
+            history=pd.DataFrame(columns=HISTORY_COLUMNS),
+            paths=None,
+            status="failed",
+            error=f"{type(err).__name__}: {err}",
         )
     if result.n_evaluations and result.n_nonfinite == result.n_evaluations:
         # Not a result: every policy scored NaN or infinity (counted as -inf).
         return replace(
-            result, status="failed",
+            result,
+            status="failed",
             error=f"every fitness was NaN or infinite ({result.n_nonfinite} of "
             f"{result.n_evaluations} evaluations)",
         )
@@ -127,7 +137,9 @@ def optimize(
         n_nonfinite += bad
         finite = fitness[np.isfinite(fitness)]
         mean = float(finite.mean()) if finite.size else -np.inf
-        rows.append((iteration, n_evaluations, float(fitness.max()), mean, state.best_fitness))
+        rows.append(
+            (iteration, n_evaluations, float(fitness.max()), mean, state.best_fitness)
+        )
         if iteration in record:
             frame = problem.paths(policy, state.best_position[None, :])
             paths.append(frame.assign(iteration=iteration))
@@ -230,11 +242,14 @@ def results_frames(
     )
     histories = [r.history.assign(trial=r.trial) for r in results if r.status == "ok"]
     iterations = pd.concat(
-        histories or [pd.DataFrame(columns=["trial", *HISTORY_COLUMNS])], ignore_index=True
+        histories or [pd.DataFrame(columns=["trial", *HISTORY_COLUMNS])],
+        ignore_index=True,
     )
     iterations = iterations[["trial"] + [c for c in iterations if c != "trial"]]
     frames = {"trials": trials, "iterations": iterations}
-    path_frames = [r.paths.assign(trial=r.trial) for r in results if r.paths is not None]
+    path_frames = [
+        r.paths.assign(trial=r.trial) for r in results if r.paths is not None
+    ]
     if path_frames:
         paths = pd.concat(path_frames, ignore_index=True)
         frames["paths"] = paths[["trial", *result_files.PATH]]

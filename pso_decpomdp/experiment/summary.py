@@ -48,9 +48,12 @@ def run_summary(
         lines += _distribution(best)
     if optimum is not None and np.isfinite(optimum):
         reached = sum(reaches_optimum(v, optimum) for v in best)
-        lines.append(f"  known optimum {optimum:g}: reached by {reached} of {best.size}")
+        lines.append(
+            f"  known optimum {optimum:g}: reached by {reached} of {best.size}"
+        )
     lines.append(f"results: {out_dir}")
     lines.append(
-        f"figures: decpomdp-pso-report figures {out_dir}  (or make figures RUN={out_dir})"
+        f"figures: decpomdp-pso-report figures {out_dir}  (or make figures "
+        f"RUN={out_dir})"
     )
     return "\n".join(lines)

@@ -70,10 +70,14 @@ def check_run_options(cfg: DictConfig) -> None:
     if cfg.n_jobs == 0:
         raise ConfigError("n_jobs must be a positive count or negative (joblib), not 0")
     if any(i < 0 for i in cfg.record_iterations):
-        raise ConfigError(f"record_iterations must be >= 0, got {list(cfg.record_iterations)}")
+        raise ConfigError(
+            f"record_iterations must be >= 0, got {list(cfg.record_iterations)}"
+        )
     try:  # results of every trial stay in memory until the CSVs are written
-        limits.check_size(f"trials={cfg.trials} x iterations={cfg.iterations} (the "
-                          "result tables)", 60.0 * cfg.trials * (cfg.iterations + 20))
+        limits.check_size(
+            f"trials={cfg.trials} x iterations={cfg.iterations} (the result tables)",
+            60.0 * cfg.trials * (cfg.iterations + 20),
+        )
     except limits.SizeError as err:
         raise ConfigError(str(err)) from None
 
@@ -81,7 +85,8 @@ def check_run_options(cfg: DictConfig) -> None:
 def check_budget(cfg: DictConfig, problem, policy) -> None:
     """Refuse a run whose swarms, evaluations or stored parameters would not fit.
 
-    Raises ConfigError. Estimates: each worker holds ~8 (particles x parameters) float64 arrays (positions,
+    Raises ConfigError. Estimates: each worker holds ~8 (particles x parameters)
+    float64 arrays (positions,
     velocities, personal bests, candidates, forward passes) plus what the problem says
     one evaluation of the swarm takes; the run keeps every trial's best parameters.
     """

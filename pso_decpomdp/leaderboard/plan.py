@@ -204,7 +204,9 @@ def make_plan(study: Study) -> Plan:
     names = [c.name for c in cells]
     duplicate = {n for n in names if names.count(n) > 1}
     if duplicate:
-        raise StudyError(f"{study.name}: cell name(s) {', '.join(sorted(duplicate))} twice")
+        raise StudyError(
+            f"{study.name}: cell name(s) {', '.join(sorted(duplicate))} twice"
+        )
     for name in study.tuning.cells:
         if name not in names:
             raise StudyError(
@@ -252,7 +254,9 @@ def cell_yaml(cell: PlannedCell) -> str:
         for part in parents:
             node = node.setdefault(part, {})
         node[leaf] = yaml.safe_load(value)
-    text = f"# @package _global_\n# Leaderboard cell {cell.name} (written by the plan).\n"
+    text = (
+        f"# @package _global_\n# Leaderboard cell {cell.name} (written by the plan).\n"
+    )
     body = ({"defaults": defaults} if defaults else {}) | values
     return text + yaml.safe_dump(body, sort_keys=False)
 
@@ -270,7 +274,9 @@ def multirun_overrides(
     plan: Plan, searcher: Searcher, budget: int, root: Path, launcher: list[str]
 ) -> list[str]:
     """decpomdp-pso arguments of one (searcher, budget) multirun; [] if no job."""
-    cells = [j.cell for j in plan.jobs if j.searcher == searcher.name and j.budget == budget]
+    cells = [
+        j.cell for j in plan.jobs if j.searcher == searcher.name and j.budget == budget
+    ]
     if not cells:
         return []
     # The costliest first, so the launcher's last jobs are short ones.

@@ -114,7 +114,9 @@ def study_path(size: str) -> Path:
     path = STUDY_DIR / f"{size}.yaml"
     if not path.is_file():
         known = ", ".join(sorted(p.stem for p in STUDY_DIR.glob("*.yaml")))
-        raise StudyError(f"size={size}: no study conf/leaderboard/{size}.yaml (known: {known})")
+        raise StudyError(
+            f"size={size}: no study conf/leaderboard/{size}.yaml (known: {known})"
+        )
     return path
 
 
@@ -143,7 +145,9 @@ def registered_searchers() -> list[Searcher]:
     (``search_space.<key>=<range>`` entries fill its search space)."""
     out = []
     for option, entry in registry.entries("optimizer").items():
-        for line in re.findall(r"^# leaderboard:(.*)$", entry.path.read_text(), re.MULTILINE):
+        for line in re.findall(
+            r"^# leaderboard:(.*)$", entry.path.read_text(), re.MULTILINE
+        ):
             fields: dict[str, Any] = {"name": option, "optimizer": option}
             space: dict[str, str] = {}
             for word in line.split():
@@ -174,13 +178,17 @@ def check_study(study: Study, path: Path) -> None:
     """Refuse unknown names and impossible numbers, naming the key."""
     where = f"{path.name}:"
     if not study.budgets or any(b < 1 for b in study.budgets):
-        raise StudyError(f"{where} budgets must be positive counts, got {study.budgets}")
+        raise StudyError(
+            f"{where} budgets must be positive counts, got {study.budgets}"
+        )
     if study.trials < 1:
         raise StudyError(f"{where} trials must be >= 1, got {study.trials}")
     known = benchmarks.instances()
     if study.finite.instances != "all":
         if not isinstance(study.finite.instances, list):
-            raise StudyError(f"{where} finite.instances must be 'all' or a list of names")
+            raise StudyError(
+                f"{where} finite.instances must be 'all' or a list of names"
+            )
         for name in study.finite.instances:
             if name not in known:
                 raise StudyError(

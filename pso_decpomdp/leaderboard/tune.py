@@ -1,4 +1,5 @@
-"""One Optuna trial of make tune: a searcher's sampled hyperparameters on the tuning cells.
+"""One Optuna trial of make tune: a searcher's sampled hyperparameters on the tuning
+cells.
 
 A Hydra app (``python -m pso_decpomdp.leaderboard.tune -m ...``, config conf/tune.yaml)
 driven by Hydra's Optuna sweeper (TPE, study in SQLite). Each job composes the
@@ -48,11 +49,18 @@ def cell_overrides(cfg: DictConfig, searcher, cell, budget: int, trials: int,
         f"optimizer={searcher.optimizer}",
         f"policy={searcher.policy}",
         "~tuned",
-        *(f"optimizer.{k}={_value(v)}" for k, v in optimizer.items() if k != "_target_"),
+        *(
+            f"optimizer.{k}={_value(v)}"
+            for k, v in optimizer.items()
+            if k != "_target_"
+        ),
         *(f"policy.{k}={_value(v)}" for k, v in policy.items() if k != "_target_"),
         *(f"{key}={population}" for key in searcher.population_keys),
-        *([] if "n_particles" in searcher.population_keys
-          else [f"n_particles={cfg.n_particles}"]),
+        *(
+            []
+            if "n_particles" in searcher.population_keys
+            else [f"n_particles={cfg.n_particles}"]
+        ),
         f"iterations={budget // population}",
         f"trials={trials}",
         f"seed={seed}",
@@ -73,21 +81,30 @@ def objective(cfg: DictConfig) -> float:
         cell = plan.cell(name)
         run_cfg = compose(
             "config",
-            overrides=cell_overrides(cfg, searcher, cell, tuning.budget, tuning.trials,
-                                     tuning.seed),
+            overrides=cell_overrides(
+                cfg, searcher, cell, tuning.budget, tuning.trials, tuning.seed
+            ),
         )
         problem, policy, optimizer = cli.build(run_cfg)
         evaluations = cli.trial_budget(run_cfg, optimizer)
-        for result in run_trials(problem, policy, optimizer,
-                                 trial_ids=range(tuning.trials), evaluations=evaluations,
-                                 seed=tuning.seed, quiet=True):
+        for result in run_trials(
+            problem,
+            policy,
+            optimizer,
+            trial_ids=range(tuning.trials),
+            evaluations=evaluations,
+            seed=tuning.seed,
+            quiet=True,
+        ):
             value = result.best_fitness if result.status == "ok" else -np.inf
             scale = max(abs(cell.optimum), 1.0)
             gaps.append(min((cell.optimum - value) / scale, 1e6))  # -inf: a large gap
     return float(np.mean(gaps))
 
 
-@hydra.main(version_base="1.3", config_path="pkg://pso_decpomdp.conf", config_name="tune")
+@hydra.main(
+    version_base="1.3", config_path="pkg://pso_decpomdp.conf", config_name="tune"
+)
 def _main(cfg: DictConfig) -> float:
     try:
         return objective(cfg)

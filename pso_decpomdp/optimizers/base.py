@@ -90,7 +90,9 @@ def keep_best(state: State, candidates: np.ndarray, fitness: np.ndarray) -> Stat
     best = int(np.argmax(fitness))
     if fitness[best] > state.best_fitness:
         return replace(
-            state, best_position=candidates[best].copy(), best_fitness=float(fitness[best])
+            state,
+            best_position=candidates[best].copy(),
+            best_fitness=float(fitness[best]),
         )
     return state
 

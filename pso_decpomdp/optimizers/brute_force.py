@@ -89,7 +89,8 @@ class BruteForce(Optimizer):
     def ask(
         self, state: BruteForceState, rng: np.random.Generator
     ) -> tuple[np.ndarray, BruteForceState]:
-        """The next batch of tables (at most ``batch_size``), then from the start again."""
+        """The next batch of tables (at most ``batch_size``), then from the start
+        again."""
         if state.next_index >= self.count:  # only if asked past the budget
             state = replace(state, next_index=0)
         stop = min(state.next_index + self.batch_size, self.count)

@@ -126,7 +126,9 @@ class CMAES(Optimizer):
         check_positive("sigma0", self.sigma0)
         check_positive("init_position", self.init_position)
         if not self.popsize_factor >= 1:
-            raise ValueError(f"popsize_factor must be >= 1, got {self.popsize_factor!r}")
+            raise ValueError(
+                f"popsize_factor must be >= 1, got {self.popsize_factor!r}"
+            )
 
     def default_popsize(self, n_params: int) -> int:
         """cma's default population for ``n_params`` dimensions: 4 + floor(3 ln D)."""
@@ -152,11 +154,11 @@ class CMAES(Optimizer):
     def init(self, n_params: int, rng: np.random.Generator) -> CMAESState:
         popsize = self.popsize or self.default_popsize(n_params)
         strategy, normals = self._strategy(n_params, popsize, rng)
-        return CMAESState(
-            Owned((strategy, normals)), 0, np.zeros(n_params), -np.inf, 0
-        )
+        return CMAESState(Owned((strategy, normals)), 0, np.zeros(n_params), -np.inf, 0)
 
-    def ask(self, state: CMAESState, rng: np.random.Generator) -> tuple[np.ndarray, CMAESState]:
+    def ask(
+        self, state: CMAESState, rng: np.random.Generator
+    ) -> tuple[np.ndarray, CMAESState]:
         """One population from the current strategy, or from a restarted one."""
         strategy, normals = state.strategy.take()
         restarts = state.restarts

@@ -80,11 +80,15 @@ class DICE(Optimizer):
     table_shapes: tuple[tuple[int, int], ...] = ()
 
     searches = TABLES
-    budget_hint = ": n_samples x optimizer.iterations (optimizer.iterations=null gives the "\
+    budget_hint = (
+        ": n_samples x optimizer.iterations (optimizer.iterations=null gives the "
         "run's evaluations instead)"
+    )
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "table_shapes", table_shapes_of(self.table_shapes, "dice"))
+        object.__setattr__(
+            self, "table_shapes", table_shapes_of(self.table_shapes, "dice")
+        )
         check_positive("n_samples", self.n_samples, integer=True)
         check_positive("n_best", self.n_best, integer=True)
         if self.n_best > self.n_samples:
@@ -107,11 +111,16 @@ class DICE(Optimizer):
         uniform = tuple(np.full((h, a), 1.0 / a) for h, a in self.table_shapes)
         return DICEState(uniform, np.zeros(n_params), -np.inf, 0)
 
-    def ask(self, state: DICEState, rng: np.random.Generator) -> tuple[np.ndarray, DICEState]:
+    def ask(
+        self, state: DICEState, rng: np.random.Generator
+    ) -> tuple[np.ndarray, DICEState]:
         return sample_tables(state.probabilities, self.n_samples, rng), state
 
-    def tell(self, state: DICEState, candidates: np.ndarray, fitness: np.ndarray) -> DICEState:
-        """Fit xi to the best ``n_best`` (stable order: a tie keeps the earlier sample)."""
+    def tell(
+        self, state: DICEState, candidates: np.ndarray, fitness: np.ndarray
+    ) -> DICEState:
+        """Fit xi to the best ``n_best`` (stable order: a tie keeps the earlier
+        sample)."""
         if len(fitness) < self.n_samples:  # a batch cut by the budget: the last tell
             return tell_last(state, candidates, fitness)
         elite = candidates[np.argsort(-fitness, kind="stable")[: self.n_best]]
@@ -121,4 +130,6 @@ class DICE(Optimizer):
             for xi, f in zip(state.probabilities, frequencies)
         )
         state = keep_best(state, candidates, fitness)
-        return replace(state, probabilities=probabilities, iteration=state.iteration + 1)
+        return replace(
+            state, probabilities=probabilities, iteration=state.iteration + 1
+        )

@@ -42,29 +42,6 @@ class PSOState:
     iteration: int
 
 
-def pso_step(
-    position: np.ndarray,
-    velocity: np.ndarray,
-    pbest: np.ndarray,
-    nbest: np.ndarray,
-    w: float,
-    phi1: np.ndarray,
-    phi2: np.ndarray,
-) -> tuple[np.ndarray, np.ndarray]:
-    """One velocity and position update for the whole swarm, given the draws.
-
-    Args:
-        position, velocity, pbest, nbest: (P, D).
-        w: inertia.
-        phi1, phi2: (P, D) draws from U(0, c1) and U(0, c2).
-
-    Returns:
-        (new_velocity, new_position), each (P, D).
-    """
-    new_velocity = w * velocity + phi1 * (pbest - position) + phi2 * (nbest - position)
-    return new_velocity, position + new_velocity
-
-
 @dataclass(frozen=True)
 class PSO(Optimizer):
     """PSO hyperparameters, fixed for a run.
@@ -101,9 +78,13 @@ class PSO(Optimizer):
         check_positive("n_particles", self.n_particles, integer=True)
         for name in ("w", "c1", "c2"):
             if not np.isfinite(getattr(self, name)) or getattr(self, name) < 0:
-                raise ValueError(f"{name} must be finite and >= 0, got {getattr(self, name)!r}")
+                raise ValueError(
+                    f"{name} must be finite and >= 0, got {getattr(self, name)!r}"
+                )
         if self.topology not in ("global", "ring"):
-            raise ValueError(f"topology must be 'global' or 'ring', got {self.topology!r}")
+            raise ValueError(
+                f"topology must be 'global' or 'ring', got {self.topology!r}"
+            )
         check_positive("ring_radius", self.ring_radius, integer=True)
         check_positive("init_position", self.init_position)
         if self.init_velocity < 0:
@@ -129,19 +110,29 @@ class PSO(Optimizer):
             iteration=0,
         )
 
-    def ask(self, state: PSOState, rng: np.random.Generator) -> tuple[np.ndarray, PSOState]:
+    def ask(
+        self, state: PSOState, rng: np.random.Generator
+    ) -> tuple[np.ndarray, PSOState]:
         """Positions to evaluate: the initial swarm first, then one move per call."""
         if state.iteration == 0:
             return state.position, state
         shape = state.position.shape
-        if self.topology == "global":  # one global best: the best so far (ties: incumbent)
+        if (
+            self.topology == "global"
+        ):  # one global best: the best so far (ties: incumbent)
             nbest = np.broadcast_to(state.best_position, shape)
         else:
             nbest = ring_best(state.pbest, state.pbest_fitness, self.ring_radius)
         draws = rng.random((2, *shape))  # phi1 = c1 * draws[0], phi2 = c2 * draws[1]
         velocity, position = pso_move(
-            state.position, state.velocity, state.pbest, nbest,
-            self.w, self.c1, self.c2, draws,
+            state.position,
+            state.velocity,
+            state.pbest,
+            nbest,
+            self.w,
+            self.c1,
+            self.c2,
+            draws,
         )
         if self.velocity_clamp is not None:
             velocity = np.clip(velocity, -self.velocity_clamp, self.velocity_clamp)
@@ -153,7 +144,8 @@ class PSO(Optimizer):
     def tell(
         self, state: PSOState, candidates: np.ndarray, fitness: np.ndarray
     ) -> PSOState:
-        """Update personal bests and the best so far with the fitness of ``candidates``."""
+        """Update personal bests and the best so far with the fitness of
+        ``candidates``."""
         if len(fitness) < self.n_particles:  # a batch cut by the budget: the last tell
             return tell_last(state, candidates, fitness)
         improved = better(fitness, state.pbest_fitness)

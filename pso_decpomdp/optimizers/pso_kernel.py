@@ -1,9 +1,10 @@
 """The PSO move fused into one compiled pass over the swarm (numba).
 
-``pso_step`` in pso.py is the readable whole-array version and the specification;
-this kernel computes the same expression in the same order, element by element, so
-the two agree bit for bit (tested). It saves the temporaries numpy allocates, which
-dominate a step at the paper's 2000 x 82 swarm.
+``pso_step_reference`` in optimizers/reference.py is the readable loop version and
+the specification; this kernel computes the same expression in the same order,
+element by element, so the two agree bit for bit (tested). It saves the temporaries
+a whole-array numpy step would allocate, which dominate a step at the paper's
+2000 x 82 swarm.
 """
 
 from __future__ import annotations

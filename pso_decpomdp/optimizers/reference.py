@@ -1,4 +1,5 @@
-"""Plain-loop references for the vectorized swarm updates; tests only, never the runner."""
+"""Plain-loop references for the vectorized swarm updates; tests only, never the
+runner."""
 
 from __future__ import annotations
 
@@ -21,7 +22,8 @@ def pso_step_reference(position, velocity, pbest, nbest, w, phi1, phi2):
 
 
 def ring_best_reference(pbest, pbest_fitness, radius=1):
-    """Best personal best among ring neighbours i-radius..i+radius, first offset on ties."""
+    """Best personal best among ring neighbours i-radius..i+radius, first offset on
+    ties."""
     n = len(pbest_fitness)
     out = np.zeros_like(np.asarray(pbest, dtype=float))
     for i in range(n):

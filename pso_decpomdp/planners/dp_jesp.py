@@ -115,7 +115,10 @@ class BestResponse:
             rewards.append(
                 self.discount**t
                 * np.stack(
-                    [np.einsum("ngs,gs->n", belief, m.R[:, ja[a]].T) for a in range(n_a)],
+                    [
+                        np.einsum("ngs,gs->n", belief, m.R[:, ja[a]].T)
+                        for a in range(n_a)
+                    ],
                     axis=1,
                 )
             )
@@ -155,7 +158,9 @@ class BestResponse:
             for joint in np.unique(ja[a]):
                 g = np.flatnonzero(ja[a] == joint)
                 rows = belief[:, g, :].reshape(-1, n_s)
-                moved[:, g, :] = (m.T_blocks[joint].T @ rows.T).T.reshape(n_nodes, len(g), n_s)
+                moved[:, g, :] = (m.T_blocks[joint].T @ rows.T).T.reshape(
+                    n_nodes, len(g), n_s
+                )
             # O[ja(a, g), s', jo(o, c)] as (G, S', O_i, C).
             obs = m.O[ja[a]][:, :, self.joint_observation]
             children[:, a] = np.einsum("ngs,gsoc->nogcs", moved, obs)
@@ -176,9 +181,10 @@ class DPJESP(Planner):
     max_cells: int = 50_000_000
     table_shapes: tuple[tuple[int, int], ...] = ()
 
-
     def __post_init__(self) -> None:
-        object.__setattr__(self, "table_shapes", table_shapes_of(self.table_shapes, "dp_jesp"))
+        object.__setattr__(
+            self, "table_shapes", table_shapes_of(self.table_shapes, "dp_jesp")
+        )
         check_positive("max_cells", self.max_cells, integer=True)
         for response in self.responses:
             if response.cells() > self.max_cells:
@@ -211,13 +217,19 @@ class DPJESP(Planner):
         current = self._random_tables(rng)
         return DPJESPState(current, -np.inf, 0, 0, 0, current.copy(), -np.inf, 0)
 
-    def ask(self, state: DPJESPState, rng: np.random.Generator) -> tuple[np.ndarray, DPJESPState]:
+    def ask(
+        self, state: DPJESPState, rng: np.random.Generator
+    ) -> tuple[np.ndarray, DPJESPState]:
         """The current joint policy after agent ``state.agent``'s best response."""
         n = len(self.table_shapes)
         if state.unimproved >= n:  # a Nash equilibrium: restart from random tables
             state = replace(
-                state, current=self._random_tables(rng), current_value=-np.inf,
-                agent=0, unimproved=0, restarts=state.restarts + 1,
+                state,
+                current=self._random_tables(rng),
+                current_value=-np.inf,
+                agent=0,
+                unimproved=0,
+                restarts=state.restarts + 1,
             )
         tables = [state.current[b].astype(np.int64) for b in self.blocks]
         table, value = self.responses[state.agent].solve(tables)
@@ -230,5 +242,7 @@ class DPJESP(Planner):
         state = replace(state, agent=(state.agent + 1) % n)
         return state.current[None, :].copy(), state
 
-    def tell(self, state: DPJESPState, candidates: np.ndarray, fitness: np.ndarray) -> DPJESPState:
+    def tell(
+        self, state: DPJESPState, candidates: np.ndarray, fitness: np.ndarray
+    ) -> DPJESPState:
         return tell_last(state, candidates, fitness)  # the decisions were made in ask

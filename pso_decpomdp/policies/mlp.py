@@ -124,7 +124,8 @@ class MLPPolicy(Policy):
     def unflatten(
         self, params: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """Split (P, n_params) into W1 (P,A,in,h), b1 (P,A,h), W2 (P,A,h,out), b2 (P,A,out)."""
+        """Split (P, n_params) into W1 (P,A,in,h), b1 (P,A,h), W2 (P,A,h,out), b2
+        (P,A,out)."""
         per_agent = self.weight_blocks(params)
         n_particles = per_agent.shape[0]
         if self.shared:

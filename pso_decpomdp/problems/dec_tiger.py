@@ -30,7 +30,8 @@ TO_PAPER_ACTION = (tiger.LISTEN, tiger.OPEN_LEFT, tiger.OPEN_RIGHT)
 
 
 def reward(state: int, a1: int, a2: int) -> float:
-    """Joint reward of one step (Nair et al. 2003): the same table as the paper's Tiger."""
+    """Joint reward of one step (Nair et al. 2003): the same table as the paper's
+    Tiger."""
     return tiger.joint_reward(state, TO_PAPER_ACTION[a1], TO_PAPER_ACTION[a2])
 
 

@@ -82,7 +82,8 @@ class FiniteDecPOMDP(Problem):
             or not 1 <= self.horizon <= MAX_HORIZON
         ):
             raise ValueError(
-                f"horizon must be an integer in 1..{MAX_HORIZON:,}, got {self.horizon!r}"
+                f"horizon must be an integer in 1..{MAX_HORIZON:,}, got "
+                f"{self.horizon!r}"
             )
         if self.evaluation not in EVALUATIONS:
             raise ValueError(
@@ -103,7 +104,8 @@ class FiniteDecPOMDP(Problem):
         object.__setattr__(self, "resolved_encoding", encoding)
         known = self.optimum
         log.info(
-            "%s: horizon %d, encoding %s, evaluation %s, gamma %g, published optimum %s",
+            "%s: horizon %d, encoding %s, evaluation %s, gamma %g, published optimum "
+            "%s",
             self.name,
             self.horizon,
             encoding,
@@ -158,9 +160,13 @@ class FiniteDecPOMDP(Problem):
         counts = [history_count(m, self.horizon) for m in self.n_observations]
         limits.check_size(
             f"horizon {self.horizon} ({max(counts):,} observation histories per agent):"
-            " the history tables", 8.0 * sum(counts) * (self.horizon * slot + 4)
+            " the history tables",
+            8.0 * sum(counts) * (self.horizon * slot + 4),
         )
-        if self.evaluation == "exact" and self.evaluator.exact_cells() > self.max_exact_cells:
+        if (
+            self.evaluation == "exact"
+            and self.evaluator.exact_cells() > self.max_exact_cells
+        ):
             raise ValueError(
                 f"exact evaluation at horizon {self.horizon} needs "
                 f"{self.evaluator.exact_cells():,} (joint history, state) cells per "
@@ -248,7 +254,9 @@ class FiniteDecPOMDP(Problem):
             return self.exact_value(policy, params)
         if policy_form(self, policy) == CONTROLLERS:
             controllers = policy.controllers(params)
-            return self.controller_evaluator.montecarlo(controllers, self.n_episodes, rng)
+            return self.controller_evaluator.montecarlo(
+                controllers, self.n_episodes, rng
+            )
         tables = self.action_tables(policy, params)
         return self.evaluator.montecarlo(tables, self.n_episodes, rng)
 

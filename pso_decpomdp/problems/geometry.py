@@ -173,11 +173,14 @@ class GeodesicGraph:
         self.edges = np.asarray(edges, dtype=np.float64).reshape(-1, 4)
         # At most one node per obstacle vertex (only one free angle can exceed 180
         # degrees): bound the visibility test's memory before building anything.
-        corners = len({tuple(e[:2]) for e in self.edges} | {tuple(e[2:]) for e in self.edges})
+        corners = len(
+            {tuple(e[:2]) for e in self.edges} | {tuple(e[2:]) for e in self.edges}
+        )
         per_pair = 48.0 * (len(self.edges) if blocked is moves_blocked else 1) + 40.0
         limits.check_size(
             f"distance geodesic: the visibility graph of {len(self.edges)} obstacle "
-            f"edges (up to {corners} corner nodes)", per_pair * corners**2,
+            f"edges (up to {corners} corner nodes)",
+            per_pair * corners**2,
         )
         self.nodes = corner_nodes(self.edges, rectangles, world)
         n = len(self.nodes)

@@ -184,7 +184,9 @@ class Navigation(Problem):
                     )
         set_(self, "_geodesic", graph)
         # Fixed by the layout: computed once, not on every evaluation.
-        set_(self, "_start_spread", float(self.spread(np.asarray(self.starts)[None])[0]))
+        set_(
+            self, "_start_spread", float(self.spread(np.asarray(self.starts)[None])[0])
+        )
 
     @property
     def n_agents(self) -> int:
@@ -214,7 +216,10 @@ class Navigation(Problem):
                 f"navigation needs a policy for {self.n_agents} agents, got "
                 f"{policy.n_agents}"
             )
-        if isinstance(policy, MLPPolicy) and (policy.n_inputs, policy.n_outputs) != (2, 1):
+        if isinstance(policy, MLPPolicy) and (policy.n_inputs, policy.n_outputs) != (
+            2,
+            1,
+        ):
             raise ValueError(
                 "navigation needs networks with 2 inputs and 1 output, got "
                 f"{policy.n_inputs} and {policy.n_outputs}"

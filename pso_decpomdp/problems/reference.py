@@ -49,7 +49,9 @@ def argmax_reference(values: list[float]) -> int:
     return best
 
 
-def tiger_evaluate_reference(policy: MLPPolicy, params: np.ndarray, obs_codes=(-1.0, 1.0)):
+def tiger_evaluate_reference(
+    policy: MLPPolicy, params: np.ndarray, obs_codes=(-1.0, 1.0)
+):
     """Paper Tiger fitness by explicit enumeration of every scenario and outcome."""
     fitness = []
     for flat in params:
@@ -89,7 +91,10 @@ def tiger_tables_value_reference(tables: np.ndarray) -> np.ndarray:
                     a1, a2 = int(t1[o1]), int(t2[o2])
                     total += tiger.joint_reward(state, a1, a2)
                     if a1 == tiger.LISTEN and a2 == tiger.LISTEN:
-                        h1, h2 = tiger.history_index(o1, state), tiger.history_index(o2, state)
+                        h1, h2 = (
+                            tiger.history_index(o1, state),
+                            tiger.history_index(o2, state),
+                        )
                         total += tiger.joint_reward(state, int(t1[h1]), int(t2[h2]))
                         continue
                     for new_state in (0, 1):
@@ -97,7 +102,9 @@ def tiger_tables_value_reference(tables: np.ndarray) -> np.ndarray:
                             for n2 in (0, 1):
                                 h1 = tiger.history_index(o1, n1)
                                 h2 = tiger.history_index(o2, n2)
-                                r = tiger.joint_reward(new_state, int(t1[h1]), int(t2[h2]))
+                                r = tiger.joint_reward(
+                                    new_state, int(t1[h1]), int(t2[h2])
+                                )
                                 total += r / 8
         values.append(total)
     return np.array(values)

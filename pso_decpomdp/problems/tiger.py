@@ -40,7 +40,10 @@ def joint_reward(state: int, a1: int, a2: int) -> float:
 
 # REWARD[s, a1, a2], built once from the readable rule above.
 REWARD = np.array(
-    [[[joint_reward(s, a1, a2) for a2 in range(3)] for a1 in range(3)] for s in range(2)]
+    [
+        [[joint_reward(s, a1, a2) for a2 in range(3)] for a1 in range(3)]
+        for s in range(2)
+    ]
 )
 
 
@@ -60,7 +63,8 @@ def tables_value(tables: np.ndarray) -> np.ndarray:
     """Exact fitness (8 x expected return) of deterministic joint policy tables.
 
     Args:
-        tables: (N, 2, 6) int, the action of agent i after history h (``history_index``).
+        tables: (N, 2, 6) int, the action of agent i after history h
+        (``history_index``).
 
     Returns:
         (N,) float64.
@@ -72,7 +76,9 @@ def tables_value(tables: np.ndarray) -> np.ndarray:
     # Both listened: state kept, each agent hears the true side s.
     second_listen = REWARD[s, t1[:, 2 + 2 * o1 + s], t2[:, 2 + 2 * o2 + s]]
     # A door opened: new state and both observations are uniform and independent.
-    s_new, n1, n2 = (a.ravel() for a in np.meshgrid([0, 1], [0, 1], [0, 1], indexing="ij"))
+    s_new, n1, n2 = (
+        a.ravel() for a in np.meshgrid([0, 1], [0, 1], [0, 1], indexing="ij")
+    )
     b1 = np.take(t1, 2 + 2 * o1[:, None] + n1[None, :], axis=1)  # (N, 8, 8)
     b2 = np.take(t2, 2 + 2 * o2[:, None] + n2[None, :], axis=1)
     second_reset = REWARD[s_new[None, None, :], b1, b2].mean(axis=-1)
@@ -90,7 +96,8 @@ def all_joint_tables() -> np.ndarray:
 
 
 def brute_force_values(chunk: int = 65536) -> np.ndarray:
-    """Exact fitness of all 531441 joint policy tables, in ``all_joint_tables`` order."""
+    """Exact fitness of all 531441 joint policy tables, in ``all_joint_tables``
+    order."""
     tables = all_joint_tables()
     return np.concatenate(
         [tables_value(tables[i : i + chunk]) for i in range(0, len(tables), chunk)]

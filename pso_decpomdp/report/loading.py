@@ -198,7 +198,8 @@ def _json_record(path: Path) -> dict[str, Any]:
 
 
 def read_job_error(job: Path) -> str | None:
-    """The error of a job that failed before running a trial (job_error.json), or None."""
+    """The error of a job that failed before running a trial (job_error.json), or
+    None."""
     path = Path(job) / "job_error.json"
     if not path.is_file() or (Path(job) / "run.json").exists():
         return None

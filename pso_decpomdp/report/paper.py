@@ -165,7 +165,8 @@ def navigation_section(run: RunData) -> str:
     text += "".join(f"| {' | '.join(r)} |\n" for r in rows)
     text += (
         "\nFitness is the decrease of the distance between the agents (start distance "
-        f"{known('navigation').start_distance:g}). The paper gives no number for random "
+        f"{known('navigation').start_distance:g}). The paper gives no number for "
+        "random "
         "search on navigation.\n"
     )
     return text

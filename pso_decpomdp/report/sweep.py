@@ -43,7 +43,8 @@ def collect_sweep(
 
     Returns:
         The table's own columns (for trials, ``status`` and ``error`` too: a job that
-        failed before any trial is one row with status ``failed`` and its error) (problem and optimizer included), then ``job`` (the
+        failed before any trial is one row with status ``failed`` and its error)
+        (problem and optimizer included), then ``job`` (the
         job subdirectory name, int; -1 for a single run), then one column per
         override key whose value differs between jobs, e.g. ``optimizer.w``, in the
         order Hydra lists them. A job that does not set a swept key has NaN there.

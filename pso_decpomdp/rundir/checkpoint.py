@@ -87,7 +87,8 @@ def encode_trial(result: TrialResult) -> bytes:
 
 
 def decode_trial(data: bytes) -> TrialResult:
-    """Inverse of ``encode_trial``; raises ValueError (or a zip/key error) if damaged."""
+    """Inverse of ``encode_trial``; raises ValueError (or a zip/key error) if
+    damaged."""
     with np.load(io.BytesIO(data), allow_pickle=False) as arrays:
         meta = json.loads(str(arrays["meta"][()]))
 

@@ -31,9 +31,13 @@ def atomic_file(path: Path, mode: str = "w") -> Iterator[IO]:
     as it was.
     """
     path = Path(path)
-    handle, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    handle, tmp = tempfile.mkstemp(
+        dir=path.parent, prefix=f".{path.name}.", suffix=".tmp"
+    )
     try:
-        with os.fdopen(handle, mode, **({} if "b" in mode else {"newline": ""})) as stream:
+        with os.fdopen(
+            handle, mode, **({} if "b" in mode else {"newline": ""})
+        ) as stream:
             yield stream
             stream.flush()
             os.fsync(stream.fileno())

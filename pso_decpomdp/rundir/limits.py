@@ -45,7 +45,8 @@ def memory_limit() -> int:
 
 
 def format_size(n_bytes: float) -> str:
-    """Bytes as a short human-readable size (``3.8 GB``); astronomic ones in e-notation."""
+    """Bytes as a short human-readable size (``3.8 GB``); astronomic ones in
+    e-notation."""
     for unit, scale in (("TB", 1e12), ("GB", 1e9), ("MB", 1e6), ("kB", 1e3)):
         if n_bytes >= scale:
             value = n_bytes / scale
@@ -62,6 +63,7 @@ def check_size(what: str, n_bytes: float) -> None:
     limit = memory_limit()
     if n_bytes > limit:
         raise SizeError(
-            f"{what} would take about {format_size(n_bytes)}, more than the memory limit "
+            f"{what} would take about {format_size(n_bytes)}, more than the memory "
+            "limit "
             f"of {format_size(limit)} (half the machine's memory; {ENV_VAR} sets it)"
         )

@@ -16,7 +16,8 @@ never built):
   whose tables repeat, cost one belief update between them. Best for large batches.
 
 ``ExactWalk`` picks one per call by the batch size; ``evaluation.Evaluator.exact``
-calls it, and dpomdp/evaluation/reference.py is the readable recursion both are tested against.
+calls it, and dpomdp/evaluation/reference.py is the readable recursion both are tested
+against.
 """
 
 from __future__ import annotations

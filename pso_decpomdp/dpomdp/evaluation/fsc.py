@@ -175,7 +175,8 @@ class FSCEvaluator:
     def _next_state(
         self, ja: np.ndarray, state: np.ndarray, u: np.ndarray
     ) -> np.ndarray:
-        """s' ~ T(. | s, a) by ``inverse_cdf`` over the CSR row's entries (no dense T)."""
+        """s' ~ T(. | s, a) by ``inverse_cdf`` over the CSR row's entries (no dense
+        T)."""
         indptr, indices, data = self._model_arrays[2:5]
         row = ja * self.model.n_states + state
         lo, hi = indptr[row], indptr[row + 1]

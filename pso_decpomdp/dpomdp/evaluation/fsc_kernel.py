@@ -12,7 +12,8 @@ Per step, with joint actions a numbered as MADP does (agent 0 most significant):
 then each agent's node moves, one agent at a time (a contraction over its own node
 and observation only, so the cost is |S| K^(n+1) |O| per agent, not K^(2n)):
 
-    b'(s', .., q_i', ..) = sum_{q_i, o_i} u(s', .., q_i, .., o_i, ..) eta_i(q_i' | q_i, o_i)
+    b'(s', .., q_i', ..) = sum_{q_i, o_i} u(s', .., q_i, .., o_i, ..) eta_i(q_i' | q_i,
+    o_i)
 
 Joint actions with the same T(.|., a) share one pass over T (their w_a are summed
 first), and those with the same O(.|a, .) one pass over O: in Dec-Tiger 9 joint
@@ -131,7 +132,9 @@ def _block_values(
                     row = s * n_q + q
                     for lane in range(n):
                         y[row, lane] = b[row, lane] * w_sum[q, lane]
-                for k in range(t_indptr[ja * n_states + s], t_indptr[ja * n_states + s + 1]):
+                for k in range(
+                    t_indptr[ja * n_states + s], t_indptr[ja * n_states + s + 1]
+                ):
                     p = t_data[k]
                     s2 = t_indices[k]
                     for q in range(n_q):

@@ -80,7 +80,8 @@ def simulate_reference(
     discount: float,
     draws,
 ) -> float:
-    """Mean return of one joint controller on given ``EpisodeDraws``, episode by episode."""
+    """Mean return of one joint controller on given ``EpisodeDraws``, episode by
+    episode."""
     T, O, R = model.dense_T(), model.O, model.R
     n = model.n_agents
     returns = []

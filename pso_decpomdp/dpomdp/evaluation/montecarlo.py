@@ -3,7 +3,8 @@
 Every particle is rolled out on the same draws (common random numbers): the start
 state of each episode and one uniform per step for the transition and one for the
 joint observation, each turned into an outcome by the inverse CDF of its row, added
-left to right as dpomdp/evaluation/reference.py's ``simulate_reference`` does, so both pick the
+left to right as dpomdp/evaluation/reference.py's ``simulate_reference`` does, so both
+pick the
 same outcomes. ``evaluation.Evaluator.simulate`` calls this.
 """
 

@@ -1,4 +1,5 @@
-"""The leaderboard report: gaps to the optimum, tables, heat map, profile, anytime curves.
+"""The leaderboard report: gaps to the optimum, tables, heat map, profile, anytime
+curves.
 
 Reads a study's plan.json and its jobs' CSVs only (see ``results``).
 """

@@ -58,30 +58,43 @@ def tables(board: Leaderboard) -> dict[str, pd.DataFrame]:
     merged = summary.merge(tests, on=["cell", "budget", "searcher"], how="left").merge(
         scores, on=["cell", "budget", "searcher"], how="left"
     )
-    return {"summary": merged, "headline": headline(summary, tests, scores),
-            "scores": scores, "stats": summary}
+    return {
+        "summary": merged,
+        "headline": headline(summary, tests, scores),
+        "scores": scores,
+        "stats": summary,
+    }
 
 
 def budget_table(summary: pd.DataFrame, budget: int, tuning: set[str]) -> str:
     """Markdown: per cell and searcher the statistics, the best searcher in bold."""
     part = summary[summary["budget"] == budget]
     lines = [
-        ("| cell | optimum | searcher | mean ± std | median | best | at optimum | "
-         "s / trial | p vs best |"),
+        (
+            "| cell | optimum | searcher | mean ± std | median | best | at optimum | "
+            "s / trial | p vs best |"
+        ),
         "|---|---:|---|---:|---:|---:|---:|---:|---:|",
     ]
     for cell, rows in part.groupby("cell", sort=False):
         first = True
         for r in rows.itertuples(index=False):
             best = bool(r.is_best) or bool(r.tied_best)
-            mean = f"{_num(r.mean)} ± {_num(r.std, 2)}" if r.n_trials > 1 else _num(r.mean)
+            mean = (
+                f"{_num(r.mean)} ± {_num(r.std, 2)}" if r.n_trials > 1 else _num(r.mean)
+            )
             cells = [mean, _num(r.median), _num(r.best), _share(r.share_at_optimum)]
             if best:
                 cells = [f"**{c}**" for c in cells]
             failed = f" ({r.n_failed} failed)" if r.n_failed else ""
-            p = "best" if r.is_best else (
-                f"{r.p_value:.2g}" + ("" if r.differs else " (n.s.)")
-                if np.isfinite(r.p_value) else "–"
+            p = (
+                "best"
+                if r.is_best
+                else (
+                    f"{r.p_value:.2g}" + ("" if r.differs else " (n.s.)")
+                    if np.isfinite(r.p_value)
+                    else "–"
+                )
             )
             name = cell + (" †" if cell in tuning else "")
             lines.append(
@@ -109,7 +122,8 @@ def headline_markdown(head: pd.DataFrame) -> str:
 
 
 def largest_gaps(summary: pd.DataFrame, budget: int, n: int = 5) -> pd.DataFrame:
-    """Cells where even the best trial of any searcher misses the optimum, worst first."""
+    """Cells where even the best trial of any searcher misses the optimum, worst
+    first."""
     part = summary[(summary["budget"] == budget) & summary["optimum"].notna()]
     rows = []
     for cell, rows_ in part.groupby("cell", sort=False):
@@ -118,11 +132,18 @@ def largest_gaps(summary: pd.DataFrame, budget: int, n: int = 5) -> pd.DataFrame
             continue
         gap = (top["optimum"] - top["best"]) / max(abs(top["optimum"]), 1.0)
         if gap > 1e-6:
-            rows.append({"cell": cell, "optimum": top["optimum"], "best found": top["best"],
-                         "by": figures.searcher_name(top["searcher"]),
-                         "relative gap": gap})
-    frame = pd.DataFrame(rows, columns=["cell", "optimum", "best found", "by",
-                                        "relative gap"])
+            rows.append(
+                {
+                    "cell": cell,
+                    "optimum": top["optimum"],
+                    "best found": top["best"],
+                    "by": figures.searcher_name(top["searcher"]),
+                    "relative gap": gap,
+                }
+            )
+    frame = pd.DataFrame(
+        rows, columns=["cell", "optimum", "best found", "by", "relative gap"]
+    )
     return frame.sort_values("relative gap", ascending=False).head(n)
 
 
@@ -153,18 +174,26 @@ def settings_markdown(board: Leaderboard) -> str:
     identity = plan["identity"]
     rule = plan.get("finite_rule", {})
     lines = [
-        (f"- Study `{identity['name']}` (version {identity['version']}), seed "
-         f"{identity['seed']}, {identity['trials']} trials per (cell, searcher, budget), "
-         f"budgets {', '.join(f'{b:,}' for b in board.budgets)} evaluated policies per "
-         "trial (iterations = budget // population)."),
-        (f"- Finite cells: bundled benchmarks {rule.get('instances')} at horizons "
-         f"{rule.get('horizons')} whose dense exact evaluation costs at most "
-         f"{rule.get('max_work', 0):,} multiply-adds per joint policy "
-         "(|S|² JO (1 + JO + … + JO^(h−2))), with a published optimum."),
+        (
+            f"- Study `{identity['name']}` (version {identity['version']}), seed "
+            f"{identity['seed']}, {identity['trials']} trials per (cell, searcher, "
+            "budget), "
+            f"budgets {', '.join(f'{b:,}' for b in board.budgets)} evaluated policies "
+            "per "
+            "trial (iterations = budget // population)."
+        ),
+        (
+            f"- Finite cells: bundled benchmarks {rule.get('instances')} at horizons "
+            f"{rule.get('horizons')} whose dense exact evaluation costs at most "
+            f"{rule.get('max_work', 0):,} multiply-adds per joint policy "
+            "(|S|² JO (1 + JO + … + JO^(h−2))), with a published optimum."
+        ),
     ]
     for name, s in plan["searchers"].items():
         tuned = s.get("tuned") or {}
-        values = ", ".join(f"{k}={v}" for k, v in tuned.items()) or "defaults (not tuned)"
+        values = (
+            ", ".join(f"{k}={v}" for k, v in tuned.items()) or "defaults (not tuned)"
+        )
         lines.append(
             f"- **{figures.searcher_name(name)}**: optimizer={s['optimizer']}, "
             f"policy={s['policy']}, {s['population']} candidates per iteration; "

@@ -67,7 +67,9 @@ def plot_heatmap(board: Leaderboard, summary: pd.DataFrame) -> plt.Figure:
                 for j, s in enumerate(searchers):
                     if (cell, s) in part.index:
                         grid[i, j] = part.loc[(cell, s), "score"]
-                        at_optimum[i, j] = part.loc[(cell, s), "rel_gap_of_mean"] <= 1e-6
+                        at_optimum[i, j] = (
+                            part.loc[(cell, s), "rel_gap_of_mean"] <= 1e-6
+                        )
             shown = np.where(np.isnan(grid) & at_optimum, 1.0, np.clip(grid, 0, 1))
             image = ax.imshow(shown, cmap=cmap, vmin=0, vmax=1, aspect="auto")
             for i, cell in enumerate(cells):
@@ -155,10 +157,24 @@ def anytime_curves(
             warnings.simplefilter("ignore", RuntimeWarning)
             median = np.nanmedian(stack, axis=0)
             q25, q75 = np.nanpercentile(stack, [25, 75], axis=0)
-        rows.append(pd.DataFrame({"cell": cell, "searcher": searcher, "n_evaluations": grid,
-                                  "median": median, "q25": q25, "q75": q75}))
-    return pd.concat(rows, ignore_index=True) if rows else pd.DataFrame(
-        columns=["cell", "searcher", "n_evaluations", "median", "q25", "q75"]
+        rows.append(
+            pd.DataFrame(
+                {
+                    "cell": cell,
+                    "searcher": searcher,
+                    "n_evaluations": grid,
+                    "median": median,
+                    "q25": q25,
+                    "q75": q75,
+                }
+            )
+        )
+    return (
+        pd.concat(rows, ignore_index=True)
+        if rows
+        else pd.DataFrame(
+            columns=["cell", "searcher", "n_evaluations", "median", "q25", "q75"]
+        )
     )
 
 

@@ -31,7 +31,14 @@ from pso_decpomdp.report.loading import (
     read_table,
 )
 
-ITERATION_TABLE = ["trial", "n_evaluations", "best_so_far", "cell", "searcher", "budget"]
+ITERATION_TABLE = [
+    "trial",
+    "n_evaluations",
+    "best_so_far",
+    "cell",
+    "searcher",
+    "budget",
+]
 PLAN_KEYS = ("identity", "cells", "searchers", "jobs", "excluded", "tuning_cells")
 
 
@@ -41,7 +48,9 @@ class Leaderboard:
 
     plan: dict[str, Any]
     trials: pd.DataFrame  # one row per trial: cell, searcher, budget, value, gaps
-    iterations: pd.DataFrame  # cell, searcher, budget, trial, n_evaluations, best_so_far
+    iterations: (
+        pd.DataFrame
+    )  # cell, searcher, budget, trial, n_evaluations, best_so_far
 
     @property
     def budgets(self) -> list[int]:
@@ -115,7 +124,9 @@ def load_leaderboard(root: Path) -> Leaderboard:
         directory = root / job["directory"]
         cell = cells.get(job["cell"])
         if cell is None:
-            raise ResultsError(f"{root / 'plan.json'}: job of unknown cell {job['cell']!r}")
+            raise ResultsError(
+                f"{root / 'plan.json'}: job of unknown cell {job['cell']!r}"
+            )
         trials_path = directory / "trials.csv"
         trials = read_table(trials_path, (*TRIALS_COLUMNS, "status"))
         if len(trials) != job["trials"]:
@@ -135,13 +146,21 @@ def load_leaderboard(root: Path) -> Leaderboard:
                     "budget": int(job["budget"]),
                     "trial": trials["trial"].astype(int),
                     "status": trials["status"].astype(str),
-                    "error": (trials["error"].astype(object).fillna("").astype(str)
-                              if "error" in trials else ""),
+                    "error": (
+                        trials["error"].astype(object).fillna("").astype(str)
+                        if "error" in trials
+                        else ""
+                    ),
                     "value": values,
-                    "optimum": np.nan if cell.get("optimum") is None else cell["optimum"],
+                    "optimum": np.nan
+                    if cell.get("optimum") is None
+                    else cell["optimum"],
                     "optimum_kind": cell.get("optimum_kind", "optimum"),
-                    **{k: np.where(ok, v, np.nan) for k, v in gaps.items()
-                       if k != "reached"},
+                    **{
+                        k: np.where(ok, v, np.nan)
+                        for k, v in gaps.items()
+                        if k != "reached"
+                    },
                     "reached": gaps["reached"] & ok.to_numpy(),
                     "n_evaluations": trials["n_evaluations"].astype(int),
                     "wall_time_s": trials["wall_time_s"].astype(float),

@@ -108,7 +108,8 @@ def best_and_tests(trials: pd.DataFrame, summary: pd.DataFrame) -> pd.DataFrame:
 
 
 def normalized_scores(summary: pd.DataFrame, baseline: str = BASELINE) -> pd.DataFrame:
-    """``summary`` keys with ``score`` = (mean - baseline mean) / (optimum - baseline)."""
+    """``summary`` keys with ``score`` = (mean - baseline mean) / (optimum -
+    baseline)."""
     rows = []
     for (cell, budget), part in summary.groupby(["cell", "budget"], sort=False):
         # The cell's random search: ``random``, or e.g. ``random-fsc`` on cells only
