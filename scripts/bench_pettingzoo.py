@@ -74,7 +74,9 @@ def main() -> None:
     # Plain and project runs take turns, so a change of load hits both alike.
     plain, rows = np.inf, dict.fromkeys(evaluations, np.inf)
     for _ in range(REPEATS):
-        plain = min(plain, best_of(lambda: plain_episodes(plain_env, n_batch), 1) / n_batch)
+        plain = min(
+            plain, best_of(lambda: plain_episodes(plain_env, n_batch), 1) / n_batch
+        )
         for backend, (run, n) in evaluations.items():
             rows[backend] = min(rows[backend], best_of(run, 1) / n)
     overhead = rows["env"] / plain - 1

@@ -317,7 +317,10 @@ def test_the_docs_page_shows_the_done_when_commands():
 @pytest.mark.parametrize(
     ("override", "message"),
     [
-        ("problem.env=mpe2.simple_adversary_v3", "problem.env mpe2.simple_adversary_v3"),
+        (
+            "problem.env=mpe2.simple_adversary_v3",
+            "problem.env mpe2.simple_adversary_v3",
+        ),
         ("problem.env=no_such_module_zoo", "no module named"),
         ("problem.backend=fast", "problem.backend must be one of"),
     ],
@@ -374,7 +377,9 @@ def test_a_problem_pickles_by_its_settings_for_parallel_trials():
     first = problem.evaluate(policy, params, np.random.default_rng(1))  # builds copies
     copy = pickle.loads(pickle.dumps(problem))  # the env copies are not pickled
     assert copy == problem and copy is not problem
-    assert np.array_equal(copy.evaluate(policy, params, np.random.default_rng(1)), first)
+    assert np.array_equal(
+        copy.evaluate(policy, params, np.random.default_rng(1)), first
+    )
 
 
 def test_settings_the_arrays_do_not_reproduce_go_through_the_real_env():
