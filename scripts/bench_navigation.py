@@ -1,4 +1,5 @@
-"""Benchmark: navigation rollouts, numpy path vs the fused numba kernel (SPEC §6).
+"""Benchmark: navigation rollouts, numpy path vs the fused numba kernel (docs/design.md
+§6).
 
 Measures agent-steps per second (particles x steps x agents per evaluation call) at
 the paper's sizes: 2000 particles, 50 steps, 2 agents, 10 hidden units, the default

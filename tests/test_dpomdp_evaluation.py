@@ -202,12 +202,12 @@ def test_montecarlo_equals_episode_loop_on_the_same_draws(name, horizon):
 @pytest.mark.parametrize(
     "name, horizon, optimum",
     [
-        ("dectiger", 2, -4.0),  # SPEC §5
+        ("dectiger", 2, -4.0),  # docs/design.md §5
         ("GridSmall", 2, 0.91),  # masplan.org
         ("broadcastChannel", 2, 2.0),
         ("recycling", 2, 7.0),
         ("fireFighting_2_3_3", 2, -4.383496),
-        ("dectiger", 3, 5.190812),  # SPEC §5: 3^7 x 3^7 = 4.8M joint policies
+        ("dectiger", 3, 5.190812),  # docs/design.md §5: 3^7 x 3^7 = 4.8M joint policies
     ],
 )
 def test_exhaustive_optimum_equals_published_value(name, horizon, optimum):

@@ -1,4 +1,4 @@
-"""Touch test and geodesic distance (SPEC §6), against hand-computed cases."""
+"""Touch test and geodesic distance (docs/design.md §6), against hand-computed cases."""
 
 from __future__ import annotations
 

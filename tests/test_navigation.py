@@ -1,4 +1,5 @@
-"""Navigation (SPEC §6): three simulators that agree, edge cases, fitness, errors."""
+"""Navigation (docs/design.md §6): three simulators that agree, edge cases, fitness,
+errors."""
 
 from __future__ import annotations
 

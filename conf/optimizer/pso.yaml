@@ -1,4 +1,4 @@
-# Synchronous PSO (SPEC §3). Defaults are the paper's navigation setting.
+# Synchronous PSO (docs/design.md §3). Defaults are the paper's navigation setting.
 # test: w=0.7 c1=1.5 c2=1.5 evaluations=203
 # test: topology=ring evaluations=203
 defaults:

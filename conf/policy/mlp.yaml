@@ -1,4 +1,4 @@
-# One feed-forward network per agent (SPEC §2).
+# One feed-forward network per agent (docs/design.md §2).
 defaults:
   - mlp_schema
   - _self_

@@ -1,4 +1,4 @@
-# The paper's two-agent Tiger problem, horizon 2, exact fitness (SPEC §4).
+# The paper's two-agent Tiger problem, horizon 2, exact fitness (docs/design.md §4).
 defaults:
   - tiger_schema
   - _self_

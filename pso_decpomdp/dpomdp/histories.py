@@ -60,7 +60,8 @@ def joint_history_indices(
 
 
 def observation_codes(n_observations: int) -> np.ndarray:
-    """Scalar input codes: -1/+1 for two observations (SPEC §2), evenly spaced else."""
+    """Scalar input codes: -1/+1 for two observations (docs/design.md §2), evenly
+    spaced else."""
     return np.linspace(-1.0, 1.0, n_observations)
 
 
@@ -69,7 +70,8 @@ def history_inputs(
 ) -> list[np.ndarray]:
     """Network inputs of every history, one (H_i, n_inputs) float array per agent.
 
-    One slot per step of the horizon (SPEC §2): ``code`` puts the observation's code in
+    One slot per step of the horizon (docs/design.md §2): ``code`` puts the
+    observation's code in
     its slot, ``onehot`` uses max_i |Omega_i| inputs per slot; unobserved slots are 0.
     The last slot is always 0 here, as no observation precedes the first action.
     """

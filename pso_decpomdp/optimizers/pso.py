@@ -1,4 +1,4 @@
-"""Synchronous Particle Swarm Optimization (SPEC §3; Kennedy & Eberhart 1995).
+"""Synchronous Particle Swarm Optimization (docs/design.md §3; Kennedy & Eberhart 1995).
 
 Update rule, applied to every particle and dimension at once::
 

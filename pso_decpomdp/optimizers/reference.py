@@ -7,7 +7,8 @@ import numpy as np
 
 
 def pso_step_reference(position, velocity, pbest, nbest, w, phi1, phi2):
-    """One PSO move, particle by particle and dimension by dimension (SPEC §3)."""
+    """One PSO move, particle by particle and dimension by dimension (docs/design.md
+    §3)."""
     n_particles, n_dims = len(position), len(position[0])
     new_velocity = np.zeros((n_particles, n_dims))
     new_position = np.zeros((n_particles, n_dims))

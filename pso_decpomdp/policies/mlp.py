@@ -1,6 +1,7 @@
 """One feed-forward network per agent, evaluated for a whole swarm in one call.
 
-SPEC §2: one hidden layer (default 10 units, tanh), a joint policy is the concatenation
+docs/design.md §2: one hidden layer (default 10 units, tanh), a joint policy is the
+concatenation
 of every agent's weight vector. Finite actions take the argmax over the outputs; a
 continuous heading is beta = pi * tanh(o).
 """

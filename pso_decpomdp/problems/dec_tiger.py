@@ -1,10 +1,11 @@
-"""Classic Dec-Tiger (Nair et al. 2003) written in code (problem=dectiger, SPEC §5).
+"""Classic Dec-Tiger (Nair et al. 2003) written in code (problem=dectiger,
+docs/design.md §5).
 
 Two agents, tiger behind the left or right door (uniform start), actions listen /
 open-left / open-right. Listening by both keeps the state and each agent hears the
 correct side with p = 0.85, independently; any other joint action resets the tiger
 uniformly and gives uniform observations. There is no observation before the first
-action. Rewards are the SPEC §4 table. The same model is the bundled
+action. Rewards are the docs/design.md §4 table. The same model is the bundled
 dectiger.dpomdp (a test checks that they are equal), so its optima apply.
 """
 

@@ -2,7 +2,8 @@
 
 Two kinds of policy are read. A history policy maps each agent's observation history
 (length 0..h-1; no observation precedes the first action) to an action: a network
-(read as a table through one batched forward over every history, SPEC §2 inputs) or
+(read as a table through one batched forward over every history, docs/design.md §2
+inputs) or
 a table. A finite-state controller per agent (policy=fsc) maps nodes to actions and
 (node, observation) to nodes. Fitness is the expected return sum_t gamma^t R(s_t, a_t),
 exact by default (``evaluation: exact``) or a Monte-Carlo mean over ``n_episodes``

@@ -1,6 +1,8 @@
-"""Plane geometry for navigation (SPEC §6): blocked moves and geodesic distance.
+"""Plane geometry for navigation (docs/design.md §6): blocked moves and geodesic
+distance.
 
-Touching counts (SPEC: a move whose path touches or crosses an obstacle is not made).
+Touching counts (docs/design.md §6: a move whose path touches or crosses an obstacle is
+not made).
 The test is the classic orientation test in float64, inclusive of zero; the numba
 kernel and the loop reference repeat the same formulas in the same order, so all
 three paths make the same call on exact edge cases (coordinates that are exact in

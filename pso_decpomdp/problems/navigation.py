@@ -1,4 +1,5 @@
-"""Navigation on the plane (SPEC §6): agents with continuous positions try to meet.
+"""Navigation on the plane (docs/design.md §6): agents with continuous positions try to
+meet.
 
 Each agent observes only its own position (scaled to [-1, 1] by the world box, or raw)
 and outputs a heading beta = pi * tanh(o). At every step all agents move at once by
@@ -8,7 +9,8 @@ an obstacle (a wall segment or an axis-aligned rectangle) is not made: that agen
 stays. Fitness is deterministic: the decrease of the mean pairwise distance between
 the agents from the start to the end of the horizon (for two agents, d(start) -
 d(end), the paper's reward), Euclidean by default or geodesic around the obstacles.
-Mazurowski & Zurada (2007); the default layout is SPEC's reconstruction of its Fig. 3.
+Mazurowski & Zurada (2007); the default layout is the reconstruction of its Fig. 3 in
+docs/design.md §6.
 """
 
 from __future__ import annotations

@@ -1,4 +1,5 @@
-"""Fused numba kernel for the navigation rollout (SPEC §6): the runner's fast path.
+"""Fused numba kernel for the navigation rollout (docs/design.md §6): the runner's fast
+path.
 
 One compiled call simulates every particle's joint policy for the whole horizon: the
 two-layer network of each agent, the heading beta = pi * tanh(o), the simultaneous

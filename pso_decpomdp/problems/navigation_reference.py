@@ -1,4 +1,5 @@
-"""Loop reference for navigation (SPEC §6): one particle, agent and step at a time.
+"""Loop reference for navigation (docs/design.md §6): one particle, agent and step at a
+time.
 
 Reads like the model and is never used by the runner; tests check the batched numpy
 simulator and the numba kernel against it. The move rule and the touch test are

@@ -1,4 +1,4 @@
-"""The paper's two-agent Tiger problem at horizon 2, scored exactly (SPEC §4).
+"""The paper's two-agent Tiger problem at horizon 2, scored exactly (docs/design.md §4).
 
 States SL/SR, actions OpenLeft/OpenRight/Listen, rewards of Nair et al. (2003). Each
 agent hears one observation before each step. At t=1 it is noise (HL or HR with p=0.5);
@@ -26,7 +26,8 @@ N_HISTORIES = 6  # (HL), (HR), (HL,HL), (HL,HR), (HR,HL), (HR,HR)
 
 
 def joint_reward(state: int, a1: int, a2: int) -> float:
-    """Nair et al. (2003) joint reward of one step, written as the SPEC table reads."""
+    """Nair et al. (2003) joint reward of one step, written as the table of
+    docs/design.md §4 reads."""
     opened = [a for a in (a1, a2) if a != LISTEN]
     if not opened:
         return -2.0
@@ -109,7 +110,7 @@ class PaperTiger(Problem):
     """The paper's Tiger problem (problem=tiger); evaluation is exact, no sampling.
 
     Args:
-        obs_codes: network input codes of HL and HR (SPEC default -1, +1).
+        obs_codes: network input codes of HL and HR (default -1, +1, docs/design.md §2).
     """
 
     display_name = "Tiger"

@@ -1,4 +1,4 @@
-"""Fig. 2 of the paper and the sweep figure, from result tables (SPEC section 7).
+"""Fig. 2 of the paper and the sweep figure, from result tables (docs/design.md §7).
 
 - ``plot_learning_curves``: best so far against iteration, median and interquartile
   band over trials, the best single trial highlighted.

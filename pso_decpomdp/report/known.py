@@ -1,7 +1,7 @@
 """What the report knows about each problem's fitness scale: one table per problem.
 
-Tiger (SPEC section 4): the optimum 144 (8 x expected return 18), plateaus 22 apart,
-and the paper's suboptimal plateaus 122 and 100. Navigation (SPEC section 6): the
+Tiger (docs/design.md §4): the optimum 144 (8 x expected return 18), plateaus 22 apart,
+and the paper's suboptimal plateaus 122 and 100. Navigation (docs/design.md §6): the
 Euclidean start distance 7.3, the most a trial can gain. Figures, summary tables and
 the paper report read these values from here only.
 """

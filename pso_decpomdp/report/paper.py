@@ -1,6 +1,6 @@
 """The reproduction report: the paper's numbers beside ours, with every figure.
 
-The paper's numbers (Mazurowski & Zurada 2007, as quoted in SPEC sections 4 and 6):
+The paper's numbers (Mazurowski & Zurada 2007, as quoted in docs/design.md §4 and §6):
 Tiger, PSO reached the optimum 144 in 8% of 100 runs and 100 or 122 in about 60%;
 random search with the same number of evaluated policies did far worse (no figure
 given). Navigation, PSO: 5.68 +- 0.45 over 100 trials, about 6.5 after 50 iterations
@@ -174,8 +174,8 @@ def navigation_section(run: RunData) -> str:
 
 SECTIONS = {"tiger": tiger_section, "navigation": navigation_section}
 TITLES = {
-    "tiger": "Tiger (SPEC section 4)",
-    "navigation": "Navigation on the plane (SPEC section 6)",
+    "tiger": "Tiger (docs/design.md §4)",
+    "navigation": "Navigation on the plane (docs/design.md §6)",
 }
 FIGURE_CAPTIONS = {
     "fig1_histogram": "Fig. 1: final fitness over trials, PSO beside random search",
