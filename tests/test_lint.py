@@ -19,7 +19,7 @@ def test_comments_cite_sections_of_the_design_document_that_exist():
     import re
 
     design = (REPO / "docs" / "design.md").read_text()
-    sections = set(re.findall(r"^## (\d+)\.", design, re.M))
+    sections = set(re.findall(r"^## (\d+)\.", design, re.MULTILINE))
     cited, outside = set(), []
     for top in ("pso_decpomdp", "conf", "scripts", "tests"):
         for path in (REPO / top).rglob("*"):
