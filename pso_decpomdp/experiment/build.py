@@ -79,10 +79,10 @@ def _optimizer_options(cfg: DictConfig, cls: type, kind: str, problem, policy):
         options["n_particles"] = cfg.n_particles
     if cls.needs_model:
         if problem.model is None:
+            finite = registry.options_where("problem", lambda c: c.has_model)
             raise ConfigError(
                 f"optimizer: {cls.__name__} plans with the model of a finite "
-                "Dec-POMDP; "
-                "use problem=dpomdp or problem=dectiger"
+                f"Dec-POMDP; use problem={registry.or_list(finite)}"
             )
         objects = {
             "model": problem.model,

@@ -11,10 +11,10 @@ from pso_decpomdp.policies.base import ACTION_TABLES, CONTROLLERS, HEADINGS, OUT
 
 # What each policy form needs from a problem, for the message of a mismatch.
 FORM_NEEDS = {
-    ACTION_TABLES: "observation histories (problem=tiger, dectiger or dpomdp)",
-    HEADINGS: "continuous observations to steer by (problem=navigation)",
-    CONTROLLERS: "finite observations per agent (problem=dectiger or dpomdp)",
-    OUTPUTS: "observation vectors to act on (problem=pettingzoo)",
+    ACTION_TABLES: "observation histories",
+    HEADINGS: "continuous observations to steer by",
+    CONTROLLERS: "finite observations per agent",
+    OUTPUTS: "observation vectors to act on",
 }
 
 
@@ -35,6 +35,8 @@ class Problem:
             ``single_observation_size``.
         model: the finite model (``TabularDecPOMDP``) a planner may read, with
             ``horizon`` and ``gamma``; None for problems defined only in code.
+        has_model: its instances have a ``model`` (read by the refusal of a
+            planner on a problem without one, to name those that have).
         known_optimum: the best fitness known (proven or published), for the
             end-of-run summary; None when there is none.
         draws_paths: it has ``paths``: positions of the agents under one joint
@@ -45,6 +47,7 @@ class Problem:
     n_agents: int
     policy_forms: ClassVar[tuple[str, ...]] = ()
     model: Any = None
+    has_model: ClassVar[bool] = False
     horizon: int | None = None
     gamma: float = 1.0
     known_optimum: float | None = None
@@ -125,6 +128,15 @@ def policy_form(problem: Any, policy: Any) -> str:
         if form in policy.forms:
             return form
     name = policy.__name__ if isinstance(policy, type) else type(policy).__name__
-    wants = " or ".join(FORM_NEEDS[f] for f in policy.forms)
-    offers = " or ".join(FORM_NEEDS[f].split(" (")[0] for f in problem.policy_forms)
+    wants = " or ".join(f"{FORM_NEEDS[f]} ({_reading(f)})" for f in policy.forms)
+    offers = " or ".join(FORM_NEEDS[f] for f in problem.policy_forms)
     raise ValueError(f"{name} needs {wants}; {type(problem).__name__} offers {offers}")
+
+
+def _reading(form: str) -> str:
+    """'problem=tiger, dectiger or dpomdp': the configured problems reading ``form``
+    (the registry, conf/problem/*.yaml; imported only for this message)."""
+    from pso_decpomdp import registry
+
+    names = registry.options_where("problem", lambda c: form in c.policy_forms)
+    return f"problem={registry.or_list(names)}" if names else "no configured problem"

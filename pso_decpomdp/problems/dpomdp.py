@@ -68,6 +68,7 @@ class FiniteDecPOMDP(Problem):
     max_exact_cells: int = MAX_EXACT_CELLS
 
     policy_forms: ClassVar[tuple[str, ...]] = (ACTION_TABLES, CONTROLLERS)
+    has_model: ClassVar[bool] = True
     model: TabularDecPOMDP = field(init=False, repr=False, compare=False)
     gamma: float = field(init=False, compare=False)
     resolved_encoding: str = field(init=False, compare=False)
