@@ -1,4 +1,5 @@
-"""Benchmark: navigation rollouts, numpy path vs the fused numba kernel (SPEC §6).
+"""Benchmark: navigation rollouts, numpy path vs the fused numba kernel (docs/design.md
+§6).
 
 Measures agent-steps per second (particles x steps x agents per evaluation call) at
 the paper's sizes: 2000 particles, 50 steps, 2 agents, 10 hidden units, the default
@@ -72,7 +73,9 @@ def main() -> None:
         trial = np.inf
         for _ in range(trials):  # the same trial; keep the least disturbed run
             start = time.perf_counter()
-            result = run_trial(0, 0, variant, policy, optimizer, N_PARTICLES * ITERATIONS)
+            result = run_trial(
+                0, 0, variant, policy, optimizer, N_PARTICLES * ITERATIONS
+            )
             trial = min(trial, time.perf_counter() - start)
         rows[backend] = (best, median, cpu, trial, result.best_fitness)
     # The optimizer's own share of a trial: ask/tell without any rollout.

@@ -46,14 +46,26 @@ def shown(path: Path) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("size", nargs="?", default="size=default",
-                    help="size=<name> of conf/leaderboard/<name>.yaml (default, quick)")
+    ap.add_argument(
+        "size",
+        nargs="?",
+        default="size=default",
+        help="size=<name> of conf/leaderboard/<name>.yaml (default, quick)",
+    )
     ap.add_argument("--results", type=Path, help="default outputs/leaderboard/<size>")
-    ap.add_argument("--out", type=Path, help="default reports/leaderboard (size=default)"
-                    " or <results>/report")
+    ap.add_argument(
+        "--out",
+        type=Path,
+        help="default reports/leaderboard (size=default) or <results>/report",
+    )
     ap.add_argument("--launcher", choices=LAUNCHERS, default="joblib")
-    ap.add_argument("--hydra", action="append", default=[], metavar="KEY=VALUE",
-                    help="extra override for every multirun (e.g. hydra.launcher.partition=cpu)")
+    ap.add_argument(
+        "--hydra",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="extra override for every multirun (e.g. hydra.launcher.partition=cpu)",
+    )
     ap.add_argument("--report-only", action="store_true", help="report, do not run")
     args = ap.parse_args(argv)
 
@@ -78,16 +90,26 @@ def main(argv: list[str] | None = None) -> int:
     # Paths as the caller gave them (from their directory); defaults in the repository.
     try:
         size = parse_size(args.size)
-        root = (args.results.absolute() if args.results
-                else REPO / "outputs" / "leaderboard" / size)
+        root = (
+            args.results.absolute()
+            if args.results
+            else REPO / "outputs" / "leaderboard" / size
+        )
         default_report = size == "default" and args.results is None
-        out = args.out.absolute() if args.out else (
-            REPO / "reports" / "leaderboard" if default_report else root / "report")
+        out = (
+            args.out.absolute()
+            if args.out
+            else (
+                REPO / "reports" / "leaderboard" if default_report else root / "report"
+            )
+        )
         study = load_study(study_path(size))
         plan = make_plan(study)
         if args.report_only:
             if not root.is_dir():
-                what = "not a directory" if root.exists() else "no such results directory"
+                what = (
+                    "not a directory" if root.exists() else "no such results directory"
+                )
                 raise StudyError(f"--results {root}: {what}")
         else:
             check_root(plan, root)
@@ -130,27 +152,40 @@ def run_study(args, plan, root: Path, out: Path, timing,
             command = multirun_overrides(plan, searcher, budget, root, launcher)
             if not command:
                 continue
-            print(f"make leaderboard: {searcher.name} at {budget:,}: "
-                  f"decpomdp-pso {shlex.join(command)}", flush=True)
+            print(
+                f"make leaderboard: {searcher.name} at {budget:,}: "
+                f"decpomdp-pso {shlex.join(command)}",
+                flush=True,
+            )
             begun = time.perf_counter()
-            status = child.run([sys.executable, "-m", "pso_decpomdp.experiment.cli", *command], env)
+            status = child.run(
+                [sys.executable, "-m", "pso_decpomdp.experiment.cli", *command], env
+            )
             timing.update()
-            print(f"make leaderboard: {searcher.name} at {budget:,} done in "
-                  f"{time.perf_counter() - begun:.0f} s (exit {status})", flush=True)
+            print(
+                f"make leaderboard: {searcher.name} at {budget:,} done in "
+                f"{time.perf_counter() - begun:.0f} s (exit {status})",
+                flush=True,
+            )
             if status != 0:
                 failures.append(f"{searcher.name} at {budget:,} (exit {status})")
     timing.update()
     child.close()
     if child.stopped:
-        print(f"make leaderboard: interrupted (signal {child.stopped}) after "
-              f"{timing.runs[-1]:.0f} s; the finished trials are kept and timing.json "
-              "counts this invocation: run the same command again to resume",
-              file=sys.stderr)
+        print(
+            f"make leaderboard: interrupted (signal {child.stopped}) after "
+            f"{timing.runs[-1]:.0f} s; the finished trials are kept and timing.json "
+            "counts this invocation: run the same command again to resume",
+            file=sys.stderr,
+        )
         return 130
     if failures:
         # Failed trials are in their trials.csv and in the report; a job that
         # wrote nothing stops the report below, naming its file.
-        print(f"make leaderboard: some jobs failed: {'; '.join(failures)}", file=sys.stderr)
+        print(
+            f"make leaderboard: some jobs failed: {'; '.join(failures)}",
+            file=sys.stderr,
+        )
     status = report(args, root, out, timing, default_report)
     return status if status else (1 if failures else 0)
 

@@ -1,4 +1,5 @@
-"""Tune one leaderboard searcher with Hydra's Optuna sweeper: ``make tune SEARCHER=pso``.
+"""Tune one leaderboard searcher with Hydra's Optuna sweeper: ``make tune
+SEARCHER=pso``.
 
     python scripts/tune.py SEARCHER [size=default] [--n-trials N] [--n-jobs 2]
         [--storage outputs/tune/optuna.db] [--no-write]
@@ -132,17 +133,21 @@ def main(argv: list[str] | None = None) -> int:
     args.storage.parent.mkdir(parents=True, exist_ok=True)
     command = sweep_command(study, searcher, size, args.storage, n_trials, args.n_jobs)
     # Printed (and recorded) with paths relative to the repository.
-    printed = ("python -m pso_decpomdp.leaderboard.tune " + shlex.join(command)).replace(
-        f"{REPO}/", "")
+    printed = (
+        "python -m pso_decpomdp.leaderboard.tune " + shlex.join(command)
+    ).replace(f"{REPO}/", "")
     print(f"make tune: {printed}", flush=True)
     child = Child()  # SIGTERM, SIGHUP and Ctrl-C reach the sweep (and its workers)
-    status = child.run([sys.executable, "-m", "pso_decpomdp.leaderboard.tune", *command],
-                       worker_env())
+    status = child.run(
+        [sys.executable, "-m", "pso_decpomdp.leaderboard.tune", *command], worker_env()
+    )
     child.close()
     if child.stopped:
-        print(f"make tune: interrupted (signal {child.stopped}); the finished Optuna "
-              f"trials are in {args.storage}: run the same command again to extend it",
-              file=sys.stderr)
+        print(
+            f"make tune: interrupted (signal {child.stopped}); the finished Optuna "
+            f"trials are in {args.storage}: run the same command again to extend it",
+            file=sys.stderr,
+        )
         return 130
     if status != 0:
         print(f"make tune: the tuning multirun failed (exit {status})", file=sys.stderr)
@@ -166,15 +171,25 @@ def main(argv: list[str] | None = None) -> int:
     baseline = default_score(size, searcher)
     tuning = study.tuning
     lines = [
-        (f"Tuned for the leaderboard on {datetime.now(UTC):%Y-%m-%d} by scripts/tune.py "
-         f"{searcher.name} size={size} (make tune SEARCHER={searcher.name}):"),
+        (
+            f"Tuned for the leaderboard on {datetime.now(UTC):%Y-%m-%d} by "
+            "scripts/tune.py "
+            f"{searcher.name} size={size} (make tune SEARCHER={searcher.name}):"
+        ),
         f"  {printed}",
-        (f"Optuna TPE (hydra-optuna-sweeper), {len(complete)} trials in study "
-         f"{size}-{searcher.name} of {args.storage}; best: trial {best.number}."),
-        (f"Tuning cells: {', '.join(tuning.cells)}; {tuning.trials} trials x "
-         f"{tuning.budget:,} evaluated policies per cell, seed {tuning.seed}."),
-        (f"Score (mean relative gap to the optimum, lower is better): {best.value:.4g}; "
-         f"the defaults score {baseline:.4g}."),
+        (
+            f"Optuna TPE (hydra-optuna-sweeper), {len(complete)} trials in study "
+            f"{size}-{searcher.name} of {args.storage}; best: trial {best.number}."
+        ),
+        (
+            f"Tuning cells: {', '.join(tuning.cells)}; {tuning.trials} trials x "
+            f"{tuning.budget:,} evaluated policies per cell, seed {tuning.seed}."
+        ),
+        (
+            "Score (mean relative gap to the optimum, lower is better): "
+            f"{best.value:.4g}; "
+            f"the defaults score {baseline:.4g}."
+        ),
     ]
     print("make tune: " + "\nmake tune: ".join(lines))
     if not args.no_write:

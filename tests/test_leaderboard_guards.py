@@ -53,21 +53,28 @@ def _line(capsys) -> str:
     return err
 
 
-def test_out_holding_other_files_is_refused_and_left_alone(script, study, tmp_path,
-                                                            capsys):
+def test_out_holding_other_files_is_refused_and_left_alone(
+    script, study, tmp_path, capsys
+):
     out = tmp_path / "mine"
     out.mkdir()
     for name in ("README.md", "notes.csv", "plot.png"):
         (out / name).write_text("the user's own\n")
     assert _report(script, study, out) == 2
     assert "holds files the report did not write (README.md, notes.csv, plot.png)" in (
-        _line(capsys))
-    assert sorted(p.name for p in out.iterdir()) == ["README.md", "notes.csv", "plot.png"]
+        _line(capsys)
+    )
+    assert sorted(p.name for p in out.iterdir()) == [
+        "README.md",
+        "notes.csv",
+        "plot.png",
+    ]
     assert all(p.read_text() == "the user's own\n" for p in out.iterdir())
 
 
-def test_a_failed_report_leaves_an_earlier_report_as_it_was(script, study, tmp_path,
-                                                            capsys):
+def test_a_failed_report_leaves_an_earlier_report_as_it_was(
+    script, study, tmp_path, capsys
+):
     out = tmp_path / "report"
     assert _report(script, study, out) == 0
     before = {p.name: p.read_bytes() for p in out.iterdir()}
@@ -238,7 +245,9 @@ def test_a_second_leaderboard_on_the_same_results_is_refused(script, tmp_path, c
 
 @pytest.fixture(scope="module")
 def tune_script():
-    spec = importlib.util.spec_from_file_location("tune_script", REPO / "scripts/tune.py")
+    spec = importlib.util.spec_from_file_location(
+        "tune_script", REPO / "scripts/tune.py"
+    )
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return module

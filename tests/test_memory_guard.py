@@ -64,15 +64,21 @@ def test_cmaes_defaults_to_cmas_population_in_the_estimate():
 
     cmaes = CMAES()
     assert cmaes.largest_batch(166) == 4 + int(3 * __import__("math").log(166))
-    full, diagonal = cmaes.memory_estimate(1000), CMAES(diagonal=True).memory_estimate(1000)
+    full, diagonal = (
+        cmaes.memory_estimate(1000),
+        CMAES(diagonal=True).memory_estimate(1000),
+    )
     assert full - diagonal == 8.0 * 5 * 1000 * 1000  # the D x D matrices
 
 
 @pytest.mark.parametrize("value", ["banana", "-5GB", "nan", "inf", "0", "0MB"])
 def test_a_bad_memory_limit_is_one_config_error(hydra_config, monkeypatch, value):
     monkeypatch.setenv(limits.ENV_VAR, value)
-    with pytest.raises(cli.ConfigError, match=f"DECPOMDP_PSO_MAX_MEMORY must be a "
-                       f"positive size such as 4GB .* got '{value}'"):
+    with pytest.raises(
+        cli.ConfigError,
+        match=f"DECPOMDP_PSO_MAX_MEMORY must be a "
+        f"positive size such as 4GB .* got '{value}'",
+    ):
         cli.check_run_options(compose("config"))
 
 
@@ -95,6 +101,8 @@ def test_the_n_jobs_cap_is_logged_once_per_run(hydra_config, caplog):
     cfg = compose("config", overrides=["trials=4", "n_jobs=1000"])
     problem, policy, optimizer = cli.build(cfg)
     with caplog.at_level(logging.WARNING, logger="pso_decpomdp"):
-        cli.check_budget(cfg, problem, policy, optimizer, cli.trial_budget(cfg, optimizer))
+        cli.check_budget(
+            cfg, problem, policy, optimizer, cli.trial_budget(cfg, optimizer)
+        )
         worker_count(cfg.n_jobs, cfg.trials)
     assert caplog.text.count("n_jobs=1000 is more than the") == 1

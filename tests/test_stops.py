@@ -67,15 +67,21 @@ def test_a_stopped_parallel_run_keeps_its_trials_and_leaves_no_worker(tmp_path, 
     assert _alive(workers) == []
 
 
-@pytest.mark.parametrize("launcher, signum", [
-    ("joblib", signal.SIGHUP), ("basic", signal.SIGTERM)])
-def test_a_stopped_multirun_writes_each_jobs_csvs_and_its_sweep_csv(tmp_path, launcher,
-                                                                   signum):
+@pytest.mark.parametrize(
+    "launcher, signum", [("joblib", signal.SIGHUP), ("basic", signal.SIGTERM)]
+)
+def test_a_stopped_multirun_writes_each_jobs_csvs_and_its_sweep_csv(
+    tmp_path, launcher, signum
+):
     sweep = tmp_path / "S"
-    extra = ["hydra/launcher=joblib", "hydra.launcher.n_jobs=2"] if launcher == "joblib" \
+    extra = (
+        ["hydra/launcher=joblib", "hydra.launcher.n_jobs=2"]
+        if launcher == "joblib"
         else []
-    proc = _start(["-m", *GATED, "seed=1,2", f"hydra.sweep.dir={sweep}", *extra],
-                  tmp_path)
+    )
+    proc = _start(
+        ["-m", *GATED, "seed=1,2", f"hydra.sweep.dir={sweep}", *extra], tmp_path
+    )
     first = ["0", "1"] if launcher == "joblib" else ["0"]  # basic: one job at a time
     _wait_for([sweep / job / "trials.d" / "trial_000000.npz" for job in first], proc)
     workers = [w for p in _children(proc.pid) for w in [p, *_children(p)]]
@@ -128,13 +134,20 @@ def test_stopping_make_leaderboard_stops_its_multirun_and_records_its_time(tmp_p
         "import sys, runpy; from pathlib import Path\n"
         "from pso_decpomdp.leaderboard import study\n"
         f"study.STUDY_DIR = Path({str(tmp_path / 'studies')!r})\n"
-        f"sys.argv = ['make_leaderboard.py', 'size=gated', '--results', {str(results)!r}]\n"
+        "sys.argv = ['make_leaderboard.py', 'size=gated', "
+        f"'--results', {str(results)!r}]\n"
         f"runpy.run_path({str(REPO / 'scripts' / 'make_leaderboard.py')!r}, "
         "run_name='__main__')\n"
     )
     env = {**os.environ, "PYTHONPATH": str(REPO / "tests"), "GATE_AFTER": "10"}
-    proc = subprocess.Popen([sys.executable, "-c", program], cwd=tmp_path, env=env,
-                            text=True, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    proc = subprocess.Popen(
+        [sys.executable, "-c", program],
+        cwd=tmp_path,
+        env=env,
+        text=True,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+    )
     job = results / "runs" / "pso-50" / "tiger"
     _wait_for([job / "trials.d" / "trial_000000.npz"], proc)
     family = [p for c in _children(proc.pid) for p in [c, *_children(c)]]

@@ -74,7 +74,9 @@ def check_run_options(cfg: DictConfig) -> None:
     if cfg.n_jobs == 0:
         raise ConfigError("n_jobs must be a positive count or negative (joblib), not 0")
     if any(i < 0 for i in cfg.record_iterations):
-        raise ConfigError(f"record_iterations must be >= 0, got {list(cfg.record_iterations)}")
+        raise ConfigError(
+            f"record_iterations must be >= 0, got {list(cfg.record_iterations)}"
+        )
     try:  # results of every trial stay in memory until the CSVs are written
         limits.check_size(f"trials={cfg.trials} x iterations={cfg.iterations} (the "
                           "result tables)", limits.result_tables(cfg.trials,
@@ -101,8 +103,12 @@ def check_budget(cfg: DictConfig, problem, policy, optimizer, evaluations: int) 
     per_worker += problem.memory_estimate(batch, policy)
     rows = -(-evaluations // batch)  # iterations of one trial
     population = _population_key(cfg, optimizer)
-    sizes = [f"policy.{k}={cfg.policy[k]}" for k in ("nodes", "hidden") if k in cfg.policy]
-    parameters = f"{n_params:,} parameters" + (f" ({', '.join(sizes)})" if sizes else "")
+    sizes = [
+        f"policy.{k}={cfg.policy[k]}" for k in ("nodes", "hidden") if k in cfg.policy
+    ]
+    parameters = f"{n_params:,} parameters" + (
+        f" ({', '.join(sizes)})" if sizes else ""
+    )
     try:
         limits.check_size(
             f"{population}={asked:,} candidates x {parameters} x "

@@ -30,25 +30,33 @@ def check_storage(path: Path, timeout_s: float = 1.0) -> None:
     if not path.exists():
         return
     try:
-        connection = sqlite3.connect(f"file:{path}?mode=rw", uri=True,
-                                     timeout=timeout_s)
+        connection = sqlite3.connect(
+            f"file:{path}?mode=rw", uri=True, timeout=timeout_s
+        )
     except sqlite3.Error as err:
         raise StudyError(f"--storage {path}: cannot open it ({err})") from None
     try:
         status = connection.execute("PRAGMA quick_check").fetchone()[0]
         if status != "ok":
-            raise StudyError(f"--storage {path}: a damaged SQLite file ({status}); "
-                             "restore it or choose another --storage")
+            raise StudyError(
+                f"--storage {path}: a damaged SQLite file ({status}); "
+                "restore it or choose another --storage"
+            )
         connection.execute("BEGIN IMMEDIATE")  # the write lock the sweep will need
         connection.rollback()
     except sqlite3.OperationalError as err:
         if "locked" in str(err) or "busy" in str(err):
-            raise StudyError(f"--storage {path}: locked by another process (another "
-                             "make tune?); wait for it or choose another --storage"
-                             ) from None
-        raise StudyError(f"--storage {path}: not a usable SQLite study ({err})") from None
+            raise StudyError(
+                f"--storage {path}: locked by another process (another "
+                "make tune?); wait for it or choose another --storage"
+            ) from None
+        raise StudyError(
+            f"--storage {path}: not a usable SQLite study ({err})"
+        ) from None
     except sqlite3.DatabaseError as err:
-        raise StudyError(f"--storage {path}: not an SQLite study ({err}); restore it "
-                         "or choose another --storage") from None
+        raise StudyError(
+            f"--storage {path}: not an SQLite study ({err}); restore it "
+            "or choose another --storage"
+        ) from None
     finally:
         connection.close()

@@ -71,11 +71,14 @@ class Optimizer:
         raise NotImplementedError(f"{type(self).__name__} does not define tell")
 
     def largest_batch(self, n_params: int) -> int:
-        raise NotImplementedError(f"{type(self).__name__} does not define largest_batch")
+        raise NotImplementedError(
+            f"{type(self).__name__} does not define largest_batch"
+        )
 
     def memory_estimate(self, n_params: int) -> float:
         raise NotImplementedError(
-            f"{type(self).__name__} does not define memory_estimate")
+            f"{type(self).__name__} does not define memory_estimate"
+        )
 
 
 FLOAT = 8.0  # bytes of one float64
@@ -105,7 +108,9 @@ def keep_best(state: State, candidates: np.ndarray, fitness: np.ndarray) -> Stat
     best = int(np.argmax(fitness))
     if fitness[best] > state.best_fitness:
         return replace(
-            state, best_position=candidates[best].copy(), best_fitness=float(fitness[best])
+            state,
+            best_position=candidates[best].copy(),
+            best_fitness=float(fitness[best]),
         )
     return state
 

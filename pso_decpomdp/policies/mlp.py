@@ -1,6 +1,7 @@
 """One feed-forward network per agent, evaluated for a whole swarm in one call.
 
-SPEC §2: one hidden layer (default 10 units, tanh), a joint policy is the concatenation
+docs/design.md §2: one hidden layer (default 10 units, tanh), a joint policy is the
+concatenation
 of every agent's weight vector. Finite actions take the argmax over the outputs; a
 continuous heading is beta = pi * tanh(o).
 """
@@ -125,7 +126,8 @@ class MLPPolicy(Policy):
     def unflatten(
         self, params: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """Split (P, n_params) into W1 (P,A,in,h), b1 (P,A,h), W2 (P,A,h,out), b2 (P,A,out)."""
+        """Split (P, n_params) into W1 (P,A,in,h), b1 (P,A,h), W2 (P,A,h,out), b2
+        (P,A,out)."""
         per_agent = self.weight_blocks(params)
         n_particles = per_agent.shape[0]
         if self.shared:

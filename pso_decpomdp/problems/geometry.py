@@ -1,6 +1,8 @@
-"""Plane geometry for navigation (SPEC §6): blocked moves and geodesic distance.
+"""Plane geometry for navigation (docs/design.md §6): blocked moves and geodesic
+distance.
 
-Touching counts (SPEC: a move whose path touches or crosses an obstacle is not made).
+Touching counts (docs/design.md §6: a move whose path touches or crosses an obstacle is
+not made).
 The test is the classic orientation test in float64, inclusive of zero; the numba
 kernel and the loop reference repeat the same formulas in the same order, so all
 three paths make the same call on exact edge cases (coordinates that are exact in
@@ -173,11 +175,14 @@ class GeodesicGraph:
         self.edges = np.asarray(edges, dtype=np.float64).reshape(-1, 4)
         # At most one node per obstacle vertex (only one free angle can exceed 180
         # degrees): bound the visibility test's memory before building anything.
-        corners = len({tuple(e[:2]) for e in self.edges} | {tuple(e[2:]) for e in self.edges})
+        corners = len(
+            {tuple(e[:2]) for e in self.edges} | {tuple(e[2:]) for e in self.edges}
+        )
         per_pair = 48.0 * (len(self.edges) if blocked is moves_blocked else 1) + 40.0
         limits.check_size(
             f"distance geodesic: the visibility graph of {len(self.edges)} obstacle "
-            f"edges (up to {corners} corner nodes)", per_pair * corners**2,
+            f"edges (up to {corners} corner nodes)",
+            per_pair * corners**2,
         )
         self.nodes = corner_nodes(self.edges, rectangles, world)
         n = len(self.nodes)

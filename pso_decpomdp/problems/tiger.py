@@ -1,4 +1,4 @@
-"""The paper's two-agent Tiger problem at horizon 2, scored exactly (SPEC §4).
+"""The paper's two-agent Tiger problem at horizon 2, scored exactly (docs/design.md §4).
 
 States SL/SR, actions OpenLeft/OpenRight/Listen, rewards of Nair et al. (2003). Each
 agent hears one observation before each step. At t=1 it is noise (HL or HR with p=0.5);
@@ -26,7 +26,8 @@ N_HISTORIES = 6  # (HL), (HR), (HL,HL), (HL,HR), (HR,HL), (HR,HR)
 
 
 def joint_reward(state: int, a1: int, a2: int) -> float:
-    """Nair et al. (2003) joint reward of one step, written as the SPEC table reads."""
+    """Nair et al. (2003) joint reward of one step, written as the table of
+    docs/design.md §4 reads."""
     opened = [a for a in (a1, a2) if a != LISTEN]
     if not opened:
         return -2.0
@@ -40,7 +41,10 @@ def joint_reward(state: int, a1: int, a2: int) -> float:
 
 # REWARD[s, a1, a2], built once from the readable rule above.
 REWARD = np.array(
-    [[[joint_reward(s, a1, a2) for a2 in range(3)] for a1 in range(3)] for s in range(2)]
+    [
+        [[joint_reward(s, a1, a2) for a2 in range(3)] for a1 in range(3)]
+        for s in range(2)
+    ]
 )
 
 
@@ -60,7 +64,8 @@ def tables_value(tables: np.ndarray) -> np.ndarray:
     """Exact fitness (8 x expected return) of deterministic joint policy tables.
 
     Args:
-        tables: (N, 2, 6) int, the action of agent i after history h (``history_index``).
+        tables: (N, 2, 6) int, the action of agent i after history h
+        (``history_index``).
 
     Returns:
         (N,) float64.
@@ -72,7 +77,9 @@ def tables_value(tables: np.ndarray) -> np.ndarray:
     # Both listened: state kept, each agent hears the true side s.
     second_listen = REWARD[s, t1[:, 2 + 2 * o1 + s], t2[:, 2 + 2 * o2 + s]]
     # A door opened: new state and both observations are uniform and independent.
-    s_new, n1, n2 = (a.ravel() for a in np.meshgrid([0, 1], [0, 1], [0, 1], indexing="ij"))
+    s_new, n1, n2 = (
+        a.ravel() for a in np.meshgrid([0, 1], [0, 1], [0, 1], indexing="ij")
+    )
     b1 = np.take(t1, 2 + 2 * o1[:, None] + n1[None, :], axis=1)  # (N, 8, 8)
     b2 = np.take(t2, 2 + 2 * o2[:, None] + n2[None, :], axis=1)
     second_reset = REWARD[s_new[None, None, :], b1, b2].mean(axis=-1)
@@ -90,7 +97,8 @@ def all_joint_tables() -> np.ndarray:
 
 
 def brute_force_values(chunk: int = 65536) -> np.ndarray:
-    """Exact fitness of all 531441 joint policy tables, in ``all_joint_tables`` order."""
+    """Exact fitness of all 531441 joint policy tables, in ``all_joint_tables``
+    order."""
     tables = all_joint_tables()
     return np.concatenate(
         [tables_value(tables[i : i + chunk]) for i in range(0, len(tables), chunk)]
@@ -102,7 +110,7 @@ class PaperTiger(Problem):
     """The paper's Tiger problem (problem=tiger); evaluation is exact, no sampling.
 
     Args:
-        obs_codes: network input codes of HL and HR (SPEC default -1, +1).
+        obs_codes: network input codes of HL and HR (default -1, +1, docs/design.md §2).
     """
 
     display_name = "Tiger"
