@@ -63,6 +63,7 @@ nav:
   - Getting started: getting-started.md
   - Usage:
       - Usage and configuration: usage.md
+      - The Python API: api.md
   - Problems:
       - The paper's Tiger: problems/tiger.md
       - Navigation: problems/navigation.md
@@ -82,8 +83,10 @@ nav:
   - Performance: performance.md
   - The code:
       - Layout: layout.md
+      - The design document: design.md
   - API reference:
       - api/index.md
+      - The Python API: api/python.md
       - Problems: api/problems.md
       - Policies: api/policies.md
       - Optimizers: api/optimizers.md

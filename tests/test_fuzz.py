@@ -131,17 +131,25 @@ def hydra_config():
         yield
 
 
-@settings(max_examples=30, deadline=None,
-          suppress_health_check=[HealthCheck.function_scoped_fixture])
-@given(st.dictionaries(st.sampled_from(sorted(KEYS)), st.none(), max_size=4).flatmap(
-    lambda keys: st.fixed_dictionaries({k: KEYS[k] for k in keys})))
+@settings(
+    max_examples=30,
+    deadline=None,
+    suppress_health_check=[HealthCheck.function_scoped_fixture],
+)
+@given(
+    st.dictionaries(st.sampled_from(sorted(KEYS)), st.none(), max_size=4).flatmap(
+        lambda keys: st.fixed_dictionaries({k: KEYS[k] for k in keys})
+    )
+)
 def test_random_overrides_give_a_config_or_one_config_error(hydra_config, overrides):
     args = [f"{k}={_value(v)}" for k, v in overrides.items()]
     try:
         cfg = compose("config", overrides=args)
         cli.check_run_options(cfg)
         problem, policy, optimizer = cli.build(cfg)
-        cli.check_budget(cfg, problem, policy, optimizer, cli.trial_budget(cfg, optimizer))
+        cli.check_budget(
+            cfg, problem, policy, optimizer, cli.trial_budget(cfg, optimizer)
+        )
     except cli.ConfigError as err:
         assert "\n" not in str(err)
     except (HydraException, OmegaConfBaseException) as err:

@@ -193,8 +193,10 @@ def test_make_paper_rewrites_only_the_marked_numbers_and_headline(tmp_path):
     assert update_headline(root, run)
     for path, block in ((page, PAPER_NUMBERS), (readme, PAPER_HEADLINE)):
         text = path.read_text()
-        assert text.startswith("# x\nbefore\n") and text.endswith(f"{block.end}\nafter\n")
-        assert "old" not in text and "| reached 144 (the optimum) | 8% | 12% | 0% |" in text
+        assert text.startswith("# x\nbefore\n")
+        assert text.endswith(f"{block.end}\nafter\n")
+        assert "old" not in text
+        assert "| reached 144 (the optimum) | 8% | 12% | 0% |" in text
     # The docs page has the tests and wall times; the README's headline is the table.
     assert "tiger 4 s" in page.read_text() and "Mann-Whitney" in page.read_text()
     assert "tiger 4 s" not in readme.read_text()

@@ -49,7 +49,9 @@ def run_summary(
         lines += _distribution(best)
     if optimum is not None and np.isfinite(optimum):
         reached = sum(reaches_optimum(v, optimum) for v in best)
-        lines.append(f"  known optimum {optimum:g}: reached by {reached} of {best.size}")
+        lines.append(
+            f"  known optimum {optimum:g}: reached by {reached} of {best.size}"
+        )
     lines.append(f"results: {out_dir}")
     # Shell-quoted, so the line can be pasted whatever the path holds (spaces, $);
     # make's RUN= splits at spaces, so it is offered only for a plain path.

@@ -162,7 +162,9 @@ def registered_searchers() -> list[Searcher]:
     (``search_space.<key>=<range>`` entries fill its search space)."""
     out = []
     for option, entry in registry.entries("optimizer").items():
-        for line in re.findall(r"^# leaderboard:(.*)$", entry.path.read_text(), re.MULTILINE):
+        for line in re.findall(
+            r"^# leaderboard:(.*)$", entry.path.read_text(), re.MULTILINE
+        ):
             fields: dict[str, Any] = {"name": option, "optimizer": option}
             space: dict[str, str] = {}
             for word in line.split():
@@ -197,7 +199,9 @@ def check_study(study: Study, path: Path) -> None:
     except ValueError as err:
         raise StudyError(str(err)) from None
     if not study.budgets or any(b < 1 for b in study.budgets):
-        raise StudyError(f"{where} budgets must be positive counts, got {study.budgets}")
+        raise StudyError(
+            f"{where} budgets must be positive counts, got {study.budgets}"
+        )
     if study.trials < 1:
         raise StudyError(f"{where} trials must be >= 1, got {study.trials}")
     if study.seed < 0:
@@ -214,7 +218,9 @@ def check_study(study: Study, path: Path) -> None:
     known = benchmarks.instances()
     if study.finite.instances != "all":
         if not isinstance(study.finite.instances, list):
-            raise StudyError(f"{where} finite.instances must be 'all' or a list of names")
+            raise StudyError(
+                f"{where} finite.instances must be 'all' or a list of names"
+            )
         for name in study.finite.instances:
             if name not in known:
                 raise StudyError(
@@ -270,7 +276,8 @@ def check_study(study: Study, path: Path) -> None:
                     number = math.nan
                 if not (math.isfinite(number) and number >= 1):
                     raise StudyError(
-                        f"{key}.{limit} must be 'budget' or a number >= 1, got {value!r}"
+                        f"{key}.{limit} must be 'budget' or a number >= 1, got "
+                        f"{value!r}"
                     ) from None
         population = searcher_population(s, study.tuned)
         if population < 1:
@@ -306,7 +313,8 @@ def _check_overrides(overrides: list[str], key: str) -> None:
             raise StudyError(f"{key}.overrides: {item!r} is not key=value")
         if name.split(".")[0] in STUDY_KEYS:
             raise StudyError(
-                f"{key}.overrides: {item!r} sets {name}, which the study sets for every "
+                f"{key}.overrides: {item!r} sets {name}, which the study sets for "
+                "every "
                 "job (trials, seed, budgets) or which says where results go"
             )
 

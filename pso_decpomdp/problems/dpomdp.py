@@ -2,7 +2,8 @@
 
 Two kinds of policy are read. A history policy maps each agent's observation history
 (length 0..h-1; no observation precedes the first action) to an action: a network
-(read as a table through one batched forward over every history, SPEC §2 inputs) or
+(read as a table through one batched forward over every history, docs/design.md §2
+inputs) or
 a table. A finite-state controller per agent (policy=fsc) maps nodes to actions and
 (node, observation) to nodes. Fitness is the expected return sum_t gamma^t R(s_t, a_t),
 exact by default (``evaluation: exact``) or a Monte-Carlo mean over ``n_episodes``
@@ -68,6 +69,7 @@ class FiniteDecPOMDP(Problem):
     max_exact_cells: int = MAX_EXACT_CELLS
 
     policy_forms: ClassVar[tuple[str, ...]] = (ACTION_TABLES, CONTROLLERS)
+    has_model: ClassVar[bool] = True
     model: TabularDecPOMDP = field(init=False, repr=False, compare=False)
     gamma: float = field(init=False, compare=False)
     resolved_encoding: str = field(init=False, compare=False)
@@ -83,7 +85,8 @@ class FiniteDecPOMDP(Problem):
             or not 1 <= self.horizon <= MAX_HORIZON
         ):
             raise ValueError(
-                f"horizon must be an integer in 1..{MAX_HORIZON:,}, got {self.horizon!r}"
+                f"horizon must be an integer in 1..{MAX_HORIZON:,}, got "
+                f"{self.horizon!r}"
             )
         if self.evaluation not in EVALUATIONS:
             raise ValueError(
@@ -104,7 +107,8 @@ class FiniteDecPOMDP(Problem):
         object.__setattr__(self, "resolved_encoding", encoding)
         known = self.optimum
         log.info(
-            "%s: horizon %d, encoding %s, evaluation %s, gamma %g, published optimum %s",
+            "%s: horizon %d, encoding %s, evaluation %s, gamma %g, published optimum "
+            "%s",
             self.name,
             self.horizon,
             encoding,
@@ -159,9 +163,13 @@ class FiniteDecPOMDP(Problem):
         counts = [history_count(m, self.horizon) for m in self.n_observations]
         limits.check_size(
             f"horizon {self.horizon} ({max(counts):,} observation histories per agent):"
-            " the history tables", 8.0 * sum(counts) * (self.horizon * slot + 4)
+            " the history tables",
+            8.0 * sum(counts) * (self.horizon * slot + 4),
         )
-        if self.evaluation == "exact" and self.evaluator.exact_cells() > self.max_exact_cells:
+        if (
+            self.evaluation == "exact"
+            and self.evaluator.exact_cells() > self.max_exact_cells
+        ):
             raise ValueError(
                 f"exact evaluation at horizon {self.horizon} needs "
                 f"{self.evaluator.exact_cells():,} (joint history, state) cells per "
@@ -268,7 +276,9 @@ class FiniteDecPOMDP(Problem):
             return self.exact_value(policy, params)
         if policy_form(self, policy) == CONTROLLERS:
             controllers = policy.controllers(params)
-            return self.controller_evaluator.montecarlo(controllers, self.n_episodes, rng)
+            return self.controller_evaluator.montecarlo(
+                controllers, self.n_episodes, rng
+            )
         tables = self.action_tables(policy, params)
         return self.evaluator.montecarlo(tables, self.n_episodes, rng)
 

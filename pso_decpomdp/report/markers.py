@@ -54,6 +54,5 @@ PAPER_HEADLINE = MarkedBlock("README.md", "make paper: headline")
 LEADERBOARD_SUMMARY = MarkedBlock("docs/leaderboard.md", "make leaderboard: summary")
 LEADERBOARD_HEADLINE = MarkedBlock("README.md", "make leaderboard: headline")
 DPOMDP_SPEED = MarkedBlock("docs/performance.md", "make bench: dpomdp speed")
-FSC_RESULTS = MarkedBlock("docs/problems/fsc.md", "fsc results")
 BLOCKS = (PAPER_NUMBERS, PAPER_HEADLINE, LEADERBOARD_SUMMARY, LEADERBOARD_HEADLINE,
-          DPOMDP_SPEED, FSC_RESULTS)
+          DPOMDP_SPEED)
