@@ -85,7 +85,8 @@ def trial_vectors_reference(population, base, r2, r3, F, cross) -> np.ndarray:
     for i in range(n):
         for j in range(d):
             if cross[i, j]:
-                out[i, j] = base[i, j] + F * (population[r2[i], j] - population[r3[i], j])
+                difference = population[r2[i], j] - population[r3[i], j]
+                out[i, j] = base[i, j] + F * difference
             else:
                 out[i, j] = population[i, j]
     return out
