@@ -42,14 +42,14 @@ def test_unknown_instance_lists_the_known_ones():
 @pytest.mark.parametrize(
     ("instance", "horizon", "discount", "value"),
     [
-        ("dectiger", 4, "one", 4.802755),
-        ("dectiger", 10, "one", 15.184),
-        ("broadcastChannel", 100, "one", 90.760423),
-        ("recycling", 50, "one", 154.940828),
-        ("fireFighting_2_3_3", 1000, "one", -7.175591),
-        ("GridSmall", 8, "one", 5.2319),
-        ("dectiger", 4, "file", 2.455208),
-        ("prisoners", 2, "one", 0.0),
+        ("dectiger", 4, 1.0, 4.802755),
+        ("dectiger", 10, 1.0, 15.184),
+        ("broadcastChannel", 100, 1.0, 90.760423),
+        ("recycling", 50, 1.0, 154.940828),
+        ("fireFighting_2_3_3", 1000, 1.0, -7.175591),
+        ("GridSmall", 8, 1.0, 5.2319),
+        ("dectiger", 4, 0.9, 2.455208),
+        ("prisoners", 2, 1.0, 0.0),
     ],
 )
 def test_published_optima_table(instance, horizon, discount, value):
@@ -59,7 +59,7 @@ def test_published_optima_table(instance, horizon, discount, value):
 
 def test_unknown_optima_are_none():
     assert benchmarks.optimum("Mars", 5) is None
-    assert benchmarks.optimum("GridSmall", 3, "file") is None
+    assert benchmarks.optimum("GridSmall", 3, 0.9) is None
     assert benchmarks.optimum(None, 3) is None
 
 

@@ -78,12 +78,12 @@ class Optimum:
 
 
 @cache
-def optima() -> dict[tuple[str, int, str], Optimum]:
-    """(instance, horizon, discount ``one`` | ``file``) -> published optimum."""
+def optima() -> dict[tuple[str, int, float], Optimum]:
+    """(instance, horizon, discount gamma) -> published optimum."""
     with (_root() / "optima.csv").open(encoding="utf-8", newline="") as f:
         rows = csv.DictReader(line for line in f if not line.startswith("#"))
         return {
-            (r["instance"], int(r["horizon"]), r["discount"]): Optimum(
+            (r["instance"], int(r["horizon"]), float(r["discount"])): Optimum(
                 float(r["value"]), r["source"]
             )
             for r in rows
@@ -91,12 +91,13 @@ def optima() -> dict[tuple[str, int, str], Optimum]:
 
 
 def optimum(
-    instance: str | None, horizon: int, discount: str = "one"
+    instance: str | None, horizon: float, discount: float = 1.0
 ) -> Optimum | None:
-    """The published optimum of a bundled instance at ``horizon``, or None if unknown."""
-    if instance is None:
+    """The published optimum of a bundled instance at ``horizon`` and discount gamma,
+    or None if unknown (every infinite horizon: none is published exactly)."""
+    if instance is None or not math.isfinite(horizon):
         return None
-    return optima().get((instance, int(horizon), discount))
+    return optima().get((instance, int(horizon), float(discount)))
 
 
 def exceeds_optimum(value: float, optimum_value: float) -> bool:

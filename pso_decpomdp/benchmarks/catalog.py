@@ -32,7 +32,7 @@ def benchmark_table() -> pd.DataFrame:
     """Every bundled instance with agents, |S|, |A_i|, |Ω_i|, discount and optima (γ = 1)."""
     published: dict[str, dict[int, float]] = defaultdict(dict)
     for (instance, horizon, discount), known in optima().items():
-        if discount == "one":
+        if discount == 1.0:
             published[instance][horizon] = known.value
     rows = []
     for name, path in instances().items():

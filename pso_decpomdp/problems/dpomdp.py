@@ -7,16 +7,19 @@ a table. A finite-state controller per agent (policy=fsc) maps nodes to actions 
 (node, observation) to nodes. Fitness is the expected return sum_t gamma^t R(s_t, a_t),
 exact by default (``evaluation: exact``) or a Monte-Carlo mean over ``n_episodes``
 common-random-number episodes (``evaluation: montecarlo``). gamma = 1 by default
-(``discount: one``, the convention of published finite-horizon values) or the file's.
+(``discount: one``, the convention of published finite-horizon values), the file's
+(``file``) or any number in (0, 1]; the published optimum is looked up at that gamma.
 
 History tables grow as |Omega|^h, so history policies refuse long horizons (with
 the size and a pointer to policy=fsc); controllers cost time linear in h and run up
-to ``MAX_HORIZON``.
+to ``MAX_HORIZON``, or at ``horizon: inf`` (gamma < 1) are valued exactly by one
+linear solve (docs/long-horizons.md).
 """
 
 from __future__ import annotations
 
 import logging
+import math
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
@@ -42,12 +45,54 @@ MAX_HORIZON = 10_000  # controllers: the time per evaluation grows linearly with
 FSC_HINT = "policy=fsc (finite-state controllers, any horizon up to 10,000)"
 
 
+def parse_horizon(horizon: Any) -> float | int:
+    """An integer in 1..MAX_HORIZON, or math.inf for ``inf``; ValueError otherwise."""
+    if isinstance(horizon, str) and horizon.strip().lower() == "inf":
+        return math.inf
+    if isinstance(horizon, float) and horizon == math.inf:
+        return math.inf
+    if (
+        isinstance(horizon, bool)
+        or not isinstance(horizon, (int, np.integer))
+        or not 1 <= horizon <= MAX_HORIZON
+    ):
+        raise ValueError(
+            f"horizon must be an integer in 1..{MAX_HORIZON:,} or inf, got {horizon!r}"
+        )
+    return int(horizon)
+
+
+def parse_discount(discount: Any, file_discount: float) -> float:
+    """gamma from ``one``, ``file`` or a number in (0, 1]; ValueError otherwise."""
+    if discount == "one":
+        return 1.0
+    if discount == "file":
+        return float(file_discount)
+    number = None
+    if isinstance(discount, (int, float, np.integer, np.floating)) and not isinstance(
+        discount, bool
+    ):
+        number = float(discount)
+    elif isinstance(discount, str):
+        try:
+            number = float(discount)
+        except ValueError:
+            number = None
+    if number is None or not 0.0 < number <= 1.0:  # NaN fails the comparison too
+        raise ValueError(
+            "discount must be 'one', 'file' or a number in (0, 1], "
+            f"got {discount!r}"
+        )
+    return number
+
+
 @dataclass(frozen=True, kw_only=True)
 class FiniteDecPOMDP:
     """A tabular Dec-POMDP at a finite horizon; subclasses say where the model is from.
 
     Args:
-        horizon: decision steps, 1 <= h <= ``MAX_HORIZON``.
+        horizon: decision steps, 1 <= h <= ``MAX_HORIZON``, or ``inf`` (controllers
+            only, gamma < 1: the exact discounted value of running forever).
         evaluation: ``exact`` or ``montecarlo``.
         n_episodes: episodes per Monte-Carlo evaluation (shared by all particles).
         encoding: network inputs per history slot: ``code`` (one input: -1/+1 for
@@ -59,7 +104,7 @@ class FiniteDecPOMDP:
             the last step.
     """
 
-    horizon: int = 3
+    horizon: int | str = 3
     evaluation: str = "exact"
     n_episodes: int = 1000
     encoding: str = "auto"
@@ -75,14 +120,7 @@ class FiniteDecPOMDP:
         raise NotImplementedError
 
     def __post_init__(self) -> None:
-        if (
-            isinstance(self.horizon, bool)
-            or not isinstance(self.horizon, int)
-            or not 1 <= self.horizon <= MAX_HORIZON
-        ):
-            raise ValueError(
-                f"horizon must be an integer in 1..{MAX_HORIZON:,}, got {self.horizon!r}"
-            )
+        object.__setattr__(self, "horizon", parse_horizon(self.horizon))
         if self.evaluation not in EVALUATIONS:
             raise ValueError(
                 f"evaluation must be one of {EVALUATIONS}, got {self.evaluation!r}"
@@ -91,9 +129,19 @@ class FiniteDecPOMDP:
             raise ValueError(
                 f"encoding must be one of {ENCODINGS}, got {self.encoding!r}"
             )
+        if math.isinf(self.horizon) and self.evaluation != "exact":
+            raise ValueError(
+                "evaluation=montecarlo cannot sample endless episodes: horizon=inf "
+                "needs evaluation=exact"
+            )
         if self.n_episodes < 1:
             raise ValueError(f"n_episodes must be >= 1, got {self.n_episodes!r}")
         model, gamma = self._load()
+        if math.isinf(self.horizon) and gamma >= 1.0:
+            raise ValueError(
+                "horizon=inf needs a discount below 1 (the value would be infinite): "
+                "set problem.discount=0.9 or another number in (0, 1)"
+            )
         encoding = self.encoding
         if encoding == "auto":
             encoding = "code" if set(model.n_observations) == {2} else "onehot"
@@ -102,7 +150,7 @@ class FiniteDecPOMDP:
         object.__setattr__(self, "resolved_encoding", encoding)
         known = self.optimum
         log.info(
-            "%s: horizon %d, encoding %s, evaluation %s, gamma %g, published optimum %s",
+            "%s: horizon %g, encoding %s, evaluation %s, gamma %g, published optimum %s",
             self.name,
             self.horizon,
             encoding,
@@ -145,6 +193,10 @@ class FiniteDecPOMDP:
         """Refuse history policies at sizes they cannot hold (controllers: any h)."""
         if form != ACTION_TABLES:
             return
+        if math.isinf(self.horizon):
+            raise ValueError(
+                f"horizon inf has infinitely many observation histories; use {FSC_HINT}"
+            )
         width, steps = max(self.n_observations), self.horizon - 1
         if width**steps > MAX_HISTORIES:
             raise ValueError(
@@ -196,8 +248,7 @@ class FiniteDecPOMDP:
     @property
     def optimum(self) -> benchmarks.Optimum | None:
         """The published optimum at this horizon and discount, where one is known."""
-        discount = "one" if self.gamma == 1.0 else "file"
-        return benchmarks.optimum(self.benchmark, self.horizon, discount)
+        return benchmarks.optimum(self.benchmark, self.horizon, self.gamma)
 
     @property
     def known_optimum(self) -> float | None:
@@ -266,12 +317,13 @@ class DPOMDP(FiniteDecPOMDP):
         instance: name of a bundled benchmark (``pso_decpomdp.benchmarks``).
         file: path to any other file; a relative path starts at the working directory.
             Exactly one of ``instance`` and ``file`` is given.
-        discount: ``one`` (gamma = 1, published finite-horizon values) or ``file``.
+        discount: ``one`` (gamma = 1, published finite-horizon values), ``file``
+            (the file's own) or a number gamma in (0, 1], e.g. 0.9.
     """
 
     instance: str | None = None
     file: str | None = None
-    discount: str = "one"
+    discount: str | float = "one"
     path: Path = field(init=False, repr=False, compare=False)
     bundled: str | None = field(init=False, repr=False, compare=False)
 
@@ -284,8 +336,7 @@ class DPOMDP(FiniteDecPOMDP):
         return self.bundled
 
     def _load(self) -> tuple[TabularDecPOMDP, float]:
-        if self.discount not in ("one", "file"):
-            raise ValueError(f"discount must be 'one' or 'file', got {self.discount!r}")
+        parse_discount(self.discount, 1.0)  # refuse a bad value before reading a file
         if (self.instance is None) == (self.file is None):
             raise ValueError(
                 "instance: give exactly one of problem.instance=<name> (a bundled "
@@ -304,4 +355,4 @@ class DPOMDP(FiniteDecPOMDP):
         model = load_dpomdp(path)
         object.__setattr__(self, "path", path)
         object.__setattr__(self, "bundled", benchmarks.bundled_name_of(path))
-        return model, 1.0 if self.discount == "one" else float(model.discount)
+        return model, parse_discount(self.discount, model.discount)
