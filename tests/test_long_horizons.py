@@ -4,10 +4,17 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
 from conftest import run_cli, run_dirs
 
 from pso_decpomdp import benchmarks
+from pso_decpomdp.dpomdp.fsc_chain import DENSE_ROWS, ProductChain
+from pso_decpomdp.dpomdp.fsc_evaluation import FSCEvaluator
+from pso_decpomdp.dpomdp.fsc_reference import infinite_value_reference
+from pso_decpomdp.dpomdp.parser import load_dpomdp
+from pso_decpomdp.limits import SizeError
+from pso_decpomdp.policies.fsc import Controllers, FSCPolicy
 from pso_decpomdp.problems.dpomdp import DPOMDP, parse_discount, parse_horizon
 
 
@@ -63,3 +70,82 @@ def test_bad_long_horizon_overrides_exit_2_in_one_line(tmp_path, override):
     lines = done.stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("decpomdp-pso: error: problem.")
     assert run_dirs(tmp_path) == []
+
+
+# -- the infinite horizon: the product chain's linear solve ---------------------------
+def _batch(name: str, nodes: int, n: int, seed: int = 0, scale: float = 2.0):
+    m = load_dpomdp(benchmarks.instance_path(name))
+    policy = FSCPolicy(m.n_actions, m.n_observations, nodes=nodes)
+    params = np.random.default_rng(seed).normal(scale=scale, size=(n, policy.n_params))
+    return m, policy.controllers(params)
+
+
+@pytest.mark.parametrize(
+    "name, nodes", [("dectiger", 2), ("broadcastChannel", 3), ("recycling", 2)]
+)
+def test_infinite_value_equals_the_plain_loop_reference(name, nodes):
+    m, c = _batch(name, nodes, 3)
+    fast = FSCEvaluator(m, math.inf, 0.9).exact(c)
+    dense = ProductChain(m).infinite_dense(c, 0.9)
+    for p in range(3):
+        ref = infinite_value_reference(
+            m, [a[p] for a in c.actions], [t[p] for t in c.transitions], 0.9
+        )
+        assert fast[p] == pytest.approx(ref, rel=1e-10, abs=1e-10)
+        assert dense[p] == pytest.approx(ref, rel=1e-10, abs=1e-10)
+
+
+@pytest.mark.parametrize("name", ["dectiger", "GridSmall", "boxPushingUAI07"])
+def test_infinite_value_is_the_long_horizon_limit_within_the_tail_bound(name):
+    m, c = _batch(name, 2, 5)
+    gamma, h = 0.9, 250
+    limit = FSCEvaluator(m, math.inf, gamma).exact(c)
+    truncated = FSCEvaluator(m, h, gamma).exact(c)
+    tail = gamma**h * np.abs(m.R).max() / (1 - gamma)
+    assert np.all(np.abs(limit - truncated) <= tail + 1e-9)
+    # and the truncation is visible at a short horizon (the test can fail)
+    short = FSCEvaluator(m, 5, gamma).exact(c)
+    assert np.abs(limit - short).max() > 1e-3
+
+
+def test_sparse_and_dense_solves_agree_on_a_large_model():
+    m, c = _batch("boxPushingUAI07", 2, 3)  # n = 400 rows: the sparse branch
+    chain = ProductChain(m)
+    assert m.n_states * 4 > DENSE_ROWS
+    assert np.allclose(chain.infinite(c, 0.9), chain.infinite_dense(c, 0.9), atol=1e-9)
+    finite = chain.finite_dense(c, 20, 0.9)
+    assert np.allclose(finite, FSCEvaluator(m, 20, 0.9).exact(c), atol=1e-9)
+
+
+def test_the_6_node_dec_tiger_controller_is_worth_13_4486_at_gamma_09():
+    """The h = 3 optimum (listen, listen, open when both heard the same side twice)
+    repeated: nodes 0 -> 1/2 (first observation) -> 3/4/5 -> open or listen on."""
+    m = load_dpomdp(benchmarks.instance_path("dectiger"))
+    controllers = periodic_dec_tiger()
+    assert FSCEvaluator(m, math.inf, 0.9).exact(controllers)[0] == pytest.approx(
+        13.4486, abs=1e-4
+    )
+    assert FSCEvaluator(m, 10, 1.0).exact(controllers)[0] == pytest.approx(
+        13.5724, abs=1e-4
+    )
+
+
+def periodic_dec_tiger() -> Controllers:
+    """One agent's 6-node controller, the same for both agents (hear-left = 0)."""
+    listen, open_left, open_right = 0, 1, 2
+    act = [listen, listen, listen, open_right, open_left, listen]
+    # node 0 start; 1 heard left once, 2 heard right once; 3 left twice, 4 right twice,
+    # 5 mixed (listen once more to stay in step); 3/4/5 return to the start
+    moves = [[1, 2], [3, 5], [5, 4], [0, 0], [0, 0], [0, 0]]
+    pi = np.eye(3)[act][None]
+    eta = np.eye(6)[np.array(moves)][None]
+    return Controllers([pi, pi], [eta, eta])
+
+
+def test_an_oversized_chain_is_refused_before_allocation(monkeypatch):
+    monkeypatch.setenv("DECPOMDP_PSO_MAX_MEMORY", "1MB")
+    m, c = _batch("boxPushingUAI07", 2, 2)
+    with pytest.raises(SizeError, match="dense product chains"):
+        ProductChain(m).infinite_dense(c, 0.9)
+    with pytest.raises(SizeError, match="sparse product chain"):
+        ProductChain(m).infinite(c, 0.9)

@@ -10,12 +10,14 @@ observation. The plain-loop references are in ``fsc_reference``.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from functools import cached_property
 from itertools import product
 
 import numpy as np
 
+from pso_decpomdp.dpomdp.fsc_chain import ProductChain
 from pso_decpomdp.dpomdp.fsc_kernel import controller_values
 from pso_decpomdp.dpomdp.model import TabularDecPOMDP, strides
 from pso_decpomdp.policies.fsc import Controllers
@@ -91,7 +93,8 @@ class FSCEvaluator:
 
     Args:
         model: the Dec-POMDP.
-        horizon: steps h >= 1 (any size: the cost is linear in h).
+        horizon: steps h >= 1 (any size: the cost is linear in h), or math.inf
+            (gamma < 1): the product chain's linear solve (``fsc_chain``).
         discount: gamma applied as gamma^t to the reward of step t (0-based).
     """
 
@@ -115,6 +118,10 @@ class FSCEvaluator:
             action_groups(m),
         )
 
+    @cached_property
+    def chain(self) -> ProductChain:
+        return ProductChain(self.model)
+
     def _check(self, controllers: Controllers) -> None:
         m = self.model
         shapes = [a.shape[2] for a in controllers.actions]
@@ -132,6 +139,8 @@ class FSCEvaluator:
             (P,) float64.
         """
         self._check(controllers)
+        if math.isinf(self.horizon):
+            return self.chain.infinite(controllers, float(self.discount))
         k, n_agents = controllers.nodes, self.model.n_agents
         # (rows, P): the particle axis last, as the kernel's SIMD lanes want it.
         pi = np.ascontiguousarray(

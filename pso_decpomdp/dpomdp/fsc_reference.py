@@ -61,6 +61,40 @@ def controller_value_reference(
     return value
 
 
+def infinite_value_reference(
+    model: TabularDecPOMDP,
+    actions: list[np.ndarray],
+    transitions: list[np.ndarray],
+    discount: float,
+) -> float:
+    """Discounted value of running one joint controller forever: the product chain's
+    matrix M and reward r written entry by entry, then (I - gamma M) x = r."""
+    T, O, R = model.dense_T(), model.O, model.R
+    n, k = model.n_agents, actions[0].shape[0]
+    nodes = list(product(range(k), repeat=n))
+    index = {(s, q): s * len(nodes) + j for s in range(model.n_states)
+             for j, q in enumerate(nodes)}
+    chain = np.zeros((len(index), len(index)))
+    reward = np.zeros(len(index))
+    for (s, q), row in index.items():
+        for ja, acts in enumerate(model.joint_action_components):
+            p_action = float(np.prod([actions[i][q[i], acts[i]] for i in range(n)]))
+            reward[row] += p_action * R[s, ja]
+            for s2 in range(model.n_states):
+                for jo, obs in enumerate(model.joint_observation_components):
+                    p = p_action * T[ja, s, s2] * O[ja, s2, jo]
+                    if p == 0.0:
+                        continue
+                    for q2 in nodes:
+                        p_nodes = np.prod(
+                            [transitions[i][q[i], obs[i], q2[i]] for i in range(n)]
+                        )
+                        chain[row, index[(s2, q2)]] += p * p_nodes
+    x = np.linalg.solve(np.eye(len(index)) - discount * chain, reward)
+    return float(sum(model.start[s] * x[index[(s, nodes[0])]]
+                     for s in range(model.n_states)))
+
+
 def draw(probabilities: np.ndarray, u: float) -> int:
     """First outcome whose cumulative probability exceeds u times the total."""
     total = sum(float(p) for p in probabilities)
