@@ -87,6 +87,9 @@ def check_known_keys(node: DictConfig, prefix: str = "") -> None:
             check_known_keys(child, f"{prefix}{key}.")
 
 
+INFINITE_HORIZON = "problem.horizon"
+
+
 def _check_finite(node, prefix: str = "") -> None:
     """Every float in the config is finite (``optimizer.init_velocity=nan`` is not)."""
     items = node.items() if isinstance(node, dict) else enumerate(node)
@@ -94,6 +97,8 @@ def _check_finite(node, prefix: str = "") -> None:
         name = f"{prefix}{key}" if isinstance(node, dict) else f"{prefix[:-1]}[{key}]"
         if isinstance(value, (dict, list)):
             _check_finite(value, f"{name}.")
+        elif name == INFINITE_HORIZON and value == math.inf:
+            continue  # problem.horizon=inf: the discounted value of running forever
         elif isinstance(value, float) and not math.isfinite(value):
             raise ConfigError(f"{name} must be a finite number, got {value}")
 

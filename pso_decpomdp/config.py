@@ -108,6 +108,7 @@ TARGETS: dict[tuple[str, str], str] = {
     ("optimizer", "cmaes_schema"): "pso_decpomdp.optimizers.cmaes.CMAES",
     ("optimizer", "dice_schema"): "pso_decpomdp.optimizers.dice.DICE",
     ("optimizer", "dp_jesp_schema"): "pso_decpomdp.planners.dp_jesp.DPJESP",
+    ("optimizer", "fsc_ascent_schema"): "pso_decpomdp.planners.fsc_ascent.FSCAscent",
 }
 
 SCHEMAS: dict[tuple[str | None, str], type] = {

@@ -27,6 +27,7 @@ Sizes are checked before allocation (``limits.check_size``).
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -189,7 +190,7 @@ class ProductChain:
         # every T entry of the group and every s' of the class
         w_group = np.stack(
             [w[:, :, members[lo:hi]].sum(axis=2)
-             for lo, hi in zip(pointers[:-1], pointers[1:])],
+             for lo, hi in itertools.pairwise(pointers)],
         )  # (G, B, Q)
         classes, class_of_group = np.unique(group_o, return_inverse=True)
         f = np.einsum("cto,bqor->ctbqr", m.O[classes], e)  # (C, S', B, Q, Q')
