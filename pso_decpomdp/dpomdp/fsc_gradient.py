@@ -23,6 +23,7 @@ import numpy as np
 
 from pso_decpomdp import limits
 from pso_decpomdp.dpomdp.fsc_chain import (
+    CHUNK_BYTES,
     ProductChain,
     joint_action_weights,
     joint_node_moves,
@@ -92,6 +93,13 @@ def softmax_backward(p: np.ndarray, g: np.ndarray) -> np.ndarray:
     return p * (g - (p * g).sum(axis=-1, keepdims=True))
 
 
+def gradient_bytes(model: TabularDecPOMDP, nodes: int) -> float:
+    """Working memory of one controller's gradient (its dense chain and partials)."""
+    q = nodes**model.n_agents
+    n = model.n_states * q
+    return 8.0 * (4 * n * n + 3 * model.n_joint_actions * model.n_states * q * q)
+
+
 def logit_gradient(
     model: TabularDecPOMDP,
     policy: FSCPolicy,
@@ -99,16 +107,27 @@ def logit_gradient(
     horizon: float,
     discount: float,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """(V (B,), dV/dparams (B, n_params)) of stochastic (softmax) controllers."""
+    """(V (B,), dV/dparams (B, n_params)) of stochastic (softmax) controllers, in
+    chunks of the batch within ``CHUNK_BYTES``."""
     if policy.deterministic:
         raise ValueError("the gradient needs stochastic controllers (deterministic=false)")
+    per = gradient_bytes(model, policy.nodes)
+    limits.check_size(
+        f"the gradient of one controller ({model.n_states * policy.nodes**model.n_agents:,}"
+        " chain rows)", per,
+    )
+    size = max(1, int(CHUNK_BYTES // per))
+    parts = [
+        _logit_gradient(model, policy, params[lo : lo + size], horizon, discount)
+        for lo in range(0, len(params), size)
+    ]
+    return np.concatenate([v for v, _ in parts]), np.concatenate([g for _, g in parts])
+
+
+def _logit_gradient(model, policy, params, horizon, discount):
     controllers = policy.controllers(params)
     b, k, m = controllers.n_particles, controllers.nodes, model
     q = k**model.n_agents
-    limits.check_size(
-        f"the gradient of {b:,} controllers ({m.n_states * q:,} chain rows)",
-        8.0 * b * (4 * (m.n_states * q) ** 2 + 3 * m.n_joint_actions * m.n_states * q * q),
-    )
     value, grad_chain, grad_r = value_and_chain_gradient(m, controllers, horizon, discount)
     w = joint_action_weights(controllers.actions)  # (B, Q, JA)
     e = joint_node_moves(controllers.transitions)  # (B, Q, JO, Q')

@@ -1,21 +1,28 @@
-"""Exact-gradient ascent on finite-state controllers, from periodic and random starts.
+"""Finite-state controllers from the model: structured starts, then gradient ascent.
 
-A planner (it gets the model): ``n_particles`` controllers climb at once, each by Adam
-on its softmax logits with the exact gradient of its exact value (``fsc_gradient``:
-one adjoint pass through the product chain, at a finite horizon or at inf). Every
-ask is one step of every climber; the runner evaluates the proposals, so the budget
-counts climber steps, and the best controller any climber reached is the result.
+A planner (it gets the model) with ``n_particles`` climbers batched. Every ask is one
+step of every climber and the runner evaluates the proposals, so the budget counts
+climber steps; the best controller any climber reached is the result.
 
 Starts. Black-box and gradient search from random logits rarely find controllers
-whose memory counts steps (Dec-Tiger's listen-listen-open cycle): so the first
-climbers start from *periodic* controllers, the best depth-d policy trees (found by
-DP-JESP's exact best responses, a few random restarts, at the run's discount) with
-their leaves returning to the root, for every depth d whose tree fits the controller
-(sum_t |Omega_i|^t <= K nodes). Their logits are ``periodic_scale`` times the one-hot
-choice, so they start within about exp(-scale) of the deterministic value and the
-gradient can still move them. The other climbers start from N(0, init_scale^2)
-logits. A climber whose value has not improved by ``IMPROVEMENT`` in ``patience``
-steps restarts from random logits (the best so far is kept).
+whose memory counts steps, so up to half the climbers start from structured
+deterministic controllers, embedded in the K nodes (unused nodes copy the root):
+
+- *periodic trees*: the best depth-d policy trees (DP-JESP's exact best responses,
+  a few random restarts, at the run's discount) with their leaves returning to the
+  root, for every d whose tree fits (sum_t |Omega_i|^t <= K); Dec-Tiger's h = 3
+  optimum repeated is worth 13.4486 at gamma = 0.9;
+- *clocks* (``clocks``): open-loop cycles of N <= K nodes, the best by coordinate
+  ascent with the model; the broadcast channel's sender pausing every N-th step.
+
+Their logits are ``start_scale`` times the one-hot choice, so the softmax policy is
+within exp(-scale) of the deterministic one. The other climbers start from
+N(0, init_scale^2) logits on their first ``climber_nodes`` nodes (transitions into
+the others at -``start_scale``) and climb by Adam with the exact gradient of the
+exact value (``fsc_gradient``: an adjoint pass through the product chain, finite h
+or inf). A climber whose value has not improved by ``IMPROVEMENT`` in ``patience``
+steps restarts from random logits (a start only waits ``patience`` steps); the best
+so far is kept.
 
 Needs policy=fsc with deterministic=false (the gradient is of the softmax policy).
 """
@@ -31,6 +38,7 @@ from pso_decpomdp.dpomdp.fsc_gradient import logit_gradient
 from pso_decpomdp.dpomdp.histories import history_offsets
 from pso_decpomdp.dpomdp.model import TabularDecPOMDP
 from pso_decpomdp.optimizers.base import check_positive, keep_best
+from pso_decpomdp.planners.clocks import best_clock
 from pso_decpomdp.planners.dp_jesp import BestResponse
 from pso_decpomdp.policies.base import WEIGHTS
 from pso_decpomdp.policies.fsc import FSCPolicy
@@ -38,7 +46,6 @@ from pso_decpomdp.policies.fsc import FSCPolicy
 IMPROVEMENT = 1e-6  # a climber must gain this much to count as progress
 ADAM_BETAS = (0.9, 0.999)
 ADAM_EPS = 1e-8
-JESP_RESTARTS = 5  # random restarts of the depth-d DP-JESP that seeds a periodic start
 
 
 @dataclass(frozen=True)
@@ -51,6 +58,7 @@ class AscentState:
     steps: np.ndarray  # (B,) Adam steps since each climber's (re)start
     value: np.ndarray  # (B,) best value of each climber since its (re)start
     stalled: np.ndarray  # (B,) steps without improvement
+    frozen: np.ndarray  # (B,) bool: a structured start, waiting, not climbing
     restarts: int
     best_position: np.ndarray
     best_fitness: float
@@ -60,7 +68,7 @@ class AscentState:
 def nodes_of(model: TabularDecPOMDP, n_params: int) -> int:
     """K of an FSC parameter vector of ``model`` (sum_i K A_i + K^2 O_i = n_params)."""
     a, o = sum(model.n_actions), sum(model.n_observations)
-    k = int(round((-a + math.sqrt(a * a + 4 * o * n_params)) / (2 * o)))
+    k = round((-a + math.sqrt(a * a + 4 * o * n_params)) / (2 * o))
     if k < 1 or k * a + k * k * o != n_params:
         raise ValueError(
             f"fsc_ascent searches finite-state controllers (policy=fsc); {n_params} "
@@ -91,12 +99,31 @@ def periodic_entries(model: TabularDecPOMDP, tables: list[np.ndarray], depth: in
     return actions, moves
 
 
+def clock_entries(model: TabularDecPOMDP, sequence: np.ndarray, nodes: int):
+    """Per agent, (action (K,), next node (K, O_i)) of a joint clock of period N."""
+    period = len(sequence)
+    components = model.joint_action_components[sequence]  # (N, n)
+    nxt = np.zeros(nodes, dtype=np.int64)
+    nxt[:period] = (np.arange(period) + 1) % period
+    actions, moves = [], []
+    for i, n_obs in enumerate(model.n_observations):
+        act = np.full(nodes, components[0, i], dtype=np.int64)
+        act[:period] = components[:, i]
+        actions.append(act)
+        moves.append(np.repeat(nxt[:, None], n_obs, axis=1))
+    return actions, moves
+
+
 @dataclass(frozen=True)
 class FSCAscent:
     """Args: model, horizon, discount (from the CLI: the planner role), n_particles
     (climbers, batched), learning_rate (Adam), init_scale (random logits' sd),
-    patience (stalled steps before a random restart), periodic_depth (deepest policy
-    tree tried as a periodic start; 0: none), periodic_scale (their logits)."""
+    patience (stalled steps before a random restart), climber_nodes (nodes a random
+    climber uses; null: as many as keep the chain within ``max_rows``), max_rows,
+    periodic_depth (deepest policy tree tried as a start; 0: none), tree_restarts
+    (random restarts of DP-JESP for each tree depth), clocks (try clock
+    starts), start_scale (the structured starts' logits), max_cells (skip a tree
+    depth whose best response needs more belief entries)."""
 
     model: TabularDecPOMDP = field(repr=False)
     horizon: float
@@ -105,8 +132,12 @@ class FSCAscent:
     learning_rate: float = 0.1
     init_scale: float = 1.0
     patience: int = 100
+    climber_nodes: int | None = None
+    max_rows: int = 400
     periodic_depth: int = 3
-    periodic_scale: float = 10.0
+    tree_restarts: int = 50
+    clocks: bool = True
+    start_scale: float = 30.0
     max_cells: int = 2_000_000
 
     searches = WEIGHTS
@@ -117,7 +148,11 @@ class FSCAscent:
         check_positive("learning_rate", self.learning_rate)
         check_positive("init_scale", self.init_scale)
         check_positive("patience", self.patience, integer=True)
-        check_positive("periodic_scale", self.periodic_scale)
+        check_positive("max_rows", self.max_rows, integer=True)
+        check_positive("start_scale", self.start_scale)
+        check_positive("tree_restarts", self.tree_restarts, integer=True)
+        if self.climber_nodes is not None:
+            check_positive("climber_nodes", self.climber_nodes, integer=True)
         if not isinstance(self.periodic_depth, int) or self.periodic_depth < 0:
             raise ValueError(
                 f"periodic_depth must be an integer >= 0, got {self.periodic_depth!r}"
@@ -127,9 +162,18 @@ class FSCAscent:
         m = self.model
         return FSCPolicy(m.n_actions, m.n_observations, nodes_of(m, n_params))
 
+    def climbing_nodes(self, nodes: int) -> int:
+        """Nodes of a random climber: ``climber_nodes``, else the most within max_rows."""
+        if self.climber_nodes is not None:
+            return min(self.climber_nodes, nodes)
+        m, c = self.model, 1
+        while c < nodes and m.n_states * (c + 1) ** m.n_agents <= self.max_rows:
+            c += 1
+        return c
+
     # -- starts ------------------------------------------------------------------
-    def periodic_starts(self, policy: FSCPolicy, rng: np.random.Generator) -> list:
-        """Logit vectors of the periodic controllers of every depth that fits."""
+    def structured_starts(self, policy: FSCPolicy, rng: np.random.Generator) -> list:
+        """Logit vectors of the periodic trees, then the clocks (best first)."""
         m, k = self.model, policy.nodes
         starts = []
         for depth in range(1, self.periodic_depth + 1):
@@ -137,28 +181,41 @@ class FSCAscent:
             if max(sizes) > k:
                 break
             horizon = depth if math.isinf(self.horizon) else min(depth, int(self.horizon))
-            responses = [BestResponse(m, horizon, i, self.discount) for i in range(m.n_agents)]
+            responses = [
+                BestResponse(m, horizon, i, self.discount) for i in range(m.n_agents)
+            ]
             if max(r.cells() for r in responses) > self.max_cells:
                 break
-            tables = best_tables(m, responses, horizon, rng)
-            actions, moves = periodic_entries(m, tables, horizon, k)
-            starts.append(self.periodic_scale * onehot_params(policy, actions, moves))
-        return starts
+            tables = best_tables(m, responses, horizon, self.tree_restarts, rng)
+            starts.append(onehot_params(policy, *periodic_entries(m, tables, horizon, k)))
+        if self.clocks:
+            found = [best_clock(m, period, self.horizon, self.discount)
+                     for period in range(1, k + 1)]
+            for sequence, _ in sorted(found, key=lambda x: -x[1]):
+                starts.append(onehot_params(policy, *clock_entries(m, sequence, k)))
+        return [self.start_scale * x for x in starts]
 
-    def _random(self, shape, rng: np.random.Generator) -> np.ndarray:
-        return rng.normal(scale=self.init_scale, size=shape)
+    def _random(self, count: int, policy: FSCPolicy, rng: np.random.Generator):
+        """(count, n_params) random climbers on their first ``climbing_nodes`` nodes."""
+        c = self.climbing_nodes(policy.nodes)
+        x = rng.normal(scale=self.init_scale, size=(count, policy.n_params))
+        _, transitions = policy.logits(x)  # views into x
+        for eta in transitions:
+            eta[:, :, :, c:] = -self.start_scale
+        return x
 
     def init(self, n_params: int, rng: np.random.Generator) -> AscentState:
         policy = self.policy(n_params)
-        position = self._random((self.n_particles, n_params), rng)
-        starts = self.periodic_starts(policy, rng)[: self.n_particles]
-        for row, start in enumerate(starts):
-            position[row] = start
-        zeros = np.zeros_like(position)
         b = self.n_particles
+        position = self._random(b, policy, rng)
+        starts = self.structured_starts(policy, rng)[: max(1, b // 2)]
+        frozen = np.zeros(b, dtype=bool)
+        for row, start in enumerate(starts):
+            position[row], frozen[row] = start, True
+        zeros = np.zeros_like(position)
         return AscentState(
             position, zeros, zeros.copy(), np.zeros(b, dtype=np.int64),
-            np.full(b, -np.inf), np.zeros(b, dtype=np.int64), 0,
+            np.full(b, -np.inf), np.zeros(b, dtype=np.int64), frozen, 0,
             position[0].copy(), -np.inf, 0,
         )
 
@@ -168,31 +225,60 @@ class FSCAscent:
         if state.iteration == 0:
             return state.position.copy(), state
         policy = self.policy(state.position.shape[1])
-        value, grad = logit_gradient(
-            self.model, policy, state.position, self.horizon, self.discount
-        )
-        improved = value > state.value + IMPROVEMENT
+        climbing = ~state.frozen
+        value = np.full(len(climbing), -np.inf)
+        grad = np.zeros_like(state.position)
+        if climbing.any():
+            value[climbing], grad[climbing] = self._gradient(
+                policy, state.position[climbing]
+            )
+        improved = climbing & (value > state.value + IMPROVEMENT)
         stalled = np.where(improved, 0, state.stalled + 1)
         best = np.where(improved, value, state.value)
-        steps = state.steps + 1
+        steps = state.steps + climbing
         b1, b2 = ADAM_BETAS
         m1 = b1 * state.first_moment + (1 - b1) * grad
         m2 = b2 * state.second_moment + (1 - b2) * grad**2
-        hat1 = m1 / (1 - b1 ** steps)[:, None]
-        hat2 = m2 / (1 - b2 ** steps)[:, None]
-        position = state.position + self.learning_rate * hat1 / (np.sqrt(hat2) + ADAM_EPS)
+        hat1 = m1 / (1 - b1 ** np.maximum(steps, 1))[:, None]
+        hat2 = m2 / (1 - b2 ** np.maximum(steps, 1))[:, None]
+        step = self.learning_rate * hat1 / (np.sqrt(hat2) + ADAM_EPS)
+        position = state.position + np.where(climbing[:, None], step, 0.0)
         restart = stalled >= self.patience
+        frozen = state.frozen & ~restart
         if restart.any():
-            position[restart] = self._random((int(restart.sum()), position.shape[1]), rng)
+            position[restart] = self._random(int(restart.sum()), policy, rng)
             m1[restart] = m2[restart] = 0.0
             steps[restart] = 0
             best[restart] = -np.inf
             stalled[restart] = 0
         state = replace(
             state, position=position, first_moment=m1, second_moment=m2, steps=steps,
-            value=best, stalled=stalled, restarts=state.restarts + int(restart.sum()),
+            value=best, stalled=stalled, frozen=frozen,
+            restarts=state.restarts + int(restart.sum()),
         )
         return position.copy(), state
+
+    def _gradient(self, policy: FSCPolicy, params: np.ndarray):
+        """(values, gradients) of climbers through their first ``climbing_nodes``
+        nodes: the chain of the small controller (the others are unreachable up to
+        exp(-start_scale)); the gradient of the other logits is 0."""
+        c = self.climbing_nodes(policy.nodes)
+        small = replace(policy, nodes=c)
+        actions, transitions = policy.logits(params)
+        parts = []
+        for pi, eta in zip(actions, transitions):
+            parts += [pi[:, :c].reshape(len(params), -1),
+                      eta[:, :c, :, :c].reshape(len(params), -1)]
+        value, grad_small = logit_gradient(
+            self.model, small, np.concatenate(parts, axis=1), self.horizon, self.discount
+        )
+        grad = np.zeros_like(params)
+        g_actions, g_transitions = policy.logits(grad)  # views into grad
+        s_actions, s_transitions = small.logits(grad_small)
+        for ga, gt, sa, st in zip(g_actions, g_transitions, s_actions, s_transitions):
+            ga[:, :c] = sa
+            gt[:, :c, :, :c] = st
+        return value, grad
 
     def tell(self, state: AscentState, candidates: np.ndarray, fitness: np.ndarray):
         state = keep_best(state, candidates, fitness)
@@ -209,12 +295,12 @@ def onehot_params(policy: FSCPolicy, actions: list, moves: list) -> np.ndarray:
 
 
 def best_tables(model: TabularDecPOMDP, responses: list[BestResponse], horizon: int,
-                rng: np.random.Generator) -> list[np.ndarray]:
-    """The best joint policy tables DP-JESP reaches from ``JESP_RESTARTS`` random
-    starts (best responses agent after agent until none improves)."""
+                restarts: int, rng: np.random.Generator) -> list[np.ndarray]:
+    """The best joint policy tables DP-JESP reaches from ``restarts`` random starts
+    (best responses agent after agent until none improves)."""
     best, best_value = None, -np.inf
     n = model.n_agents
-    for _ in range(JESP_RESTARTS):
+    for _ in range(restarts):
         tables = [
             rng.integers(0, model.n_actions[i], history_offsets(o, horizon)[-1])
             for i, o in enumerate(model.n_observations)

@@ -1,0 +1,91 @@
+"""The controller planner: exact gradients, clocks, periodic trees (fsc_ascent)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from pso_decpomdp import benchmarks
+from pso_decpomdp.dpomdp.fsc_evaluation import FSCEvaluator
+from pso_decpomdp.dpomdp.fsc_gradient import logit_gradient
+from pso_decpomdp.dpomdp.parser import load_dpomdp
+from pso_decpomdp.planners.clocks import best_clock, clock_values
+from pso_decpomdp.planners.fsc_ascent import (
+    FSCAscent,
+    clock_entries,
+    nodes_of,
+    onehot_params,
+)
+from pso_decpomdp.policies.fsc import FSCPolicy
+
+
+def model(name):
+    return load_dpomdp(benchmarks.instance_path(name))
+
+
+@pytest.mark.parametrize(
+    "name, horizon, nodes",
+    [("dectiger", math.inf, 2), ("dectiger", 4, 2), ("broadcastChannel", 6, 3),
+     ("recycling", math.inf, 2)],
+)
+def test_the_gradient_equals_central_finite_differences(name, horizon, nodes):
+    m = model(name)
+    policy = FSCPolicy(m.n_actions, m.n_observations, nodes=nodes)
+    params = np.random.default_rng(3).normal(size=(2, policy.n_params))
+    value, grad = logit_gradient(m, policy, params, horizon, 0.9)
+    evaluator = FSCEvaluator(m, horizon, 0.9)
+    assert np.allclose(value, evaluator.exact(policy.controllers(params)), atol=1e-10)
+    eps = 1e-6
+    for j in np.random.default_rng(4).choice(policy.n_params, 12, replace=False):
+        step = np.zeros_like(params)
+        step[:, j] = eps
+        numeric = (
+            evaluator.exact(policy.controllers(params + step))
+            - evaluator.exact(policy.controllers(params - step))
+        ) / (2 * eps)
+        assert np.allclose(grad[:, j], numeric, atol=1e-5 * max(1, abs(numeric).max()))
+
+
+def test_a_clocks_value_is_the_controllers_exact_value():
+    m = model("broadcastChannel")
+    rng = np.random.default_rng(0)
+    sequences = rng.integers(0, m.n_joint_actions, (4, 5))
+    policy = FSCPolicy(m.n_actions, m.n_observations, nodes=6)
+    params = np.array([onehot_params(policy, *clock_entries(m, s, 6)) for s in sequences])
+    exact = FSCEvaluator(m, 30, 0.9).exact(replace_det(policy).controllers(params))
+    assert np.allclose(clock_values(m, sequences, 30, 0.9), exact, atol=1e-12)
+
+
+def replace_det(policy):
+    return FSCPolicy(policy.n_actions, policy.n_observations, policy.nodes, True)
+
+
+def test_a_20_step_clock_beats_the_memoryless_broadcast_value_at_h100():
+    m = model("broadcastChannel")
+    _memoryless, value_1 = best_clock(m, 1, 100, 1.0)
+    _sequence, value = best_clock(m, 20, 100, 1.0)
+    assert value_1 == pytest.approx(90.1)
+    assert 90.45 <= value <= benchmarks.optimum("broadcastChannel", 100).value
+
+
+def test_the_planner_finds_the_periodic_dec_tiger_controller_at_gamma_09():
+    m = model("dectiger")
+    policy = FSCPolicy(m.n_actions, m.n_observations, nodes=7)
+    planner = FSCAscent(m, math.inf, 0.9, n_particles=6, patience=3)
+    rng = np.random.default_rng(1)
+    state = planner.init(policy.n_params, rng)
+    evaluator = FSCEvaluator(m, math.inf, 0.9)
+    for _ in range(6):  # the starts, then a few steps with restarts
+        candidates, state = planner.ask(state, rng)
+        state = planner.tell(state, candidates, evaluator.exact(policy.controllers(candidates)))
+    assert state.restarts > 0
+    assert 13.4 <= state.best_fitness <= 13.4486 + 1e-6
+
+
+def test_a_vector_that_is_no_controller_is_refused():
+    m = model("dectiger")
+    assert nodes_of(m, FSCPolicy(m.n_actions, m.n_observations, nodes=5).n_params) == 5
+    with pytest.raises(ValueError, match="no controller of this model"):
+        nodes_of(m, 11)
