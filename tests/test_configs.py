@@ -43,8 +43,10 @@ def test_every_optimizer_composes_and_builds(option):
     _, schema = schema_of("optimizer", option)
     from hydra.utils import get_class
 
-    tables = getattr(get_class(schema._target_), "needs_tables", False)
-    # Table searches need finite histories: the paper's Tiger has none, Dec-Tiger has.
+    cls = get_class(schema._target_)
+    tables = getattr(cls, "needs_tables", False) or getattr(cls, "needs_model", False)
+    # Table searches need finite histories and planners a model: the paper's Tiger
+    # has neither, Dec-Tiger both.
     cfg = compose_run(f"optimizer={option}", *(["problem=dectiger"] if tables else []))
     problem, policy, optimizer = cli.build(cfg)
     assert getattr(optimizer, "n_particles", cfg.n_particles) == cfg.n_particles

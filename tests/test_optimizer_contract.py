@@ -27,6 +27,8 @@ from pso_decpomdp.optimizers.jesp import JESP
 from pso_decpomdp.optimizers.pso import PSO
 from pso_decpomdp.optimizers.random_search import RandomSearch
 from pso_decpomdp.planners.dp_jesp import DPJESP
+from pso_decpomdp.planners.fsc_ascent import FSCAscent
+from pso_decpomdp.policies.fsc import FSCPolicy
 from pso_decpomdp.policies.tabular import TabularPolicy
 from pso_decpomdp.problems.dec_tiger import DecTiger
 from pso_decpomdp.runner import optimize, run_trial, run_trials
@@ -63,6 +65,18 @@ class DecTigerTables:
     """Dec-Tiger h=3 over tables, for the planners (they need its model)."""
 
     policy = TabularPolicy(2, TIGER.n_histories, TIGER.n_actions)
+
+    def evaluate(self, policy, params, rng):
+        return TIGER.evaluate(self.policy, params, rng)
+
+
+FSC_TIGER = FSCPolicy(TIGER.n_actions, TIGER.n_observations, nodes=2)
+
+
+class DecTigerControllers:
+    """Dec-Tiger h=3 over 2-node controllers, for the controller planner."""
+
+    policy = FSC_TIGER
 
     def evaluate(self, policy, params, rng):
         return TIGER.evaluate(self.policy, params, rng)
@@ -111,6 +125,9 @@ CASES = [
          TableDistance(), TABLE_PARAMS, 333),
     Case("dp_jesp", lambda: DPJESP(TIGER.model, TIGER.horizon, table_shapes=TIGER_SHAPES),
          DecTigerTables(), TIGER_PARAMS, 23),
+    Case("fsc_ascent", lambda: FSCAscent(TIGER.model, TIGER.horizon, n_particles=4,
+                                         periodic_depth=0, clocks=False),
+         DecTigerControllers(), FSC_TIGER.n_params, 23),
 ]
 IDS = [c.name for c in CASES]
 
