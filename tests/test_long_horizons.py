@@ -149,3 +149,17 @@ def test_an_oversized_chain_is_refused_before_allocation(monkeypatch):
         ProductChain(m).infinite_dense(c, 0.9)
     with pytest.raises(SizeError, match="sparse product chain"):
         ProductChain(m).infinite(c, 0.9)
+
+
+@pytest.mark.parametrize(
+    "name, nodes, horizon",
+    [("boxPushingUAI07", 2, 20), ("Mars", 2, 6), ("GridSmall", 3, 15),
+     ("recycling", 3, 30), ("fireFighting_2_3_3", 2, 10), ("dectiger", 3, 12)],
+)
+def test_the_sparse_kernel_equals_the_dense_kernel(name, nodes, horizon):
+    m, c = _batch(name, nodes, 70)  # more than one block of lanes
+    evaluator = FSCEvaluator(m, horizon, 0.9)
+    sparse = name not in ("fireFighting_2_3_3", "dectiger")
+    assert evaluator.sparse_observations == sparse
+    evaluator.__dict__["sparse_observations"] = True  # the sparse kernel on any model
+    assert np.allclose(evaluator.exact(c), evaluator.exact_dense(c), rtol=1e-12, atol=1e-9)

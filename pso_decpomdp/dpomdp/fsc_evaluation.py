@@ -19,8 +19,12 @@ import numpy as np
 
 from pso_decpomdp.dpomdp.fsc_chain import ProductChain
 from pso_decpomdp.dpomdp.fsc_kernel import controller_values
+from pso_decpomdp.dpomdp.fsc_sparse_kernel import sparse_controller_values
 from pso_decpomdp.dpomdp.model import TabularDecPOMDP, strides
 from pso_decpomdp.policies.fsc import Controllers
+
+
+SPARSE_OBSERVATIONS = 0.5  # O's nonzero fraction up to which the sparse kernel pays
 
 
 @dataclass(frozen=True)
@@ -132,15 +136,30 @@ class FSCEvaluator:
                 f"observations, the model {m.n_actions} and {m.n_observations}"
             )
 
-    def exact(self, controllers: Controllers) -> np.ndarray:
-        """Exact expected return sum_t gamma^t E[R(s_t, a_t)] of each joint controller.
+    @cached_property
+    def _sparse_observations(self) -> tuple:
+        """O as CSR lists per O class: (class of each group, pointers, jo, p)."""
+        m = self.model
+        group_o = self._model_arrays[7][1]
+        classes, class_of_group = np.unique(group_o, return_inverse=True)
+        block = m.O[classes].reshape(len(classes) * m.n_states, -1)
+        rows, jo = np.nonzero(block)
+        pointers = np.searchsorted(rows, np.arange(block.shape[0] + 1))
+        return (
+            class_of_group.astype(np.int64), pointers.astype(np.int64),
+            jo.astype(np.int64), block[rows, jo].astype(np.float64),
+        )
 
-        Returns:
-            (P,) float64.
-        """
-        self._check(controllers)
-        if math.isinf(self.horizon):
-            return self.chain.infinite(controllers, float(self.discount))
+    @cached_property
+    def sparse_observations(self) -> bool:
+        """At most half of O's entries are nonzero (box pushing, Mars: 1 in 25, 64)."""
+        obs_jo = self._sparse_observations[2]
+        group_o = self._model_arrays[7][1]
+        classes = len(np.unique(group_o))
+        return len(obs_jo) <= SPARSE_OBSERVATIONS * classes * self.model.O[0].size
+
+    def _stacked(self, controllers: Controllers) -> tuple:
+        """(pi, eta, pi offsets, eta offsets, q digits): the kernels' layout."""
         k, n_agents = controllers.nodes, self.model.n_agents
         # (rows, P): the particle axis last, as the kernel's SIMD lanes want it.
         pi = np.ascontiguousarray(
@@ -156,28 +175,53 @@ class FSCEvaluator:
         sizes_pi = [a[0].size for a in controllers.actions]
         sizes_eta = [t[0].size for t in controllers.transitions]
         q_digits = np.array(list(product(range(k), repeat=n_agents)), dtype=np.int64)
+        return (
+            pi, eta,
+            np.concatenate([[0], np.cumsum(sizes_pi)[:-1]]).astype(np.int64),
+            np.concatenate([[0], np.cumsum(sizes_eta)[:-1]]).astype(np.int64),
+            q_digits,
+        )
+
+    def exact(self, controllers: Controllers) -> np.ndarray:
+        """Exact expected return sum_t gamma^t E[R(s_t, a_t)] of each joint controller:
+        the sparse kernel where O is sparse, ``exact_dense`` where it is not (about
+        30% faster there: Dec-Tiger, broadcast), the product chain's solve at inf.
+
+        Returns:
+            (P,) float64.
+        """
+        self._check(controllers)
+        if math.isinf(self.horizon):
+            return self.chain.infinite(controllers, float(self.discount))
+        if not self.sparse_observations:
+            return self.exact_dense(controllers)
+        pi, eta, pi_offset, eta_offset, q_digits = self._stacked(controllers)
+        (start, reward, indptr, indices, data, _, a_digits, groups) = self._model_arrays
+        class_of_group, obs_ptr, obs_jo, obs_p = self._sparse_observations
+        return sparse_controller_values(
+            pi, eta, pi_offset, eta_offset,
+            np.array(self.model.n_actions, dtype=np.int64),
+            np.array(self.model.n_observations, dtype=np.int64),
+            controllers.nodes, start, reward, indptr, indices, data,
+            obs_ptr, obs_jo, obs_p, q_digits, a_digits,
+            self.model.joint_observation_components, (*groups, class_of_group),
+            int(self.horizon), float(self.discount),
+        )
+
+    def exact_dense(self, controllers: Controllers) -> np.ndarray:
+        """The same values by ``fsc_kernel`` (every observation visited): the
+        independent reference of ``exact`` at a finite horizon."""
+        self._check(controllers)
+        pi, eta, pi_offset, eta_offset, q_digits = self._stacked(controllers)
         (start, reward, indptr, indices, data, observation, a_digits, groups) = (
             self._model_arrays
         )
         return controller_values(
-            pi,
-            eta,
-            np.concatenate([[0], np.cumsum(sizes_pi)[:-1]]).astype(np.int64),
-            np.concatenate([[0], np.cumsum(sizes_eta)[:-1]]).astype(np.int64),
+            pi, eta, pi_offset, eta_offset,
             np.array(self.model.n_actions, dtype=np.int64),
             np.array(self.model.n_observations, dtype=np.int64),
-            k,
-            start,
-            reward,
-            indptr,
-            indices,
-            data,
-            observation,
-            q_digits,
-            a_digits,
-            groups,
-            self.horizon,
-            float(self.discount),
+            controllers.nodes, start, reward, indptr, indices, data, observation,
+            q_digits, a_digits, groups, int(self.horizon), float(self.discount),
         )
 
     # -- Monte Carlo ---------------------------------------------------------------

@@ -1,0 +1,161 @@
+"""Numba kernel: exact finite-horizon values of joint controllers, sparse in T and O.
+
+The same forward propagation of the distribution over (state, joint node) as
+``fsc_kernel`` (which stays as the dense-observation reference), reorganized for large
+sparse models such as box pushing and Mars, where T has 1.8-2.4 successors per
+(s, a) and the joint observation is almost a function of the next state:
+
+- what does not change over time is computed once per block of controllers, not at
+  every step: each T group's summed action weights w_g(q) and the expected reward
+  of every (s, q), r(s, q) = sum_a w_a(q) R(s, a);
+- the observation and the node moves are fused and run only over the nonzero
+  O(o | a, s') entries (a CSR list per O class): for each of them the vector over
+  joint nodes is moved one agent at a time, n K^(n+1) products, instead of filling
+  and contracting an |S| K^n |O| array that is mostly zeros.
+
+Particles sit in the innermost axis, ``BLOCK`` at a time, as in ``fsc_kernel``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from pso_decpomdp.dpomdp.fsc_kernel import _JIT, BLOCK, _action_weights
+from pso_decpomdp.problems.navigation_kernel import _wide_vectors
+
+
+@njit(**_JIT)
+def _move_agent(x, y, eta, row0, o, n_o, k, n_a, n_b, n):
+    """y[a, q', b] = sum_q x[a, q, b] eta[row0 + (q n_o + o) k + q'] (lanes last)."""
+    _wide_vectors()
+    for r in range(n_a * k * n_b):
+        for lane in range(n):
+            y[r, lane] = 0.0
+    for a in range(n_a):
+        for q in range(k):
+            for q2 in range(k):
+                e = eta[row0 + (q * n_o + o) * k + q2]
+                for bb in range(n_b):
+                    src = (a * k + q) * n_b + bb
+                    dst = (a * k + q2) * n_b + bb
+                    for lane in range(n):
+                        y[dst, lane] += x[src, lane] * e[lane]
+
+
+@njit(**_JIT)
+def _block_values(
+    pi, eta, pi_offset, eta_offset, n_actions, n_observations, nodes,
+    start, reward, t_indptr, t_indices, t_data, obs_ptr, obs_jo, obs_p,
+    q_digits, a_digits, o_digits, groups, horizon, discount, value, n,
+):
+    """Expected return of one block of n joint controllers into ``value``."""
+    _wide_vectors()
+    group_t, group_o, members_ptr, members, group_class = groups
+    n_states = start.shape[0]
+    n_agents = n_actions.shape[0]
+    n_q = q_digits.shape[0]
+    n_groups = group_t.shape[0]
+    w = np.empty((n_q, BLOCK))
+    w_sum = np.zeros((n_groups, n_q, BLOCK))
+    r_eff = np.zeros((n_states, n_q, BLOCK))
+    for g in range(n_groups):
+        for m in range(members_ptr[g], members_ptr[g + 1]):
+            ja = members[m]
+            _action_weights(pi, pi_offset, n_actions, q_digits, a_digits, ja, w, n)
+            for q in range(n_q):
+                for lane in range(n):
+                    w_sum[g, q, lane] += w[q, lane]
+            for s in range(n_states):
+                r = reward[s, ja]
+                if r == 0.0:
+                    continue
+                for q in range(n_q):
+                    for lane in range(n):
+                        r_eff[s, q, lane] += r * w[q, lane]
+    b = np.zeros((n_states, n_q, BLOCK))
+    b_new = np.zeros((n_states, n_q, BLOCK))
+    z = np.zeros((n_states, n_q, BLOCK))
+    x = np.empty((n_q, BLOCK))
+    x2 = np.empty((n_q, BLOCK))
+    for s in range(n_states):
+        for lane in range(n):
+            b[s, 0, lane] = start[s]  # every agent starts in node 0
+    for lane in range(n):
+        value[lane] = 0.0
+    scale = 1.0
+    for t in range(horizon):
+        for s in range(n_states):
+            for q in range(n_q):
+                for lane in range(n):
+                    value[lane] += scale * b[s, q, lane] * r_eff[s, q, lane]
+        if t == horizon - 1:
+            break
+        b_new[:, :, :n] = 0.0
+        for g in range(n_groups):
+            if g == 0 or group_o[g] != group_o[g - 1]:
+                z[:, :, :n] = 0.0  # groups are sorted by O class
+            ja = group_t[g]
+            for s in range(n_states):
+                for k in range(t_indptr[ja * n_states + s], t_indptr[ja * n_states + s + 1]):
+                    p = t_data[k]
+                    s2 = t_indices[k]
+                    for q in range(n_q):
+                        for lane in range(n):
+                            z[s2, q, lane] += p * b[s, q, lane] * w_sum[g, q, lane]
+            if g < n_groups - 1 and group_o[g + 1] == group_o[g]:
+                continue
+            c = group_class[g]
+            for s2 in range(n_states):
+                for k in range(obs_ptr[c * n_states + s2], obs_ptr[c * n_states + s2 + 1]):
+                    p = obs_p[k]
+                    jo = obs_jo[k]
+                    for q in range(n_q):
+                        for lane in range(n):
+                            x[q, lane] = p * z[s2, q, lane]
+                    src, dst = x, x2
+                    n_a, n_b = 1, n_q // nodes
+                    for i in range(n_agents):
+                        _move_agent(
+                            src, dst, eta, eta_offset[i], o_digits[jo, i],
+                            n_observations[i], nodes, n_a, n_b, n,
+                        )
+                        src, dst = dst, src
+                        n_a *= nodes
+                        n_b //= nodes
+                    for q in range(n_q):
+                        for lane in range(n):
+                            b_new[s2, q, lane] += src[q, lane]
+        b, b_new = b_new, b
+        scale *= discount
+
+
+@njit(**_JIT)
+def sparse_controller_values(
+    pi, eta, pi_offset, eta_offset, n_actions, n_observations, nodes,
+    start, reward, t_indptr, t_indices, t_data, obs_ptr, obs_jo, obs_p,
+    q_digits, a_digits, o_digits, groups, horizon, discount,
+):
+    """Expected return sum_t discount^t E[R(s_t, a_t)] of every joint controller.
+
+    Arguments as ``fsc_kernel.controller_values``, with O as a CSR list per O class
+    (``obs_ptr`` over rows ``class * S + s'``, ``obs_jo`` joint observations,
+    ``obs_p`` probabilities), ``o_digits`` (JO, n) each agent's observation, and
+    ``groups`` carrying each group's O class index last.
+    """
+    n_particles = pi.shape[1]
+    out = np.empty(n_particles)
+    pi_block = np.zeros((pi.shape[0], BLOCK))
+    eta_block = np.zeros((eta.shape[0], BLOCK))
+    value = np.empty(BLOCK)
+    for first in range(0, n_particles, BLOCK):
+        n = min(BLOCK, n_particles - first)
+        pi_block[:, :n] = pi[:, first : first + n]
+        eta_block[:, :n] = eta[:, first : first + n]
+        _block_values(
+            pi_block, eta_block, pi_offset, eta_offset, n_actions, n_observations,
+            nodes, start, reward, t_indptr, t_indices, t_data, obs_ptr, obs_jo, obs_p,
+            q_digits, a_digits, o_digits, groups, horizon, discount, value, n,
+        )
+        out[first : first + n] = value[:n]
+    return out
