@@ -23,7 +23,6 @@ from pso_decpomdp.dpomdp.fsc_sparse_kernel import sparse_controller_values
 from pso_decpomdp.dpomdp.model import TabularDecPOMDP, strides
 from pso_decpomdp.policies.fsc import Controllers
 
-
 SPARSE_OBSERVATIONS = 0.5  # O's nonzero fraction up to which the sparse kernel pays
 
 
