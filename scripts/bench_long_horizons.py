@@ -12,7 +12,7 @@ independent reference in the same run:
   (dense chains by einsum, ``numpy.linalg.solve``), where that fits in memory.
 
 Every pair is checked to agree before it is timed. Prints the table and writes
-benchmarks/long_horizons.md with the load average (the machine may be shared).
+timings/long_horizons.md with the load average (the machine may be shared).
 """
 
 from __future__ import annotations
@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from pso_decpomdp import benchmarks
-from pso_decpomdp.dpomdp.fsc_evaluation import FSCEvaluator
+from pso_decpomdp.dpomdp.evaluation.fsc import FSCEvaluator
 from pso_decpomdp.dpomdp.parser import load_dpomdp
 from pso_decpomdp.policies.fsc import FSCPolicy
 
@@ -109,7 +109,7 @@ def main() -> None:
     ]
     text = "\n".join(lines) + "\n"
     print(text)
-    out = ROOT / "benchmarks" / "long_horizons.md"
+    out = ROOT / "timings" / "long_horizons.md"
     out.parent.mkdir(exist_ok=True)
     out.write_text(text)
 

@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from pso_decpomdp import benchmarks
-from pso_decpomdp.dpomdp.fsc_evaluation import FSCEvaluator
-from pso_decpomdp.dpomdp.fsc_gradient import logit_gradient
+from pso_decpomdp.dpomdp.evaluation.fsc import FSCEvaluator
+from pso_decpomdp.dpomdp.evaluation.fsc_gradient import logit_gradient
 from pso_decpomdp.dpomdp.parser import load_dpomdp
 from pso_decpomdp.planners.clocks import best_clock, clock_values
 from pso_decpomdp.planners.fsc_ascent import (

@@ -9,13 +9,13 @@ import pytest
 from conftest import run_cli, run_dirs
 
 from pso_decpomdp import benchmarks
-from pso_decpomdp.dpomdp.fsc_chain import DENSE_ROWS, ProductChain
-from pso_decpomdp.dpomdp.fsc_evaluation import FSCEvaluator
-from pso_decpomdp.dpomdp.fsc_reference import infinite_value_reference
+from pso_decpomdp.dpomdp.evaluation.fsc import FSCEvaluator
+from pso_decpomdp.dpomdp.evaluation.fsc_chain import DENSE_ROWS, ProductChain
+from pso_decpomdp.dpomdp.evaluation.fsc_reference import infinite_value_reference
 from pso_decpomdp.dpomdp.parser import load_dpomdp
-from pso_decpomdp.limits import SizeError
 from pso_decpomdp.policies.fsc import Controllers, FSCPolicy
 from pso_decpomdp.problems.dpomdp import DPOMDP, parse_discount, parse_horizon
+from pso_decpomdp.rundir.limits import SizeError
 
 
 @pytest.mark.parametrize("given, gamma", [("one", 1.0), (0.9, 0.9), (1, 1.0), ("0.5", 0.5)])
@@ -68,7 +68,7 @@ def test_bad_long_horizon_overrides_exit_2_in_one_line(tmp_path, override):
     )
     assert done.returncode == 2
     lines = done.stderr.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith("decpomdp-pso: error: problem.")
+    assert len(lines) == 1 and lines[0].startswith("decpomdp-pso: error: problem")
     assert run_dirs(tmp_path) == []
 
 

@@ -19,8 +19,8 @@ import math
 
 import numpy as np
 
-from pso_decpomdp import limits
 from pso_decpomdp.dpomdp.model import TabularDecPOMDP
+from pso_decpomdp.rundir import limits
 
 TAIL = 1e-9  # truncation error of the search's infinite-horizon value
 IMPROVEMENT = 1e-9

@@ -34,7 +34,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from pso_decpomdp.dpomdp.fsc_gradient import logit_gradient
+from pso_decpomdp.dpomdp.evaluation.fsc_gradient import logit_gradient
 from pso_decpomdp.dpomdp.histories import history_offsets
 from pso_decpomdp.dpomdp.model import TabularDecPOMDP
 from pso_decpomdp.optimizers.base import check_positive, keep_best

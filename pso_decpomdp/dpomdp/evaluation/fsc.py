@@ -17,9 +17,9 @@ from itertools import product
 
 import numpy as np
 
-from pso_decpomdp.dpomdp.fsc_chain import ProductChain
-from pso_decpomdp.dpomdp.fsc_kernel import controller_values
-from pso_decpomdp.dpomdp.fsc_sparse_kernel import sparse_controller_values
+from pso_decpomdp.dpomdp.evaluation.fsc_chain import ProductChain
+from pso_decpomdp.dpomdp.evaluation.fsc_kernel import controller_values
+from pso_decpomdp.dpomdp.evaluation.fsc_sparse_kernel import sparse_controller_values
 from pso_decpomdp.dpomdp.model import TabularDecPOMDP, strides
 from pso_decpomdp.policies.fsc import Controllers
 

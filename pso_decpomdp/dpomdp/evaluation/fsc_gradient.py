@@ -21,8 +21,7 @@ from string import ascii_letters
 
 import numpy as np
 
-from pso_decpomdp import limits
-from pso_decpomdp.dpomdp.fsc_chain import (
+from pso_decpomdp.dpomdp.evaluation.fsc_chain import (
     CHUNK_BYTES,
     ProductChain,
     joint_action_weights,
@@ -31,6 +30,7 @@ from pso_decpomdp.dpomdp.fsc_chain import (
 )
 from pso_decpomdp.dpomdp.model import TabularDecPOMDP
 from pso_decpomdp.policies.fsc import Controllers, FSCPolicy
+from pso_decpomdp.rundir import limits
 
 
 def value_and_chain_gradient(

@@ -21,14 +21,14 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from pso_decpomdp.dpomdp.fsc_kernel import _JIT, BLOCK, _action_weights
-from pso_decpomdp.problems.navigation_kernel import _wide_vectors
+from pso_decpomdp.dpomdp.evaluation.fsc_kernel import BLOCK, _action_weights
+from pso_decpomdp.jit import JIT, wide_vectors
 
 
-@njit(**_JIT)
+@njit(**JIT)
 def _move_agent(x, y, eta, row0, o, n_o, k, n_a, n_b, n):
     """y[a, q', b] = sum_q x[a, q, b] eta[row0 + (q n_o + o) k + q'] (lanes last)."""
-    _wide_vectors()
+    wide_vectors()
     for r in range(n_a * k * n_b):
         for lane in range(n):
             y[r, lane] = 0.0
@@ -43,14 +43,14 @@ def _move_agent(x, y, eta, row0, o, n_o, k, n_a, n_b, n):
                         y[dst, lane] += x[src, lane] * e[lane]
 
 
-@njit(**_JIT)
+@njit(**JIT)
 def _block_values(
     pi, eta, pi_offset, eta_offset, n_actions, n_observations, nodes,
     start, reward, t_indptr, t_indices, t_data, obs_ptr, obs_jo, obs_p,
     q_digits, a_digits, o_digits, groups, horizon, discount, value, n,
 ):
     """Expected return of one block of n joint controllers into ``value``."""
-    _wide_vectors()
+    wide_vectors()
     group_t, group_o, members_ptr, members, group_class = groups
     n_states = start.shape[0]
     n_agents = n_actions.shape[0]
@@ -130,7 +130,7 @@ def _block_values(
         scale *= discount
 
 
-@njit(**_JIT)
+@njit(**JIT)
 def sparse_controller_values(
     pi, eta, pi_offset, eta_offset, n_actions, n_observations, nodes,
     start, reward, t_indptr, t_indices, t_data, obs_ptr, obs_jo, obs_p,

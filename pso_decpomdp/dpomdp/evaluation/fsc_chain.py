@@ -35,9 +35,9 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from pso_decpomdp import limits
 from pso_decpomdp.dpomdp.model import TabularDecPOMDP
 from pso_decpomdp.policies.fsc import Controllers
+from pso_decpomdp.rundir import limits
 
 CHUNK_BYTES = 64e6  # working memory of one chunk of the batch
 DENSE_ROWS = 256  # up to this many (s, q) rows LAPACK beats SuperLU
@@ -135,7 +135,7 @@ class ProductChain:
         group, the pair (s, s') index of each entry, the pairs' s and s', each
         group's members (joint actions) and O-class representative.
         """
-        from pso_decpomdp.dpomdp.fsc_evaluation import action_groups
+        from pso_decpomdp.dpomdp.evaluation.fsc import action_groups
 
         m = self.model
         group_t, group_o, pointers, members = action_groups(m)
