@@ -163,3 +163,27 @@ def test_the_sparse_kernel_equals_the_dense_kernel(name, nodes, horizon):
     assert evaluator.sparse_observations == sparse
     evaluator.__dict__["sparse_observations"] = True  # the sparse kernel on any model
     assert np.allclose(evaluator.exact(c), evaluator.exact_dense(c), rtol=1e-12, atol=1e-9)
+
+
+def test_the_heat_map_colours_a_large_gap_dark_whatever_the_score():
+    import pandas as pd
+
+    from pso_decpomdp.report.leaderboard.figures import gap_shade, gap_text
+    from pso_decpomdp.report.leaderboard.tables import reference_gaps
+
+    summary = pd.DataFrame({
+        "cell": ["dectiger-h10", "dectiger-h10", "dectiger-inf", "dectiger-inf"],
+        "budget": [100] * 4, "searcher": ["pso-fsc", "random-fsc"] * 2,
+        "mean": [-10.5, -250.0, 13.0, -20.0], "best": [-9.0, -200.0, 13.4486, -20.0],
+        "optimum": [15.184, 15.184, np.nan, np.nan],
+    })
+    gaps = reference_gaps(summary).set_index(["cell", "searcher"])
+    # the case: a normalized score of 0.91, but 169% below the optimum
+    assert gaps.loc[("dectiger-h10", "pso-fsc"), "rel_gap_to_reference"] == (
+        pytest.approx((15.184 + 10.5) / 15.184)
+    )
+    assert gap_shade(np.array([1.69]))[0] == 0.0 and gap_text(1.69) == "gap 169%"
+    assert gap_shade(np.array([0.0]))[0] == 1.0 and gap_text(0.0) == "gap 0"
+    # no published optimum: the best value reached on the cell is the reference
+    inf = gaps.loc[("dectiger-inf", "pso-fsc")]
+    assert inf["reference_kind"] == "best known" and inf["reference"] == 13.4486

@@ -14,8 +14,10 @@ import pandas as pd
 
 from pso_decpomdp.report import style
 from pso_decpomdp.report.leaderboard.results import Leaderboard
+from pso_decpomdp.report.leaderboard.tables import reference_gaps
 
 PROFILE_TAUS = np.geomspace(1e-6, 10.0, 400)
+GAP_FLOOR = 1e-6  # a relative gap this small is the optimum (the published rounding)
 NAMES = {"brute_force": "brute force", "jesp": "JESP", "dp_jesp": "DP-JESP",
          "cmaes": "CMA-ES", "dice": "DICE"}
 
@@ -40,29 +42,52 @@ def solved_cells(summary: pd.DataFrame, budget: int) -> list[str]:
     return [cell for cell, done in solved.items() if done]
 
 
-def plot_heatmap(board: Leaderboard, summary: pd.DataFrame) -> plt.Figure:
-    """Cells x searchers of the normalized score, one panel per budget.
+def gap_shade(rel_gap: np.ndarray) -> np.ndarray:
+    """Colour of a relative gap: 1 at <= 1e-6 (reached), 0 at >= 100%, log between,
+    so a gap of 50% is dark whatever random search scores."""
+    gap = np.maximum(np.asarray(rel_gap, dtype=float), GAP_FLOOR)
+    return np.clip(1.0 - np.log10(gap / GAP_FLOOR) / -np.log10(GAP_FLOOR), 0.0, 1.0)
 
-    0 = random search's mean, 1 = the optimum; the number is printed in every
-    square and a blank is left where the searcher did not run. Where random search
-    is already at the optimum the score is undefined: "opt" (yellow) if the
-    searcher's mean is at the optimum too, "–" (grey) if not. Tuning cells are
-    marked with a dagger.
+
+def gap_text(rel_gap: float) -> str:
+    if not np.isfinite(rel_gap):
+        return ""
+    if rel_gap <= GAP_FLOOR:
+        return "gap 0"
+    percent = 100 * rel_gap
+    return f"gap {percent:.2g}%" if percent < 10 else f"gap {percent:.0f}%"
+
+
+def plot_heatmap(board: Leaderboard, summary: pd.DataFrame) -> plt.Figure:
+    """Cells x searchers, one panel per budget: the colour is the relative gap of the
+    mean final value to the cell's reference (log scale: yellow = reached, dark = a
+    gap of 100% or more), so a large gap never looks small; each square prints the
+    gap and the normalized score (0 = random search's mean, 1 = the optimum; "opt"
+    where random search is at the optimum too, "–" where the score is undefined).
+    The reference is the optimum (or upper bound) where one is known, else the best
+    value any searcher reached there (cells marked "*"). A blank is left where the
+    searcher did not run; tuning cells are marked with a dagger.
     """
+    gaps = reference_gaps(summary).set_index(["cell", "budget", "searcher"])
     scores = summary
     cells, searchers, budgets = board.cells, board.searchers, board.budgets
     tuning = set(board.plan.get("tuning_cells", []))
     ran = board.trials.groupby(["cell", "budget", "searcher"]).size()
+    best_known = {
+        cell for (cell, _, _), kind in gaps["reference_kind"].items()
+        if kind == "best known"
+    }
     with plt.rc_context(style.RC):
         fig, axes = plt.subplots(
-            1, len(budgets), figsize=(1.2 + 0.75 * len(searchers) * len(budgets) + 2.2,
-                                      0.8 + 0.32 * len(cells)),
+            1, len(budgets), figsize=(1.2 + 0.85 * len(searchers) * len(budgets) + 2.2,
+                                      0.8 + 0.4 * len(cells)),
             sharey=True, squeeze=False,
         )
         cmap = plt.get_cmap("viridis").with_extremes(bad="#eeeeee")
         image = None
         for ax, budget in zip(axes[0], budgets):
             grid = np.full((len(cells), len(searchers)), np.nan)
+            gap = np.full_like(grid, np.nan)
             part = scores[scores["budget"] == budget].set_index(["cell", "searcher"])
             at_optimum = np.zeros_like(grid, dtype=bool)
             for i, cell in enumerate(cells):
@@ -70,7 +95,9 @@ def plot_heatmap(board: Leaderboard, summary: pd.DataFrame) -> plt.Figure:
                     if (cell, s) in part.index:
                         grid[i, j] = part.loc[(cell, s), "score"]
                         at_optimum[i, j] = part.loc[(cell, s), "rel_gap_of_mean"] <= 1e-6
-            shown = np.where(np.isnan(grid) & at_optimum, 1.0, np.clip(grid, 0, 1))
+                        gap[i, j] = gaps.loc[(cell, budget, s), "rel_gap_to_reference"]
+            shown = gap_shade(gap)
+            shown[np.isnan(gap)] = np.nan
             image = ax.imshow(shown, cmap=cmap, vmin=0, vmax=1, aspect="auto")
             for i, cell in enumerate(cells):
                 for j, s in enumerate(searchers):
@@ -81,8 +108,9 @@ def plot_heatmap(board: Leaderboard, summary: pd.DataFrame) -> plt.Figure:
                         text = "opt" if at_optimum[i, j] else "–"
                     else:
                         text = f"{value:.2f}"
+                    text = f"{gap_text(gap[i, j])}\n{text}".strip()
                     dark = np.isnan(shown[i, j]) or shown[i, j] > 0.6
-                    ax.text(j, i, text, ha="center", va="center", fontsize=8,
+                    ax.text(j, i, text, ha="center", va="center", fontsize=6.5,
                             color="black" if dark else "white")
             ax.set_xticks(range(len(searchers)),
                           [searcher_name(s) for s in searchers], rotation=35,
@@ -91,10 +119,16 @@ def plot_heatmap(board: Leaderboard, summary: pd.DataFrame) -> plt.Figure:
             ax.grid(False)
             ax.tick_params(length=0)
         axes[0][0].set_yticks(
-            range(len(cells)), [c + (" †" if c in tuning else "") for c in cells]
+            range(len(cells)),
+            [c + (" *" if c in best_known else "") + (" †" if c in tuning else "")
+             for c in cells],
         )
         bar = fig.colorbar(image, ax=axes[0].tolist(), fraction=0.04, pad=0.02)
-        bar.set_label("mean final value, normalized:\n0 = random search, 1 = optimum")
+        bar.set_ticks([0.0, 1 / 3, 2 / 3, 1.0], labels=["≥100%", "1%", "0.01%", "0"])
+        bar.set_label(
+            "gap of the mean to the optimum\n(* best known value), log scale;\n"
+            "second line: score, 0 = random, 1 = optimum"
+        )
     return fig
 
 

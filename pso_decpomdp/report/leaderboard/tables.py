@@ -107,6 +107,33 @@ def best_and_tests(trials: pd.DataFrame, summary: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(out)
 
 
+def reference_gaps(summary: pd.DataFrame) -> pd.DataFrame:
+    """``summary`` keys with the gap of the mean to the cell's reference value:
+    ``reference`` = the optimum (or upper bound) where one is known, else the best
+    final value any searcher reached on the cell (``reference_kind`` "best known");
+    ``rel_gap_to_reference`` = (reference - mean) / max(|reference|, 1)."""
+    rows = []
+    for cell, part in summary.groupby("cell", sort=False):
+        optimum = float(part["optimum"].iloc[0])
+        known = np.isfinite(optimum)
+        best = part["best"].to_numpy(np.float64)
+        reference = optimum if known else (
+            float(np.nanmax(best)) if np.isfinite(best).any() else np.nan
+        )
+        scale = max(abs(reference), 1.0) if np.isfinite(reference) else np.nan
+        for row in part.itertuples(index=False):
+            rows.append({
+                "cell": cell, "budget": row.budget, "searcher": row.searcher,
+                "reference": reference,
+                "reference_kind": "optimum" if known else "best known",
+                "rel_gap_to_reference": (reference - row.mean) / scale,
+            })
+    return pd.DataFrame(rows, columns=[
+        "cell", "budget", "searcher", "reference", "reference_kind",
+        "rel_gap_to_reference",
+    ])
+
+
 def normalized_scores(summary: pd.DataFrame, baseline: str = BASELINE) -> pd.DataFrame:
     """``summary`` keys with ``score`` = (mean - baseline mean) / (optimum - baseline)."""
     rows = []
