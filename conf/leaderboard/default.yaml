@@ -36,6 +36,31 @@ cells:
   - name: broadcastChannel-h100
     overrides: [problem=dpomdp, problem.instance=broadcastChannel, problem.horizon=100, policy.nodes=3]
     policies: [fsc]
+  # Infinite horizon, gamma = 0.9 (docs/long-horizons.md): no published optimum, so
+  # the heat map measures the gap to the best value any searcher reached. K = 7 holds
+  # Dec-Tiger's periodic h = 3 tree; box pushing and Mars (~10-20 ms per controller)
+  # run at the smaller budget only.
+  - name: dectiger-inf
+    overrides: [problem=dpomdp, problem.instance=dectiger, problem.discount=0.9, problem.horizon=inf, policy.nodes=7]
+    policies: [fsc]
+  - name: broadcastChannel-inf
+    overrides: [problem=dpomdp, problem.instance=broadcastChannel, problem.discount=0.9, problem.horizon=inf, policy.nodes=3]
+    policies: [fsc]
+  - name: recycling-inf
+    overrides: [problem=dpomdp, problem.instance=recycling, problem.discount=0.9, problem.horizon=inf, policy.nodes=3]
+    policies: [fsc]
+  - name: GridSmall-inf
+    overrides: [problem=dpomdp, problem.instance=GridSmall, problem.discount=0.9, problem.horizon=inf, policy.nodes=3]
+    policies: [fsc]
+    max_budget: 10000
+  - name: boxPushingUAI07-inf
+    overrides: [problem=dpomdp, problem.instance=boxPushingUAI07, problem.discount=0.9, problem.horizon=inf, policy.nodes=2]
+    policies: [fsc]
+    max_budget: 10000
+  - name: Mars-inf
+    overrides: [problem=dpomdp, problem.instance=Mars, problem.discount=0.9, problem.horizon=inf, policy.nodes=2]
+    policies: [fsc]
+    max_budget: 10000
   - name: tiger
     overrides: [problem=tiger]
     policies: [mlp]
@@ -120,6 +145,12 @@ searchers:
     optimizer: random
     policy: fsc
     population: 50
+  # The controller planner (docs/long-horizons.md): periodic policy trees and clocks
+  # as starts, exact-gradient ascent with the model; 20 climbers per step.
+  - name: fsc-ascent
+    optimizer: fsc_ascent
+    policy: fsc
+    population: 20
   # Not here: DP-JESP (optimizer=dp_jesp). Its unit of work is one best response, a
   # dynamic program over all of an agent's tables, not one evaluated policy, so an
   # equal budget of evaluated policies would not be an equal budget; see README

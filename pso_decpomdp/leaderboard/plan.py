@@ -36,6 +36,7 @@ from pso_decpomdp.leaderboard.study import (
     tuned_provenance,
     tuned_values,
 )
+from pso_decpomdp.problems.dpomdp import parse_horizon
 
 # Bumped when the layout of a study's results changes: older directories are refused.
 RESULTS_FORMAT = 1
@@ -58,6 +59,7 @@ class PlannedCell:
     joint_policies_log10: float | None = None  # log10 prod_i A_i^H_i
     best_response_log10: float | None = None  # log10 max_i A_i^H_i
     work: int | None = None  # dense multiply-adds of one exact evaluation
+    max_budget: int | None = None  # the cell is not run at larger budgets
 
 
 @dataclass(frozen=True)
@@ -146,6 +148,7 @@ def named_cells(study: Study) -> list[PlannedCell]:
     cells = []
     for c in study.cells:
         instance = horizon = None
+        discount = 1.0
         optimum = c.optimum
         source = c.source
         for item in c.overrides:
@@ -153,16 +156,18 @@ def named_cells(study: Study) -> list[PlannedCell]:
             if key == "problem.instance":
                 instance = value
             elif key == "problem.horizon":
-                horizon = int(value)
+                horizon = parse_horizon(yaml.safe_load(value))
+            elif key == "problem.discount" and value not in ("one", "file"):
+                discount = float(value)
         if optimum is None and instance is not None and horizon is not None:
-            known = benchmarks.optimum(instance, horizon)
+            known = benchmarks.optimum(instance, horizon, discount)
             if known is not None:
                 optimum, source = known.value, known.source
         cells.append(
             PlannedCell(
                 name=c.name, overrides=list(c.overrides), policies=list(c.policies),
                 optimum=optimum, optimum_kind=c.optimum_kind, source=source,
-                instance=instance, horizon=horizon,
+                instance=instance, horizon=horizon, max_budget=c.max_budget,
             )
         )
     return cells
@@ -172,6 +177,8 @@ def exclusion(searcher: Searcher, budget: int, cell: PlannedCell) -> str | None:
     """Why ``searcher`` does not run on ``cell`` at ``budget``, or None if it does."""
     if searcher.policy not in cell.policies:
         return f"policy={searcher.policy} is not among the cell's policies"
+    if cell.max_budget is not None and budget > cell.max_budget:
+        return f"max_budget: the cell runs at budgets up to {cell.max_budget}"
     limits = (
         ("max_joint_policies", cell.joint_policies_log10, "joint policies"),
         ("max_best_response", cell.best_response_log10, "tables in one best response"),

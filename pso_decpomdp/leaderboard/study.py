@@ -53,6 +53,7 @@ class Cell:
     optimum: float | None = None  # None: the runs' own optimum column
     optimum_kind: str = "optimum"  # optimum | upper_bound
     source: str = ""
+    max_budget: int | None = None  # not run at larger budgets (costly evaluations)
 
 
 @dataclass
