@@ -9,6 +9,7 @@ from hydra import compose, initialize_config_module
 
 from pso_decpomdp.experiment import cli  # registers resolvers and schemas
 from pso_decpomdp.experiment.config import SCHEMAS
+from pso_decpomdp.policies.base import TABLES
 
 CONF = Path(cli.__file__).resolve().parents[2] / "conf"
 GROUPS = ("problem", "policy", "optimizer")
@@ -44,12 +45,15 @@ def test_every_optimizer_composes_and_builds(option):
     from hydra.utils import get_class
 
     cls = get_class(schema._target_)
-    tables = getattr(cls, "needs_tables", False) or getattr(cls, "needs_model", False)
+    tables = cls.searches == TABLES or cls.needs_model
     # Table searches need finite histories and planners a model: the paper's Tiger
     # has neither, Dec-Tiger both.
     cfg = compose_run(f"optimizer={option}", *(["problem=dectiger"] if tables else []))
     problem, policy, optimizer = cli.build(cfg)
-    assert getattr(optimizer, "n_particles", cfg.n_particles) == cfg.n_particles
+    # A swarm size field is the run's n_particles, and is declared so.
+    assert ("n_particles" in {f.name for f in fields(cls)}) == cls.takes_n_particles
+    if cls.takes_n_particles:
+        assert optimizer.n_particles == cfg.n_particles
     assert policy.n_agents == problem.n_agents
 
 
@@ -92,7 +96,7 @@ def test_schema_fields_are_the_constructor_arguments(group, option):
     # n_particles and table_shapes come from the run and the policy, not the group;
     # a planner's model, horizon and discount from the problem.
     passed = {"n_particles", "table_shapes"}
-    if getattr(target, "needs_model", False):
+    if group == "optimizer" and target.needs_model:
         passed |= {"model", "horizon", "discount"}
     arguments = set(inspect.signature(target).parameters) - passed
     assert {f.name for f in fields(schema)} - {"_target_"} == arguments

@@ -1,16 +1,19 @@
 """The contract every optimizer passes (base.Optimizer), run through the real runner.
 
-A new optimizer joins by adding one ``Case`` to ``CASES``: shapes, exact budget,
-state not mutated (or the documented ``consumes_state`` exception), same seed same
-result, resume, improvement on a small problem and non-finite fitness are then
-checked for it. ``test_every_configured_optimizer_is_registered`` fails until it is.
+The cases are read from conf/optimizer/*.yaml: a new optimizer joins with its module
+and its YAML (whose ``# test:`` lines may give small options for this suite). Shapes,
+exact budget, state not mutated (or the documented ``consumes_state`` exception), same
+seed same result, resume, improvement on a small problem and non-finite fitness are
+then checked for it.
 """
 
 from __future__ import annotations
 
 import pickle
+import re
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -18,18 +21,14 @@ import numpy as np
 import pandas as pd
 import pytest
 import yaml
+from hydra.utils import get_class
 
 from pso_decpomdp.experiment.runner import optimize, run_trial, run_trials
-from pso_decpomdp.optimizers.brute_force import BruteForce
-from pso_decpomdp.optimizers.cmaes import CMAES
-from pso_decpomdp.optimizers.dice import DICE
-from pso_decpomdp.optimizers.jesp import JESP
-from pso_decpomdp.optimizers.pso import PSO
-from pso_decpomdp.optimizers.random_search import RandomSearch
-from pso_decpomdp.planners.dp_jesp import DPJESP
-from pso_decpomdp.planners.fsc_ascent import FSCAscent
+from pso_decpomdp.optimizers.base import Optimizer
+from pso_decpomdp.policies.base import TABLES
 from pso_decpomdp.policies.fsc import FSCPolicy
 from pso_decpomdp.policies.tabular import TabularPolicy
+from pso_decpomdp.problems.base import Problem
 from pso_decpomdp.problems.dec_tiger import DecTiger
 from pso_decpomdp.rundir.checkpoint import TrialStore
 
@@ -45,14 +44,14 @@ class Params:
     n_params: int
 
 
-class Sphere:
+class Sphere(Problem):
     """Smooth continuous problem: -|x - 0.3|^2, optimum 0."""
 
     def evaluate(self, policy, params, rng):
         return -np.sum((params - 0.3) ** 2, axis=1)
 
 
-class TableDistance:
+class TableDistance(Problem):
     """Smooth problem over tables: -|table - target|^2, the target deep in the count."""
 
     target = np.array([2, 1, 2, 0, 1, 1, 0], dtype=float)
@@ -61,7 +60,7 @@ class TableDistance:
         return -np.sum((params - self.target) ** 2, axis=1)
 
 
-class DecTigerTables:
+class DecTigerTables(Problem):
     """Dec-Tiger h=3 over tables, for the planners (they need its model)."""
 
     policy = TabularPolicy(2, TIGER.n_histories, TIGER.n_actions)
@@ -73,8 +72,8 @@ class DecTigerTables:
 FSC_TIGER = FSCPolicy(TIGER.n_actions, TIGER.n_observations, nodes=2)
 
 
-class DecTigerControllers:
-    """Dec-Tiger h=3 over 2-node controllers, for the controller planner."""
+class DecTigerControllers(Problem):
+    """Dec-Tiger h=3 over 2-node controllers, for the planners of controllers."""
 
     policy = FSC_TIGER
 
@@ -82,7 +81,7 @@ class DecTigerControllers:
         return TIGER.evaluate(self.policy, params, rng)
 
 
-class NonFinite:
+class NonFinite(Problem):
     """Wraps a problem: counting rows over all calls, NaN on even rows and +inf on
     every fifth (batches of one row see both, too)."""
 
@@ -111,24 +110,45 @@ TABLE_PARAMS = sum(h for h, _ in SHAPES)
 TIGER_PARAMS = sum(TIGER.n_histories)
 TIGER_SHAPES = tuple(zip(TIGER.n_histories, TIGER.n_actions))
 
-CASES = [
-    Case("pso", lambda: PSO(n_particles=8, w=0.7, c1=1.5, c2=1.5), Sphere(), 5, 203),
-    Case("pso_ring", lambda: PSO(n_particles=8, topology="ring"), Sphere(), 5, 203),
-    Case("random", lambda: RandomSearch(n_particles=8), Sphere(), 5, 203),
-    Case("cmaes", lambda: CMAES(), Sphere(), 5, 403),
-    Case("cmaes_diagonal", lambda: CMAES(popsize=6, diagonal=True), Sphere(), 5, 403),
-    Case("brute_force", lambda: BruteForce(batch_size=50, table_shapes=SHAPES),
-         TableDistance(), TABLE_PARAMS, 333),
-    Case("jesp", lambda: JESP(batch_size=16, table_shapes=SHAPES),
-         TableDistance(), TABLE_PARAMS, 333),
-    Case("dice", lambda: DICE(n_samples=20, n_best=4, iterations=None, table_shapes=SHAPES),
-         TableDistance(), TABLE_PARAMS, 333),
-    Case("dp_jesp", lambda: DPJESP(TIGER.model, TIGER.horizon, table_shapes=TIGER_SHAPES),
-         DecTigerTables(), TIGER_PARAMS, 23),
-    Case("fsc_ascent", lambda: FSCAscent(TIGER.model, TIGER.horizon, n_particles=4,
-                                         periodic_depth=0, clocks=False),
-         DecTigerControllers(), FSC_TIGER.n_params, 23),
-]
+
+def yaml_cases(path: Path) -> list[Case]:
+    """The cases of one optimizer YAML: one per ``# test: key=value ...`` line (small
+    options for a fast suite, ``evaluations=`` the budget), or one with the YAML's
+    own options. The problem follows the class's declarations: a planner gets
+    Dec-Tiger's model (over tables or controllers, as it searches), a table searcher table shapes, a weight searcher the sphere."""
+    options = yaml.safe_load(path.read_text())
+    options.pop("defaults", None)
+    cls = get_class(options.pop("_target_"))
+    if cls.needs_model and cls.searches == TABLES:
+        problem, n_params = DecTigerTables(), TIGER_PARAMS
+        filled = {"model": TIGER.model, "horizon": TIGER.horizon,
+                  "discount": TIGER.gamma, "table_shapes": TIGER_SHAPES}
+    elif cls.needs_model:  # a planner of finite-state controllers
+        problem, n_params = DecTigerControllers(), FSC_TIGER.n_params
+        filled = {"model": TIGER.model, "horizon": TIGER.horizon, "discount": TIGER.gamma}
+    elif cls.searches == TABLES:
+        problem, n_params, filled = TableDistance(), TABLE_PARAMS, {"table_shapes": SHAPES}
+    else:
+        problem, n_params, filled = Sphere(), 5, {}
+    if cls.takes_n_particles:
+        filled["n_particles"] = 8
+    lines = re.findall(r"^# test:(.*)$", path.read_text(), re.MULTILINE) or [""]
+    cases = []
+    for i, line in enumerate(lines):
+        extra = {k: yaml.safe_load(v) for k, v in (w.split("=", 1) for w in line.split())}
+        evaluations = extra.pop("evaluations", None)
+        kwargs = {**options, **extra, **filled}
+        make = partial(cls, **kwargs)
+        if evaluations is None:  # 25 batches and a cut one
+            batch = len(make().ask(make().init(n_params, np.random.default_rng(0)),
+                                   np.random.default_rng(0))[0])
+            evaluations = 25 * batch + 3
+        name = path.stem if i == 0 else f"{path.stem}_{i + 1}"
+        cases.append(Case(name, make, problem, n_params, evaluations))
+    return cases
+
+
+CASES = [case for path in sorted(CONF.glob("*.yaml")) for case in yaml_cases(path)]
 IDS = [c.name for c in CASES]
 
 
@@ -137,13 +157,10 @@ def trial(case: Case, seed: int = 3, problem=None, evaluations=None):
                     evaluations or case.evaluations)
 
 
-def test_every_configured_optimizer_is_registered():
-    registered = {type(c.make()) for c in CASES}
-    for path in CONF.glob("*.yaml"):
-        target = yaml.safe_load(path.read_text())["_target_"]
-        module, name = target.rsplit(".", 1)
-        cls = getattr(__import__(module, fromlist=[name]), name)
-        assert cls in registered, f"{path.name}: add a Case for {name} to CASES"
+def test_every_configured_optimizer_has_a_case():
+    assert {p.stem for p in CONF.glob("*.yaml")} <= {c.name for c in CASES}
+    for case in CASES:
+        assert isinstance(case.make(), Optimizer)
 
 
 @pytest.mark.parametrize("case", CASES, ids=IDS)
@@ -180,7 +197,7 @@ def test_states_are_not_mutated_or_refuse_reuse(case):
     state = opt.init(case.n_params, rng)
     candidates, state = opt.ask(state, rng)
     state = opt.tell(state, candidates, case.problem.evaluate(None, candidates, rng))
-    if getattr(opt, "consumes_state", False):  # the documented exception (CMA-ES)
+    if opt.consumes_state:  # the documented exception (CMA-ES)
         candidates, later = opt.ask(state, rng)
         with pytest.raises(RuntimeError, match="already passed to ask or tell"):
             opt.ask(state, rng)

@@ -1,6 +1,8 @@
 # Structured starts (periodic policy trees, clocks) and exact-gradient ascent on
 # finite-state controllers: a planner (it uses the model), n_particles climbers
 # batched, Adam on the softmax logits. Selects policy=fsc (docs/long-horizons.md).
+# The budget counts proposed controllers; each step's gradient is extra work.
+# test: periodic_depth=0 clocks=false evaluations=23
 defaults:
   - fsc_ascent_schema
   - override /policy@_global_.policy: fsc

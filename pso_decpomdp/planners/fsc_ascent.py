@@ -38,6 +38,7 @@ from pso_decpomdp.dpomdp.evaluation.fsc_gradient import logit_gradient
 from pso_decpomdp.dpomdp.histories import history_offsets
 from pso_decpomdp.dpomdp.model import TabularDecPOMDP
 from pso_decpomdp.optimizers.base import check_positive, keep_best
+from pso_decpomdp.planners.base import Planner
 from pso_decpomdp.planners.clocks import best_clock
 from pso_decpomdp.planners.dp_jesp import BestResponse
 from pso_decpomdp.policies.base import WEIGHTS
@@ -115,7 +116,7 @@ def clock_entries(model: TabularDecPOMDP, sequence: np.ndarray, nodes: int):
 
 
 @dataclass(frozen=True)
-class FSCAscent:
+class FSCAscent(Planner):
     """Args: model, horizon, discount (from the CLI: the planner role), n_particles
     (climbers, batched), learning_rate (Adam), init_scale (random logits' sd),
     patience (stalled steps before a random restart), climber_nodes (nodes a random
@@ -140,8 +141,9 @@ class FSCAscent:
     start_scale: float = 30.0
     max_cells: int = 2_000_000
 
-    searches = WEIGHTS
-    needs_model = True
+    searches = WEIGHTS  # softmax logits of policy=fsc, not tables
+    takes_n_particles = True  # the climbers: the run's n_particles
+    display_name = "FSC ascent"
 
     def __post_init__(self) -> None:
         check_positive("n_particles", self.n_particles, integer=True)

@@ -18,12 +18,10 @@ from pso_decpomdp.report.leaderboard.tables import reference_gaps
 
 PROFILE_TAUS = np.geomspace(1e-6, 10.0, 400)
 GAP_FLOOR = 1e-6  # a relative gap this small is the optimum (the published rounding)
-NAMES = {"brute_force": "brute force", "jesp": "JESP", "dp_jesp": "DP-JESP",
-         "cmaes": "CMA-ES", "dice": "DICE"}
 
 
 def searcher_name(name: str) -> str:
-    return NAMES.get(name, style.display_name(name))
+    return style.display_name(name)
 
 
 def searcher_colours(searchers: list[str]) -> dict[str, str]:
