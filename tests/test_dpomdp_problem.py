@@ -116,7 +116,7 @@ def test_labels_record_the_evaluation():
         ({"file": "no/such.dpomdp"}, "not found"),
         ({"file": GRID, "horizon": 0}, "horizon must be"),
         ({"file": GRID, "evaluation": "sampled"}, "evaluation must be"),
-        ({"file": GRID, "discount": "0.9"}, "discount must be"),
+        ({"file": GRID, "discount": "0.9x"}, "discount must be"),
         ({"file": GRID, "encoding": "binary"}, "encoding must be"),
         ({"file": GRID, "horizon": 10_001}, "horizon must be an integer in 1..10,000"),
     ],
