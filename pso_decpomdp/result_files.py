@@ -18,6 +18,8 @@ LABELS = ("problem", "optimizer")
 TRIAL = ("trial", "seed", "best_fitness", "n_evaluations", "n_nonfinite",
          "wall_time_s")
 TRIAL_STATUS = ("status", "error")
+# A problem's final_scores add columns after these (problem=pettingzoo:
+# heldout_fitness, the best policy's return on the trial's held-out episodes).
 # Per iteration of a trial (one batch): the best and mean of the batch, best so far.
 HISTORY = ("iteration", "n_evaluations", "best_fitness", "mean_fitness", "best_so_far")
 # Positions of the best policy so far at the recorded iterations (problems that draw

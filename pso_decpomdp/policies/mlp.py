@@ -17,6 +17,7 @@ import numpy as np
 from pso_decpomdp.policies.base import (
     ACTION_TABLES,
     HEADINGS,
+    OUTPUTS,
     WEIGHTS,
     ParamKind,
     Policy,
@@ -62,7 +63,7 @@ class MLPPolicy(Policy):
     activation: Activation = "tanh"
     shared: bool = False
 
-    forms: ClassVar[tuple[str, ...]] = (ACTION_TABLES, HEADINGS)
+    forms: ClassVar[tuple[str, ...]] = (ACTION_TABLES, HEADINGS, OUTPUTS)
     params_kind: ClassVar[ParamKind] = WEIGHTS
 
     def floats_per_history(self) -> int:
