@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -187,3 +188,20 @@ def test_the_heat_map_colours_a_large_gap_dark_whatever_the_score():
     # no published optimum: the best value reached on the cell is the reference
     inf = gaps.loc[("dectiger-inf", "pso-fsc")]
     assert inf["reference_kind"] == "best known" and inf["reference"] == 13.4486
+
+
+def test_the_commands_of_the_long_horizons_page_compose_and_build():
+    from hydra import compose, initialize_config_module
+
+    from pso_decpomdp.experiment import cli
+
+    page = (Path(__file__).resolve().parents[1] / "docs" / "long-horizons.md").read_text()
+    commands = [line.split()[1:] for line in page.splitlines()
+                if line.startswith("decpomdp-pso ")]
+    assert len(commands) == 3
+    for overrides in commands:
+        with initialize_config_module("pso_decpomdp.conf", version_base="1.3"):
+            cfg = compose("config", overrides=overrides, return_hydra_config=False)
+        problem, policy, _ = cli.build(cfg)
+        assert problem.gamma < 1 or problem.horizon < math.inf
+        assert policy.nodes >= 1
