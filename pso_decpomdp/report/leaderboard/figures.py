@@ -123,10 +123,7 @@ def plot_heatmap(board: Leaderboard, summary: pd.DataFrame) -> plt.Figure:
         )
         bar = fig.colorbar(image, ax=axes[0].tolist(), fraction=0.04, pad=0.02)
         bar.set_ticks([0.0, 1 / 3, 2 / 3, 1.0], labels=["≥100%", "1%", "0.01%", "0"])
-        bar.set_label(
-            "gap of the mean to the optimum\n(* best known value), log scale;\n"
-            "second line: score, 0 = random, 1 = optimum"
-        )
+        bar.set_label("gap of the mean to the optimum\n(* to the best known value)")
     return fig
 
 
