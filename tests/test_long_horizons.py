@@ -205,3 +205,12 @@ def test_the_commands_of_the_long_horizons_page_compose_and_build():
         problem, policy, _ = cli.build(cfg)
         assert problem.gamma < 1 or problem.horizon < math.inf
         assert policy.nodes >= 1
+
+
+def test_the_memory_estimate_holds_one_infinite_horizon_chain():
+    problem = DPOMDP(instance="Mars", horizon="inf", discount=0.9)
+    policy = FSCPolicy.for_problem(problem, nodes=3)
+    finite = DPOMDP(instance="Mars", horizon=100, discount=0.9)
+    chain_bytes = problem.controller_evaluator.chain.controller_bytes(3)
+    assert problem.memory_estimate(40, policy) == chain_bytes > 1e7
+    assert finite.memory_estimate(40, policy) == 0.0

@@ -274,8 +274,11 @@ class FiniteDecPOMDP(Problem):
     def memory_estimate(self, n_particles: int, policy: Any) -> float:
         """Rough bytes of one evaluation of ``n_particles``: a history policy's action
         tables and network outputs (its hidden layer too) over every history, plus
-        Monte-Carlo's episode arrays (exact evaluation works in bounded chunks)."""
+        Monte-Carlo's episode arrays (exact evaluation works in bounded chunks; at
+        an infinite horizon at least one controller's product chain at a time)."""
         total = 0.0
+        if math.isinf(self.horizon) and policy_form(self, policy) == CONTROLLERS:
+            total += self.controller_evaluator.chain.controller_bytes(policy.nodes)
         if policy_form(self, policy) == ACTION_TABLES:
             per_history = 8.0 * (2 + max(self.n_actions) + policy.floats_per_history())
             total += n_particles * sum(self.n_histories) * per_history

@@ -159,12 +159,17 @@ class ProductChain:
         """(s, s') pairs some joint action can move between."""
         return len(self._pattern[5])
 
+    def controller_bytes(self, nodes: int) -> float:
+        """Working memory of one controller's chain in ``infinite``."""
+        rows = self._pattern[0]
+        q = nodes**self.model.n_agents
+        n = self.model.n_states * q
+        return 8.0 * (q * q * (2 * len(rows) + 4 * self.n_pairs) + min(n, DENSE_ROWS) ** 2)
+
     def chunk_size(self, controllers: Controllers) -> int:
         """Controllers per sparse chunk, within ``CHUNK_BYTES`` of working memory."""
-        rows, *_ = self._pattern
         q = joint_nodes(controllers)
-        n = self.model.n_states * q
-        per = 8.0 * (q * q * (2 * len(rows) + 4 * self.n_pairs) + min(n, DENSE_ROWS) ** 2)
+        per = self.controller_bytes(controllers.nodes)
         limits.check_size(f"the sparse product chain of one controller ({q} joint "
                           f"nodes, {self.n_pairs:,} state pairs)", per)
         return max(1, int(CHUNK_BYTES // per))
