@@ -215,6 +215,20 @@ class ProductChain:
         col = pair_t[:, None, None] * q + qq[None, None, :] + 0 * qq[None, :, None]
         return row, col
 
+    def dense_from_pairs(self, controllers: Controllers) -> tuple[np.ndarray, np.ndarray]:
+        """(M (B, n, n), r (B, n)) built from T's entries (``pair_values``), dense."""
+        q = joint_nodes(controllers)
+        b, n = controllers.n_particles, self.model.n_states * q
+        limits.check_size(
+            f"the dense product chains of {b:,} controllers ({n:,} x {n:,} each)",
+            8.0 * b * n * n,
+        )
+        values, r = self.pair_values(controllers)
+        row, col = self._positions(q)
+        chain = np.zeros((b, n, n))
+        chain[:, row, col] = values.transpose(1, 0, 2, 3)
+        return chain, r
+
     def sparse(self, controllers: Controllers) -> tuple[sp.csr_matrix, np.ndarray]:
         """(block-diagonal M of the batch (B n, B n) CSR, r (B, n))."""
         q = joint_nodes(controllers)
@@ -242,11 +256,8 @@ class ProductChain:
         for lo in range(0, controllers.n_particles, size):
             part = subset(controllers, slice(lo, lo + size))
             if n <= DENSE_ROWS:
-                values, r = self.pair_values(part)
-                row, col = self._positions(q)
-                system = np.zeros((part.n_particles, n, n))
-                system[:, row, col] = -discount * values.transpose(1, 0, 2, 3)
-                system[:, np.arange(n), np.arange(n)] += 1.0
+                chain, r = self.dense_from_pairs(part)
+                system = np.eye(n) - discount * chain
                 x = np.linalg.solve(system, r[..., None])[..., 0]
             else:
                 chain, r = self.sparse(part)

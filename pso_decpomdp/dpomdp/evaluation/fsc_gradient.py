@@ -17,6 +17,7 @@ The chains are dense (B, n, n): meant for n up to a few hundred rows.
 from __future__ import annotations
 
 import math
+from functools import cache
 from string import ascii_letters
 
 import numpy as np
@@ -33,11 +34,17 @@ from pso_decpomdp.policies.fsc import Controllers, FSCPolicy
 from pso_decpomdp.rundir import limits
 
 
+@cache
+def chain_of(model: TabularDecPOMDP) -> ProductChain:
+    """One ProductChain (its T pattern) per model, shared by every gradient call."""
+    return ProductChain(model)
+
+
 def value_and_chain_gradient(
     model: TabularDecPOMDP, controllers: Controllers, horizon: float, discount: float
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(V (B,), dV/dM (B, n, n), dV/dr (B, n)) by the adjoint pass."""
-    chain, r = ProductChain(model).dense(controllers)
+    chain, r = chain_of(model).dense_from_pairs(controllers)
     b, n = r.shape
     b0 = np.broadcast_to(
         start_vector(model, controllers.nodes ** len(controllers.actions)), (b, n)
