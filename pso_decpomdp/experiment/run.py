@@ -10,6 +10,7 @@ import numpy as np
 from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig, OmegaConf
 
+from pso_decpomdp.benchmarks import exceeds_optimum
 from pso_decpomdp.experiment.build import build
 from pso_decpomdp.experiment.runner import run_trials
 from pso_decpomdp.experiment.summary import run_summary
@@ -39,6 +40,8 @@ def run(cfg: DictConfig, out_dir: Path, overrides: list[str] | None = None) -> f
     and on any error, so nothing finished is lost or hidden.
     """
     check_run_options(cfg)
+    refuse_a_linked_log(out_dir)
+    check_run_directory(out_dir)
     config = OmegaConf.to_container(cfg, resolve=True)
     with lifecycle.locked(out_dir):
         store = TrialStore(out_dir)
@@ -46,8 +49,9 @@ def run(cfg: DictConfig, out_dir: Path, overrides: list[str] | None = None) -> f
             store.check(config, RESULT_FILES)
             problem, policy, optimizer = build(cfg)
             evaluations = trial_budget(cfg, optimizer)
-            check_budget(cfg, problem, policy)
+            check_budget(cfg, problem, policy, optimizer, evaluations)
             stored = store.load()
+            check_stored_values(store, stored, getattr(problem, "fitness_bound", None))
         except ResumeError as err:
             raise ConfigError(str(err)) from None
         with signals.deferred():
@@ -61,6 +65,60 @@ def run(cfg: DictConfig, out_dir: Path, overrides: list[str] | None = None) -> f
             log.info("removed %d stale temporary file(s) of an interrupted run", len(stale))
         return _run_trials(cfg, out_dir, store, stored, problem, policy, optimizer,
                            evaluations)
+
+
+def check_stored_values(store: TrialStore, stored: dict, bound: float | None) -> None:
+    """Refuse a stored trial whose best fitness is above what the problem can score
+    (its checksum may match: a forged or mis-evaluated file is still wrong)."""
+    if bound is None:
+        return
+    for trial, result in sorted(stored.items()):
+        if result.status == "ok" and exceeds_optimum(result.best_fitness, bound):
+            raise ResumeError(
+                f"{store.path(trial)}: trial {trial} stored best fitness "
+                f"{result.best_fitness:.9g}, above the most this problem can score "
+                f"({bound:.9g}); remove the file to recompute the trial"
+            )
+
+
+# What a run directory may hold besides its results: its lock, Hydra's log, the
+# snapshot, the trial files, a refused job's error, temporaries of a killed write.
+_RUN_OWN = {".lock", "cli.log", ".hydra", "trials.d", "run.json", "job_error.json",
+            "iterations.csv", "paths.csv"}
+
+
+def check_run_directory(out_dir: Path) -> None:
+    """A run writes only into a new or empty directory, or a run's own: refuse one
+    that holds anything else (``hydra.run.dir=.`` in a project), before writing."""
+    out_dir = Path(out_dir)
+    if not out_dir.is_dir() or (out_dir / "run.json").exists():
+        return
+    foreign = sorted(
+        p.name for p in out_dir.iterdir()
+        if p.name not in _RUN_OWN and p.name not in RESULT_FILES
+        and not (p.name.startswith(".") and p.name.endswith(".tmp"))
+    )
+    if foreign:
+        shown = ", ".join(foreign[:4]) + (" ..." if len(foreign) > 4 else "")
+        raise ConfigError(
+            f"{out_dir} holds files that are not a run's ({shown}); a run writes only "
+            "into a new or empty directory or its own: choose another hydra.run.dir"
+        )
+
+
+def refuse_a_linked_log(out_dir: Path) -> None:
+    """A cli.log that is a symlink would put the log outside the run directory: stop
+    Hydra's handler from writing through it, and refuse the run."""
+    log_file = Path(out_dir) / "cli.log"
+    if not log_file.is_symlink():
+        return
+    for logger in (logging.getLogger(), log):
+        for handler in list(logger.handlers):
+            if getattr(handler, "baseFilename", None) == str(log_file.absolute()):
+                logger.removeHandler(handler)
+                handler.close()
+    raise ConfigError(f"{log_file}: a symlink; a run writes only inside its run "
+                      "directory: remove it or choose another hydra.run.dir")
 
 
 def _labels(cfg: DictConfig, problem, optimizer) -> dict:
