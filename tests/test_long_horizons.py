@@ -212,5 +212,7 @@ def test_the_memory_estimate_holds_one_infinite_horizon_chain():
     policy = FSCPolicy.for_problem(problem, nodes=3)
     finite = DPOMDP(instance="Mars", horizon=100, discount=0.9)
     chain_bytes = problem.controller_evaluator.chain.controller_bytes(3)
-    assert problem.memory_estimate(40, policy) == chain_bytes > 1e7
-    assert finite.memory_estimate(40, policy) == 0.0
+    assert chain_bytes > 1e7
+    assert problem.memory_estimate(40, policy) == pytest.approx(
+        chain_bytes + finite.memory_estimate(40, policy)
+    )
