@@ -35,6 +35,7 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
+from pso_decpomdp.blas import one_thread
 from pso_decpomdp.dpomdp.model import TabularDecPOMDP
 from pso_decpomdp.policies.fsc import Controllers
 from pso_decpomdp.rundir import limits
@@ -109,7 +110,8 @@ class ProductChain:
         check_discount(discount)
         chain, r = self.dense(controllers)
         n = chain.shape[1]
-        x = np.linalg.solve(np.eye(n) - discount * chain, r[..., None])[..., 0]
+        with one_thread():
+            x = np.linalg.solve(np.eye(n) - discount * chain, r[..., None])[..., 0]
         return x @ start_vector(self.model, joint_nodes(controllers))
 
     def finite_dense(
@@ -258,7 +260,8 @@ class ProductChain:
             if n <= DENSE_ROWS:
                 chain, r = self.dense_from_pairs(part)
                 system = np.eye(n) - discount * chain
-                x = np.linalg.solve(system, r[..., None])[..., 0]
+                with one_thread():
+                    x = np.linalg.solve(system, r[..., None])[..., 0]
             else:
                 chain, r = self.sparse(part)
                 system = sp.identity(chain.shape[0], format="csc") - discount * chain

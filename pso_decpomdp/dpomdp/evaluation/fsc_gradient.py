@@ -22,6 +22,7 @@ from string import ascii_letters
 
 import numpy as np
 
+from pso_decpomdp.blas import one_thread
 from pso_decpomdp.dpomdp.evaluation.fsc_chain import (
     CHUNK_BYTES,
     ProductChain,
@@ -124,10 +125,11 @@ def logit_gradient(
         " chain rows)", per,
     )
     size = max(1, int(CHUNK_BYTES // per))
-    parts = [
-        _logit_gradient(model, policy, params[lo : lo + size], horizon, discount)
-        for lo in range(0, len(params), size)
-    ]
+    with one_thread():
+        parts = [
+            _logit_gradient(model, policy, params[lo : lo + size], horizon, discount)
+            for lo in range(0, len(params), size)
+        ]
     return np.concatenate([v for v, _ in parts]), np.concatenate([g for _, g in parts])
 
 
