@@ -34,7 +34,8 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from pso_decpomdp.dpomdp.evaluation.fsc_gradient import logit_gradient
+from pso_decpomdp.dpomdp.evaluation.fsc_chain import CHUNK_BYTES
+from pso_decpomdp.dpomdp.evaluation.fsc_gradient import gradient_bytes, logit_gradient
 from pso_decpomdp.dpomdp.histories import history_offsets
 from pso_decpomdp.dpomdp.model import TabularDecPOMDP
 from pso_decpomdp.optimizers.base import check_positive, keep_best
@@ -159,6 +160,16 @@ class FSCAscent(Planner):
             raise ValueError(
                 f"periodic_depth must be an integer >= 0, got {self.periodic_depth!r}"
             )
+
+    def largest_batch(self, n_params: int) -> int:
+        return self.n_particles  # every climber, every step
+
+    def memory_estimate(self, n_params: int) -> float:
+        """Climbers, Adam moments and gradients, plus one gradient chunk (a
+        climber's dense chain and partials, bounded by the chunk size)."""
+        nodes = self.climbing_nodes(self.policy(n_params).nodes)
+        state = 8.0 * self.n_particles * n_params * 6
+        return state + max(CHUNK_BYTES, gradient_bytes(self.model, nodes))
 
     def policy(self, n_params: int) -> FSCPolicy:
         m = self.model
