@@ -216,3 +216,9 @@ def test_the_memory_estimate_holds_one_infinite_horizon_chain():
     assert problem.memory_estimate(40, policy) == pytest.approx(
         chain_bytes + finite.memory_estimate(40, policy)
     )
+
+
+def test_the_fitness_bound_of_an_infinite_horizon_is_the_geometric_sum():
+    problem = DPOMDP(instance="dectiger", horizon="inf", discount=0.9)
+    assert problem.fitness_bound == pytest.approx(10 * problem.model.R.max())
+    assert problem.fitness_bound >= 13.4486  # the periodic controller's value

@@ -265,7 +265,10 @@ class FiniteDecPOMDP(Problem):
         known = self.known_optimum
         if known is not None and self.evaluation == "exact":
             return known
-        steps = sum(self.gamma**t for t in range(self.horizon))
+        if math.isinf(self.horizon):
+            steps = 1.0 / (1.0 - self.gamma)  # gamma < 1 there
+        else:
+            steps = sum(self.gamma**t for t in range(self.horizon))
         return float(steps * self.model.R.max())
 
     @property
