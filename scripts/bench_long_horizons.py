@@ -75,8 +75,9 @@ def main() -> None:
     load_before = os.getloadavg()
     table = rows()
     load_after = os.getloadavg()
-    loads = " / ".join(f"{x:.2f}" for x in load_before), " / ".join(
-        f"{x:.2f}" for x in load_after
+    loads = (
+        " / ".join(f"{x:.2f}" for x in load_before),
+        " / ".join(f"{x:.2f}" for x in load_after),
     )
     lines = [
         "# Controllers on large models at long horizons (`make bench`)\n",
@@ -104,7 +105,8 @@ def main() -> None:
             "sparse), reference = `exact_dense` (`fsc_kernel`). h = inf: fast = the "
             "product chain from T's entries and its solve (`fsc_chain`), reference = "
             "dense chains by einsum and `numpy.linalg.solve` (skipped above "
-            f"{DENSE_INF_ROWS} chain rows: Mars has 1,024). Values agree before timing.\n"
+            f"{DENSE_INF_ROWS} chain rows: Mars has 1,024). Values agree before "
+            "timing.\n"
         ),
     ]
     text = "\n".join(lines) + "\n"

@@ -27,8 +27,12 @@ def model(name):
 
 @pytest.mark.parametrize(
     "name, horizon, nodes",
-    [("dectiger", math.inf, 2), ("dectiger", 4, 2), ("broadcastChannel", 6, 3),
-     ("recycling", math.inf, 2)],
+    [
+        ("dectiger", math.inf, 2),
+        ("dectiger", 4, 2),
+        ("broadcastChannel", 6, 3),
+        ("recycling", math.inf, 2),
+    ],
 )
 def test_the_gradient_equals_central_finite_differences(name, horizon, nodes):
     m = model(name)
@@ -53,7 +57,9 @@ def test_a_clocks_value_is_the_controllers_exact_value():
     rng = np.random.default_rng(0)
     sequences = rng.integers(0, m.n_joint_actions, (4, 5))
     policy = FSCPolicy(m.n_actions, m.n_observations, nodes=6)
-    params = np.array([onehot_params(policy, *clock_entries(m, s, 6)) for s in sequences])
+    params = np.array(
+        [onehot_params(policy, *clock_entries(m, s, 6)) for s in sequences]
+    )
     exact = FSCEvaluator(m, 30, 0.9).exact(replace_det(policy).controllers(params))
     assert np.allclose(clock_values(m, sequences, 30, 0.9), exact, atol=1e-12)
 
@@ -79,7 +85,9 @@ def test_the_planner_finds_the_periodic_dec_tiger_controller_at_gamma_09():
     evaluator = FSCEvaluator(m, math.inf, 0.9)
     for _ in range(6):  # the starts, then a few steps with restarts
         candidates, state = planner.ask(state, rng)
-        state = planner.tell(state, candidates, evaluator.exact(policy.controllers(candidates)))
+        state = planner.tell(
+            state, candidates, evaluator.exact(policy.controllers(candidates))
+        )
     assert state.restarts > 0
     assert 13.4 <= state.best_fitness <= 13.4486 + 1e-6
 

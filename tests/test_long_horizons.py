@@ -19,7 +19,9 @@ from pso_decpomdp.problems.dpomdp import DPOMDP, parse_discount, parse_horizon
 from pso_decpomdp.rundir.limits import SizeError
 
 
-@pytest.mark.parametrize("given, gamma", [("one", 1.0), (0.9, 0.9), (1, 1.0), ("0.5", 0.5)])
+@pytest.mark.parametrize(
+    "given, gamma", [("one", 1.0), (0.9, 0.9), (1, 1.0), ("0.5", 0.5)]
+)
 def test_a_discount_is_one_file_or_a_number_in_0_1(given, gamma):
     assert parse_discount(given, file_discount=0.25) == gamma
     assert parse_discount("file", file_discount=0.25) == 0.25
@@ -56,16 +58,23 @@ def test_an_infinite_horizon_is_parsed_and_needs_gamma_below_1():
     with pytest.raises(ValueError, match="infinitely many observation histories"):
         problem.check_form("action_tables")
     with pytest.raises(ValueError, match="montecarlo cannot sample endless"):
-        DPOMDP(instance="dectiger", horizon="inf", discount=0.9, evaluation="montecarlo")
+        DPOMDP(
+            instance="dectiger", horizon="inf", discount=0.9, evaluation="montecarlo"
+        )
 
 
-@pytest.mark.parametrize(
-    "override", ["problem.discount=banana", "problem.horizon=inf"]
-)
+@pytest.mark.parametrize("override", ["problem.discount=banana", "problem.horizon=inf"])
 def test_bad_long_horizon_overrides_exit_2_in_one_line(tmp_path, override):
     done = run_cli(
-        "problem=dpomdp", "problem.instance=dectiger", "policy=fsc", override,
-        "trials=1", "iterations=1", "n_particles=2", cwd=tmp_path, timeout=120,
+        "problem=dpomdp",
+        "problem.instance=dectiger",
+        "policy=fsc",
+        override,
+        "trials=1",
+        "iterations=1",
+        "n_particles=2",
+        cwd=tmp_path,
+        timeout=120,
     )
     assert done.returncode == 2
     lines = done.stderr.strip().splitlines()
@@ -154,8 +163,14 @@ def test_an_oversized_chain_is_refused_before_allocation(monkeypatch):
 
 @pytest.mark.parametrize(
     "name, nodes, horizon",
-    [("boxPushingUAI07", 2, 20), ("Mars", 2, 6), ("GridSmall", 3, 15),
-     ("recycling", 3, 30), ("fireFighting_2_3_3", 2, 10), ("dectiger", 3, 12)],
+    [
+        ("boxPushingUAI07", 2, 20),
+        ("Mars", 2, 6),
+        ("GridSmall", 3, 15),
+        ("recycling", 3, 30),
+        ("fireFighting_2_3_3", 2, 10),
+        ("dectiger", 3, 12),
+    ],
 )
 def test_the_sparse_kernel_equals_the_dense_kernel(name, nodes, horizon):
     m, c = _batch(name, nodes, 70)  # more than one block of lanes
@@ -163,7 +178,9 @@ def test_the_sparse_kernel_equals_the_dense_kernel(name, nodes, horizon):
     sparse = name not in ("fireFighting_2_3_3", "dectiger")
     assert evaluator.sparse_observations == sparse
     evaluator.__dict__["sparse_observations"] = True  # the sparse kernel on any model
-    assert np.allclose(evaluator.exact(c), evaluator.exact_dense(c), rtol=1e-12, atol=1e-9)
+    assert np.allclose(
+        evaluator.exact(c), evaluator.exact_dense(c), rtol=1e-12, atol=1e-9
+    )
 
 
 def test_the_heat_map_colours_a_large_gap_dark_whatever_the_score():
@@ -172,12 +189,16 @@ def test_the_heat_map_colours_a_large_gap_dark_whatever_the_score():
     from pso_decpomdp.report.leaderboard.figures import gap_shade, gap_text
     from pso_decpomdp.report.leaderboard.tables import reference_gaps
 
-    summary = pd.DataFrame({
-        "cell": ["dectiger-h10", "dectiger-h10", "dectiger-inf", "dectiger-inf"],
-        "budget": [100] * 4, "searcher": ["pso-fsc", "random-fsc"] * 2,
-        "mean": [-10.5, -250.0, 13.0, -20.0], "best": [-9.0, -200.0, 13.4486, -20.0],
-        "optimum": [15.184, 15.184, np.nan, np.nan],
-    })
+    summary = pd.DataFrame(
+        {
+            "cell": ["dectiger-h10", "dectiger-h10", "dectiger-inf", "dectiger-inf"],
+            "budget": [100] * 4,
+            "searcher": ["pso-fsc", "random-fsc"] * 2,
+            "mean": [-10.5, -250.0, 13.0, -20.0],
+            "best": [-9.0, -200.0, 13.4486, -20.0],
+            "optimum": [15.184, 15.184, np.nan, np.nan],
+        }
+    )
     gaps = reference_gaps(summary).set_index(["cell", "searcher"])
     # the case: a normalized score of 0.91, but 169% below the optimum
     assert gaps.loc[("dectiger-h10", "pso-fsc"), "rel_gap_to_reference"] == (
@@ -195,9 +216,14 @@ def test_the_commands_of_the_long_horizons_page_compose_and_build():
 
     from pso_decpomdp.experiment import cli
 
-    page = (Path(__file__).resolve().parents[1] / "docs" / "long-horizons.md").read_text()
-    commands = [line.split()[1:] for line in page.splitlines()
-                if line.startswith("decpomdp-pso ")]
+    page = (
+        Path(__file__).resolve().parents[1] / "docs" / "long-horizons.md"
+    ).read_text()
+    commands = [
+        line.split()[1:]
+        for line in page.splitlines()
+        if line.startswith("decpomdp-pso ")
+    ]
     assert len(commands) == 3
     for overrides in commands:
         with initialize_config_module("pso_decpomdp.conf", version_base="1.3"):

@@ -115,19 +115,32 @@ def yaml_cases(path: Path) -> list[Case]:
     """The cases of one optimizer YAML: one per ``# test: key=value ...`` line (small
     options for a fast suite, ``evaluations=`` the budget), or one with the YAML's
     own options. The problem follows the class's declarations: a planner gets
-    Dec-Tiger's model (over tables or controllers, as it searches), a table searcher table shapes, a weight searcher the sphere."""
+    Dec-Tiger's model (over tables or controllers, as it searches), a table
+    searcher table shapes, a weight searcher the sphere."""
     options = yaml.safe_load(path.read_text())
     options.pop("defaults", None)
     cls = get_class(options.pop("_target_"))
     if cls.needs_model and cls.searches == TABLES:
         problem, n_params = DecTigerTables(), TIGER_PARAMS
-        filled = {"model": TIGER.model, "horizon": TIGER.horizon,
-                  "discount": TIGER.gamma, "table_shapes": TIGER_SHAPES}
+        filled = {
+            "model": TIGER.model,
+            "horizon": TIGER.horizon,
+            "discount": TIGER.gamma,
+            "table_shapes": TIGER_SHAPES,
+        }
     elif cls.needs_model:  # a planner of finite-state controllers
         problem, n_params = DecTigerControllers(), FSC_TIGER.n_params
-        filled = {"model": TIGER.model, "horizon": TIGER.horizon, "discount": TIGER.gamma}
+        filled = {
+            "model": TIGER.model,
+            "horizon": TIGER.horizon,
+            "discount": TIGER.gamma,
+        }
     elif cls.searches == TABLES:
-        problem, n_params, filled = TableDistance(), TABLE_PARAMS, {"table_shapes": SHAPES}
+        problem, n_params, filled = (
+            TableDistance(),
+            TABLE_PARAMS,
+            {"table_shapes": SHAPES},
+        )
     else:
         problem, n_params, filled = Sphere(), 5, {}
     if cls.takes_n_particles:
@@ -135,13 +148,19 @@ def yaml_cases(path: Path) -> list[Case]:
     lines = re.findall(r"^# test:(.*)$", path.read_text(), re.MULTILINE) or [""]
     cases = []
     for i, line in enumerate(lines):
-        extra = {k: yaml.safe_load(v) for k, v in (w.split("=", 1) for w in line.split())}
+        extra = {
+            k: yaml.safe_load(v) for k, v in (w.split("=", 1) for w in line.split())
+        }
         evaluations = extra.pop("evaluations", None)
         kwargs = {**options, **extra, **filled}
         make = partial(cls, **kwargs)
         if evaluations is None:  # 25 batches and a cut one
-            batch = len(make().ask(make().init(n_params, np.random.default_rng(0)),
-                                   np.random.default_rng(0))[0])
+            batch = len(
+                make().ask(
+                    make().init(n_params, np.random.default_rng(0)),
+                    np.random.default_rng(0),
+                )[0]
+            )
             evaluations = 25 * batch + 3
         name = path.stem if i == 0 else f"{path.stem}_{i + 1}"
         cases.append(Case(name, make, problem, n_params, evaluations))
@@ -153,8 +172,14 @@ IDS = [c.name for c in CASES]
 
 
 def trial(case: Case, seed: int = 3, problem=None, evaluations=None):
-    return optimize(0, seed, problem or case.problem, Params(case.n_params), case.make(),
-                    evaluations or case.evaluations)
+    return optimize(
+        0,
+        seed,
+        problem or case.problem,
+        Params(case.n_params),
+        case.make(),
+        evaluations or case.evaluations,
+    )
 
 
 def test_every_configured_optimizer_has_a_case():
@@ -223,8 +248,12 @@ def test_same_seed_same_result(case):
 def test_resume_gives_the_trial_it_would_have_given(case, tmp_path):
     """Resume re-runs only missing trials: a trial must not depend on the others,
     and a stored trial must load back unchanged."""
-    run = {"problem": case.problem, "policy": Params(case.n_params), "optimizer": case.make(),
-               "evaluations": case.evaluations}
+    run = {
+        "problem": case.problem,
+        "policy": Params(case.n_params),
+        "optimizer": case.make(),
+        "evaluations": case.evaluations,
+    }
     together = list(run_trials(trial_ids=[0, 1, 2], seed=7, quiet=True, **run))
     alone = run_trial(2, 7, **run)
     pd.testing.assert_frame_equal(alone.history, together[2].history)

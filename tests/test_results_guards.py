@@ -34,19 +34,25 @@ def hydra_config():
 
 # -- problem.file -------------------------------------------------------------------
 
+
 def test_a_fifo_a_device_or_a_directory_as_the_model_file_is_named_so(tmp_path):
     fifo = tmp_path / "model.fifo"
     os.mkfifo(fifo)
-    assert model_file_problem(fifo) == "is a FIFO (named pipe), not a regular .dpomdp file"
+    assert (
+        model_file_problem(fifo) == "is a FIFO (named pipe), not a regular .dpomdp file"
+    )
     assert model_file_problem(Path("/dev/zero")).startswith("is a character device")
     assert model_file_problem(tmp_path).startswith("is a directory")
     assert model_file_problem(tmp_path / "none.dpomdp") == "not found"
-    with pytest.raises(ValueError, match=r"file '.*model.fifo' is a FIFO \(named pipe\)"):
+    with pytest.raises(
+        ValueError, match=r"file '.*model.fifo' is a FIFO \(named pipe\)"
+    ):
         DPOMDP(file=str(fifo), horizon=2)  # refused at once: no read that blocks
 
 
-def test_a_model_file_larger_than_the_limit_is_refused_before_reading(tmp_path,
-                                                                      monkeypatch):
+def test_a_model_file_larger_than_the_limit_is_refused_before_reading(
+    tmp_path, monkeypatch
+):
     big = tmp_path / "big.dpomdp"
     big.write_bytes(b" " * 200_000)
     monkeypatch.setenv("DECPOMDP_PSO_MAX_MEMORY", "1MB")
@@ -76,7 +82,9 @@ def test_a_symlink_in_a_run_directory_is_refused(tmp_path, name):
     run = tmp_path / "run"
     run.mkdir()
     (run / name).symlink_to(elsewhere)
-    with pytest.raises(ResumeError, match=f"{name}: a symlink; a run writes only inside"):
+    with pytest.raises(
+        ResumeError, match=f"{name}: a symlink; a run writes only inside"
+    ):
         TrialStore(run).check({"seed": 0}, ())
     assert list(elsewhere.iterdir()) == []
 
@@ -173,8 +181,16 @@ def test_sweep_csv_keeps_integer_columns_integers_beside_a_failed_job(tmp_path):
     failed.mkdir()
     _trials_csv(ok / "trials.csv")
     (ok / "run.json").write_text(json.dumps({"overrides": ["seed=1"]}))
-    (failed / "job_error.json").write_text(json.dumps(
-        {"job": 1, "status": 2, "error": "optimizer.w must be", "overrides": ["seed=2"]}))
+    (failed / "job_error.json").write_text(
+        json.dumps(
+            {
+                "job": 1,
+                "status": 2,
+                "error": "optimizer.w must be",
+                "overrides": ["seed=2"],
+            }
+        )
+    )
     table = collect_sweep(tmp_path)
     text = table.to_csv(index=False)
     assert "5.0" not in text and ",0.0," not in text  # n_evaluations, n_nonfinite

@@ -107,7 +107,9 @@ def _multirun_job(cfg: DictConfig) -> float:
         jobs.job_ended()
 
 
-@hydra.main(version_base="1.3", config_path="pkg://pso_decpomdp.conf", config_name="config")
+@hydra.main(
+    version_base="1.3", config_path="pkg://pso_decpomdp.conf", config_name="config"
+)
 def _hydra_main(cfg: DictConfig) -> float:
     if HydraConfig.get().mode == RunMode.MULTIRUN:
         return _multirun_job(cfg)

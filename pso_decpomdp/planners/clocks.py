@@ -67,7 +67,10 @@ def _step(model: TabularDecPOMDP, d: np.ndarray, a: np.ndarray, rows: np.ndarray
 
 
 def best_clock(
-    model: TabularDecPOMDP, period: int, horizon: float, discount: float,
+    model: TabularDecPOMDP,
+    period: int,
+    horizon: float,
+    discount: float,
     max_sweeps: int = 200,
 ) -> tuple[np.ndarray, float]:
     """(joint actions (N,), value) by best-improvement ascent from the best constant."""

@@ -79,8 +79,9 @@ def nodes_of(model: TabularDecPOMDP, n_params: int) -> int:
     return k
 
 
-def periodic_entries(model: TabularDecPOMDP, tables: list[np.ndarray], depth: int,
-                     nodes: int) -> tuple[list[np.ndarray], list[np.ndarray]]:
+def periodic_entries(
+    model: TabularDecPOMDP, tables: list[np.ndarray], depth: int, nodes: int
+) -> tuple[list[np.ndarray], list[np.ndarray]]:
     """Per agent, (action (K,), next node (K, O_i)) of the depth-``depth`` policy
     trees ``tables`` run periodically: node = observation history (history order),
     a leaf's successor is the root; nodes beyond the tree copy the root."""
@@ -95,7 +96,7 @@ def periodic_entries(model: TabularDecPOMDP, tables: list[np.ndarray], depth: in
             for node in range(offsets[t], offsets[t + 1]):
                 code = node - offsets[t]
                 move[node] = offsets[t + 1] + code * n_obs + np.arange(n_obs)
-        move[offsets[-1]:] = move[0]
+        move[offsets[-1] :] = move[0]
         actions.append(act)
         moves.append(move)
     return actions, moves
@@ -176,7 +177,8 @@ class FSCAscent(Planner):
         return FSCPolicy(m.n_actions, m.n_observations, nodes_of(m, n_params))
 
     def climbing_nodes(self, nodes: int) -> int:
-        """Nodes of a random climber: ``climber_nodes``, else the most within max_rows."""
+        """Nodes of a random climber: ``climber_nodes``, else the most that keep its
+        chain within ``max_rows``."""
         if self.climber_nodes is not None:
             return min(self.climber_nodes, nodes)
         m, c = self.model, 1
@@ -193,17 +195,23 @@ class FSCAscent(Planner):
             sizes = [history_offsets(o, depth)[-1] for o in m.n_observations]
             if max(sizes) > k:
                 break
-            horizon = depth if math.isinf(self.horizon) else min(depth, int(self.horizon))
+            horizon = (
+                depth if math.isinf(self.horizon) else min(depth, int(self.horizon))
+            )
             responses = [
                 BestResponse(m, horizon, i, self.discount) for i in range(m.n_agents)
             ]
             if max(r.cells() for r in responses) > self.max_cells:
                 break
             tables = best_tables(m, responses, horizon, self.tree_restarts, rng)
-            starts.append(onehot_params(policy, *periodic_entries(m, tables, horizon, k)))
+            starts.append(
+                onehot_params(policy, *periodic_entries(m, tables, horizon, k))
+            )
         if self.clocks:
-            found = [best_clock(m, period, self.horizon, self.discount)
-                     for period in range(1, k + 1)]
+            found = [
+                best_clock(m, period, self.horizon, self.discount)
+                for period in range(1, k + 1)
+            ]
             for sequence, _ in sorted(found, key=lambda x: -x[1]):
                 starts.append(onehot_params(policy, *clock_entries(m, sequence, k)))
         return [self.start_scale * x for x in starts]
@@ -227,9 +235,17 @@ class FSCAscent(Planner):
             position[row], frozen[row] = start, True
         zeros = np.zeros_like(position)
         return AscentState(
-            position, zeros, zeros.copy(), np.zeros(b, dtype=np.int64),
-            np.full(b, -np.inf), np.zeros(b, dtype=np.int64), frozen, 0,
-            position[0].copy(), -np.inf, 0,
+            position,
+            zeros,
+            zeros.copy(),
+            np.zeros(b, dtype=np.int64),
+            np.full(b, -np.inf),
+            np.zeros(b, dtype=np.int64),
+            frozen,
+            0,
+            position[0].copy(),
+            -np.inf,
+            0,
         )
 
     # -- ask / tell ----------------------------------------------------------------
@@ -265,8 +281,14 @@ class FSCAscent(Planner):
             best[restart] = -np.inf
             stalled[restart] = 0
         state = replace(
-            state, position=position, first_moment=m1, second_moment=m2, steps=steps,
-            value=best, stalled=stalled, frozen=frozen,
+            state,
+            position=position,
+            first_moment=m1,
+            second_moment=m2,
+            steps=steps,
+            value=best,
+            stalled=stalled,
+            frozen=frozen,
             restarts=state.restarts + int(restart.sum()),
         )
         return position.copy(), state
@@ -280,10 +302,16 @@ class FSCAscent(Planner):
         actions, transitions = policy.logits(params)
         parts = []
         for pi, eta in zip(actions, transitions):
-            parts += [pi[:, :c].reshape(len(params), -1),
-                      eta[:, :c, :, :c].reshape(len(params), -1)]
+            parts += [
+                pi[:, :c].reshape(len(params), -1),
+                eta[:, :c, :, :c].reshape(len(params), -1),
+            ]
         value, grad_small = logit_gradient(
-            self.model, small, np.concatenate(parts, axis=1), self.horizon, self.discount
+            self.model,
+            small,
+            np.concatenate(parts, axis=1),
+            self.horizon,
+            self.discount,
         )
         grad = np.zeros_like(params)
         g_actions, g_transitions = policy.logits(grad)  # views into grad
@@ -307,8 +335,13 @@ def onehot_params(policy: FSCPolicy, actions: list, moves: list) -> np.ndarray:
     return np.concatenate(parts)
 
 
-def best_tables(model: TabularDecPOMDP, responses: list[BestResponse], horizon: int,
-                restarts: int, rng: np.random.Generator) -> list[np.ndarray]:
+def best_tables(
+    model: TabularDecPOMDP,
+    responses: list[BestResponse],
+    horizon: int,
+    restarts: int,
+    rng: np.random.Generator,
+) -> list[np.ndarray]:
     """The best joint policy tables DP-JESP reaches from ``restarts`` random starts
     (best responses agent after agent until none improves)."""
     best, best_value = None, -np.inf

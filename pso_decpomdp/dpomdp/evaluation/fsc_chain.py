@@ -56,7 +56,8 @@ def joint_action_weights(actions: list[np.ndarray]) -> np.ndarray:
 
 
 def joint_node_moves(transitions: list[np.ndarray]) -> np.ndarray:
-    """(B, Q, JO, Q') e(q' | q, o) = prod_i eta_i(q_i' | q_i, o_i) from (B, K, O_i, K)."""
+    """(B, Q, JO, Q') e(q' | q, o) = prod_i eta_i(q_i' | q_i, o_i), from per agent
+    (B, K, O_i, K)."""
     e = transitions[0]
     for eta in transitions[1:]:
         b, q, o, _ = e.shape
@@ -152,8 +153,16 @@ class ProductChain:
         key = rows.astype(np.int64) * m.n_states + cols
         pairs, pair_of_entry = np.unique(key, return_inverse=True)
         return (
-            rows, cols, np.concatenate(group), np.concatenate(prob), pair_of_entry,
-            pairs // m.n_states, pairs % m.n_states, group_o, pointers, members,
+            rows,
+            cols,
+            np.concatenate(group),
+            np.concatenate(prob),
+            pair_of_entry,
+            pairs // m.n_states,
+            pairs % m.n_states,
+            group_o,
+            pointers,
+            members,
         )
 
     @property
@@ -166,14 +175,19 @@ class ProductChain:
         rows = self._pattern[0]
         q = nodes**self.model.n_agents
         n = self.model.n_states * q
-        return 8.0 * (q * q * (2 * len(rows) + 4 * self.n_pairs) + min(n, DENSE_ROWS) ** 2)
+        return 8.0 * (
+            q * q * (2 * len(rows) + 4 * self.n_pairs) + min(n, DENSE_ROWS) ** 2
+        )
 
     def chunk_size(self, controllers: Controllers) -> int:
         """Controllers per sparse chunk, within ``CHUNK_BYTES`` of working memory."""
         q = joint_nodes(controllers)
         per = self.controller_bytes(controllers.nodes)
-        limits.check_size(f"the sparse product chain of one controller ({q} joint "
-                          f"nodes, {self.n_pairs:,} state pairs)", per)
+        limits.check_size(
+            f"the sparse product chain of one controller ({q} joint "
+            f"nodes, {self.n_pairs:,} state pairs)",
+            per,
+        )
         return max(1, int(CHUNK_BYTES // per))
 
     @cached_property
@@ -196,8 +210,10 @@ class ProductChain:
         # per T group the summed action weights, per O class F = O . e: shared by
         # every T entry of the group and every s' of the class
         w_group = np.stack(
-            [w[:, :, members[lo:hi]].sum(axis=2)
-             for lo, hi in itertools.pairwise(pointers)],
+            [
+                w[:, :, members[lo:hi]].sum(axis=2)
+                for lo, hi in itertools.pairwise(pointers)
+            ],
         )  # (G, B, Q)
         classes, class_of_group = np.unique(group_o, return_inverse=True)
         f = np.einsum("cto,bqor->ctbqr", m.O[classes], e)  # (C, S', B, Q, Q')
@@ -217,7 +233,9 @@ class ProductChain:
         col = pair_t[:, None, None] * q + qq[None, None, :] + 0 * qq[None, :, None]
         return row, col
 
-    def dense_from_pairs(self, controllers: Controllers) -> tuple[np.ndarray, np.ndarray]:
+    def dense_from_pairs(
+        self, controllers: Controllers
+    ) -> tuple[np.ndarray, np.ndarray]:
         """(M (B, n, n), r (B, n)) built from T's entries (``pair_values``), dense."""
         q = joint_nodes(controllers)
         b, n = controllers.n_particles, self.model.n_states * q
@@ -239,8 +257,10 @@ class ProductChain:
         row, col = self._positions(q)
         offset = (np.arange(b) * n)[None, :, None, None]
         chain = sp.csr_matrix(
-            (values.ravel(),
-             ((row[:, None] + offset).ravel(), (col[:, None] + offset).ravel())),
+            (
+                values.ravel(),
+                ((row[:, None] + offset).ravel(), (col[:, None] + offset).ravel()),
+            ),
             shape=(b * n, b * n),
         )
         return chain, r
@@ -272,7 +292,8 @@ class ProductChain:
 
 def subset(controllers: Controllers, part: slice) -> Controllers:
     return Controllers(
-        [a[part] for a in controllers.actions], [t[part] for t in controllers.transitions]
+        [a[part] for a in controllers.actions],
+        [t[part] for t in controllers.transitions],
     )
 
 

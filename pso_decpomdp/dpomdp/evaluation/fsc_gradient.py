@@ -69,7 +69,9 @@ def value_and_chain_gradient(
     for j in range(h):
         occupancy += discount**j * d
         if j < h - 1:
-            grad_chain += discount ** (j + 1) * d[:, :, None] * to_go[h - 1 - j][:, None, :]
+            grad_chain += (
+                discount ** (j + 1) * d[:, :, None] * to_go[h - 1 - j][:, None, :]
+            )
             d = np.einsum("bn,bnm->bm", d, chain)
     return np.einsum("bn,bn->b", b0, to_go[h]), grad_chain, occupancy
 
@@ -90,9 +92,13 @@ def _split_product(grad: np.ndarray, factors: list[np.ndarray], shape_of) -> lis
     for i in range(len(factors)):
         others = [f"a{''.join(own[j])}" for j in range(len(factors)) if j != i]
         spec = f"a{joint}," + ",".join(others) + f"->a{''.join(own[i])}"
-        out.append(np.einsum(spec, grad.reshape(shape_of), *[
-            factors[j] for j in range(len(factors)) if j != i
-        ]))
+        out.append(
+            np.einsum(
+                spec,
+                grad.reshape(shape_of),
+                *[factors[j] for j in range(len(factors)) if j != i],
+            )
+        )
     return out
 
 
@@ -118,11 +124,15 @@ def logit_gradient(
     """(V (B,), dV/dparams (B, n_params)) of stochastic (softmax) controllers, in
     chunks of the batch within ``CHUNK_BYTES``."""
     if policy.deterministic:
-        raise ValueError("the gradient needs stochastic controllers (deterministic=false)")
+        raise ValueError(
+            "the gradient needs stochastic controllers (deterministic=false)"
+        )
     per = gradient_bytes(model, policy.nodes)
     limits.check_size(
-        f"the gradient of one controller ({model.n_states * policy.nodes**model.n_agents:,}"
-        " chain rows)", per,
+        "the gradient of one controller "
+        f"({model.n_states * policy.nodes**model.n_agents:,}"
+        " chain rows)",
+        per,
     )
     size = max(1, int(CHUNK_BYTES // per))
     with one_thread():
@@ -137,7 +147,9 @@ def _logit_gradient(model, policy, params, horizon, discount):
     controllers = policy.controllers(params)
     b, k, m = controllers.n_particles, controllers.nodes, model
     q = k**model.n_agents
-    value, grad_chain, grad_r = value_and_chain_gradient(m, controllers, horizon, discount)
+    value, grad_chain, grad_r = value_and_chain_gradient(
+        m, controllers, horizon, discount
+    )
     w = joint_action_weights(controllers.actions)  # (B, Q, JA)
     e = joint_node_moves(controllers.transitions)  # (B, Q, JO, Q')
     s = m.n_states
@@ -150,14 +162,14 @@ def _logit_gradient(model, policy, params, horizon, discount):
     )
     g_e = np.einsum("bqa,batqr,ato->bqor", w, z, m.O)
     n = model.n_agents
-    g_pi = _split_product(
-        g_w, controllers.actions, (b, *([k] * n), *m.n_actions)
-    )
+    g_pi = _split_product(g_w, controllers.actions, (b, *([k] * n), *m.n_actions))
     g_eta = _split_product(
         g_e, controllers.transitions, (b, *([k] * n), *m.n_observations, *([k] * n))
     )
     parts = []
-    for pi, eta, gp, ge in zip(controllers.actions, controllers.transitions, g_pi, g_eta):
+    for pi, eta, gp, ge in zip(
+        controllers.actions, controllers.transitions, g_pi, g_eta
+    ):
         parts.append(softmax_backward(pi, gp).reshape(b, -1))
         parts.append(softmax_backward(eta, ge).reshape(b, -1))
     return value, np.concatenate(parts, axis=1)

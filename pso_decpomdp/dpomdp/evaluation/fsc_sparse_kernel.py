@@ -45,9 +45,29 @@ def _move_agent(x, y, eta, row0, o, n_o, k, n_a, n_b, n):
 
 @njit(**JIT)
 def _block_values(
-    pi, eta, pi_offset, eta_offset, n_actions, n_observations, nodes,
-    start, reward, t_indptr, t_indices, t_data, obs_ptr, obs_jo, obs_p,
-    q_digits, a_digits, o_digits, groups, horizon, discount, value, n,
+    pi,
+    eta,
+    pi_offset,
+    eta_offset,
+    n_actions,
+    n_observations,
+    nodes,
+    start,
+    reward,
+    t_indptr,
+    t_indices,
+    t_data,
+    obs_ptr,
+    obs_jo,
+    obs_p,
+    q_digits,
+    a_digits,
+    o_digits,
+    groups,
+    horizon,
+    discount,
+    value,
+    n,
 ):
     """Expected return of one block of n joint controllers into ``value``."""
     wide_vectors()
@@ -97,7 +117,9 @@ def _block_values(
                 z[:, :, :n] = 0.0  # groups are sorted by O class
             ja = group_t[g]
             for s in range(n_states):
-                for k in range(t_indptr[ja * n_states + s], t_indptr[ja * n_states + s + 1]):
+                for k in range(
+                    t_indptr[ja * n_states + s], t_indptr[ja * n_states + s + 1]
+                ):
                     p = t_data[k]
                     s2 = t_indices[k]
                     for q in range(n_q):
@@ -107,7 +129,9 @@ def _block_values(
                 continue
             c = group_class[g]
             for s2 in range(n_states):
-                for k in range(obs_ptr[c * n_states + s2], obs_ptr[c * n_states + s2 + 1]):
+                for k in range(
+                    obs_ptr[c * n_states + s2], obs_ptr[c * n_states + s2 + 1]
+                ):
                     p = obs_p[k]
                     jo = obs_jo[k]
                     for q in range(n_q):
@@ -117,8 +141,16 @@ def _block_values(
                     n_a, n_b = 1, n_q // nodes
                     for i in range(n_agents):
                         _move_agent(
-                            src, dst, eta, eta_offset[i], o_digits[jo, i],
-                            n_observations[i], nodes, n_a, n_b, n,
+                            src,
+                            dst,
+                            eta,
+                            eta_offset[i],
+                            o_digits[jo, i],
+                            n_observations[i],
+                            nodes,
+                            n_a,
+                            n_b,
+                            n,
                         )
                         src, dst = dst, src
                         n_a *= nodes
@@ -132,9 +164,27 @@ def _block_values(
 
 @njit(**JIT)
 def sparse_controller_values(
-    pi, eta, pi_offset, eta_offset, n_actions, n_observations, nodes,
-    start, reward, t_indptr, t_indices, t_data, obs_ptr, obs_jo, obs_p,
-    q_digits, a_digits, o_digits, groups, horizon, discount,
+    pi,
+    eta,
+    pi_offset,
+    eta_offset,
+    n_actions,
+    n_observations,
+    nodes,
+    start,
+    reward,
+    t_indptr,
+    t_indices,
+    t_data,
+    obs_ptr,
+    obs_jo,
+    obs_p,
+    q_digits,
+    a_digits,
+    o_digits,
+    groups,
+    horizon,
+    discount,
 ):
     """Expected return sum_t discount^t E[R(s_t, a_t)] of every joint controller.
 
@@ -153,9 +203,29 @@ def sparse_controller_values(
         pi_block[:, :n] = pi[:, first : first + n]
         eta_block[:, :n] = eta[:, first : first + n]
         _block_values(
-            pi_block, eta_block, pi_offset, eta_offset, n_actions, n_observations,
-            nodes, start, reward, t_indptr, t_indices, t_data, obs_ptr, obs_jo, obs_p,
-            q_digits, a_digits, o_digits, groups, horizon, discount, value, n,
+            pi_block,
+            eta_block,
+            pi_offset,
+            eta_offset,
+            n_actions,
+            n_observations,
+            nodes,
+            start,
+            reward,
+            t_indptr,
+            t_indices,
+            t_data,
+            obs_ptr,
+            obs_jo,
+            obs_p,
+            q_digits,
+            a_digits,
+            o_digits,
+            groups,
+            horizon,
+            discount,
+            value,
+            n,
         )
         out[first : first + n] = value[:n]
     return out

@@ -92,7 +92,9 @@ def plot_heatmap(board: Leaderboard, summary: pd.DataFrame) -> plt.Figure:
                 for j, s in enumerate(searchers):
                     if (cell, s) in part.index:
                         grid[i, j] = part.loc[(cell, s), "score"]
-                        at_optimum[i, j] = part.loc[(cell, s), "rel_gap_of_mean"] <= 1e-6
+                        at_optimum[i, j] = (
+                            part.loc[(cell, s), "rel_gap_of_mean"] <= 1e-6
+                        )
                         gap[i, j] = gaps.loc[(cell, budget, s), "rel_gap_to_reference"]
             shown = gap_shade(gap)
             shown[np.isnan(gap)] = np.nan
@@ -186,10 +188,24 @@ def anytime_curves(
             warnings.simplefilter("ignore", RuntimeWarning)
             median = np.nanmedian(stack, axis=0)
             q25, q75 = np.nanpercentile(stack, [25, 75], axis=0)
-        rows.append(pd.DataFrame({"cell": cell, "searcher": searcher, "n_evaluations": grid,
-                                  "median": median, "q25": q25, "q75": q75}))
-    return pd.concat(rows, ignore_index=True) if rows else pd.DataFrame(
-        columns=["cell", "searcher", "n_evaluations", "median", "q25", "q75"]
+        rows.append(
+            pd.DataFrame(
+                {
+                    "cell": cell,
+                    "searcher": searcher,
+                    "n_evaluations": grid,
+                    "median": median,
+                    "q25": q25,
+                    "q75": q75,
+                }
+            )
+        )
+    return (
+        pd.concat(rows, ignore_index=True)
+        if rows
+        else pd.DataFrame(
+            columns=["cell", "searcher", "n_evaluations", "median", "q25", "q75"]
+        )
     )
 
 

@@ -135,7 +135,8 @@ def reference_gaps(summary: pd.DataFrame) -> pd.DataFrame:
 
 
 def normalized_scores(summary: pd.DataFrame, baseline: str = BASELINE) -> pd.DataFrame:
-    """``summary`` keys with ``score`` = (mean - baseline mean) / (optimum - baseline)."""
+    """``summary`` keys with ``score`` = (mean - baseline mean) / (optimum -
+    baseline)."""
     rows = []
     for (cell, budget), part in summary.groupby(["cell", "budget"], sort=False):
         # The cell's random search: ``random``, or e.g. ``random-fsc`` on cells only
