@@ -151,12 +151,7 @@ searchers:
     optimizer: random
     policy: fsc
     population: 50
-  # The controller planner (docs/long-horizons.md): periodic policy trees and clocks
-  # as starts, exact-gradient ascent with the model; 20 climbers per step.
-  - name: fsc-ascent
-    optimizer: fsc_ascent
-    policy: fsc
-    population: 20
+  # fsc_ascent (the controller planner) joins by its YAML's "# leaderboard:" line.
   # Not here: DP-JESP (optimizer=dp_jesp). Its unit of work is one best response, a
   # dynamic program over all of an agent's tables, not one evaluated policy, so an
   # equal budget of evaluated policies would not be an equal budget; see README
