@@ -69,6 +69,7 @@ nav:
       - Navigation: problems/navigation.md
       - Finite Dec-POMDPs: problems/dpomdp.md
       - Finite-state controllers: problems/fsc.md
+      - Long and infinite horizons: long-horizons.md
       - PettingZoo environments: pettingzoo.md
   - Searchers:
       - The searchers: searchers.md

@@ -45,8 +45,9 @@ def test_every_optimizer_composes_and_builds(option):
     from hydra.utils import get_class
 
     cls = get_class(schema._target_)
-    tables = cls.searches == TABLES
-    # Table searches need finite histories: the paper's Tiger has none, Dec-Tiger has.
+    tables = cls.searches == TABLES or cls.needs_model
+    # Table searches need finite histories and planners a model: the paper's Tiger
+    # has neither, Dec-Tiger both.
     cfg = compose_run(f"optimizer={option}", *(["problem=dectiger"] if tables else []))
     problem, policy, optimizer = cli.build(cfg)
     # A swarm size field is the run's n_particles, and is declared so.

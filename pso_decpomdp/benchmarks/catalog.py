@@ -35,7 +35,7 @@ def benchmark_table() -> pd.DataFrame:
     1)."""
     published: dict[str, dict[int, float]] = defaultdict(dict)
     for (instance, horizon, discount), known in optima().items():
-        if discount == "one":
+        if discount == 1.0:
             published[instance][horizon] = known.value
     rows = []
     for name, path in instances().items():
