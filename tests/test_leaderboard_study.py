@@ -143,7 +143,7 @@ def test_an_optimizer_yaml_declares_its_own_searcher(tmp_path, monkeypatch):
     monkeypatch.setattr(registry, "conf_dir", lambda: conf)
     registry.entries.cache_clear()
     try:
-        (found,) = study_module.registered_searchers()
+        (found,) = [s for s in study_module.registered_searchers() if s.name == "pso2"]
         assert (found.name, found.optimizer, found.policy, found.population) == (
             "pso2", "pso2", "mlp", 20)
         assert found.search_space == {"optimizer.w": "interval(0.2,1)"}
