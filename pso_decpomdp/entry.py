@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import os
 import sys
+from collections.abc import Iterator
+from contextlib import contextmanager
 
 from pso_decpomdp import signals
 
@@ -29,33 +31,42 @@ def _one_line(err: BaseException) -> str:
     return text if len(text) <= 400 else text[:400] + "..."
 
 
+@contextmanager
+def one_line_errors(full_error: bool) -> Iterator[None]:
+    """Turn what escapes the app into one line and an exit status: 130 for SIGTERM or
+    Ctrl-C, 2 for a config Hydra or OmegaConf refused or a directory that cannot be
+    written. ``full_error`` lets the refusals through with their traceback."""
+    refused: tuple[type[BaseException], ...] = ()
+    try:
+        from hydra.errors import HydraException
+        from omegaconf.errors import OmegaConfBaseException
+
+        refused = (HydraException, OmegaConfBaseException)
+        yield
+    except KeyboardInterrupt:
+        print("decpomdp-pso: interrupted", file=sys.stderr)
+        raise SystemExit(130) from None
+    except Exception as err:
+        if full_error or not isinstance(err, (*refused, OSError)):
+            raise
+        if isinstance(err, refused):
+            print(f"decpomdp-pso: error: {_one_line(err)}", file=sys.stderr)
+        else:  # e.g. the run directory cannot be created
+            where = f" {err.filename}" if err.filename else ""
+            print(f"decpomdp-pso: error: cannot write{where}: {err.strerror or err} "
+                  "(check output_root / hydra.run.dir)", file=sys.stderr)
+        raise SystemExit(2) from None
+
+
 def main() -> None:
     """``decpomdp-pso``: run the Hydra app; SIGTERM/Ctrl-C end with status 130."""
     signals.install()
     full_error = os.environ.get("HYDRA_FULL_ERROR") == "1"
     os.environ["HYDRA_FULL_ERROR"] = "1"  # let errors reach us instead of Hydra's report
-    try:
-        from hydra.errors import HydraException
-        from omegaconf.errors import OmegaConfBaseException
-
+    with one_line_errors(full_error):
         from pso_decpomdp import cli
 
         cli.main()
-    except KeyboardInterrupt:
-        print("decpomdp-pso: interrupted", file=sys.stderr)
-        raise SystemExit(130) from None
-    except (HydraException, OmegaConfBaseException) as err:
-        if full_error:
-            raise
-        print(f"decpomdp-pso: error: {_one_line(err)}", file=sys.stderr)
-        raise SystemExit(2) from None
-    except OSError as err:  # e.g. the run directory cannot be created
-        if full_error:
-            raise
-        where = f" {err.filename}" if err.filename else ""
-        print(f"decpomdp-pso: error: cannot write{where}: {err.strerror or err} "
-              "(check output_root / hydra.run.dir)", file=sys.stderr)
-        raise SystemExit(2) from None
 
 
 if __name__ == "__main__":

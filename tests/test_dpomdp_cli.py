@@ -2,28 +2,18 @@
 
 from __future__ import annotations
 
-import subprocess
-import sys
 from pathlib import Path
 
 import pandas as pd
 import pytest
+from conftest import run_cli
 
 from pso_decpomdp import benchmarks
 
 
-def cli(tmp_path: Path, *overrides: str) -> subprocess.CompletedProcess:
-    command = [
-        sys.executable,
-        "-m",
-        "pso_decpomdp.cli",
-        "quiet=true",
-        f"hydra.run.dir={tmp_path}",
-        *overrides,
-    ]
-    return subprocess.run(
-        command, capture_output=True, text=True, timeout=300, check=False
-    )
+def cli(tmp_path: Path, *overrides: str):
+    # the run directory may not exist yet: run from the one above it
+    return run_cli(f"hydra.run.dir={tmp_path}", *overrides, cwd=tmp_path.parent)
 
 
 @pytest.mark.parametrize(

@@ -3,10 +3,9 @@
 from __future__ import annotations
 
 import dataclasses
-import subprocess
-import sys
 from pathlib import Path
 
+import conftest
 import numpy as np
 import pandas as pd
 import pytest
@@ -50,20 +49,9 @@ def test_build_gives_a_heading_policy_with_two_inputs(optimizer):
     assert problem.policy_forms == ("headings",)
 
 
-def run_cli(tmp_path: Path, *overrides: str) -> subprocess.CompletedProcess:
-    command = [
-        sys.executable,
-        "-m",
-        "pso_decpomdp.cli",
-        "problem=navigation",
-        f"output_root={tmp_path / 'out'}",
-        "quiet=true",
-        "n_jobs=1",
-        *overrides,
-    ]
-    return subprocess.run(
-        command, cwd=tmp_path, capture_output=True, text=True, check=False
-    )
+def run_cli(tmp_path: Path, *overrides: str):
+    return conftest.run_cli("problem=navigation", f"output_root={tmp_path / 'out'}",
+                            "n_jobs=1", *overrides, cwd=tmp_path)
 
 
 @pytest.mark.parametrize("optimizer", ["pso", "random"])
