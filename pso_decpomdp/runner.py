@@ -17,8 +17,6 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
-from joblib import Parallel, delayed
-from tqdm.auto import tqdm
 
 from pso_decpomdp.optimizers.base import Optimizer
 from pso_decpomdp.policies.mlp import MLPPolicy
@@ -160,6 +158,8 @@ def run_trials(
 
     The tqdm bar is hidden when ``quiet`` or when stderr is not a terminal.
     """
+    from tqdm.auto import tqdm  # here, with joblib: not on the command's start-up path
+
     trial_ids = list(trial_ids)
     n_jobs = worker_count(n_jobs, len(trial_ids))
     one_trial = partial(
@@ -169,6 +169,8 @@ def run_trials(
     if n_jobs == 1:
         results: Iterable[TrialResult] = map(one_trial, trial_ids)
     else:
+        from joblib import Parallel, delayed
+
         parallel = Parallel(n_jobs=n_jobs, return_as="generator")
         results = parallel(delayed(one_trial)(t) for t in trial_ids)
     bar = tqdm(

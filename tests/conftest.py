@@ -117,8 +117,10 @@ def _isolated(cwd: Path):
         GlobalHydra.instance().clear()
 
 
-def run_cli(*overrides: str, cwd: Path, timeout: float = 300) -> Finished:
-    """The command in this process (``timeout`` is kept for ``run_command``'s callers).
+def run_cli(*overrides: str, cwd: Path, timeout: float = 300,
+            env: dict[str, str] | None = None) -> Finished:
+    """The command in this process, with ``env`` added to the environment (``timeout``
+    is for ``run_command``'s signature: nothing here waits on another process).
 
     A single run goes through Hydra's compose API and the task function; a multirun
     (``-m``) through the console entry's ``main`` with these arguments, since sweeps
@@ -131,7 +133,7 @@ def run_cli(*overrides: str, cwd: Path, timeout: float = 300) -> Finished:
     out, err = io.StringIO(), io.StringIO()
     status = 0
     with _isolated(cwd), contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-        os.environ["HYDRA_FULL_ERROR"] = "0"
+        os.environ.update({**(env or {}), "HYDRA_FULL_ERROR": "0"})
         try:
             if any(a.startswith("-") for a in argv):
                 sys_argv = sys.argv

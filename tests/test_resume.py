@@ -47,11 +47,8 @@ def start(out, *overrides, cwd, env=None):
     )
 
 
-def run_gated(out, cwd, **env):
-    return subprocess.run(
-        [str(CLI), f"hydra.run.dir={out}", "quiet=true", *GATED], check=False, cwd=cwd,
-        capture_output=True, text=True, timeout=300, env=cli_env(**env),
-    )
+def run_gated(out, cwd):
+    return run_cli(f"hydra.run.dir={out}", *GATED, cwd=cwd)
 
 
 def wait_for_trials(run_dir, count, proc, timeout=120):
@@ -124,13 +121,9 @@ def test_a_study_split_across_jobs_merges_to_the_whole(tmp_path):
 
 def test_failed_trials_are_recorded_and_the_rest_kept(tmp_path):
     out = tmp_path / "run"
-    env = {**os.environ, "PYTHONPATH": str(REPO / "tests")}
-    done = subprocess.run(
-        [str(CLI), "problem._target_=faulty_problem.FaultyTiger", "trials=6",
-         "iterations=4", "n_particles=5", "seed=1", "quiet=true", "n_jobs=2",
-         f"hydra.run.dir={out}"],
-        check=False, cwd=tmp_path, capture_output=True, text=True, env=env, timeout=120,
-    )
+    done = run_cli("problem._target_=faulty_problem.FaultyTiger", "trials=6",
+                   "iterations=4", "n_particles=5", "seed=1", "n_jobs=2",
+                   f"hydra.run.dir={out}", cwd=tmp_path)
     assert done.returncode == 1
     trials = pd.read_csv(out / "trials.csv", keep_default_na=False)
     failed = trials[trials.status == "failed"]
@@ -157,12 +150,8 @@ def test_launchers_give_the_basic_launchers_results(tmp_path, launcher):
 
 def test_a_failed_job_does_not_stop_the_rest_of_the_sweep(tmp_path):
     sweep = tmp_path / "sweep"
-    env = {**os.environ, "PYTHONPATH": str(REPO / "tests")}
-    done = subprocess.run(
-        [str(CLI), "-m", "problem._target_=faulty_problem.FaultyTiger", "trials=3",
-         "iterations=4", "n_particles=5", "seed=1,2", "quiet=true",
-         f"hydra.sweep.dir={sweep}"],
-        check=False, cwd=tmp_path, capture_output=True, text=True, env=env, timeout=120,
-    )
+    done = run_cli("-m", "problem._target_=faulty_problem.FaultyTiger", "trials=3",
+                   "iterations=4", "n_particles=5", "seed=1,2",
+                   f"hydra.sweep.dir={sweep}", cwd=tmp_path)
     assert done.returncode == 1 and "trials failed" in done.stderr
     assert (sweep / "0" / "trials.csv").exists() and (sweep / "1" / "trials.csv").exists()

@@ -10,9 +10,12 @@ from __future__ import annotations
 from dataclasses import dataclass
 from functools import cached_property
 from itertools import product
+from typing import TYPE_CHECKING
 
 import numpy as np
-import scipy.sparse as sp
+
+if TYPE_CHECKING:  # the arrays come from the parser; scipy is imported there
+    import scipy.sparse as sp
 
 
 def strides(sizes: tuple[int, ...]) -> tuple[int, ...]:

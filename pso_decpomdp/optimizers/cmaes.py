@@ -32,16 +32,16 @@ from dataclasses import dataclass, field, replace
 from functools import cache
 from typing import Any
 
-import cma
 import numpy as np
-from threadpoolctl import ThreadpoolController
 
 from pso_decpomdp.optimizers.base import check_positive, keep_best, tell_last
 
 
 @cache
-def blas() -> ThreadpoolController:
+def blas():
     """The process's BLAS libraries (found once: scanning them takes milliseconds)."""
+    from threadpoolctl import ThreadpoolController
+
     return ThreadpoolController()
 
 
@@ -139,6 +139,8 @@ class CMAES:
         x0 = rng.uniform(-self.init_position, self.init_position, n_params)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")  # cma warns that 'seed' goes unused
+            import cma  # scipy.stats with it: imported by the runs that search
+
             strategy = cma.CMAEvolutionStrategy(x0, self.sigma0, options)
         return strategy, normals
 

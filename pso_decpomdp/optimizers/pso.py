@@ -19,7 +19,6 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from pso_decpomdp.optimizers.base import better, check_positive, keep_best, tell_last
-from pso_decpomdp.optimizers.pso_kernel import pso_move
 from pso_decpomdp.optimizers.topologies import ring_best
 
 
@@ -129,6 +128,8 @@ class PSO:
         else:
             nbest = ring_best(state.pbest, state.pbest_fitness, self.ring_radius)
         draws = rng.random((2, *shape))  # phi1 = c1 * draws[0], phi2 = c2 * draws[1]
+        from pso_decpomdp.optimizers.pso_kernel import pso_move
+
         velocity, position = pso_move(
             state.position, state.velocity, state.pbest, nbest,
             self.w, self.c1, self.c2, draws,

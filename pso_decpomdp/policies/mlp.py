@@ -15,7 +15,6 @@ from typing import Any, ClassVar, Literal
 import numpy as np
 
 from pso_decpomdp.policies.base import ACTION_TABLES, HEADINGS, WEIGHTS, ParamKind
-from pso_decpomdp.policies.mlp_kernel import CHUNK, argmax_layer, first_layer
 
 Activation = Literal["tanh", "relu", "sigmoid", "identity"]
 
@@ -188,6 +187,8 @@ class MLPPolicy:
         layout = (self.single_n_params, self.shared)
         activation = ACTIVATIONS[self.activation]
         chosen = np.empty((self.n_agents, rows, len(params)), dtype=np.int64)
+        from pso_decpomdp.policies.mlp_kernel import CHUNK, argmax_layer, first_layer
+
         for lo in range(0, len(params), CHUNK):  # chunks of the swarm, not particles
             weights = np.ascontiguousarray(params[lo : lo + CHUNK].T)  # (n_params, n)
             first = first_layer(

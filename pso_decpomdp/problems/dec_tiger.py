@@ -13,7 +13,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.sparse as sp
 
 from pso_decpomdp.dpomdp.model import TabularDecPOMDP
 from pso_decpomdp.problems import tiger
@@ -36,6 +35,8 @@ def reward(state: int, a1: int, a2: int) -> float:
 
 def dec_tiger_model() -> TabularDecPOMDP:
     """The Dec-Tiger model as arrays (joint index = 3 * a1 + a2, 2 * o1 + o2)."""
+    import scipy.sparse as sp
+
     T = np.zeros((9, 2, 2))
     O = np.zeros((9, 2, 4))
     R = np.zeros((2, 9))

@@ -20,18 +20,19 @@ import logging
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
-from typing import Any, ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 
 from pso_decpomdp import benchmarks, limits
-from pso_decpomdp.dpomdp.evaluation import Evaluator
-from pso_decpomdp.dpomdp.fsc_evaluation import FSCEvaluator
 from pso_decpomdp.dpomdp.histories import history_count, history_inputs
 from pso_decpomdp.dpomdp.model import TabularDecPOMDP
-from pso_decpomdp.dpomdp.parser import load_dpomdp
 from pso_decpomdp.policies.base import ACTION_TABLES, CONTROLLERS
 from pso_decpomdp.problems.base import policy_form
+
+if TYPE_CHECKING:  # the evaluators bring the compiled kernels: imported when used
+    from pso_decpomdp.dpomdp.evaluation import Evaluator
+    from pso_decpomdp.dpomdp.fsc_evaluation import FSCEvaluator
 
 log = logging.getLogger("pso_decpomdp")
 EVALUATIONS = ("exact", "montecarlo")
@@ -170,11 +171,15 @@ class FiniteDecPOMDP:
     @cached_property
     def evaluator(self) -> Evaluator:
         """Evaluation of history policies (tables)."""
+        from pso_decpomdp.dpomdp.evaluation import Evaluator
+
         return Evaluator(self.model, self.horizon, self.gamma)
 
     @cached_property
     def controller_evaluator(self) -> FSCEvaluator:
         """Evaluation of joint finite-state controllers."""
+        from pso_decpomdp.dpomdp.fsc_evaluation import FSCEvaluator
+
         return FSCEvaluator(self.model, self.horizon, self.gamma)
 
     @cached_property
@@ -301,6 +306,8 @@ class DPOMDP(FiniteDecPOMDP):
                     f"file {self.file!r} not found (resolved to {path.resolve()}; "
                     "relative paths start at the working directory)"
                 )
+        from pso_decpomdp.dpomdp.parser import load_dpomdp
+
         model = load_dpomdp(path)
         object.__setattr__(self, "path", path)
         object.__setattr__(self, "bundled", benchmarks.bundled_name_of(path))

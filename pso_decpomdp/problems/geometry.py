@@ -21,7 +21,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.sparse.csgraph import shortest_path
 
 from pso_decpomdp import limits
 
@@ -188,6 +187,8 @@ class GeodesicGraph:
         length = np.linalg.norm(a - b, axis=-1)
         # csgraph reads 0 as "no edge"; distinct nodes are never at distance 0.
         graph = np.where(visible, length, 0.0)
+        from scipy.sparse.csgraph import shortest_path
+
         self.between = shortest_path(graph, method="FW", directed=False) if n else graph
 
     def distance(self, p: np.ndarray, q: np.ndarray) -> np.ndarray:

@@ -24,11 +24,6 @@ import pandas as pd
 from pso_decpomdp.policies.base import HEADINGS
 from pso_decpomdp.policies.mlp import MLPPolicy
 from pso_decpomdp.problems import geometry
-from pso_decpomdp.problems.navigation_kernel import (
-    ACTIVATION_CODES,
-    moves_blocked_compiled,
-    simulate_kernel,
-)
 
 DISTANCES = ("euclidean", "geodesic")
 INPUT_SCALINGS = ("scaled", "raw")
@@ -169,7 +164,9 @@ class Navigation:
             # The numba backend also runs the geodesic's visibility tests compiled.
             blocked = geometry.moves_blocked
             if self.backend == "numba":
-                blocked = moves_blocked_compiled
+                from pso_decpomdp.problems import navigation_kernel
+
+                blocked = navigation_kernel.moves_blocked_compiled
             graph = geometry.GeodesicGraph(
                 self._edges, rectangles, self.world, blocked=blocked
             )
@@ -256,6 +253,11 @@ class Navigation:
 
         The kernel computes the networks itself, so it needs ``MLPPolicy``'s layout.
         """
+        from pso_decpomdp.problems.navigation_kernel import (
+            ACTIVATION_CODES,
+            simulate_kernel,
+        )
+
         self._check_policy(policy)
         per_agent = policy.weight_blocks(params)  # (P, blocks, n_weights)
         n_particles = per_agent.shape[0]
