@@ -3,6 +3,7 @@ by checksum, a refused run changes nothing, one run at a time, signals end in 13
 
 from __future__ import annotations
 
+import errno
 import fcntl
 import hashlib
 import json
@@ -17,7 +18,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
-from conftest import CLI, REPO, run_cli
+from conftest import CLI, REPO, run_cli, run_command
 
 from pso_decpomdp import signals
 from pso_decpomdp.checkpoint import TrialStore, decode_trial, encode_trial
@@ -163,7 +164,8 @@ def test_a_locked_directory_is_refused_at_once_naming_the_holder(tmp_path):
     with open(out / ".lock", "w") as lock:
         fcntl.flock(lock, fcntl.LOCK_EX)
         started = time.perf_counter()
-        done = run_cli(*TINY, f"hydra.run.dir={out}", cwd=tmp_path)
+        # another process: the holder's pid is read from /proc/locks
+        done = run_command(*TINY, f"hydra.run.dir={out}", cwd=tmp_path)
         assert time.perf_counter() - started < 60
     assert done.returncode == 2
     assert f"is in use by process {os.getpid()}" in one_error_line(done)
@@ -299,35 +301,38 @@ def test_interrupted_parallel_run_leaves_no_worker_processes(tmp_path):
 
 
 # -- 8. one line instead of a traceback -----------------------------------------------
-def test_a_full_disk_is_one_line_naming_the_file(tmp_path):
-    patch = ("import errno, pso_decpomdp.checkpoint as c\n"
-             "def full(*a, **k):\n"
-             "    raise OSError(errno.ENOSPC, 'No space left on device', "
-             "'trials.d/trial_000000.npz')\n"
-             "c.encode_trial = full")
-    code, lines = _finish(_entry(patch, *TINY, f"hydra.run.dir={tmp_path / 'run'}",
-                                 cwd=tmp_path))
+def test_a_full_disk_is_one_line_naming_the_file(tmp_path, monkeypatch):
+    import pso_decpomdp.checkpoint as c
+
+    def full(*a, **k):
+        raise OSError(errno.ENOSPC, "No space left on device", "trials.d/trial_000000.npz")
+
+    monkeypatch.setattr(c, "encode_trial", full)
+    done = run_cli(*TINY, f"hydra.run.dir={tmp_path / 'run'}", cwd=tmp_path)
+    code, lines = done.returncode, done.stderr.strip().splitlines()
     expected = "decpomdp-pso: error: trials.d/trial_000000.npz: No space left on device"
     assert code == 1 and lines == [expected]
 
 
 @pytest.mark.parametrize("where", ["file", "read-only"])
-def test_an_output_root_that_cannot_hold_runs_is_one_line(tmp_path, where):
+def test_an_output_root_that_cannot_hold_runs_is_one_line(tmp_path, where, monkeypatch):
     root = tmp_path / "root"
-    patch = ""
     if where == "file":
         root.write_text("a file")
     else:
         root.mkdir()
         root.chmod(0o555)
         # Root ignores permissions: make mkdir under ``root`` fail as it would.
-        patch = ("import pathlib\nreal = pathlib.Path.mkdir\n"
-                 "def mkdir(self, *a, **k):\n"
-                 f"    if str(self).startswith({str(root)!r}):\n"
-                 "        raise PermissionError(13, 'Permission denied', str(self))\n"
-                 "    return real(self, *a, **k)\n"
-                 "pathlib.Path.mkdir = mkdir")
-    code, lines = _finish(_entry(patch, *TINY, f"output_root={root}", cwd=tmp_path))
+        real = Path.mkdir
+
+        def mkdir(self, *a, **k):
+            if str(self).startswith(str(root)):
+                raise PermissionError(13, "Permission denied", str(self))
+            return real(self, *a, **k)
+
+        monkeypatch.setattr(Path, "mkdir", mkdir)
+    done = run_cli(*TINY, f"output_root={root}", cwd=tmp_path)
+    code, lines = done.returncode, done.stderr.strip().splitlines()
     assert code == 2 and len(lines) == 1 and f"cannot write {root}/" in lines[0]
 
 
@@ -354,12 +359,8 @@ def test_store_refuses_run_json_of_the_pickle_format(tmp_path):
 # -- 6. a run in which every fitness is -inf -------------------------------------------
 def test_a_run_where_every_fitness_is_nan_does_not_exit_0(tmp_path):
     out = tmp_path / "run"
-    env = {**os.environ, "PYTHONPATH": str(REPO / "tests"), "HYDRA_FULL_ERROR": "0"}
-    done = subprocess.run(
-        [str(CLI), "problem._target_=faulty_problem.NonFiniteTiger", *TINY,
-         "quiet=true", f"hydra.run.dir={out}"],
-        check=False, cwd=tmp_path, capture_output=True, text=True, env=env, timeout=120,
-    )
+    done = run_cli("problem._target_=faulty_problem.NonFiniteTiger", *TINY,
+                   f"hydra.run.dir={out}", cwd=tmp_path)
     assert done.returncode == 1
     assert "3 of 3 trials failed" in one_error_line(done)
     trials = pd.read_csv(out / "trials.csv")
