@@ -69,7 +69,7 @@ def _compose_and_run(overrides: list[str]) -> None:
     from hydra.core.utils import configure_log
     from omegaconf import open_dict, read_write
 
-    from pso_decpomdp import cli
+    from pso_decpomdp.experiment import cli
 
     job_name = Path(cli.__file__).stem  # what hydra.main names the job (cli.log)
     with initialize_config_module("pso_decpomdp.conf", version_base="1.3",
@@ -127,7 +127,7 @@ def run_cli(*overrides: str, cwd: Path, timeout: float = 300,
     are Hydra's launcher's business. Both end as the command does: one line on stderr
     and the exit status for a refused config, 130 for an interrupt.
     """
-    from pso_decpomdp import entry
+    from pso_decpomdp.experiment import entry
 
     argv = _argv(overrides, cwd)
     out, err = io.StringIO(), io.StringIO()

@@ -12,8 +12,8 @@ import pytest
 from hydra import compose, initialize_config_module
 from hydra.utils import instantiate
 
-from pso_decpomdp.cli import build
-from pso_decpomdp.config import SCHEMAS
+from pso_decpomdp.experiment.cli import build
+from pso_decpomdp.experiment.config import SCHEMAS
 from pso_decpomdp.problems.geometry import moves_blocked
 from pso_decpomdp.problems.navigation import Navigation
 

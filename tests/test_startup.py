@@ -26,7 +26,7 @@ HEAVY = ("cma", "scipy", "matplotlib", "numba", "llvmlite", "optuna", "joblib",
          "tqdm", "threadpoolctl", "sqlalchemy")
 
 # Runs the console entry with the given arguments; at exit writes to REPORT which
-# heavy libraries and kernels were imported and, per numba kernel that ran, its
+# heavy libraries were imported and, per numba kernel that ran, its
 # cache hits and misses (a miss is a compile).
 PROBE = """
 import atexit, json, os, sys
@@ -45,14 +45,13 @@ def report():
                     if hits or misses:
                         from_kernels[f"{name}.{attr}"] = [hits, misses]
     heavy = sorted({m.split(".")[0] for m in sys.modules} & set(HEAVY))
-    kernels = sorted(m for m in sys.modules if m.endswith("_kernel"))
     with open(os.environ["REPORT"], "w") as out:
-        json.dump({"heavy": heavy, "kernels": kernels, "stats": from_kernels}, out)
+        json.dump({"heavy": heavy, "stats": from_kernels}, out)
 
 HEAVY = sys.argv.pop(1).split(",")
 atexit.register(report)
 sys.argv[0] = "decpomdp-pso"
-from pso_decpomdp.entry import main
+from pso_decpomdp.experiment.entry import main
 main()
 """
 
@@ -70,7 +69,7 @@ def probe(tmp_path: Path, *args: str) -> dict:
 def test_composing_the_config_imports_no_heavy_library(tmp_path):
     seen = probe(tmp_path, "--cfg", "job", "optimizer=cmaes", "problem=navigation")
     assert "n_particles:" in seen["stdout"]  # the composed config was printed
-    assert seen["heavy"] == [] and seen["kernels"] == []
+    assert seen["heavy"] == []  # numba among them: no kernel module was imported
 
 
 def test_a_second_process_compiles_nothing(tmp_path):

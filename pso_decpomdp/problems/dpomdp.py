@@ -24,15 +24,16 @@ from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 
-from pso_decpomdp import benchmarks, limits
+from pso_decpomdp import benchmarks
 from pso_decpomdp.dpomdp.histories import history_count, history_inputs
 from pso_decpomdp.dpomdp.model import TabularDecPOMDP
 from pso_decpomdp.policies.base import ACTION_TABLES, CONTROLLERS
 from pso_decpomdp.problems.base import policy_form
+from pso_decpomdp.rundir import limits
 
 if TYPE_CHECKING:  # the evaluators bring the compiled kernels: imported when used
-    from pso_decpomdp.dpomdp.evaluation import Evaluator
-    from pso_decpomdp.dpomdp.fsc_evaluation import FSCEvaluator
+    from pso_decpomdp.dpomdp.evaluation.evaluator import Evaluator
+    from pso_decpomdp.dpomdp.evaluation.fsc import FSCEvaluator
 
 log = logging.getLogger("pso_decpomdp")
 EVALUATIONS = ("exact", "montecarlo")
@@ -171,14 +172,14 @@ class FiniteDecPOMDP:
     @cached_property
     def evaluator(self) -> Evaluator:
         """Evaluation of history policies (tables)."""
-        from pso_decpomdp.dpomdp.evaluation import Evaluator
+        from pso_decpomdp.dpomdp.evaluation.evaluator import Evaluator
 
         return Evaluator(self.model, self.horizon, self.gamma)
 
     @cached_property
     def controller_evaluator(self) -> FSCEvaluator:
         """Evaluation of joint finite-state controllers."""
-        from pso_decpomdp.dpomdp.fsc_evaluation import FSCEvaluator
+        from pso_decpomdp.dpomdp.evaluation.fsc import FSCEvaluator
 
         return FSCEvaluator(self.model, self.horizon, self.gamma)
 

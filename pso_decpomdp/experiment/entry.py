@@ -13,7 +13,7 @@ import sys
 from collections.abc import Iterator
 from contextlib import contextmanager
 
-from pso_decpomdp import signals
+from pso_decpomdp.rundir import signals
 
 
 def _one_line(err: BaseException) -> str:
@@ -64,7 +64,7 @@ def main() -> None:
     full_error = os.environ.get("HYDRA_FULL_ERROR") == "1"
     os.environ["HYDRA_FULL_ERROR"] = "1"  # let errors reach us instead of Hydra's report
     with one_line_errors(full_error):
-        from pso_decpomdp import cli
+        from pso_decpomdp.experiment import cli
 
         cli.main()
 
