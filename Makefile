@@ -5,7 +5,7 @@ VENV ?= .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed-stamp
 
-.PHONY: setup run test bench lint clean figures paper leaderboard tune
+.PHONY: setup run test test-all bench lint clean figures paper leaderboard tune
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -18,8 +18,16 @@ setup: $(STAMP)
 run: setup
 	$(VENV)/bin/decpomdp-pso
 
+# `make test`: every test but the long end-to-end ones (marker `slow`: wheel install,
+# quick leaderboard, tuning), each of which has a faster test of its property here;
+# `make test-all`: all of them. Both print the 15 slowest tests (docs/testing.md).
+TEST_WORKERS ?= 2
+PYTEST := $(PY) -m pytest -q --durations=15 -n $(TEST_WORKERS)
 test: setup
-	$(PY) -m pytest -q
+	$(PYTEST) -m "not slow"
+
+test-all: setup
+	$(PYTEST)
 
 # Each scripts/bench_<topic>.py prints its table and writes timings/<topic>.md.
 bench: setup
@@ -55,5 +63,8 @@ tune: setup
 lint: setup
 	$(VENV)/bin/ruff check pso_decpomdp scripts tests
 
+# __pycache__ holds the .pyc files and numba's cache of the compiled kernels
+# (cache=True, pso_decpomdp/jit.py): the next run compiles them again.
 clean:
-	rm -rf $(VENV) build *.egg-info
+	rm -rf $(VENV) build *.egg-info .pytest_cache
+	find pso_decpomdp tests scripts -name __pycache__ -type d -prune -exec rm -rf {} +

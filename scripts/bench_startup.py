@@ -1,6 +1,6 @@
 """Benchmark the command's start-up against the libraries it cannot do without.
 
-Prints a table and writes benchmarks/startup.md: the wall time of
+Prints a table and writes timings/startup.md: the wall time of
 ``decpomdp-pso --cfg job`` (compose the config, print it, exit) and of
 ``python -c 'import numpy, pandas, hydra, omegaconf'``, run in pairs so both see the
 same load; the ratio of the medians is the number that matters (the target is
@@ -19,7 +19,7 @@ import time
 from datetime import UTC, datetime
 from pathlib import Path
 
-OUT = Path(__file__).resolve().parents[1] / "benchmarks" / "startup.md"
+OUT = Path(__file__).resolve().parents[1] / "timings" / "startup.md"
 BIN = Path(sys.executable).parent
 COMMANDS = {
     "decpomdp-pso --cfg job": [str(BIN / "decpomdp-pso"), "--cfg", "job"],

@@ -20,6 +20,7 @@ import signal
 import subprocess
 import sys
 import traceback
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -154,6 +155,34 @@ def run_cli(*overrides: str, cwd: Path, timeout: float = 300,
             traceback.print_exc()
             status = 1
     return Finished(["decpomdp-pso", *argv], status, out.getvalue(), err.getvalue())
+
+
+def _show_warnings_on_stderr() -> None:
+    """Warnings printed as a new process prints them (pytest would record them)."""
+    warnings.simplefilter("default")
+    for category in (DeprecationWarning, PendingDeprecationWarning, ImportWarning,
+                     ResourceWarning):
+        warnings.filterwarnings("ignore", category=category)
+    warnings.showwarning = (
+        lambda message, category, filename, lineno, file=None, line=None:
+        sys.stderr.write(warnings.formatwarning(message, category, filename, lineno, line))
+    )
+
+
+def run_report(*args: str) -> Finished:
+    """``decpomdp-pso-report`` in this process: its ``main`` with these arguments."""
+    from pso_decpomdp.report.cli import main
+
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err), \
+            warnings.catch_warnings():
+        _show_warnings_on_stderr()
+        try:
+            status = main(list(args))
+        except SystemExit as stop:  # argparse refusing the arguments
+            status = stop.code if isinstance(stop.code, int) else 1
+    return Finished(["decpomdp-pso-report", *args], status, out.getvalue(),
+                    err.getvalue())
 
 
 def run_dirs(root: Path) -> list[Path]:

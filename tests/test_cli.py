@@ -7,7 +7,7 @@ import numpy as np
 import pandas as pd
 import pytest
 import yaml
-from conftest import CLI, REPO, run_cli, run_dirs
+from conftest import CLI, REPO, run_cli, run_dirs, run_report
 
 TINY = ("trials=3", "iterations=4", "n_particles=5")
 
@@ -108,9 +108,7 @@ def test_sweep_command_merges_the_jobs_that_finished(tmp_path):
     (sweep_dir,) = {r.parent for r in run_dirs(tmp_path / "outputs" / "multirun")}
     for name in ("trials.csv", "iterations.csv", "sweep.csv"):  # job 1 "died" early
         (sweep_dir / ("1" if name != "sweep.csv" else "") / name).unlink()
-    report = CLI.parent / "decpomdp-pso-report"
-    merged = subprocess.run([str(report), "sweep", str(sweep_dir)], check=False,
-                            capture_output=True, text=True, timeout=120)
+    merged = run_report("sweep", str(sweep_dir))
     assert merged.returncode == 0, merged.stderr
     assert "jobs 1 wrote no trials.csv" in merged.stderr
     sweep = pd.read_csv(sweep_dir / "sweep.csv")

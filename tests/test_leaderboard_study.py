@@ -17,6 +17,7 @@ REPO = Path(__file__).resolve().parents[1]
 
 
 @pytest.mark.slow
+@pytest.mark.timeout(1800)  # two studies; 8 min at load 10
 def test_quick_leaderboard_end_to_end(tmp_path):
     results, out = tmp_path / "results", tmp_path / "report"
     command = [sys.executable, str(REPO / "scripts" / "make_leaderboard.py"), "size=quick",

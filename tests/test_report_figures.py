@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+from conftest import run_cli
 from report_synthetic import (
     navigation_multirun,
     pso_inertia_sweep,
@@ -154,25 +155,9 @@ def test_make_paper_reports_finished_studies(tmp_path):
 
 def test_real_tiny_run_reports_end_to_end(tmp_path):
     sweep_dir = tmp_path / "sweep"
-    done = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "pso_decpomdp.experiment.cli",
-            "-m",
-            "problem=tiger",
-            "optimizer=pso,random",
-            "trials=3",
-            "iterations=3",
-            "n_particles=5",
-            "quiet=true",
-            f"output_root={tmp_path}",
-            f"hydra.sweep.dir={sweep_dir}",
-        ],
-        capture_output=True,
-        text=True,
-        check=False,
-    )
+    done = run_cli("-m", "problem=tiger", "optimizer=pso,random", "trials=3",
+                   "iterations=3", "n_particles=5", f"output_root={tmp_path}",
+                   f"hydra.sweep.dir={sweep_dir}", cwd=tmp_path)
     assert done.returncode == 0, done.stderr
     assert main(["figures", str(sweep_dir)]) == 0
     _check_figure(sweep_dir / "figures", "tiger_fig1_histogram")

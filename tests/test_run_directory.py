@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
-from conftest import CLI, REPO, run_cli, run_command
+from conftest import CLI, REPO, run_cli, run_command, run_report
 
 from pso_decpomdp.experiment.runner import run_trial
 from pso_decpomdp.rundir import signals
@@ -141,9 +141,7 @@ def test_a_refused_sweep_changes_no_file_and_the_report_keeps_its_labels(tmp_pat
     assert "different config (optimizer.w: 0.4 -> 0.1)" in refused.stderr
     assert "2 of 2 jobs failed" in refused.stderr
     assert snapshot(sweep) == before
-    report = CLI.parent / "decpomdp-pso-report"
-    done = subprocess.run([str(report), "sweep", str(sweep)], capture_output=True,
-                          text=True, check=False, timeout=120)
+    done = run_report("sweep", str(sweep))
     assert done.returncode == 0, done.stderr
     table = pd.read_csv(sweep / "sweep.csv")
     assert list(table.groupby("job")["optimizer.w"].first()) == [0.4, 0.9]

@@ -2,17 +2,13 @@
 
 from __future__ import annotations
 
-import os
-import subprocess
-
 import pandas as pd
 import pytest
-from conftest import CLI, REPO, run_cli
+from conftest import run_cli, run_report
 
 from pso_decpomdp.report.loading import load_run
 
 TINY = ("trials=2", "iterations=3", "n_particles=5")
-REPORT = CLI.parent / "decpomdp-pso-report"
 
 
 @pytest.mark.parametrize("launcher", ["basic", "joblib"])
@@ -32,8 +28,7 @@ def test_a_job_with_a_bad_config_does_not_stop_the_others(tmp_path, launcher):
     assert failed.error.iloc[0].startswith("optimizer.w must be")
     assert sorted(table[table.status == "ok"]["optimizer.w"].unique()) == [0.5, 0.7]
     # The report command names the failed job too, and so does a rerun that fixes it.
-    report = subprocess.run([str(REPORT), "sweep", str(sweep)], capture_output=True,
-                            text=True, check=False, timeout=120)
+    report = run_report("sweep", str(sweep))
     assert report.returncode == 0 and "job 0 failed: optimizer.w must be" in report.stderr
     with pytest.warns(UserWarning, match="job failed, not in the figures: optimizer.w"):
         data = load_run(sweep)
@@ -42,13 +37,9 @@ def test_a_job_with_a_bad_config_does_not_stop_the_others(tmp_path, launcher):
 
 def test_a_job_whose_trials_failed_is_one_line_and_the_sweep_goes_on(tmp_path):
     sweep = tmp_path / "S"
-    env = {**os.environ, "PYTHONPATH": str(REPO / "tests"), "HYDRA_FULL_ERROR": "0"}
-    done = subprocess.run(
-        [str(CLI), "-m", "problem._target_=faulty_problem.FaultyTiger", "trials=3",
-         "iterations=4", "n_particles=5", "seed=1,2", "quiet=true",
-         f"hydra.sweep.dir={sweep}"],
-        check=False, cwd=tmp_path, capture_output=True, text=True, env=env, timeout=120,
-    )
+    done = run_cli("-m", "problem._target_=faulty_problem.FaultyTiger", "trials=3",
+                   "iterations=4", "n_particles=5", "seed=1,2",
+                   f"hydra.sweep.dir={sweep}", cwd=tmp_path)
     assert done.returncode == 1 and "Traceback" not in done.stderr
     job_lines = [ln for ln in done.stderr.splitlines() if "trials failed" in ln]
     assert job_lines and all(ln.startswith("decpomdp-pso: error:") for ln in job_lines)
@@ -62,7 +53,6 @@ def test_sweep_out_pointing_at_a_directory_is_one_line(tmp_path):
                    cwd=tmp_path).returncode == 0
     target = tmp_path / "existing"
     target.mkdir()
-    done = subprocess.run([str(REPORT), "sweep", str(sweep), "--out", str(target)],
-                          capture_output=True, text=True, check=False, timeout=120)
+    done = run_report("sweep", str(sweep), "--out", str(target))
     assert done.returncode == 2
     assert done.stderr.strip() == f"error: {target}: is a directory; --out takes a file name"
