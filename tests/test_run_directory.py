@@ -243,7 +243,7 @@ def test_sigterm_during_start_up_exits_130(tmp_path):
 
 
 def test_sigterm_while_the_final_csvs_are_written_keeps_them_consistent(tmp_path):
-    patch = ("import os, signal; import pso_decpomdp.experiment.cli as c; real = c.atomic_write_csv; "
+    patch = ("import os, signal; import pso_decpomdp.experiment.write as c; real = c.atomic_write_csv; "
              "c.atomic_write_csv = lambda f, p: (os.kill(os.getpid(), signal.SIGTERM), "
              "real(f, p))")
     out = tmp_path / "run"
