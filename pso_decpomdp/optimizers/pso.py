@@ -18,7 +18,13 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from pso_decpomdp.optimizers.base import better, check_positive, keep_best, tell_last
+from pso_decpomdp.optimizers.base import (
+    Optimizer,
+    better,
+    check_positive,
+    keep_best,
+    tell_last,
+)
 from pso_decpomdp.optimizers.topologies import ring_best
 
 
@@ -59,7 +65,7 @@ def pso_step(
 
 
 @dataclass(frozen=True)
-class PSO:
+class PSO(Optimizer):
     """PSO hyperparameters, fixed for a run.
 
     Args:
@@ -74,6 +80,10 @@ class PSO:
         velocity_clamp: clip each velocity component to +-this; None for no clamp.
         position_bound: clip each position to +-this; None for no bound.
     """
+
+    display_name = "PSO"
+
+    takes_n_particles = True  # the swarm size is the run's n_particles
 
     n_particles: int
     w: float = 0.4
