@@ -101,6 +101,8 @@ def _isolated(cwd: Path):
     from hydra.core.hydra_config import HydraConfig
 
     old_cwd, old_env = os.getcwd(), dict(os.environ)
+    old_hydra, old_hydra_cfg = GlobalHydra.instance().hydra, HydraConfig.instance().cfg
+    GlobalHydra.instance().clear()  # a caller's compose context comes back afterwards
     handlers = {s: signal.getsignal(s) for s in (signal.SIGTERM, signal.SIGINT)}
     root = logging.getLogger()
     old_handlers, old_level = list(root.handlers), root.level
@@ -118,8 +120,8 @@ def _isolated(cwd: Path):
                 handler.close()
         root.handlers[:] = old_handlers
         root.setLevel(old_level)
-        HydraConfig.instance().cfg = None
-        GlobalHydra.instance().clear()
+        HydraConfig.instance().cfg = old_hydra_cfg
+        GlobalHydra.instance().hydra = old_hydra
 
 
 def run_cli(*overrides: str, cwd: Path, timeout: float = 300,

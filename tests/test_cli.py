@@ -169,3 +169,24 @@ def test_regular_install_finds_its_configs_from_another_directory(tmp_path):
 def test_progress_bar_is_quiet_off_a_terminal(tmp_path):
     done = run_cli(*TINY, "quiet=false", cwd=tmp_path)
     assert done.returncode == 0 and "trials:" not in done.stderr
+
+
+def test_an_in_process_run_leaves_the_test_process_as_it_was(tmp_path):
+    """conftest.run_cli restores what the command changes: a caller's compose
+    context, HydraConfig, the working directory, signal handlers and logging."""
+    import logging
+    import os
+    import signal
+
+    from hydra import compose, initialize_config_module
+    from hydra.core.hydra_config import HydraConfig
+
+    handlers = [signal.getsignal(s) for s in (signal.SIGTERM, signal.SIGINT)]
+    root_handlers, cwd = list(logging.getLogger().handlers), os.getcwd()
+    with initialize_config_module("pso_decpomdp.conf", version_base="1.3"):
+        assert run_cli(*TINY, cwd=tmp_path).returncode == 0
+        assert run_cli("-m", *TINY, "seed=1,2", cwd=tmp_path).returncode == 0
+        assert compose("config", overrides=["trials=7"]).trials == 7
+    assert not HydraConfig.initialized() and os.getcwd() == cwd
+    assert [signal.getsignal(s) for s in (signal.SIGTERM, signal.SIGINT)] == handlers
+    assert logging.getLogger().handlers == root_handlers
