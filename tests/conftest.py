@@ -100,6 +100,8 @@ def _isolated(cwd: Path):
     from hydra.core.global_hydra import GlobalHydra
     from hydra.core.hydra_config import HydraConfig
 
+    from pso_decpomdp.experiment import config
+
     old_cwd, old_env = os.getcwd(), dict(os.environ)
     old_hydra, old_hydra_cfg = GlobalHydra.instance().hydra, HydraConfig.instance().cfg
     GlobalHydra.instance().clear()  # a caller's compose context comes back afterwards
@@ -122,6 +124,10 @@ def _isolated(cwd: Path):
         root.setLevel(old_level)
         HydraConfig.instance().cfg = old_hydra_cfg
         GlobalHydra.instance().hydra = old_hydra
+        # A sweep's results come back from launcher workers through cloudpickle,
+        # which rewrites the (dynamic) schema classes in place, list defaults lost:
+        # the next run derives them afresh, as a new process would.
+        config._derived.cache_clear()
 
 
 def run_cli(*overrides: str, cwd: Path, timeout: float = 300,
@@ -140,7 +146,7 @@ def run_cli(*overrides: str, cwd: Path, timeout: float = 300,
     out, err = io.StringIO(), io.StringIO()
     status = 0
     with _isolated(cwd), contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-        os.environ.update({**(env or {}), "HYDRA_FULL_ERROR": "0"})
+        os.environ.update({"HYDRA_FULL_ERROR": "0", **(env or {})})
         try:
             if any(a.startswith("-") for a in argv):
                 sys_argv = sys.argv
