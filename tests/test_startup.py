@@ -23,7 +23,7 @@ import pso_decpomdp
 
 # Libraries that only some runs need; none belongs on the path to a composed config.
 HEAVY = ("cma", "scipy", "matplotlib", "numba", "llvmlite", "optuna", "joblib",
-         "tqdm", "threadpoolctl", "sqlalchemy")
+         "tqdm", "threadpoolctl", "sqlalchemy", "pettingzoo", "mpe2", "pygame")
 
 # Runs the console entry with the given arguments; at exit writes to REPORT which
 # heavy libraries were imported and, per numba kernel that ran, its
