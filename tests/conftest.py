@@ -76,6 +76,7 @@ def _compose_and_run(overrides: list[str]) -> None:
 
     from pso_decpomdp.experiment import cli
 
+    cli.register_schemas(cli.registry.chosen(overrides))  # as cli.main does first
     job_name = Path(cli.__file__).stem  # what hydra.main names the job (cli.log)
     with initialize_config_module("pso_decpomdp.conf", version_base="1.3",
                                   job_name=job_name):
