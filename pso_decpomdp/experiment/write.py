@@ -19,7 +19,10 @@ def write_results(
     """Rebuild every result file of ``out_dir`` from the finished trials, atomically."""
     if not results:
         return
-    for name, frame in results_frames(results, labels, seed).items():
+    frames = results_frames(results, labels, seed)
+    bound = getattr(problem, "fitness_bound", None)  # the report refuses values above
+    frames["trials"]["fitness_bound"] = np.nan if bound is None else float(bound)
+    for name, frame in frames.items():
         atomic_write_csv(frame, out_dir / f"{name}.csv")
     layout = problem.layout()  # obstacles and starts, for the path figures
     if layout is not None:

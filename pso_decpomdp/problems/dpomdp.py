@@ -17,6 +17,7 @@ to ``MAX_HORIZON``.
 from __future__ import annotations
 
 import logging
+import stat
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
@@ -212,6 +213,16 @@ class FiniteDecPOMDP(Problem):
         return None if known is None else known.value
 
     @property
+    def fitness_bound(self) -> float:
+        """No policy scores more: the published optimum (exact evaluation), else
+        sum_t gamma^t max R, which no sampled episode exceeds either."""
+        known = self.known_optimum
+        if known is not None and self.evaluation == "exact":
+            return known
+        steps = sum(self.gamma**t for t in range(self.horizon))
+        return float(steps * self.model.R.max())
+
+    @property
     def labels(self) -> dict[str, Any]:
         """Constant columns of the result CSVs: which model, horizon and evaluation."""
         evaluation = (
@@ -227,12 +238,21 @@ class FiniteDecPOMDP(Problem):
 
     def memory_estimate(self, n_particles: int, policy: Any) -> float:
         """Rough bytes of one evaluation of ``n_particles``: a history policy's action
-        tables and network outputs (its hidden layer too) over every history, plus
-        Monte-Carlo's episode arrays (exact evaluation works in bounded chunks)."""
+        tables and network outputs (its hidden layer too) over every history; a
+        controller's copies and its (joint node, state) distributions; plus
+        Monte-Carlo's episode arrays (exact evaluation of tables works in bounded
+        chunks)."""
         total = 0.0
-        if policy_form(self, policy) == ACTION_TABLES:
+        form = policy_form(self, policy)
+        if form == ACTION_TABLES:
             per_history = 8.0 * (2 + max(self.n_actions) + policy.floats_per_history())
             total += n_particles * sum(self.n_histories) * per_history
+        elif form == CONTROLLERS and self.evaluation == "exact":
+            # the controllers' (particle-last) copies and the (joint node, state)
+            # distribution of every particle, now and next
+            joint_nodes = policy.nodes ** self.n_agents
+            total += 8.0 * n_particles * (2 * policy.n_params
+                                          + 2 * joint_nodes * len(self.model.start))
         if self.evaluation == "montecarlo":
             total += 8.0 * n_particles * self.n_episodes * (self.n_agents + 6)
         return total
@@ -297,6 +317,31 @@ class FiniteDecPOMDP(Problem):
         return self.evaluator.exact(self.action_tables(policy, params))
 
 
+def model_file_problem(path: Path) -> str | None:
+    """Why ``path`` cannot be read as a model file, or None: it must be a regular
+    file (a FIFO would block, /dev/zero never ends) that fits the memory limit."""
+    try:
+        mode = path.stat().st_mode
+    except FileNotFoundError:
+        return "not found"
+    except OSError as err:
+        return f"cannot be read ({err.strerror})"
+    if stat.S_ISDIR(mode):
+        return "is a directory, not a .dpomdp file"
+    if not stat.S_ISREG(mode):
+        kind = ("a FIFO (named pipe)" if stat.S_ISFIFO(mode) else
+                "a character device" if stat.S_ISCHR(mode) else
+                "a block device" if stat.S_ISBLK(mode) else
+                "a socket" if stat.S_ISSOCK(mode) else "not a regular file")
+        return f"is {kind}, not a regular .dpomdp file"
+    size = path.stat().st_size
+    try:  # the text and its tokens are held while parsing
+        limits.check_size(f"{size:,} bytes", 16.0 * size)
+    except limits.SizeError as err:
+        return f"is too large to parse: {err}"
+    return None
+
+
 @dataclass(frozen=True, kw_only=True)
 class DPOMDP(FiniteDecPOMDP):
     """A ``.dpomdp`` model (problem=dpomdp): a bundled benchmark by name, or a file.
@@ -335,9 +380,10 @@ class DPOMDP(FiniteDecPOMDP):
             path = benchmarks.instance_path(self.instance)
         else:
             path = Path(self.file).expanduser()
-            if not path.is_file():
+            problem = model_file_problem(path)
+            if problem is not None:
                 raise ValueError(
-                    f"file {self.file!r} not found (resolved to {path.resolve()}; "
+                    f"file {self.file!r} {problem} (resolved to {path.resolve()}; "
                     "relative paths start at the working directory)"
                 )
         from pso_decpomdp.dpomdp.parser import load_dpomdp
