@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import logging
 import os
+import sys
 import time
 from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass, field, replace
@@ -209,6 +210,8 @@ def stop_workers(kill: bool = True) -> None:
     """End joblib's reusable worker processes now, instead of after their idle timeout
     (they would outlive an interrupted run by minutes). ``kill=False``: idle workers
     are let go and waited for (no semaphores left for the resource tracker)."""
+    if "joblib.externals.loky.reusable_executor" not in sys.modules:
+        return  # no worker was ever started: keep joblib off the start-up path
     from joblib.externals.loky import reusable_executor
 
     executor = reusable_executor._executor
