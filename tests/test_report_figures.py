@@ -1,8 +1,7 @@
 """Figures, summary files and the paper report from tiny synthetic CSVs."""
 
+import importlib.util
 import os
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -132,20 +131,11 @@ def test_make_paper_reports_finished_studies(tmp_path):
     tiger_multirun(results / "tiger")
     navigation_multirun(results / "navigation")
     out = tmp_path / "report"
-    done = subprocess.run(
-        [
-            sys.executable,
-            str(REPO / "scripts" / "make_paper.py"),
-            "--results",
-            str(results),
-            "--out",
-            str(out),
-        ],
-        capture_output=True,
-        text=True,
-        check=False,
-    )
-    assert done.returncode == 0, done.stderr
+    spec = importlib.util.spec_from_file_location("make_paper",
+                                                  REPO / "scripts" / "make_paper.py")
+    script = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(script)  # the script's main, in this process
+    assert script.main(["--results", str(results), "--out", str(out)]) == 0
     report = (out / "README.md").read_text()
     assert "| reached 144 (the optimum) | 8% | 12% | 0% |" in report
     assert "| final fitness, mean ± std | 5.68 ± 0.45 |" in report
