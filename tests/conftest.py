@@ -146,7 +146,8 @@ def run_cli(*overrides: str, cwd: Path, timeout: float = 300,
     argv = _argv(overrides, cwd)
     out, err = io.StringIO(), io.StringIO()
     status = 0
-    with _isolated(cwd), contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+    with _isolated(cwd), contextlib.redirect_stdout(out), \
+            contextlib.redirect_stderr(err):
         os.environ.update({"HYDRA_FULL_ERROR": "0", **(env or {})})
         try:
             if any(a.startswith("-") for a in argv):
@@ -178,7 +179,8 @@ def _show_warnings_on_stderr() -> None:
         warnings.filterwarnings("ignore", category=category)
     warnings.showwarning = (
         lambda message, category, filename, lineno, file=None, line=None:
-        sys.stderr.write(warnings.formatwarning(message, category, filename, lineno, line))
+        sys.stderr.write(
+            warnings.formatwarning(message, category, filename, lineno, line))
     )
 
 

@@ -59,8 +59,9 @@ main()
 def probe(tmp_path: Path, *args: str) -> dict:
     report = tmp_path / f"report{len(list(tmp_path.glob('report*')))}.json"
     done = subprocess.run(
-        [sys.executable, "-c", PROBE, ",".join(HEAVY), *args], check=False, cwd=tmp_path,
-        capture_output=True, text=True, timeout=300, env={**os.environ, "REPORT": str(report)},
+        [sys.executable, "-c", PROBE, ",".join(HEAVY), *args], check=False,
+        cwd=tmp_path, capture_output=True, text=True, timeout=300,
+        env={**os.environ, "REPORT": str(report)},
     )
     assert done.returncode == 0, done.stderr
     return {**json.loads(report.read_text()), "stdout": done.stdout}
@@ -85,7 +86,8 @@ def test_a_second_process_compiles_nothing(tmp_path):
 
 def kernel_modules() -> list[str]:
     """Every module of the package that compiles with numba."""
-    names = [m.name for m in pkgutil.walk_packages(pso_decpomdp.__path__, "pso_decpomdp.")]
+    found = pkgutil.walk_packages(pso_decpomdp.__path__, "pso_decpomdp.")
+    names = [m.name for m in found]
     uses = re.compile(r"^from numba import .*njit", re.MULTILINE)
     return [n for n in names
             if uses.search(Path(importlib.util.find_spec(n).origin).read_text())]

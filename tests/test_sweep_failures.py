@@ -29,7 +29,8 @@ def test_a_job_with_a_bad_config_does_not_stop_the_others(tmp_path, launcher):
     assert sorted(table[table.status == "ok"]["optimizer.w"].unique()) == [0.5, 0.7]
     # The report command names the failed job too, and so does a rerun that fixes it.
     report = run_report("sweep", str(sweep))
-    assert report.returncode == 0 and "job 0 failed: optimizer.w must be" in report.stderr
+    assert report.returncode == 0
+    assert "job 0 failed: optimizer.w must be" in report.stderr
     with pytest.warns(UserWarning, match="job failed, not in the figures: optimizer.w"):
         data = load_run(sweep)
     assert set(data.trials.job) == {"1", "2"}
@@ -49,10 +50,17 @@ def test_a_job_whose_trials_failed_is_one_line_and_the_sweep_goes_on(tmp_path):
 
 def test_sweep_out_pointing_at_a_directory_is_one_line(tmp_path):
     sweep = tmp_path / "S"
-    assert run_cli("-m", *TINY, "optimizer.w=0.4,0.7", f"hydra.sweep.dir={sweep}",
-                   cwd=tmp_path).returncode == 0
+    assert (
+        run_cli(
+            "-m", *TINY, "optimizer.w=0.4,0.7", f"hydra.sweep.dir={sweep}", cwd=tmp_path
+        ).returncode
+        == 0
+    )
     target = tmp_path / "existing"
     target.mkdir()
     done = run_report("sweep", str(sweep), "--out", str(target))
     assert done.returncode == 2
-    assert done.stderr.strip() == f"error: {target}: is a directory; --out takes a file name"
+    assert (
+        done.stderr.strip()
+        == f"error: {target}: is a directory; --out takes a file name"
+    )

@@ -62,7 +62,8 @@ def main() -> None:
     """``decpomdp-pso``: run the Hydra app; SIGTERM/Ctrl-C end with status 130."""
     signals.install()
     full_error = os.environ.get("HYDRA_FULL_ERROR") == "1"
-    os.environ["HYDRA_FULL_ERROR"] = "1"  # let errors reach us instead of Hydra's report
+    # Let errors reach us instead of Hydra's report.
+    os.environ["HYDRA_FULL_ERROR"] = "1"
     with one_line_errors(full_error):
         from pso_decpomdp.experiment import cli
 

@@ -1,4 +1,5 @@
-"""Plain-loop references for the vectorized swarm updates; tests only, never the runner."""
+"""Plain-loop references for the vectorized swarm updates; tests only, never the
+runner."""
 
 from __future__ import annotations
 
@@ -6,7 +7,8 @@ import numpy as np
 
 
 def pso_step_reference(position, velocity, pbest, nbest, w, phi1, phi2):
-    """One PSO move, particle by particle and dimension by dimension (SPEC §3)."""
+    """One PSO move, particle by particle and dimension by dimension (docs/design.md
+    §3)."""
     n_particles, n_dims = len(position), len(position[0])
     new_velocity = np.zeros((n_particles, n_dims))
     new_position = np.zeros((n_particles, n_dims))
@@ -21,7 +23,8 @@ def pso_step_reference(position, velocity, pbest, nbest, w, phi1, phi2):
 
 
 def ring_best_reference(pbest, pbest_fitness, radius=1):
-    """Best personal best among ring neighbours i-radius..i+radius, first offset on ties."""
+    """Best personal best among ring neighbours i-radius..i+radius, first offset on
+    ties."""
     n = len(pbest_fitness)
     out = np.zeros_like(np.asarray(pbest, dtype=float))
     for i in range(n):
