@@ -97,16 +97,21 @@ def _compose_and_run(overrides: list[str]) -> None:
 @contextlib.contextmanager
 def _isolated(cwd: Path):
     """The process state a command run changes, restored afterwards: working
-    directory, environment, signal handlers, logging, Hydra's singletons."""
+    directory, environment, signal handlers and the flags of rundir.signals,
+    logging, Hydra's singletons."""
     from hydra.core.global_hydra import GlobalHydra
     from hydra.core.hydra_config import HydraConfig
 
     from pso_decpomdp.experiment import config
+    from pso_decpomdp.rundir import signals
 
     old_cwd, old_env = os.getcwd(), dict(os.environ)
     old_hydra, old_hydra_cfg = GlobalHydra.instance().hydra, HydraConfig.instance().cfg
     GlobalHydra.instance().clear()  # a caller's compose context comes back afterwards
-    handlers = {s: signal.getsignal(s) for s in (signal.SIGTERM, signal.SIGINT)}
+    handled = (signal.SIGTERM, signal.SIGINT, signal.SIGHUP)
+    handlers = {s: signal.getsignal(s) for s in handled}
+    flags = (signals._received, signals._deferring, signals._armed, signals._forwarder)
+    old_flags = [list(f) for f in flags]
     root = logging.getLogger()
     old_handlers, old_level = list(root.handlers), root.level
     os.chdir(cwd)
@@ -118,6 +123,8 @@ def _isolated(cwd: Path):
         os.environ.update(old_env)
         for signum, handler in handlers.items():
             signal.signal(signum, handler)
+        for flag, value in zip(flags, old_flags, strict=True):
+            flag[:] = value
         for handler in root.handlers:
             if handler not in old_handlers:
                 handler.close()
