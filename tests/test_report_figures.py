@@ -1,13 +1,13 @@
 """Figures, summary files and the paper report from tiny synthetic CSVs."""
 
+import importlib.util
 import os
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 import pytest
+from conftest import run_cli
 from report_synthetic import (
     navigation_multirun,
     pso_inertia_sweep,
@@ -131,20 +131,11 @@ def test_make_paper_reports_finished_studies(tmp_path):
     tiger_multirun(results / "tiger")
     navigation_multirun(results / "navigation")
     out = tmp_path / "report"
-    done = subprocess.run(
-        [
-            sys.executable,
-            str(REPO / "scripts" / "make_paper.py"),
-            "--results",
-            str(results),
-            "--out",
-            str(out),
-        ],
-        capture_output=True,
-        text=True,
-        check=False,
-    )
-    assert done.returncode == 0, done.stderr
+    spec = importlib.util.spec_from_file_location("make_paper",
+                                                  REPO / "scripts" / "make_paper.py")
+    script = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(script)  # the script's main, in this process
+    assert script.main(["--results", str(results), "--out", str(out)]) == 0
     report = (out / "README.md").read_text()
     assert "| reached 144 (the optimum) | 8% | 12% | 0% |" in report
     assert "| final fitness, mean ± std | 5.68 ± 0.45 |" in report
@@ -154,25 +145,9 @@ def test_make_paper_reports_finished_studies(tmp_path):
 
 def test_real_tiny_run_reports_end_to_end(tmp_path):
     sweep_dir = tmp_path / "sweep"
-    done = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "pso_decpomdp.experiment.cli",
-            "-m",
-            "problem=tiger",
-            "optimizer=pso,random",
-            "trials=3",
-            "iterations=3",
-            "n_particles=5",
-            "quiet=true",
-            f"output_root={tmp_path}",
-            f"hydra.sweep.dir={sweep_dir}",
-        ],
-        capture_output=True,
-        text=True,
-        check=False,
-    )
+    done = run_cli("-m", "problem=tiger", "optimizer=pso,random", "trials=3",
+                   "iterations=3", "n_particles=5", f"output_root={tmp_path}",
+                   f"hydra.sweep.dir={sweep_dir}", cwd=tmp_path)
     assert done.returncode == 0, done.stderr
     assert main(["figures", str(sweep_dir)]) == 0
     _check_figure(sweep_dir / "figures", "tiger_fig1_histogram")

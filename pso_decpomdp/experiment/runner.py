@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import logging
 import os
+import sys
 import time
 from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass, field, replace
@@ -17,8 +18,6 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
-from joblib import Parallel, delayed
-from tqdm.auto import tqdm
 
 from pso_decpomdp import result_files
 from pso_decpomdp.optimizers.base import Optimizer
@@ -178,6 +177,8 @@ def run_trials(
 
     The tqdm bar is hidden when ``quiet`` or when stderr is not a terminal.
     """
+    from tqdm.auto import tqdm  # here, with joblib: not on the command's start-up path
+
     trial_ids = list(trial_ids)
     n_jobs = worker_count(n_jobs, len(trial_ids))
     one_trial = partial(
@@ -187,6 +188,8 @@ def run_trials(
     if n_jobs == 1:
         results: Iterable[TrialResult] = map(one_trial, trial_ids)
     else:
+        from joblib import Parallel, delayed
+
         parallel = Parallel(n_jobs=n_jobs, return_as="generator")
         results = parallel(delayed(one_trial)(t) for t in trial_ids)
     bar = tqdm(
@@ -219,6 +222,8 @@ def stop_workers(kill: bool = True) -> None:
     """End joblib's reusable worker processes now, instead of after their idle timeout
     (they would outlive an interrupted run by minutes). ``kill=False``: idle workers
     are let go and waited for (no semaphores left for the resource tracker)."""
+    if "joblib.externals.loky.reusable_executor" not in sys.modules:
+        return  # no worker was ever started: keep joblib off the start-up path
     from joblib.externals.loky import reusable_executor
 
     executor = reusable_executor._executor

@@ -23,7 +23,6 @@ from pso_decpomdp.policies.base import (
     ParamKind,
     Policy,
 )
-from pso_decpomdp.policies.mlp_kernel import CHUNK, argmax_layer, first_layer
 
 Activation = Literal["tanh", "relu", "sigmoid", "identity"]
 
@@ -201,6 +200,8 @@ class MLPPolicy(Policy):
         layout = (self.single_n_params, self.shared)
         activation = ACTIVATIONS[self.activation]
         chosen = np.empty((self.n_agents, rows, len(params)), dtype=np.int64)
+        from pso_decpomdp.policies.mlp_kernel import CHUNK, argmax_layer, first_layer
+
         for lo in range(0, len(params), CHUNK):  # chunks of the swarm, not particles
             weights = np.ascontiguousarray(params[lo : lo + CHUNK].T)  # (n_params, n)
             first = first_layer(

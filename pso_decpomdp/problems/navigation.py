@@ -27,11 +27,6 @@ from pso_decpomdp.policies.base import HEADINGS
 from pso_decpomdp.policies.mlp import MLPPolicy
 from pso_decpomdp.problems import geometry
 from pso_decpomdp.problems.base import Problem
-from pso_decpomdp.problems.navigation_kernel import (
-    ACTIVATION_CODES,
-    moves_blocked_compiled,
-    simulate_kernel,
-)
 
 DISTANCES = ("euclidean", "geodesic")
 INPUT_SCALINGS = ("scaled", "raw")
@@ -174,7 +169,9 @@ class Navigation(Problem):
             # The numba backend also runs the geodesic's visibility tests compiled.
             blocked = geometry.moves_blocked
             if self.backend == "numba":
-                blocked = moves_blocked_compiled
+                from pso_decpomdp.problems import navigation_kernel
+
+                blocked = navigation_kernel.moves_blocked_compiled
             graph = geometry.GeodesicGraph(
                 self._edges, rectangles, self.world, blocked=blocked
             )
@@ -266,6 +263,11 @@ class Navigation(Problem):
 
         The kernel computes the networks itself, so it needs ``MLPPolicy``'s layout.
         """
+        from pso_decpomdp.problems.navigation_kernel import (
+            ACTIVATION_CODES,
+            simulate_kernel,
+        )
+
         self._check_policy(policy)
         per_agent = policy.weight_blocks(params)  # (P, blocks, n_weights)
         n_particles = per_agent.shape[0]
