@@ -1,6 +1,6 @@
 # The documentation site: `make docs` builds it into site/ with `mkdocs build --strict`
-# (a test does too), so a broken link, a missing page or a docstring the API pages
-# cannot read fails the build.
+# (a test does too), so a broken link or anchor, a missing page or a docstring the
+# API pages cannot read fails the build; a page not in the nav is listed under More.
 site_name: decpomdp-pso
 site_description: >-
   Particle Swarm Optimization of decentralized neural policies for Dec-POMDPs
@@ -85,6 +85,7 @@ nav:
   - The code:
       - Layout: layout.md
       - The design document: design.md
+      - Testing: testing.md
   - API reference:
       - api/index.md
       - The Python API: api/python.md

@@ -26,7 +26,6 @@ from pso_decpomdp.optimizers.base import (
     keep_best,
     tell_last,
 )
-from pso_decpomdp.optimizers.pso_kernel import pso_move
 from pso_decpomdp.optimizers.topologies import ring_best
 
 
@@ -133,6 +132,8 @@ class PSO(Optimizer):
         else:
             nbest = ring_best(state.pbest, state.pbest_fitness, self.ring_radius)
         draws = rng.random((2, *shape))  # phi1 = c1 * draws[0], phi2 = c2 * draws[1]
+        from pso_decpomdp.optimizers.pso_kernel import pso_move
+
         velocity, position = pso_move(
             state.position,
             state.velocity,

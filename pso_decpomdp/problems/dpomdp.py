@@ -25,19 +25,20 @@ import stat
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
-from typing import Any, ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 
 from pso_decpomdp import benchmarks
-from pso_decpomdp.dpomdp.evaluation.evaluator import Evaluator
-from pso_decpomdp.dpomdp.evaluation.fsc import FSCEvaluator
 from pso_decpomdp.dpomdp.histories import history_count, history_inputs
 from pso_decpomdp.dpomdp.model import TabularDecPOMDP
-from pso_decpomdp.dpomdp.parser import load_dpomdp
 from pso_decpomdp.policies.base import ACTION_TABLES, CONTROLLERS
 from pso_decpomdp.problems.base import Problem, policy_form
 from pso_decpomdp.rundir import limits
+
+if TYPE_CHECKING:  # the evaluators bring the compiled kernels: imported when used
+    from pso_decpomdp.dpomdp.evaluation.evaluator import Evaluator
+    from pso_decpomdp.dpomdp.evaluation.fsc import FSCEvaluator
 
 log = logging.getLogger("pso_decpomdp")
 EVALUATIONS = ("exact", "montecarlo")
@@ -231,11 +232,15 @@ class FiniteDecPOMDP(Problem):
     @cached_property
     def evaluator(self) -> Evaluator:
         """Evaluation of history policies (tables)."""
+        from pso_decpomdp.dpomdp.evaluation.evaluator import Evaluator
+
         return Evaluator(self.model, self.horizon, self.gamma)
 
     @cached_property
     def controller_evaluator(self) -> FSCEvaluator:
         """Evaluation of joint finite-state controllers."""
+        from pso_decpomdp.dpomdp.evaluation.fsc import FSCEvaluator
+
         return FSCEvaluator(self.model, self.horizon, self.gamma)
 
     @cached_property
@@ -446,6 +451,8 @@ class DPOMDP(FiniteDecPOMDP):
                     f"file {self.file!r} {problem} (resolved to {path.resolve()}; "
                     "relative paths start at the working directory)"
                 )
+        from pso_decpomdp.dpomdp.parser import load_dpomdp
+
         model = load_dpomdp(path)
         object.__setattr__(self, "path", path)
         object.__setattr__(self, "bundled", benchmarks.bundled_name_of(path))
