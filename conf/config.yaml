@@ -9,6 +9,7 @@ defaults:
   - optimizer: pso
   - _self_
   - budget: ${problem}
+  - optional settings: ${optimizer}_${policy}
   - optional tuned: ${problem}_${optimizer}
 
 trials: 20             # independent trials, each with its own spawned seed

@@ -22,6 +22,7 @@ from pso_decpomdp import callbacks, limits, rundir, signals
 from pso_decpomdp.checkpoint import ResumeError, TrialStore
 from pso_decpomdp.config import register_schemas
 from pso_decpomdp.io import atomic_write_csv, atomic_write_npz
+from pso_decpomdp.optimizers.restarts import RestartRule, with_restarts
 from pso_decpomdp.policies.base import TABLES, searched_kind
 from pso_decpomdp.problems.base import policy_form
 from pso_decpomdp.runner import results_frames, run_trials, worker_count
@@ -170,7 +171,13 @@ def build(cfg: DictConfig):
     options.pop("_target_")
     policy = _build_with("policy", options, lambda: policy_class.for_problem(problem, **options))
     options, objects = _optimizer_options(cfg, optimizer_class, kind, problem, policy)
-    optimizer = _build("optimizer", cfg.optimizer, objects, **options)
+    node = OmegaConf.masked_copy(cfg.optimizer, [k for k in cfg.optimizer if k != "restart"])
+    optimizer = _build("optimizer", node, objects, **options)
+    restart = cfg.optimizer.get("restart")
+    if restart is not None:
+        rule = _build_with("optimizer.restart", restart, lambda: RestartRule(
+            **OmegaConf.to_container(restart, resolve=True)))
+        optimizer = with_restarts(optimizer, rule)
     return problem, policy, optimizer
 
 

@@ -19,6 +19,8 @@ from hydra.core.config_store import ConfigStore
 from hydra.utils import get_class
 from omegaconf import MISSING
 
+from pso_decpomdp.optimizers.restarts import RestartRule
+
 # Constructor arguments the CLI fills in from the problem, the policy or the run.
 FILLED_IN = {
     "policy": {
@@ -66,7 +68,21 @@ def schema(group: str, target: str) -> type:
             specs.append((f.name, kind, field(default_factory=lambda d=default: list(d))))
         else:
             specs.append((f.name, kind, field(default=default)))
+    if group == "optimizer":  # every searcher may be restarted (optimizers/restarts.py)
+        specs.append(("restart", Optional[RestartConfig], field(default=None)))
     return dataclasses.make_dataclass(f"{cls.__name__}Config", specs)
+
+
+@dataclass
+class RestartConfig:
+    """``optimizer.restart``: the options of optimizers.restarts.RestartRule (null:
+    the searcher runs once per trial). Defaults are RestartRule's."""
+
+    stall: Optional[int] = RestartRule.stall
+    converged: bool = RestartRule.converged
+    tolerance: float = RestartRule.tolerance
+    population_factor: float = RestartRule.population_factor
+    max_population: int = RestartRule.max_population
 
 
 def _as_lists(value: Any) -> Any:
@@ -108,6 +124,7 @@ TARGETS: dict[tuple[str, str], str] = {
     ("optimizer", "cmaes_schema"): "pso_decpomdp.optimizers.cmaes.CMAES",
     ("optimizer", "dice_schema"): "pso_decpomdp.optimizers.dice.DICE",
     ("optimizer", "dp_jesp_schema"): "pso_decpomdp.planners.dp_jesp.DPJESP",
+    ("optimizer", "memetic_schema"): "pso_decpomdp.planners.memetic.Memetic",
 }
 
 SCHEMAS: dict[tuple[str | None, str], type] = {

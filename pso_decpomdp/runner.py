@@ -43,7 +43,15 @@ class TrialResult:
     error: str = ""  # the exception of a failed trial
 
 
-HISTORY_COLUMNS = ["iteration", "n_evaluations", "best_fitness", "mean_fitness", "best_so_far"]
+HISTORY_COLUMNS = [
+    "iteration", "n_evaluations", "best_fitness", "mean_fitness", "best_so_far", "restart"
+]
+
+
+def restarts_of(state: Any) -> int:
+    """Runs the searcher has restarted so far (0 for a searcher that never restarts;
+    optimizers/restarts.py, CMA-ES's IPOP, JESP's random restarts)."""
+    return int(getattr(state, "restarts", 0))
 
 
 def trial_streams(seed: int, trial: int) -> tuple[np.random.Generator, np.random.Generator]:
@@ -112,7 +120,7 @@ def optimize(
     start = time.perf_counter()
     rng_ask, rng_eval = trial_streams(seed, trial)
     state = optimizer.init(policy.n_params, rng_ask)
-    rows: list[tuple[int, int, float, float, float]] = []
+    rows: list[tuple[int, int, float, float, float, int]] = []
     paths = []
     n_evaluations = n_nonfinite = 0
     record = set(record_iterations) if hasattr(problem, "paths") else set()
@@ -126,7 +134,8 @@ def optimize(
         n_nonfinite += bad
         finite = fitness[np.isfinite(fitness)]
         mean = float(finite.mean()) if finite.size else -np.inf
-        rows.append((iteration, n_evaluations, float(fitness.max()), mean, state.best_fitness))
+        rows.append((iteration, n_evaluations, float(fitness.max()), mean,
+                     state.best_fitness, restarts_of(state)))
         if iteration in record:
             frame = problem.paths(policy, state.best_position[None, :])
             paths.append(frame.assign(iteration=iteration))

@@ -68,7 +68,7 @@ def main() -> None:
         best, median, cpu = time_calls(
             partial(variant.evaluate, policy, params, None), repeats
         )
-        optimizer = PSO(n_particles=N_PARTICLES)
+        optimizer = PSO(n_particles=N_PARTICLES, w=0.4, c1=0.8, c2=0.6)
         trial = np.inf
         for _ in range(trials):  # the same trial; keep the least disturbed run
             start = time.perf_counter()
@@ -78,7 +78,7 @@ def main() -> None:
     # The optimizer's own share of a trial: ask/tell without any rollout.
     pso_only = np.inf
     for _ in range(3):
-        optimizer, rng = PSO(n_particles=N_PARTICLES), np.random.default_rng(1)
+        optimizer, rng = PSO(n_particles=N_PARTICLES, w=0.4, c1=0.8, c2=0.6), np.random.default_rng(1)
         state = optimizer.init(policy.n_params, rng)
         start = time.perf_counter()
         for _ in range(ITERATIONS):

@@ -26,6 +26,7 @@ from pso_decpomdp.optimizers.dice import DICE
 from pso_decpomdp.optimizers.jesp import JESP
 from pso_decpomdp.optimizers.pso import PSO
 from pso_decpomdp.optimizers.random_search import RandomSearch
+from pso_decpomdp.optimizers.restarts import Restarting, RestartRule
 from pso_decpomdp.planners.dp_jesp import DPJESP
 from pso_decpomdp.policies.tabular import TabularPolicy
 from pso_decpomdp.problems.dec_tiger import DecTiger
@@ -109,6 +110,15 @@ CASES = [
          TableDistance(), TABLE_PARAMS, 333),
     Case("dice", lambda: DICE(n_samples=20, n_best=4, iterations=None, table_shapes=SHAPES),
          TableDistance(), TABLE_PARAMS, 333),
+    # Restarts (optimizers/restarts.py): short stalls, so every budget sees several.
+    Case("pso_restarts", lambda: Restarting(PSO(n_particles=8), RestartRule(
+        stall=3, population_factor=2.0)), Sphere(), 5, 203),
+    Case("dice_restarts", lambda: Restarting(DICE(
+        n_samples=20, n_best=4, alpha=0.8, table_shapes=SHAPES),
+        RestartRule(stall=2, tolerance=0.05, population_factor=1.5)),
+        TableDistance(), TABLE_PARAMS, 333),
+    Case("cmaes_restarts", lambda: Restarting(CMAES(popsize=6), RestartRule(stall=4)),
+         Sphere(), 5, 403),
     Case("dp_jesp", lambda: DPJESP(TIGER.model, TIGER.horizon, table_shapes=TIGER_SHAPES),
          DecTigerTables(), TIGER_PARAMS, 23),
 ]

@@ -1,7 +1,7 @@
 # @package _global_
 # The paper's navigation setting (SPEC §3, §6): 100 trials of 2000 particles x 100
-# iterations; PSO's defaults are already w=0.4, c1=0.8, c2=0.6. Both cores: about
-# 1 minute per 100 trials.
+# iterations; PSO's w=0.4, c1=0.8, c2=0.6 are in tuned/navigation_pso.yaml. Both
+# cores: about 1 minute per 100 trials.
 trials: 100
 iterations: 100
 n_particles: 2000

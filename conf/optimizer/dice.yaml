@@ -1,5 +1,6 @@
 # DICE: cross-entropy search over action tables (Oliehoek, Kooij & Vlassis 2008;
-# MADP's DICEPSPlanner defaults). Selects policy=tabular. One trial is one restart.
+# MADP's DICEPSPlanner). Selects policy=tabular. A collapsed distribution restarts
+# with twice the samples and elite (as IPOP does) until the run's budget is spent.
 defaults:
   - dice_schema
   - override /policy@_global_.policy: tabular
@@ -9,4 +10,10 @@ _target_: pso_decpomdp.optimizers.dice.DICE
 n_samples: 50          # N: joint tables sampled per iteration
 n_best: 10             # Nb: the best ones the distribution is fitted to
 alpha: 0.3             # learning rate: xi <- (1 - alpha) xi + alpha freq
-iterations: 50         # budget N x iterations; null = the run's evaluations
+iterations: null       # null = the run's evaluations; a number: budget N x iterations
+restart:               # optimizers/restarts.py
+  stall: 100           # restart after this many iterations without a better best
+  converged: true      # ... or when every history's top action has p >= 1 - tolerance
+  tolerance: 0.001
+  population_factor: 2.0   # N and Nb grow by this at each restart
+  max_population: 3200

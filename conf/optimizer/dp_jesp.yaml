@@ -8,3 +8,4 @@ defaults:
 
 _target_: pso_decpomdp.planners.dp_jesp.DPJESP
 max_cells: 50000000    # refuse a best response needing more belief entries than this
+restart: null          # its own restarts (optimizers/restarts.py is the shared rule)

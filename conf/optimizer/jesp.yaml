@@ -8,3 +8,4 @@ defaults:
 _target_: pso_decpomdp.optimizers.jesp.JESP
 batch_size: 65536          # candidate tables evaluated per iteration
 max_candidates: 20000000   # refuse a best response over more tables than this
+restart: null          # its own restarts (optimizers/restarts.py is the shared rule)

@@ -5,3 +5,4 @@ defaults:
 
 _target_: pso_decpomdp.optimizers.random_search.RandomSearch
 init_position: 1.0     # draws are U(-a, a), PSO's initial distribution
+restart: null          # draws never converge: nothing to restart

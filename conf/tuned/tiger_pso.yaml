@@ -1,8 +1,10 @@
 # @package _global_
 # PSO hyperparameters for problem=tiger (the paper does not give them). With the
 # budget in budget/tiger.yaml they reproduce the paper's picture: see the README,
-# "The paper check". Command-line overrides still win.
+# "The paper check". One swarm per trial, as in the paper. Overrides still win.
 optimizer:
   w: 0.7
   c1: 1.5
   c2: 1.5
+  init_position: 1.0
+  restart: null

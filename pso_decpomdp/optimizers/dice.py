@@ -72,10 +72,11 @@ class DICE:
     n_samples: int = 50
     n_best: int = 10
     alpha: float = 0.3
-    iterations: int | None = 50
+    iterations: int | None = None
     table_shapes: tuple[tuple[int, int], ...] = ()
 
     needs_tables = True
+    population_keys = ("n_samples", "n_best")  # what a restart may grow (restarts.py)
     budget_hint = ": n_samples x optimizer.iterations (optimizer.iterations=null gives the "\
         "run's evaluations instead)"
 
@@ -102,6 +103,12 @@ class DICE:
         check_table_params(n_params, self.table_shapes)
         uniform = tuple(np.full((h, a), 1.0 / a) for h, a in self.table_shapes)
         return DICEState(uniform, np.zeros(n_params), -np.inf, 0)
+
+    def converged(self, state: DICEState, tolerance: float) -> bool:
+        """The distribution has collapsed: every history's most likely action has
+        probability at least 1 - ``tolerance``, so samples repeat one table."""
+        return all(bool((xi.max(axis=1) >= 1 - tolerance).all())
+                   for xi in state.probabilities)
 
     def ask(self, state: DICEState, rng: np.random.Generator) -> tuple[np.ndarray, DICEState]:
         return sample_tables(state.probabilities, self.n_samples, rng), state

@@ -77,15 +77,17 @@ class PSO:
     """
 
     n_particles: int
-    w: float = 0.4
-    c1: float = 0.8
-    c2: float = 0.6
+    w: float = 0.7298  # Clerc & Kennedy's constriction constants (chi = 0.7298,
+    c1: float = 1.49618  # phi = 4.1): a swarm that converges without collapsing at
+    c2: float = 1.49618  # once; the paper's navigation setting is tuned/navigation_pso
     topology: str = "global"
     ring_radius: int = 1
     init_position: float = 1.0
     init_velocity: float = 0.1
     velocity_clamp: float | None = None
     position_bound: float | None = None
+
+    population_keys = ("n_particles",)  # what a restart may grow (optimizers/restarts.py)
 
     def __post_init__(self) -> None:
         check_positive("n_particles", self.n_particles, integer=True)
@@ -118,6 +120,12 @@ class PSO:
             best_fitness=-np.inf,
             iteration=0,
         )
+
+    def converged(self, state: PSOState, tolerance: float) -> bool:
+        """The swarm has collapsed: it spans less than ``tolerance`` in every
+        coordinate and no velocity component is as large (it has stopped moving)."""
+        spread = np.ptp(state.position, axis=0).max()
+        return bool(spread < tolerance and np.abs(state.velocity).max() < tolerance)
 
     def ask(self, state: PSOState, rng: np.random.Generator) -> tuple[np.ndarray, PSOState]:
         """Positions to evaluate: the initial swarm first, then one move per call."""

@@ -161,6 +161,18 @@ class BestResponse:
         return children.reshape(n_nodes * n_a * n_o, n_g * n_c, n_s)
 
 
+def check_cells(responses: list[BestResponse], max_cells: int, horizon: int) -> None:
+    """Raise ValueError (naming max_cells) if a best response would need more belief
+    entries than ``max_cells``."""
+    for response in responses:
+        if response.cells() > max_cells:
+            raise ValueError(
+                f"max_cells ({max_cells:,}) is too small: agent "
+                f"{response.agent}'s best response at horizon {horizon} needs "
+                f"{response.cells():,} belief entries; lower the horizon"
+            )
+
+
 @dataclass(frozen=True)
 class DPJESP:
     """Args: model, horizon, discount (from the CLI: the planner role), max_cells
@@ -179,13 +191,7 @@ class DPJESP:
     def __post_init__(self) -> None:
         object.__setattr__(self, "table_shapes", table_shapes_of(self.table_shapes, "dp_jesp"))
         check_positive("max_cells", self.max_cells, integer=True)
-        for response in self.responses:
-            if response.cells() > self.max_cells:
-                raise ValueError(
-                    f"max_cells ({self.max_cells:,}) is too small: agent "
-                    f"{response.agent}'s best response at horizon {self.horizon} needs "
-                    f"{response.cells():,} belief entries; lower the horizon"
-                )
+        check_cells(self.responses, self.max_cells, self.horizon)
 
     @property
     def responses(self) -> list[BestResponse]:

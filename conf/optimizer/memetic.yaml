@@ -1,0 +1,20 @@
+# Memetic search (planners/memetic.py): DICE's samples, the best polished by
+# alternating best responses (the DP-JESP step) with the model. Selects policy=tabular.
+# Its best responses are work the evaluation count does not see: compare it by time.
+defaults:
+  - memetic_schema
+  - override /policy@_global_.policy: tabular
+  - _self_
+
+_target_: pso_decpomdp.planners.memetic.Memetic
+n_samples: 50          # DICE's N: joint tables sampled per iteration
+n_best: 10             # DICE's Nb: the best ones the distribution is fitted to
+alpha: 0.3             # DICE's learning rate
+n_polish: 1            # best samples polished to a local optimum per iteration
+max_cells: 50000000    # refuse a best response needing more belief entries than this
+restart:               # optimizers/restarts.py: a collapsed distribution starts again
+  stall: 100
+  converged: true
+  tolerance: 0.001
+  population_factor: 2.0
+  max_population: 3200
