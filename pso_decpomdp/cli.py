@@ -22,7 +22,7 @@ from pso_decpomdp import callbacks, limits, rundir, signals
 from pso_decpomdp.checkpoint import ResumeError, TrialStore
 from pso_decpomdp.config import register_schemas
 from pso_decpomdp.io import atomic_write_csv, atomic_write_npz
-from pso_decpomdp.optimizers.restarts import RestartRule, with_restarts
+from pso_decpomdp.optimizers.restarts import RestartRule, searcher_of, with_restarts
 from pso_decpomdp.policies.base import TABLES, searched_kind
 from pso_decpomdp.problems.base import policy_form
 from pso_decpomdp.runner import results_frames, run_trials, worker_count
@@ -211,7 +211,7 @@ def trial_budget(cfg: DictConfig, optimizer) -> int:
     if own is not None:
         if cfg.evaluations is not None:
             raise ConfigError(
-                f"evaluations: {type(optimizer).__name__} fixes its own budget "
+                f"evaluations: {type(searcher_of(optimizer)).__name__} fixes its own budget "
                 f"({own:,} policies per trial){getattr(optimizer, 'budget_hint', '')}; "
                 "leave evaluations=null"
             )

@@ -60,6 +60,7 @@ def main(argv: list[str] | None = None) -> int:
         StudyError,
         load_study,
         parse_size,
+        searcher_budgets,
         study_path,
     )
     from pso_decpomdp.report.leaderboard import update_readme, write_leaderboard
@@ -88,7 +89,7 @@ def main(argv: list[str] | None = None) -> int:
     start = time.perf_counter()
     failures = []
     for searcher in [] if args.report_only else study.searchers:
-        for budget in study.budgets:
+        for budget in searcher_budgets(study, searcher):
             command = multirun_overrides(plan, searcher, budget, root, launcher)
             if not command:
                 continue

@@ -93,6 +93,8 @@ def test_schema_fields_are_the_constructor_arguments(group, option):
     if getattr(target, "needs_model", False):
         passed |= {"model", "horizon", "discount"}
     arguments = set(inspect.signature(target).parameters) - passed
+    if group == "optimizer":  # the CLI's restart wrapper (optimizers/restarts.py)
+        arguments.add("restart")
     assert {f.name for f in fields(schema)} - {"_target_"} == arguments
 
 
@@ -106,5 +108,13 @@ def test_yaml_values_are_the_library_defaults(group, option):
 
     text, schema = schema_of(group, option)
     defaults = OmegaConf.to_container(OmegaConf.structured(schema))
-    for key in set(text) - {"defaults"}:
+    for key in set(text) - {"defaults", "restart"}:
         assert text[key] == defaults[key], f"{group}/{option}.yaml: {key}"
+    if isinstance(text.get("restart"), dict):  # a searcher's own restart rule: every
+        assert set(text["restart"]) == set(defaults_of_restart())  # option, spelled out
+
+
+def defaults_of_restart():
+    from pso_decpomdp.config import RestartConfig
+
+    return {f.name for f in fields(RestartConfig)}

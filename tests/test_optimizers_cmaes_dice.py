@@ -104,7 +104,7 @@ def test_dice_moves_xi_towards_the_best_samples_by_alpha():
 def test_dice_with_madps_defaults_reaches_the_dec_tiger_h3_optimum():
     problem = DecTiger(horizon=3)
     policy = TabularPolicy(2, problem.n_histories, problem.n_actions)
-    opt = DICE(table_shapes=policy.table_shapes)
+    opt = DICE(iterations=50, table_shapes=policy.table_shapes)  # MADP's 50 x 50
     result = optimize(0, 0, problem, policy, opt, opt.evaluation_budget)
     assert result.n_evaluations == 2500
     assert result.best_fitness == pytest.approx(5.190812, abs=1e-6)
@@ -146,7 +146,8 @@ def test_a_planner_needs_a_finite_model():
 
 @pytest.mark.parametrize(
     "overrides, budget",
-    [([], 200 * 50), (["evaluations=777"], 777), (["optimizer=dice"], 50 * 50),
+    [([], 200 * 50), (["evaluations=777"], 777), (["optimizer=dice", "optimizer.iterations=50"], 50 * 50),
+     (["optimizer=dice"], 200 * 50),
      (["optimizer=dice", "optimizer.iterations=null", "evaluations=123"], 123),
      (["optimizer=brute_force", "problem.horizon=2"], 3**3 * 3**3)],
 )
@@ -160,7 +161,7 @@ def test_trial_budget(overrides, budget):
 def test_a_fixed_budget_and_evaluations_together_are_refused():
     with initialize_config_module("pso_decpomdp.conf", version_base="1.3"):
         cfg = compose("config", overrides=["problem=dectiger", "optimizer=dice",
-                                           "evaluations=100"])
+                                           "optimizer.iterations=50", "evaluations=100"])
     _, _, optimizer = cli.build(cfg)
     with pytest.raises(cli.ConfigError, match="evaluations: DICE fixes its own budget"):
         cli.trial_budget(cfg, optimizer)

@@ -55,7 +55,7 @@ def test_history_is_consistent_with_the_budget():
     frames = study(1)
     it = frames["iterations"]
     assert list(it.columns) == ["problem", "optimizer", "trial", "iteration", "n_evaluations",
-                                "best_fitness", "mean_fitness", "best_so_far"]
+                                "best_fitness", "mean_fitness", "best_so_far", "restart"]
     for _, rows in it.groupby("trial"):
         assert list(rows.n_evaluations) == [6, 12, 18, 24, 30]
         assert rows.best_so_far.is_monotonic_increasing

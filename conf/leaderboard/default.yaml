@@ -1,11 +1,12 @@
 # The benchmark leaderboard (make leaderboard; README "The benchmark leaderboard").
 # Every searcher on every cell, at equal budgets of evaluated policies per trial.
 # Read by pso_decpomdp/leaderboard/study.py (schema: Study); not a decpomdp-pso group.
-version: 1            # bump when a change here should not resume older results
+version: 2            # bump when a change here should not resume older results
 name: default
 seed: 0               # root seed of every job (trial i: SeedSequence(seed, (i,)))
 trials: 10            # trials per (cell, searcher, budget)
-budgets: [10000, 30000]    # evaluated policies per trial (1e5 did not fit: see README)
+trials_at: {100000: 5}     # fewer trials at the largest budget
+budgets: [10000, 30000, 100000]    # evaluated policies per trial
 n_jobs: 2             # jobs in parallel (joblib launcher; each job runs its trials in order)
 tuned: default        # apply conf/tuned/leaderboard/default_<searcher>.yaml where it exists
 
@@ -120,10 +121,23 @@ searchers:
     optimizer: random
     policy: fsc
     population: 50
-  # Not here: DP-JESP (optimizer=dp_jesp). Its unit of work is one best response, a
-  # dynamic program over all of an agent's tables, not one evaluated policy, so an
-  # equal budget of evaluated policies would not be an equal budget; see README
-  # "Finite Dec-POMDPs" for its results.
+  # The planners: they plan with the model. DP-JESP's unit of work is one best
+  # response (a dynamic program over an agent's histories), not one evaluated
+  # policy, so it runs at its own budgets of best responses; the memetic search's
+  # polishing is work the count does not see. The equal-time view of the report
+  # (wall seconds per trial) is where they are ranked with everyone.
+  - name: memetic
+    optimizer: memetic
+    policy: tabular
+    population: 50
+    population_keys: [optimizer.n_samples, n_particles]
+    max_belief_cells: 50000000   # optimizer.max_cells: refused above
+  - name: dp_jesp
+    optimizer: dp_jesp
+    policy: tabular
+    population: 1        # one best response per evaluated joint policy
+    budgets: [100, 1000, 3000]
+    max_belief_cells: 50000000
 
 # make tune: every searcher gets the same effort on the same cells; the leaderboard
 # marks these cells (the values are fitted there) and reports on all the others too.

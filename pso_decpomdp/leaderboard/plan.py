@@ -30,6 +30,8 @@ from pso_decpomdp.leaderboard.study import (
     Searcher,
     Study,
     StudyError,
+    job_trials,
+    searcher_budgets,
     searcher_population,
     size_limit,
     tuned_path,
@@ -40,7 +42,7 @@ from pso_decpomdp.leaderboard.study import (
 # Bumped when the layout of a study's results changes: older directories are refused.
 RESULTS_FORMAT = 1
 # Settings that change results: a results directory with others is another study.
-IDENTITY_KEYS = ("version", "name", "seed", "trials", "budgets")
+IDENTITY_KEYS = ("version", "name", "seed", "trials", "trials_at", "budgets")
 
 
 @dataclass(frozen=True)
@@ -57,6 +59,7 @@ class PlannedCell:
     horizon: int | None = None
     joint_policies_log10: float | None = None  # log10 prod_i A_i^H_i
     best_response_log10: float | None = None  # log10 max_i A_i^H_i
+    belief_cells_log10: float | None = None  # log10 of DP-JESP's largest belief level
     work: int | None = None  # dense multiply-adds of one exact evaluation
 
 
@@ -95,6 +98,17 @@ def exact_work(n_states: int, n_joint_observations: int, horizon: int) -> int:
     """
     steps = sum(n_joint_observations**t for t in range(horizon - 1))
     return n_states * n_states * n_joint_observations * steps
+
+
+def belief_cells_log10(model, horizon: int) -> float:
+    """log10 of the largest last belief level of a DP best response at ``horizon``:
+    max_i (|A_i| |Omega_i|)^(h-1) prod_{j != i} |Omega_j|^(h-1) |S| (planners/dp_jesp)."""
+    omega, actions = model.n_observations, model.n_actions
+    total = sum(log10(o) for o in omega)
+    return max(
+        (horizon - 1) * (log10(a) + total) + log10(len(model.start))
+        for a in actions
+    )
 
 
 def finite_cells(study: Study) -> list[PlannedCell]:
@@ -136,6 +150,7 @@ def finite_cells(study: Study) -> list[PlannedCell]:
                     horizon=h,
                     joint_policies_log10=sum(tables),
                     best_response_log10=max(tables),
+                    belief_cells_log10=belief_cells_log10(model, h),
                     work=work,
                 )
             )
@@ -175,6 +190,8 @@ def exclusion(searcher: Searcher, budget: int, cell: PlannedCell) -> str | None:
     limits = (
         ("max_joint_policies", cell.joint_policies_log10, "joint policies"),
         ("max_best_response", cell.best_response_log10, "tables in one best response"),
+        ("max_belief_cells", cell.belief_cells_log10, "belief entries in one best "
+         "response"),
     )
     for key, size_log10, what in limits:
         limit = size_limit(getattr(searcher, key), budget)
@@ -202,7 +219,7 @@ def make_plan(study: Study) -> Plan:
             )
     jobs, excluded = [], []
     for searcher in study.searchers:
-        for budget in study.budgets:
+        for budget in searcher_budgets(study, searcher):
             for cell in cells:
                 reason = exclusion(searcher, budget, cell)
                 if reason is not None:
@@ -215,7 +232,7 @@ def make_plan(study: Study) -> Plan:
                     Job(
                         searcher=searcher.name, budget=budget, cell=cell.name,
                         directory=f"{multirun_name(searcher, budget)}/{cell.name}",
-                        trials=searcher.trials or study.trials,
+                        trials=job_trials(study, searcher, budget),
                     )
                 )
     return Plan(study, cells, jobs, excluded)
@@ -281,7 +298,7 @@ def multirun_overrides(
         *tuned,
         *(f"{key}={population}" for key in searcher.population_keys),
         f"iterations={budget // population}",
-        f"trials={searcher.trials or study.trials}",
+        f"trials={job_trials(study, searcher, budget)}",
         f"seed={study.seed}",
         "n_jobs=1",
         "quiet=true",

@@ -65,8 +65,10 @@ class Searcher:
     population: int = 50  # candidates per iteration (a tuned n_particles wins)
     population_keys: list[str] = field(default_factory=lambda: ["n_particles"])
     trials: int | None = None  # e.g. 1 for a deterministic search
+    budgets: list[int] | None = None  # its own budgets (a planner's unit is not a policy)
     max_joint_policies: str | None = None  # "budget" or a number: where it can finish
     max_best_response: str | None = None  # "budget" or a number (JESP-like)
+    max_belief_cells: str | None = None  # a number: DP best responses (DP-JESP-like)
     overrides: list[str] = field(default_factory=list)
     search_space: dict[str, str] = field(default_factory=dict)  # Optuna sweeper syntax
 
@@ -88,6 +90,7 @@ class Study:
     name: str = MISSING
     seed: int = 0
     trials: int = 10
+    trials_at: dict[int, int] = field(default_factory=dict)  # budget -> trials there
     budgets: list[int] = MISSING
     n_jobs: int = 2  # parallel jobs of the joblib launcher
     tuned: str | None = None  # conf/tuned/leaderboard/<tuned>_<searcher>.yaml, or none
@@ -146,8 +149,9 @@ def check_study(study: Study, path: Path) -> None:
     where = f"{path.name}:"
     if not study.budgets or any(b < 1 for b in study.budgets):
         raise StudyError(f"{where} budgets must be positive counts, got {study.budgets}")
-    if study.trials < 1:
-        raise StudyError(f"{where} trials must be >= 1, got {study.trials}")
+    if study.trials < 1 or any(t < 1 for t in study.trials_at.values()):
+        raise StudyError(f"{where} trials must be >= 1, got {study.trials} "
+                         f"(trials_at: {dict(study.trials_at)})")
     known = benchmarks.instances()
     if study.finite.instances != "all":
         if not isinstance(study.finite.instances, list):
@@ -181,7 +185,7 @@ def check_study(study: Study, path: Path) -> None:
                 f"{key}.policy: unknown policy {s.policy!r} "
                 f"(conf/policy has: {', '.join(policies)})"
             )
-        for limit in ("max_joint_policies", "max_best_response"):
+        for limit in ("max_joint_policies", "max_best_response", "max_belief_cells"):
             value = getattr(s, limit)
             if value is not None and str(value) != BUDGET:
                 try:
@@ -193,12 +197,25 @@ def check_study(study: Study, path: Path) -> None:
         population = searcher_population(s, study.tuned)
         if population < 1:
             raise StudyError(f"{key}.population must be >= 1, got {population}")
-        for budget in study.budgets:
+        if s.budgets is not None and (not s.budgets or any(b < 1 for b in s.budgets)):
+            raise StudyError(f"{key}.budgets must be positive counts, got {s.budgets}")
+        for budget in searcher_budgets(study, s):
             if budget < population:
                 raise StudyError(
                     f"{key}: budget {budget} is below one population "
                     f"({population} candidates per iteration)"
                 )
+
+
+def searcher_budgets(study: Study, searcher: Searcher) -> list[int]:
+    """The budgets ``searcher`` runs at: its own, else the study's."""
+    return list(searcher.budgets) if searcher.budgets is not None else list(study.budgets)
+
+
+def job_trials(study: Study, searcher: Searcher, budget: int) -> int:
+    """Trials of one (searcher, budget): the searcher's own count (a deterministic
+    search), else the study's count at that budget, else the study's count."""
+    return searcher.trials or study.trials_at.get(budget, study.trials)
 
 
 def tuned_path(tuned: str | None, searcher: str) -> Path | None:

@@ -151,3 +151,8 @@ class Restarting:
 def with_restarts(searcher: Any, rule: RestartRule | None) -> Any:
     """``searcher`` itself when ``rule`` is None, else the restarting wrapper."""
     return searcher if rule is None else Restarting(searcher, rule)
+
+
+def searcher_of(optimizer: Any) -> Any:
+    """The searcher inside a restarting wrapper, or ``optimizer`` itself (for names)."""
+    return optimizer.searcher if isinstance(optimizer, Restarting) else optimizer

@@ -9,8 +9,11 @@ start but only from where they start. Here each iteration
 2. after the runner has scored them, takes the ``n_polish`` best (not polished before
    in this run) and polishes each: best responses agent after agent
    (planners/dp_jesp.py, ``BestResponse``) until a full round brings no strict
-   improvement; the polished table replaces its start in what DICE is fitted to, with
-   its exact value (Lamarckian: the distribution learns from the local optima);
+   improvement. With ``lamarckian`` the polished table replaces its start in what
+   DICE is fitted to, with its exact value; by default DICE learns from its own
+   samples only (on boxPushing h3 every polished start lands in the 18.3 equilibrium,
+   and a distribution fitted to it never finds the 66.1 optimum that DICE's own
+   samples approach);
 3. asks the runner to evaluate the polished tables at the head of the next batch, so
    the trial's best, like every searcher's, is a policy the runner has scored.
 
@@ -72,6 +75,7 @@ def polish(
 class Memetic:
     """Args: model, horizon, discount, table_shapes (from the CLI); n_samples,
     n_best, alpha (DICE's); n_polish (best samples polished per iteration);
+    lamarckian (DICE is fitted to the polished tables instead of their starts);
     max_cells (refuse a best response needing more belief entries)."""
 
     model: TabularDecPOMDP = field(repr=False)
@@ -81,6 +85,7 @@ class Memetic:
     n_best: int = 10
     alpha: float = 0.3
     n_polish: int = 1
+    lamarckian: bool = False
     max_cells: int = 50_000_000
     table_shapes: tuple[tuple[int, int], ...] = ()
 
@@ -149,7 +154,8 @@ class Memetic:
                 continue
             seen.append(key)
             table, value = polish(self.responses, blocks, samples[row])
-            samples[row], scores[row] = table, value
+            if self.lamarckian:
+                samples[row], scores[row] = table, value
             polished.append(table)
         inner = self.dice.tell(state.inner, samples, scores)
         pending = np.array(polished).reshape(len(polished), candidates.shape[1])

@@ -29,6 +29,8 @@ from pso_decpomdp.report.leaderboard.tables import (
     BASELINE,
     best_and_tests,
     cell_summary,
+    equal_time,
+    equal_time_headline,
     headline,
     normalized_scores,
 )
@@ -58,8 +60,10 @@ def tables(board: Leaderboard) -> dict[str, pd.DataFrame]:
     merged = summary.merge(tests, on=["cell", "budget", "searcher"], how="left").merge(
         scores, on=["cell", "budget", "searcher"], how="left"
     )
+    view = equal_time(summary)
     return {"summary": merged, "headline": headline(summary, tests, scores),
-            "scores": scores, "stats": summary}
+            "scores": scores, "stats": summary, "equal_time": view,
+            "equal_time_headline": equal_time_headline(view)}
 
 
 def budget_table(summary: pd.DataFrame, budget: int, tuning: set[str]) -> str:
@@ -124,6 +128,23 @@ def largest_gaps(summary: pd.DataFrame, budget: int, n: int = 5) -> pd.DataFrame
     frame = pd.DataFrame(rows, columns=["cell", "optimum", "best found", "by",
                                         "relative gap"])
     return frame.sort_values("relative gap", ascending=False).head(n)
+
+
+def equal_time_markdown(head: pd.DataFrame) -> str:
+    """The equal-time headline (equal_time.csv has every cell)."""
+    text = (
+        "Evaluated policies are not an equal cost: DP-JESP's unit is a best "
+        "response, and the memetic search polishes with best responses the count "
+        "does not see. Here every searcher gets the same wall seconds per trial (one "
+        "core each): its largest budget whose mean time per trial fits the limit. "
+        "Best on: the highest median within the limit (ties count for each); at "
+        "optimum: cells where that median reaches the published optimum. Per cell: "
+        "equal_time.csv.\n\n"
+    )
+    if head.empty:
+        return text + "No finished trials.\n"
+    shown = head.assign(searcher=head["searcher"].map(figures.searcher_name))
+    return text + markdown_table(shown)
 
 
 def summary_markdown(board: Leaderboard, result: dict[str, pd.DataFrame]) -> str:
@@ -196,6 +217,7 @@ def write_leaderboard(
         ("results", board.trials),
         ("summary", result["summary"]),
         ("headline", result["headline"]),
+        ("equal_time", result["equal_time"]),
         ("excluded", pd.DataFrame(board.plan["excluded"],
                                   columns=["searcher", "budget", "cell", "reason"])),
     ):
@@ -223,6 +245,7 @@ def write_leaderboard(
     parts += ["## Settings\n", settings_markdown(board), "## Headline\n",
               summary_markdown(board, result)]
     parts.append(f"![Normalized score per cell and searcher]({HEATMAP}.png)\n")
+    parts += ["## Equal time\n", equal_time_markdown(result["equal_time_headline"])]
     parts.append("![Performance profile](leaderboard_profile.png)\n")
     for budget in board.budgets:
         parts.append(

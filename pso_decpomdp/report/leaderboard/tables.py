@@ -157,3 +157,52 @@ def headline(
         )
     return pd.DataFrame(rows).sort_values(["budget", "sole_best_on", "best_on"],
                                           ascending=[True, False, False])
+
+
+TIME_LIMITS = (1.0, 10.0, 100.0)  # wall seconds per trial of the equal-time view
+
+
+def equal_time(summary: pd.DataFrame, limits=TIME_LIMITS) -> pd.DataFrame:
+    """The equal-time view: per (time limit, cell, searcher), the searcher's largest
+    budget whose mean wall time per trial fits in the limit, and its median and
+    share at the optimum there.
+
+    Evaluated policies are not an equal cost across searchers: a planner's best
+    response or the memetic search's polishing is work the count does not see. Wall
+    seconds per trial (every trial runs on one core) are. ``is_best``: the highest
+    median on the cell within the limit (ties, within the optimum's rounding, count
+    for each); searchers with no budget that fits are left out of that limit.
+    """
+    rows = []
+    for limit in limits:
+        for (cell, searcher), part in summary.groupby(["cell", "searcher"], sort=False):
+            fits = part[(part["wall_time_s"] <= limit) & (part["n_trials"] > 0)]
+            if fits.empty:
+                continue
+            row = fits.loc[fits["budget"].idxmax()]
+            rows.append({"time_limit_s": limit, "cell": cell, "searcher": searcher,
+                         "budget": int(row["budget"]), "wall_time_s": row["wall_time_s"],
+                         "median": row["median"], "median_rel_gap": row["median_rel_gap"],
+                         "share_at_optimum": row["share_at_optimum"]})
+    columns = ["time_limit_s", "cell", "searcher", "budget", "wall_time_s", "median",
+               "median_rel_gap", "share_at_optimum", "is_best"]
+    view = pd.DataFrame(rows, columns=columns[:-1])
+    if view.empty:
+        return view.assign(is_best=pd.Series(dtype=bool))[columns]
+    top = view.groupby(["time_limit_s", "cell"])["median"].transform("max")
+    tol = benchmarks.OPTIMUM_RTOL * np.maximum(1.0, top.abs())
+    return view.assign(is_best=(top - view["median"]) <= tol)[columns]
+
+
+def equal_time_headline(view: pd.DataFrame) -> pd.DataFrame:
+    """Per (time limit, searcher): cells it ran within the limit, cells where it is
+    best, cells where its median trial reached the optimum."""
+    rows = []
+    for (limit, searcher), part in view.groupby(["time_limit_s", "searcher"], sort=False):
+        rows.append({"time_limit_s": limit, "searcher": searcher, "cells": len(part),
+                     "best_on": int(part["is_best"].sum()),
+                     "median_at_optimum": int((part["median_rel_gap"] <= 1e-6).sum())})
+    columns = ["time_limit_s", "searcher", "cells", "best_on", "median_at_optimum"]
+    frame = pd.DataFrame(rows, columns=columns)
+    return frame.sort_values(["time_limit_s", "best_on", "median_at_optimum"],
+                             ascending=[True, False, False])
