@@ -51,18 +51,22 @@ def test_default_study_cells_follow_the_declared_rule():
     for inst in ("dectiger", "GridSmall", "broadcastChannel", "recycling"):
         assert [f"{inst}-h{h}" for h in (2, 3, 4, 5)] == [
             n for n in names if n.startswith(inst + "-")]
-    # Too costly (work above 1e5) or no published optimum: left out.
-    assert "oneDoor_2_7_0.20_0.00_0_2-h3" in names  # work 84,500
-    assert "oneDoor_2_7_0.20_0.00_0_2-h4" not in names  # work 354,900
-    assert "boxPushingUAI07-h2" not in names  # work 250,000
-    assert "fireFighting_2_3_3-h2" not in names  # work 746,496
+    # The 33 cells up to h = 5 with a published optimum and work <= 3e8; too costly
+    # (work above 3e8) or no published optimum: left out.
+    finite = [c for c in plan.cells if c.work is not None]
+    assert len(finite) == 33
+    assert {"oneDoor_2_7_0.20_0.00_0_2-h4", "boxPushingUAI07-h4", "Mars-h3",
+            "fireFighting_2_3_3-h5", "Grid3x3corners-h3"} <= set(names)
+    assert "Grid3x3corners-h4" not in names  # work 3.5e9
+    assert "Mars-h4" not in names  # work 1.7e10
     assert not any(n.startswith(("relay4", "fireFighting_2_4_3")) for n in names)
     assert {"tiger", "navigation-euclidean", "navigation-geodesic"} <= set(names)
     # Long horizons: finite-state controllers only.
     long = {"dectiger-h10", "GridSmall-h8", "recycling-h50", "broadcastChannel-h100"}
     assert long <= {c.name for c in plan.cells}
     assert all(c.policies == ["fsc"] for c in plan.cells if c.name in long)
-    assert study.trials >= 10 and len(study.budgets) == 2
+    assert study.trials >= 10 and study.budgets == [10000, 30000, 100000]
+    assert study.trials_at == {100000: 5}
     for cell in plan.cells:
         if cell.work is not None:
             assert cell.work <= study.finite.max_work and cell.optimum is not None

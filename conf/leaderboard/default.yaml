@@ -12,12 +12,13 @@ tuned: default        # apply conf/tuned/leaderboard/default_<searcher>.yaml whe
 
 # Cells from the bundled finite benchmarks: every instance at every horizon below whose
 # exact evaluation costs at most max_work dense multiply-adds per joint policy,
-# |S|^2 JO (1 + JO + ... + JO^(h-2)) (about 1e9 of them run per second here), and
-# that has a published optimum.
+# |S|^2 JO (1 + JO + ... + JO^(h-2)), and that has a published optimum. 3e8 admits
+# the 33 cells up to h = 5 (Mars h3 at 2.7e8 is the largest; the sparse evaluator
+# takes 0.01-0.2 ms per policy on them); Grid3x3corners h4 and Mars h4 stay out.
 finite:
   instances: all
   horizons: [2, 3, 4, 5]
-  max_work: 100000
+  max_work: 300000000
   needs_optimum: true
   policies: [mlp, tabular]
 

@@ -11,6 +11,7 @@ n_samples: 50          # DICE's N: joint tables sampled per iteration
 n_best: 10             # DICE's Nb: the best ones the distribution is fitted to
 alpha: 0.3             # DICE's learning rate
 n_polish: 1            # best samples polished to a local optimum per iteration
+n_explore: 1           # other samples polished too, at ranks rotating per iteration
 lamarckian: false      # true: DICE is fitted to the polished tables, not their starts
 max_cells: 50000000    # refuse a best response needing more belief entries than this
 restart:               # optimizers/restarts.py: a collapsed distribution starts again

@@ -7,7 +7,8 @@ start but only from where they start. Here each iteration
 
 1. samples ``n_samples`` joint tables from DICE's distribution (optimizers/dice.py);
 2. after the runner has scored them, takes the ``n_polish`` best (not polished before
-   in this run) and polishes each: best responses agent after agent
+   in this run) and ``n_explore`` others (at ranks that rotate with the iteration, so
+   early on they are as good as random starts) and polishes each: best responses agent after agent
    (planners/dp_jesp.py, ``BestResponse``) until a full round brings no strict
    improvement. With ``lamarckian`` the polished table replaces its start in what
    DICE is fitted to, with its exact value; by default DICE learns from its own
@@ -75,7 +76,9 @@ def polish(
 class Memetic:
     """Args: model, horizon, discount, table_shapes (from the CLI); n_samples,
     n_best, alpha (DICE's); n_polish (best samples polished per iteration);
-    lamarckian (DICE is fitted to the polished tables instead of their starts);
+    n_explore (samples at rotating ranks polished too: on boxPushing h3 the best
+    samples all climb to the 18.3 equilibrium and 3% of random starts to the 66.1
+    optimum); lamarckian (DICE is fitted to the polished tables instead of their starts);
     max_cells (refuse a best response needing more belief entries)."""
 
     model: TabularDecPOMDP = field(repr=False)
@@ -85,6 +88,7 @@ class Memetic:
     n_best: int = 10
     alpha: float = 0.3
     n_polish: int = 1
+    n_explore: int = 1
     lamarckian: bool = False
     max_cells: int = 50_000_000
     table_shapes: tuple[tuple[int, int], ...] = ()
@@ -97,8 +101,11 @@ class Memetic:
         dice = DICE(self.n_samples, self.n_best, self.alpha, None, self.table_shapes)
         object.__setattr__(self, "table_shapes", dice.table_shapes)  # checked, as ints
         check_positive("n_polish", self.n_polish, integer=True)
-        if self.n_polish > self.n_samples:
-            raise ValueError(f"n_polish must be <= n_samples, got {self.n_polish}")
+        if self.n_explore < 0:
+            raise ValueError(f"n_explore must be >= 0, got {self.n_explore}")
+        if self.n_polish + self.n_explore > self.n_samples:
+            raise ValueError(f"n_polish + n_explore must be <= n_samples, got "
+                             f"{self.n_polish} + {self.n_explore} > {self.n_samples}")
         check_positive("max_cells", self.max_cells, integer=True)
         check_cells(self.responses, self.max_cells, self.horizon)
 
@@ -146,9 +153,11 @@ class Memetic:
         samples = samples.copy()
         polished, seen = [], list(state.polished)
         blocks = table_blocks(self.table_shapes)
-        for row in np.argsort(-scores, kind="stable"):
-            if len(polished) == self.n_polish:
-                break
+        order = np.argsort(-scores, kind="stable")
+        rest = order[self.n_polish:]
+        shift = (state.iteration * self.n_explore) % len(rest) if len(rest) else 0
+        explore = np.roll(rest, -shift)[: self.n_explore]
+        for row in [*order[: self.n_polish], *explore]:
             key = samples[row].astype(np.int16).tobytes()
             if key in seen:
                 continue
