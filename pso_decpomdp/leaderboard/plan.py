@@ -298,6 +298,7 @@ def multirun_overrides(
         *tuned,
         *(f"{key}={population}" for key in searcher.population_keys),
         f"iterations={budget // population}",
+        "evaluations=null",  # the budget is population x iterations, whatever settings say
         f"trials={job_trials(study, searcher, budget)}",
         f"seed={study.seed}",
         "n_jobs=1",
