@@ -19,7 +19,7 @@ import pandas as pd
 import pytest
 import yaml
 
-from pso_decpomdp.checkpoint import TrialStore
+from pso_decpomdp.experiment.runner import optimize, run_trial, run_trials
 from pso_decpomdp.optimizers.brute_force import BruteForce
 from pso_decpomdp.optimizers.cmaes import CMAES
 from pso_decpomdp.optimizers.dice import DICE
@@ -28,9 +28,10 @@ from pso_decpomdp.optimizers.pso import PSO
 from pso_decpomdp.optimizers.random_search import RandomSearch
 from pso_decpomdp.optimizers.restarts import Restarting, RestartRule
 from pso_decpomdp.planners.dp_jesp import DPJESP
+from pso_decpomdp.planners.memetic import Memetic
 from pso_decpomdp.policies.tabular import TabularPolicy
 from pso_decpomdp.problems.dec_tiger import DecTiger
-from pso_decpomdp.runner import optimize, run_trial, run_trials
+from pso_decpomdp.rundir.checkpoint import TrialStore
 
 CONF = Path(__file__).resolve().parents[1] / "conf" / "optimizer"
 SHAPES = ((4, 3), (3, 2))  # two agents' (histories, actions): 81 x 8 = 648 tables
@@ -119,6 +120,13 @@ CASES = [
         TableDistance(), TABLE_PARAMS, 333),
     Case("cmaes_restarts", lambda: Restarting(CMAES(popsize=6), RestartRule(stall=4)),
          Sphere(), 5, 403),
+    Case("memetic", lambda: Memetic(TIGER.model, TIGER.horizon, n_samples=10, n_best=3,
+                                    table_shapes=TIGER_SHAPES),
+         DecTigerTables(), TIGER_PARAMS, 233),
+    Case("memetic_restarts", lambda: Restarting(Memetic(
+        TIGER.model, TIGER.horizon, n_samples=10, n_best=3, alpha=0.9, lamarckian=True,
+        table_shapes=TIGER_SHAPES), RestartRule(stall=3, population_factor=1.5)),
+         DecTigerTables(), TIGER_PARAMS, 233),
     Case("dp_jesp", lambda: DPJESP(TIGER.model, TIGER.horizon, table_shapes=TIGER_SHAPES),
          DecTigerTables(), TIGER_PARAMS, 23),
 ]

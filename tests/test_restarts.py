@@ -7,11 +7,12 @@ import numpy as np
 import pytest
 from hydra import compose, initialize_config_module
 
-from pso_decpomdp.cli import ConfigError, build
+from pso_decpomdp.experiment.build import build
+from pso_decpomdp.experiment.runner import optimize
+from pso_decpomdp.experiment.validate import ConfigError
 from pso_decpomdp.optimizers.dice import DICE
 from pso_decpomdp.optimizers.pso import PSO
 from pso_decpomdp.optimizers.restarts import Restarting, RestartRule
-from pso_decpomdp.runner import optimize
 from tests.test_optimizer_contract import SHAPES, TABLE_PARAMS, Params, TableDistance
 
 

@@ -20,8 +20,9 @@ import yaml
 from hydra import compose, initialize_config_module
 
 from pso_decpomdp import benchmarks
-from pso_decpomdp.cli import build, trial_budget
-from pso_decpomdp.runner import run_trials
+from pso_decpomdp.experiment.build import build
+from pso_decpomdp.experiment.runner import run_trials
+from pso_decpomdp.experiment.validate import trial_budget
 
 REPO = Path(__file__).resolve().parents[1]
 RESULTS = REPO / "reports" / "leaderboard" / "results.csv"
