@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from hydra import compose, initialize_config_module
 
-from pso_decpomdp.experiment.build import build
+from pso_decpomdp.experiment.cli import build  # the CLI registers the schemas
 from pso_decpomdp.experiment.runner import optimize
 from pso_decpomdp.experiment.validate import ConfigError
 from pso_decpomdp.optimizers.dice import DICE
@@ -81,3 +81,17 @@ def test_a_bad_restart_option_is_refused_by_name():
     with pytest.raises(ConfigError, match="optimizer.restart.population_factor must be"):
         build(composed("problem=dpomdp", "problem.instance=dectiger",
                        "optimizer.restart.population_factor=0.5"))
+
+
+def test_the_commands_in_the_docs_compose_and_build():
+    from pathlib import Path
+
+    text = (Path(__file__).resolve().parents[1] / "docs" / "restarts-and-defaults.md"
+            ).read_text()
+    blocks = text.split("```")[1::2]
+    assert len(blocks) == 2
+    for block in blocks:
+        words = block.replace("\\\n", " ").split()
+        assert words[0] == "decpomdp-pso"
+        _, _, opt = build(composed(*words[1:]))
+        assert isinstance(opt, Restarting)

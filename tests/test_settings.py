@@ -20,7 +20,7 @@ import yaml
 from hydra import compose, initialize_config_module
 
 from pso_decpomdp import benchmarks
-from pso_decpomdp.experiment.build import build
+from pso_decpomdp.experiment.cli import build  # the CLI registers the schemas
 from pso_decpomdp.experiment.runner import run_trials
 from pso_decpomdp.experiment.validate import trial_budget
 

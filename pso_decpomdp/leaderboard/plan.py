@@ -190,8 +190,7 @@ def exclusion(searcher: Searcher, budget: int, cell: PlannedCell) -> str | None:
     limits = (
         ("max_joint_policies", cell.joint_policies_log10, "joint policies"),
         ("max_best_response", cell.best_response_log10, "tables in one best response"),
-        ("max_belief_cells", cell.belief_cells_log10, "belief entries in one best "
-         "response"),
+        ("max_belief_cells", cell.belief_cells_log10, "belief entries (DP)"),
     )
     for key, size_log10, what in limits:
         limit = size_limit(getattr(searcher, key), budget)
