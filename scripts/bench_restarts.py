@@ -8,7 +8,7 @@ restarts, the CPU seconds. A trial still at its 30,000 value at 100,000 without
 having reached the optimum is the failure issue 18 removes: the table flags it.
 
     python scripts/bench_restarts.py [--trials 3] [--cells broadcastChannel-h4 ...]
-        [--searchers dice memetic ...]
+        [--searchers dice memetic ...] [--out timings/restarts.md]
 
 Prints the table and writes timings/restarts.md (the load average is recorded: the
 machine may be shared). With 3 trials it takes about 10 CPU minutes.
@@ -73,6 +73,7 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--trials", type=int, default=3)
     ap.add_argument("--cells", nargs="*", default=HARD)
     ap.add_argument("--searchers", nargs="*", default=list(SEARCHERS))
+    ap.add_argument("--out", type=Path, default=ROOT / "timings" / "restarts.md")
     args = ap.parse_args(argv)
     load_before = os.getloadavg()
     rows = []
@@ -95,8 +96,8 @@ def main(argv: list[str] | None = None) -> None:
         f"{load_after[0]:.1f}.\n\n" + per_cell.to_markdown(index=False) + "\n"
     )
     print(text)
-    out = ROOT / "timings" / "restarts.md"
-    out.parent.mkdir(exist_ok=True)
+    out = args.out
+    out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(text)
 
 

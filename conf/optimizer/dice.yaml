@@ -1,6 +1,6 @@
 # DICE: cross-entropy search over action tables (Oliehoek, Kooij & Vlassis 2008;
 # MADP's DICEPSPlanner). Selects policy=tabular. A collapsed distribution restarts
-# with twice the samples and elite (as IPOP does) until the run's budget is spent.
+# (optionally with a growing population, as IPOP does) until the budget is spent.
 defaults:
   - dice_schema
   - override /policy@_global_.policy: tabular
@@ -15,5 +15,5 @@ restart:               # optimizers/restarts.py
   stall: 100           # restart after this many iterations without a better best
   converged: true      # ... or when every history's top action has p >= 1 - tolerance
   tolerance: 0.001
-  population_factor: 2.0   # N and Nb grow by this at each restart
+  population_factor: 1.0   # N and Nb grow by this at each restart (2: IPOP-style)
   max_population: 3200

@@ -18,5 +18,5 @@ restart:               # optimizers/restarts.py: a collapsed distribution starts
   stall: 100
   converged: true
   tolerance: 0.001
-  population_factor: 2.0
+  population_factor: 1.0
   max_population: 3200
