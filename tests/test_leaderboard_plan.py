@@ -185,3 +185,20 @@ def test_a_tuning_trial_keeps_the_budget_whatever_holds_the_population():
     assert "iterations=40" in args
     assert "optimizer.n_samples=25" in args and "n_particles=25" in args
     assert "n_particles=50" not in args and "~tuned" in args
+
+
+def test_default_study_runs_the_planners_at_their_own_budgets_and_five_trials_at_1e5():
+    plan = make_plan(load_study(study_path("default")))
+    jobs = {(j.searcher, j.budget, j.cell): j for j in plan.jobs}
+    why = {(e["searcher"], e["budget"], e["cell"]): e["reason"] for e in plan.excluded}
+    assert {b for s, b, _ in jobs if s == "dp_jesp"} == {100, 1000, 3000}
+    # DP-JESP's best response at boxPushing h4 needs 1e8 belief entries > 5e7.
+    assert "max_belief_cells" in why[("dp_jesp", 1000, "boxPushingUAI07-h4")]
+    assert "max_belief_cells" in why[("memetic", 100_000, "boxPushingUAI07-h4")]
+    assert jobs[("memetic", 100_000, "boxPushingUAI07-h3")].trials == 5
+    assert jobs[("dice", 30_000, "recycling-h5")].trials == 10
+    study = plan.study
+    dp = next(s for s in study.searchers if s.name == "dp_jesp")
+    args = multirun_overrides(plan, dp, 1000, Path("/tmp/lb"), [])
+    assert "n_particles=1" in args and "iterations=1000" in args
+    assert "evaluations=null" in args  # settings/dp_jesp_tabular's 1,000 do not apply
