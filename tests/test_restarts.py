@@ -13,6 +13,7 @@ from pso_decpomdp.experiment.validate import ConfigError
 from pso_decpomdp.optimizers.dice import DICE
 from pso_decpomdp.optimizers.pso import PSO
 from pso_decpomdp.optimizers.restarts import Restarting, RestartRule
+from pso_decpomdp.problems.base import Problem
 from tests.test_optimizer_contract import SHAPES, TABLE_PARAMS, Params, TableDistance
 
 
@@ -21,7 +22,7 @@ def composed(*overrides: str):
         return compose("config", overrides=list(overrides))
 
 
-class Flat:
+class Flat(Problem):
     """Every policy scores 0: nothing ever improves, so only stalls restart."""
 
     def evaluate(self, policy, params, rng):

@@ -36,7 +36,12 @@ import cma
 import numpy as np
 from threadpoolctl import ThreadpoolController
 
-from pso_decpomdp.optimizers.base import check_positive, keep_best, tell_last
+from pso_decpomdp.optimizers.base import (
+    Optimizer,
+    check_positive,
+    keep_best,
+    tell_last,
+)
 
 
 @cache
@@ -89,7 +94,7 @@ class CMAESState:
 
 
 @dataclass(frozen=True)
-class CMAES:
+class CMAES(Optimizer):
     """CMA-ES hyperparameters, fixed for a run.
 
     Args:
@@ -101,6 +106,8 @@ class CMAES:
         diagonal: the separable variant (diagonal covariance, O(D) per sample),
             for large networks.
     """
+
+    display_name = "CMA-ES"
 
     popsize: int | None = None
     sigma0: float = 0.5
@@ -141,6 +148,9 @@ class CMAES:
             warnings.simplefilter("ignore")  # cma warns that 'seed' goes unused
             strategy = cma.CMAEvolutionStrategy(x0, self.sigma0, options)
         return strategy, normals
+
+    def restart_count(self, state: CMAESState) -> int:
+        return state.restarts
 
     def init(self, n_params: int, rng: np.random.Generator) -> CMAESState:
         popsize = self.popsize or self.default_popsize(n_params)

@@ -16,12 +16,14 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from pso_decpomdp.optimizers.base import (
+    Optimizer,
     check_positive,
     check_table_params,
     keep_best,
     table_shapes_of,
     tell_last,
 )
+from pso_decpomdp.policies.base import TABLES
 
 
 @dataclass(frozen=True)
@@ -64,10 +66,12 @@ def action_frequencies(
 
 
 @dataclass(frozen=True)
-class DICE:
+class DICE(Optimizer):
     """Args: n_samples (N), n_best (Nb), alpha (learning rate in (0, 1]),
     iterations (the trial's budget is N x iterations; None: the run's budget),
     table_shapes (per agent (histories, actions), from the CLI)."""
+
+    display_name = "DICE"
 
     n_samples: int = 50
     n_best: int = 10
@@ -75,7 +79,7 @@ class DICE:
     iterations: int | None = None
     table_shapes: tuple[tuple[int, int], ...] = ()
 
-    needs_tables = True
+    searches = TABLES
     population_keys = ("n_samples", "n_best")  # what a restart may grow (restarts.py)
     budget_hint = ": n_samples x optimizer.iterations (optimizer.iterations=null gives the "\
         "run's evaluations instead)"

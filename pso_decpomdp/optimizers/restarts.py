@@ -4,7 +4,7 @@ A searcher that has converged only re-evaluates what it already found, so the re
 the trial's budget is wasted. ``Restarting`` wraps any ask/tell optimizer and starts it
 afresh (``init`` from the trial's ask stream) when either
 
-- the searcher says so: an optimizer may declare ``converged(state, tolerance)``
+- the searcher says so: its declared ``converged(state, tolerance)``
   (DICE: every row of its distribution has collapsed to one action; PSO: the swarm
   spans less than ``tolerance`` in every coordinate), or
 - ``stall`` tells in a row did not strictly improve the current run's best
@@ -29,7 +29,7 @@ from typing import Any
 
 import numpy as np
 
-from pso_decpomdp.optimizers.base import check_positive, keep_best
+from pso_decpomdp.optimizers.base import Optimizer, check_positive, keep_best
 
 
 @dataclass(frozen=True)
@@ -78,7 +78,7 @@ class RestartState:
 
 def grown(searcher: Any, factor: float, cap: int) -> Any:
     """``searcher`` with each of its ``population_keys`` fields scaled by ``factor``."""
-    keys = getattr(searcher, "population_keys", ())
+    keys = searcher.population_keys
     if factor == 1 or not keys:
         return searcher
     changes = {k: max(1, min(cap, round(getattr(searcher, k) * factor))) for k in keys}
@@ -86,23 +86,31 @@ def grown(searcher: Any, factor: float, cap: int) -> Any:
 
 
 @dataclass(frozen=True)
-class Restarting:
-    """``searcher`` restarted by ``rule`` until the runner's budget is spent."""
+class Restarting(Optimizer):
+    """``searcher`` restarted by ``rule`` until the runner's budget is spent. Its
+    declared capabilities are the searcher's."""
 
-    searcher: Any
+    searcher: Optimizer
     rule: RestartRule = RestartRule()
 
     @property
-    def consumes_state(self) -> bool:
-        return bool(getattr(self.searcher, "consumes_state", False))
+    def consumes_state(self) -> bool:  # type: ignore[override]
+        return self.searcher.consumes_state
 
     @property
     def evaluation_budget(self) -> int | None:
-        return getattr(self.searcher, "evaluation_budget", None)
+        return self.searcher.evaluation_budget
 
     @property
-    def budget_hint(self) -> str:
-        return getattr(self.searcher, "budget_hint", "")
+    def budget_hint(self) -> str:  # type: ignore[override]
+        return self.searcher.budget_hint
+
+    @property
+    def display_name(self) -> str:  # type: ignore[override]
+        return self.searcher.display_name
+
+    def restart_count(self, state: RestartState) -> int:
+        return state.restarts
 
     def __getattr__(self, name: str) -> Any:
         # Options of the wrapped searcher (n_particles, table_shapes, ...) read through.
@@ -119,10 +127,9 @@ class Restarting:
     def _converged(self, state: RestartState) -> bool:
         if self.rule.stall is not None and state.stalled >= self.rule.stall:
             return True
-        test = getattr(state.searcher, "converged", None)
         return bool(
-            self.rule.converged and test is not None and state.inner.iteration > 0
-            and test(state.inner, self.rule.tolerance)
+            self.rule.converged and state.inner.iteration > 0
+            and state.searcher.converged(state.inner, self.rule.tolerance)
         )
 
     def ask(self, state: RestartState, rng: np.random.Generator):

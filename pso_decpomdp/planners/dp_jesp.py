@@ -38,6 +38,7 @@ from pso_decpomdp.optimizers.base import (
     tell_last,
 )
 from pso_decpomdp.optimizers.jesp import IMPROVEMENT  # the same termination rule
+from pso_decpomdp.planners.base import Planner
 
 
 @dataclass(frozen=True)
@@ -174,10 +175,12 @@ def check_cells(responses: list[BestResponse], max_cells: int, horizon: int) -> 
 
 
 @dataclass(frozen=True)
-class DPJESP:
+class DPJESP(Planner):
     """Args: model, horizon, discount (from the CLI: the planner role), max_cells
     (refuse a best response whose last level holds more belief entries),
     table_shapes (from the CLI)."""
+
+    display_name = "DP-JESP"
 
     model: TabularDecPOMDP = field(repr=False)
     horizon: int
@@ -185,8 +188,6 @@ class DPJESP:
     max_cells: int = 50_000_000
     table_shapes: tuple[tuple[int, int], ...] = ()
 
-    needs_tables = True
-    needs_model = True
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "table_shapes", table_shapes_of(self.table_shapes, "dp_jesp"))
@@ -210,6 +211,9 @@ class DPJESP:
 
     def _random_tables(self, rng: np.random.Generator) -> np.ndarray:
         return random_tables(self.table_shapes, rng)
+
+    def restart_count(self, state: DPJESPState) -> int:
+        return state.restarts
 
     def init(self, n_params: int, rng: np.random.Generator) -> DPJESPState:
         check_table_params(n_params, self.table_shapes)

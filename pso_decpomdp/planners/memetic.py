@@ -35,6 +35,7 @@ from pso_decpomdp.dpomdp.model import TabularDecPOMDP
 from pso_decpomdp.optimizers.base import check_positive, keep_best, table_blocks
 from pso_decpomdp.optimizers.dice import DICE, DICEState
 from pso_decpomdp.optimizers.jesp import IMPROVEMENT
+from pso_decpomdp.planners.base import Planner
 from pso_decpomdp.planners.dp_jesp import BestResponse, check_cells
 
 MEMORY = 256  # polished starts remembered per run (a collapsed DICE repeats its best)
@@ -73,7 +74,7 @@ def polish(
 
 
 @dataclass(frozen=True)
-class Memetic:
+class Memetic(Planner):
     """Args: model, horizon, discount, table_shapes (from the CLI); n_samples,
     n_best, alpha (DICE's); n_polish (best samples polished per iteration);
     n_explore (samples at rotating ranks polished too: on boxPushing h3 the best
@@ -93,9 +94,8 @@ class Memetic:
     max_cells: int = 50_000_000
     table_shapes: tuple[tuple[int, int], ...] = ()
 
-    needs_tables = True
-    needs_model = True
     population_keys = ("n_samples", "n_best")  # what a restart may grow
+    display_name = "memetic (DICE + best responses)"
 
     def __post_init__(self) -> None:
         dice = DICE(self.n_samples, self.n_best, self.alpha, None, self.table_shapes)
