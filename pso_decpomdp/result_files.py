@@ -30,6 +30,7 @@ LAYOUT_KINDS = ("world", "segment", "rectangle", "start")
 
 # The columns a reader requires of each CSV (label columns a problem adds may follow).
 TRIALS_COLUMNS = (*LABELS, *TRIAL)
-ITERATIONS_COLUMNS = (*LABELS, "trial", *HISTORY)
+# ``restart`` is optional for readers: runs written before it have none.
+ITERATIONS_COLUMNS = (*LABELS, "trial", *(c for c in HISTORY if c != "restart"))
 PATHS_COLUMNS = (*LABELS, "trial", *PATH)
 LAYOUT_COLUMNS = LAYOUT

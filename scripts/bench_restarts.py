@@ -28,6 +28,7 @@ from hydra import compose, initialize_config_module
 from pso_decpomdp import benchmarks
 from pso_decpomdp.experiment.cli import build  # the CLI registers the schemas
 from pso_decpomdp.experiment.runner import optimize
+from pso_decpomdp.experiment.config import register_schemas
 from pso_decpomdp.experiment.validate import trial_budget
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -36,6 +37,7 @@ HARD = ["broadcastChannel-h3", "broadcastChannel-h4", "broadcastChannel-h5",
         "fireFighting_2_3_3-h4", "fireFighting_2_3_3-h5", "GridSmall-h5"]
 SEARCHERS = {"dice": ("dice", "tabular"), "pso": ("pso", "mlp"),
              "memetic": ("memetic", "tabular"), "dp_jesp": ("dp_jesp", "tabular")}
+register_schemas()  # every option, as the command does for the ones it composes
 BUDGET, EARLY = 100_000, 30_000
 
 

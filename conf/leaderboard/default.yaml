@@ -103,7 +103,8 @@ searchers:
     policy: tabular
     population: 50
     population_keys: [optimizer.n_samples, n_particles]
-    overrides: [optimizer.iterations=null]   # the study's budget, not MADP's 2,500
+    # With restarts MADP's fast collapse beats the tuned slow one (settings/dice_tabular)
+    overrides: [optimizer.alpha=0.3, optimizer.n_best=10]
     search_space:
       optimizer.n_best: choice(5, 10, 20)
       optimizer.alpha: interval(0.05, 0.8)
@@ -137,7 +138,7 @@ searchers:
     optimizer: dp_jesp
     policy: tabular
     population: 1        # one best response per evaluated joint policy
-    budgets: [100, 1000, 3000]
+    budgets: [100, 1000]  # best responses (1,000: the optimum on 32 of the 33 cells)
     max_belief_cells: 50000000
 
 # make tune: every searcher gets the same effort on the same cells; the leaderboard

@@ -23,10 +23,11 @@ from pso_decpomdp.report.loading import (
     read_table,
     varying_overrides,
 )
+from pso_decpomdp.result_files import HISTORY
 from pso_decpomdp.rundir.io import atomic_write_csv
 
 _TABLES = {"trials": TRIALS_COLUMNS, "iterations": ITERATIONS_COLUMNS}
-_OWN_COLUMNS = set(TRIALS_COLUMNS) | set(ITERATIONS_COLUMNS) | {"job", "label"}
+_OWN_COLUMNS = set(TRIALS_COLUMNS) | set(HISTORY) | set(ITERATIONS_COLUMNS) | {"job", "label"}
 
 
 def collect_sweep(
