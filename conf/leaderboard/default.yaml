@@ -9,6 +9,7 @@ trials_at: {100000: 5}     # fewer trials at the largest budget
 budgets: [10000, 30000, 100000]    # evaluated policies per trial
 n_jobs: 2             # jobs in parallel (joblib launcher; each job runs its trials in order)
 tuned: default        # apply conf/tuned/leaderboard/default_<searcher>.yaml where it exists
+registered: true      # plus the searchers optimizer YAMLs declare ("# leaderboard:" lines)
 
 # Cells from the bundled finite benchmarks: every instance at every horizon below whose
 # exact evaluation costs at most max_work dense multiply-adds per joint policy,
@@ -41,8 +42,7 @@ cells:
   - name: tiger
     overrides: [problem=tiger]
     policies: [mlp]
-    optimum: 144.0
-    source: "SPEC section 4: brute force over all 3^12 joint tables"
+    source: "brute force over all 3^12 joint tables (tests/test_tiger.py)"
   - name: navigation-euclidean
     overrides: [problem=navigation, problem.distance=euclidean]
     policies: [mlp]
@@ -55,6 +55,12 @@ cells:
     optimum: 10.966503
     optimum_kind: upper_bound
     source: "geodesic start distance (reachable: the agents can travel 11)"
+  - name: simple_spread   # MPE2 (pip install -e ".[pettingzoo]"), numpy arrays
+    overrides: [problem=pettingzoo, problem.env=mpe2.simple_spread_v4]
+    policies: [mlp]
+    optimum: 0.0
+    optimum_kind: upper_bound
+    source: "every reward is <= 0 (minus distances to the landmarks, minus collisions)"
 
 # Searchers. A run's population is `population` (or a tuned n_particles from
 # conf/tuned/leaderboard/default_<name>.yaml, applied when that file exists), iterations =

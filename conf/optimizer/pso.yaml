@@ -1,5 +1,8 @@
 # Synchronous PSO (SPEC §3). Defaults: Clerc's constriction constants; per policy form,
 # conf/settings/pso_<policy>.yaml; the paper's settings: conf/tuned/<problem>_pso.yaml.
+# test: w=0.7 c1=1.5 c2=1.5 evaluations=203
+# test: topology=ring evaluations=203
+# test: restart={"stall":3,"population_factor":2.0} evaluations=203
 defaults:
   - pso_schema
   - _self_
