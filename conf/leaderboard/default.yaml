@@ -109,8 +109,9 @@ searchers:
     policy: tabular
     population: 50
     population_keys: [optimizer.n_samples, n_particles]
-    # With restarts MADP's fast collapse beats the tuned slow one (settings/dice_tabular)
-    overrides: [optimizer.alpha=0.3, optimizer.n_best=10]
+    # With restarts: the plain command's settings (conf/settings/dice_tabular.yaml),
+    # not the tuned single-run ones of conf/tuned/leaderboard/default_dice.yaml.
+    overrides: [optimizer.alpha=0.1, optimizer.n_best=5]
     search_space:
       optimizer.n_best: choice(5, 10, 20)
       optimizer.alpha: interval(0.05, 0.8)
