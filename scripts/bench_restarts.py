@@ -27,8 +27,8 @@ from hydra import compose, initialize_config_module
 
 from pso_decpomdp import benchmarks
 from pso_decpomdp.experiment.cli import build  # the CLI registers the schemas
-from pso_decpomdp.experiment.runner import optimize
 from pso_decpomdp.experiment.config import register_schemas
+from pso_decpomdp.experiment.runner import optimize
 from pso_decpomdp.experiment.validate import trial_budget
 
 ROOT = Path(__file__).resolve().parents[1]

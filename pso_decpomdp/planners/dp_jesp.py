@@ -162,6 +162,19 @@ class BestResponse:
         return children.reshape(n_nodes * n_a * n_o, n_g * n_c, n_s)
 
 
+def cached_responses(planner) -> list[BestResponse]:
+    """Every agent's ``BestResponse`` for a (frozen) planner with ``model``,
+    ``horizon`` and ``discount``, built once and kept on the planner."""
+    cached = planner.__dict__.get("_responses")
+    if cached is None:
+        cached = [
+            BestResponse(planner.model, planner.horizon, i, planner.discount)
+            for i in range(planner.model.n_agents)
+        ]
+        object.__setattr__(planner, "_responses", cached)
+    return cached
+
+
 def check_cells(responses: list[BestResponse], max_cells: int, horizon: int) -> None:
     """Raise ValueError (naming max_cells) if a best response would need more belief
     entries than ``max_cells``."""
@@ -196,14 +209,7 @@ class DPJESP(Planner):
 
     @property
     def responses(self) -> list[BestResponse]:
-        cached = self.__dict__.get("_responses")
-        if cached is None:
-            cached = [
-                BestResponse(self.model, self.horizon, i, self.discount)
-                for i in range(self.model.n_agents)
-            ]
-            object.__setattr__(self, "_responses", cached)
-        return cached
+        return cached_responses(self)
 
     @property
     def blocks(self) -> list[slice]:

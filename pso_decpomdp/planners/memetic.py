@@ -36,7 +36,7 @@ from pso_decpomdp.optimizers.base import check_positive, keep_best, table_blocks
 from pso_decpomdp.optimizers.dice import DICE, DICEState
 from pso_decpomdp.optimizers.jesp import IMPROVEMENT
 from pso_decpomdp.planners.base import Planner
-from pso_decpomdp.planners.dp_jesp import BestResponse, check_cells
+from pso_decpomdp.planners.dp_jesp import BestResponse, cached_responses, check_cells
 
 MEMORY = 256  # polished starts remembered per run (a collapsed DICE repeats its best)
 
@@ -119,14 +119,7 @@ class Memetic(Planner):
 
     @property
     def responses(self) -> list[BestResponse]:
-        cached = self.__dict__.get("_responses")
-        if cached is None:
-            cached = [
-                BestResponse(self.model, self.horizon, i, self.discount)
-                for i in range(self.model.n_agents)
-            ]
-            object.__setattr__(self, "_responses", cached)
-        return cached
+        return cached_responses(self)
 
     def converged(self, state: MemeticState, tolerance: float) -> bool:
         return self.dice.converged(state.inner, tolerance)
