@@ -6,6 +6,10 @@ name: default
 seed: 0               # root seed of every job (trial i: SeedSequence(seed, (i,)))
 trials: 10            # trials per (cell, searcher, budget)
 trials_at: {100000: 5}     # fewer trials at the largest budget
+# Estimated from short runs (issue 18, per-trial CPU at 3,000 and 100,000 evaluations
+# on the new cells, the 2026-12-15 study's times on the others): about 4 CPU hours,
+# 2 hours on 2 quiet cores; CMA-ES on the larger cells and the memetic search on
+# fireFighting h4/h5 are most of it.
 budgets: [10000, 30000, 100000]    # evaluated policies per trial
 n_jobs: 2             # jobs in parallel (joblib launcher; each job runs its trials in order)
 tuned: default        # apply conf/tuned/leaderboard/default_<searcher>.yaml where it exists
