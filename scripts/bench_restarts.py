@@ -30,6 +30,7 @@ from pso_decpomdp.experiment.cli import build  # the CLI registers the schemas
 from pso_decpomdp.experiment.config import register_schemas
 from pso_decpomdp.experiment.runner import optimize
 from pso_decpomdp.experiment.validate import trial_budget
+from pso_decpomdp.report.stats import markdown_table
 
 ROOT = Path(__file__).resolve().parents[1]
 HARD = ["broadcastChannel-h3", "broadcastChannel-h4", "broadcastChannel-h5",
@@ -95,7 +96,7 @@ def main(argv: list[str] | None = None) -> None:
         "settings; DP-JESP: 1,000 best responses. stuck_trials: trials still at their "
         "30,000 value at 100,000 without the optimum. cpu_s: CPU seconds per trial. "
         f"Load average (shared machine) before: {load_before[0]:.1f}, after: "
-        f"{load_after[0]:.1f}.\n\n" + per_cell.to_markdown(index=False) + "\n"
+        f"{load_after[0]:.1f}.\n\n" + markdown_table(per_cell)
     )
     print(text)
     out = args.out
