@@ -70,9 +70,14 @@ def test_a_swarm_that_stopped_moving_has_converged():
 def test_the_plain_command_restarts_and_the_paper_problems_do_not():
     _, _, opt = build(composed("problem=dpomdp", "problem.instance=dectiger"))
     assert isinstance(opt, Restarting) and opt.rule.stall == 30
-    for problem in ("tiger", "navigation"):
+    # The paper's settings (make paper gives the trials it gave before issue 18).
+    paper = {"tiger": (0.7, 1.5, 1.5), "navigation": (0.4, 0.8, 0.6)}
+    for problem, (w, c1, c2) in paper.items():
         _, _, opt = build(composed(f"problem={problem}"))
-        assert isinstance(opt, PSO) and (opt.w, opt.c1, opt.c2) != (0.7298, 1.49618, 1.49618)
+        assert isinstance(opt, PSO) and (opt.w, opt.c1, opt.c2) == (w, c1, c2)
+        assert (opt.init_position, opt.init_velocity) == (1.0, 0.1)
+        _, _, opt = build(composed(f"problem={problem}", "optimizer=random"))
+        assert opt.init_position == 1.0
     _, _, opt = build(composed("problem=dpomdp", "problem.instance=dectiger",
                                "optimizer.restart=null"))
     assert isinstance(opt, PSO)
