@@ -1,4 +1,5 @@
-"""Benchmark: navigation rollouts, numpy path vs the fused numba kernel (SPEC §6).
+"""Benchmark: navigation rollouts, numpy path vs the fused numba kernel (docs/design.md
+§6).
 
 Measures agent-steps per second (particles x steps x agents per evaluation call) at
 the paper's sizes: 2000 particles, 50 steps, 2 agents, 10 hidden units, the default
@@ -72,13 +73,18 @@ def main() -> None:
         trial = np.inf
         for _ in range(trials):  # the same trial; keep the least disturbed run
             start = time.perf_counter()
-            result = run_trial(0, 0, variant, policy, optimizer, N_PARTICLES * ITERATIONS)
+            result = run_trial(
+                0, 0, variant, policy, optimizer, N_PARTICLES * ITERATIONS
+            )
             trial = min(trial, time.perf_counter() - start)
         rows[backend] = (best, median, cpu, trial, result.best_fitness)
     # The optimizer's own share of a trial: ask/tell without any rollout.
     pso_only = np.inf
     for _ in range(3):
-        optimizer, rng = PSO(n_particles=N_PARTICLES, w=0.4, c1=0.8, c2=0.6), np.random.default_rng(1)
+        optimizer, rng = (
+            PSO(n_particles=N_PARTICLES, w=0.4, c1=0.8, c2=0.6),
+            np.random.default_rng(1),
+        )
         state = optimizer.init(policy.n_params, rng)
         start = time.perf_counter()
         for _ in range(ITERATIONS):

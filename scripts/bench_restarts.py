@@ -33,19 +33,37 @@ from pso_decpomdp.experiment.validate import trial_budget
 from pso_decpomdp.report.stats import markdown_table
 
 ROOT = Path(__file__).resolve().parents[1]
-HARD = ["broadcastChannel-h3", "broadcastChannel-h4", "broadcastChannel-h5",
-        "recycling-h3", "recycling-h5", "boxPushingUAI07-h3", "fireFighting_2_3_3-h3",
-        "fireFighting_2_3_3-h4", "fireFighting_2_3_3-h5", "GridSmall-h5"]
-SEARCHERS = {"dice": ("dice", "tabular"), "pso": ("pso", "mlp"),
-             "memetic": ("memetic", "tabular"), "dp_jesp": ("dp_jesp", "tabular")}
+HARD = [
+    "broadcastChannel-h3",
+    "broadcastChannel-h4",
+    "broadcastChannel-h5",
+    "recycling-h3",
+    "recycling-h5",
+    "boxPushingUAI07-h3",
+    "fireFighting_2_3_3-h3",
+    "fireFighting_2_3_3-h4",
+    "fireFighting_2_3_3-h5",
+    "GridSmall-h5",
+]
+SEARCHERS = {
+    "dice": ("dice", "tabular"),
+    "pso": ("pso", "mlp"),
+    "memetic": ("memetic", "tabular"),
+    "dp_jesp": ("dp_jesp", "tabular"),
+}
 register_schemas()  # every option, as the command does for the ones it composes
 BUDGET, EARLY = 100_000, 30_000
 
 
 def run_cell(cell: str, optimizer: str, policy: str, trials: int) -> list[dict]:
     instance, horizon = cell.rsplit("-h", 1)
-    overrides = ["problem=dpomdp", f"problem.instance={instance}",
-                 f"problem.horizon={horizon}", f"optimizer={optimizer}", f"policy={policy}"]
+    overrides = [
+        "problem=dpomdp",
+        f"problem.instance={instance}",
+        f"problem.horizon={horizon}",
+        f"optimizer={optimizer}",
+        f"policy={policy}",
+    ]
     if optimizer != "dp_jesp":
         overrides.append(f"evaluations={BUDGET}")
     with initialize_config_module("pso_decpomdp.conf", version_base="1.3"):
@@ -61,13 +79,20 @@ def run_cell(cell: str, optimizer: str, policy: str, trials: int) -> list[dict]:
         early = history[history.n_evaluations <= budget * EARLY // BUDGET]
         at_early = float(early.best_so_far.iloc[-1]) if len(early) else -np.inf
         reached = benchmarks.reaches_optimum(result.best_fitness, optimum)
-        rows.append({
-            "cell": cell, "searcher": optimizer, "trial": trial,
-            "at_30k": at_early, "at_100k": result.best_fitness, "optimum": optimum,
-            "reached": reached, "restarts": int(history.restart.iloc[-1]),
-            "stuck": bool(result.best_fitness == at_early and not reached),
-            "cpu_s": time.process_time() - start,
-        })
+        rows.append(
+            {
+                "cell": cell,
+                "searcher": optimizer,
+                "trial": trial,
+                "at_30k": at_early,
+                "at_100k": result.best_fitness,
+                "optimum": optimum,
+                "reached": reached,
+                "restarts": int(history.restart.iloc[-1]),
+                "stuck": bool(result.best_fitness == at_early and not reached),
+                "cpu_s": time.process_time() - start,
+            }
+        )
     return rows
 
 
@@ -83,12 +108,20 @@ def main(argv: list[str] | None = None) -> None:
     for cell in args.cells:
         for name in args.searchers:
             rows += run_cell(cell, *SEARCHERS[name], args.trials)
-            print(pd.DataFrame(rows[-args.trials:]).to_string(index=False), flush=True)
+            print(pd.DataFrame(rows[-args.trials :]).to_string(index=False), flush=True)
     frame = pd.DataFrame(rows)
-    per_cell = frame.groupby(["cell", "searcher"], sort=False).agg(
-        median_100k=("at_100k", "median"), optimum=("optimum", "first"),
-        at_optimum=("reached", "mean"), stuck_trials=("stuck", "sum"),
-        restarts=("restarts", "median"), cpu_s=("cpu_s", "mean")).reset_index()
+    per_cell = (
+        frame.groupby(["cell", "searcher"], sort=False)
+        .agg(
+            median_100k=("at_100k", "median"),
+            optimum=("optimum", "first"),
+            at_optimum=("reached", "mean"),
+            stuck_trials=("stuck", "sum"),
+            restarts=("restarts", "median"),
+            cpu_s=("cpu_s", "mean"),
+        )
+        .reset_index()
+    )
     load_after = os.getloadavg()
     text = (
         "# Restarts: the hard cells at 100,000 evaluated policies\n\n"

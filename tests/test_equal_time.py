@@ -15,16 +15,27 @@ from pso_decpomdp.report.leaderboard.tables import equal_time, equal_time_headli
 
 
 def row(searcher, budget, seconds, median, gap):
-    return {"cell": "c", "searcher": searcher, "budget": budget, "n_trials": 3,
-            "wall_time_s": seconds, "median": median, "median_rel_gap": gap,
-            "share_at_optimum": float(gap == 0)}
+    return {
+        "cell": "c",
+        "searcher": searcher,
+        "budget": budget,
+        "n_trials": 3,
+        "wall_time_s": seconds,
+        "median": median,
+        "median_rel_gap": gap,
+        "share_at_optimum": float(gap == 0),
+    }
 
 
 def test_each_searcher_gets_its_largest_budget_that_fits_the_time():
-    summary = pd.DataFrame([
-        row("fast", 10_000, 0.5, 9.0, 0.1), row("fast", 100_000, 5.0, 9.5, 0.05),
-        row("slow", 100, 2.0, 8.0, 0.2), row("slow", 1000, 20.0, 10.0, 0.0),
-    ])
+    summary = pd.DataFrame(
+        [
+            row("fast", 10_000, 0.5, 9.0, 0.1),
+            row("fast", 100_000, 5.0, 9.5, 0.05),
+            row("slow", 100, 2.0, 8.0, 0.2),
+            row("slow", 1000, 20.0, 10.0, 0.0),
+        ]
+    )
     view = equal_time(summary, limits=(1.0, 10.0, 100.0))
     at = {(r.time_limit_s, r.searcher): r for r in view.itertuples()}
     assert (1.0, "slow") not in at  # nothing of it fits in one second
@@ -36,8 +47,10 @@ def test_each_searcher_gets_its_largest_budget_that_fits_the_time():
     assert top.loc["slow", "median_at_optimum"] == 1 and top.loc["fast", "best_on"] == 0
 
 
-@pytest.mark.parametrize("name, horizon", [("boxPushingUAI07", 4), ("recycling", 3),
-                                           ("fireFighting_2_3_3", 5)])
+@pytest.mark.parametrize(
+    "name, horizon",
+    [("boxPushingUAI07", 4), ("recycling", 3), ("fireFighting_2_3_3", 5)],
+)
 def test_the_plan_knows_the_size_of_a_dp_best_response(name, horizon):
     model = load_dpomdp(benchmarks.instance_path(name))
     cells = max(BestResponse(model, horizon, i).cells() for i in range(model.n_agents))

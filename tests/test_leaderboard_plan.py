@@ -11,6 +11,7 @@ import yaml
 from pso_decpomdp.leaderboard.plan import (
     budget_label,
     cell_yaml,
+    check_root,
     claim_root,
     exact_work,
     make_plan,
@@ -96,8 +97,11 @@ def test_multirun_has_equal_budgets_and_fixed_dirs(tmp_path):
     args = multirun_overrides(plan, pso, 2000, tmp_path, ["hydra/launcher=joblib"])
     assert "n_particles=40" in args and "iterations=50" in args  # 40 x 50 = 2000
     cells = next(a for a in args if a.startswith("+cell="))
-    assert cells == "+cell=broadcastChannel-h3,dectiger-h3,broadcastChannel-h2,dectiger-h2,"\
-        "tiger,navigation-euclidean"  # the costliest first
+    assert (
+        cells
+        == "+cell=broadcastChannel-h3,dectiger-h3,broadcastChannel-h2,dectiger-h2,"
+        "tiger,navigation-euclidean"
+    )  # the costliest first
     assert f"hydra.sweep.dir={(tmp_path / 'runs/pso-2000').resolve()}" in args
     assert "hydra.sweep.subdir=${hydra:runtime.choices.cell}" in args
     assert budget_label(100000) == "1e5" and budget_label(2000) == "2000"
@@ -139,17 +143,17 @@ def test_unknown_size_names_the_known_ones():
 def test_results_of_another_study_version_are_refused(tmp_path):
     plan = make_plan(load_study(study_path("quick")))
     claim_root(plan, tmp_path / "lb")
-    claim_root(plan, tmp_path / "lb")  # the same study: resumes
+    check_root(plan, tmp_path / "lb")  # the same study: resumes
     marker = tmp_path / "lb" / "study.json"
     old = json.loads(marker.read_text()) | {"trials": 7}
     marker.write_text(json.dumps(old))
     with pytest.raises(StudyError, match=r"lb holds results of another study version "
                        r"\(trials: 7, this study: 3\)"):
-        claim_root(plan, tmp_path / "lb")
+        check_root(plan, tmp_path / "lb")
     (tmp_path / "other").mkdir()
     (tmp_path / "other" / "something.csv").write_text("x\n")
     with pytest.raises(StudyError, match="other is not empty and has no study.json"):
-        claim_root(plan, tmp_path / "other")
+        check_root(plan, tmp_path / "other")
 
 
 def test_make_leaderboard_refuses_bad_input_with_exit_2(tmp_path, capsys):
@@ -164,6 +168,7 @@ def test_make_leaderboard_refuses_bad_input_with_exit_2(tmp_path, capsys):
     assert err.startswith("make leaderboard: error: size=huge") and "\n" not in err
     assert script.main(["quick"]) == 2
     # A report of a directory without results names the missing file.
+    (tmp_path / "r").mkdir()
     assert script.main(["size=quick", "--results", str(tmp_path / "r"),
                         "--report-only"]) == 2
     assert "plan.json: file not found" in capsys.readouterr().err
@@ -176,10 +181,19 @@ def test_a_tuning_trial_keeps_the_budget_whatever_holds_the_population():
     from pso_decpomdp.leaderboard.tune import cell_overrides
 
     plan = make_plan(load_study(study_path("quick")))
-    cfg = OmegaConf.create({"optimizer": {"_target_": "x", "n_samples": 25, "alpha": 0.3},
-                            "policy": {}, "n_particles": 50})
-    dice = Searcher(name="dice", optimizer="random", policy="tabular",
-                    population_keys=["optimizer.n_samples", "n_particles"])
+    cfg = OmegaConf.create(
+        {
+            "optimizer": {"_target_": "x", "n_samples": 25, "alpha": 0.3},
+            "policy": {},
+            "n_particles": 50,
+        }
+    )
+    dice = Searcher(
+        name="dice",
+        optimizer="random",
+        policy="tabular",
+        population_keys=["optimizer.n_samples", "n_particles"],
+    )
     args = cell_overrides(cfg, dice, plan.cell("dectiger-h2"), 1000, 3, 1)
     # 25 per iteration x 40 iterations = the budget, in both population keys.
     assert "iterations=40" in args

@@ -30,16 +30,22 @@ class Flat(Problem):
 
 
 def test_a_stalled_searcher_restarts_with_a_growing_population():
-    rule = RestartRule(stall=2, converged=False, population_factor=2.0, max_population=40)
+    rule = RestartRule(
+        stall=2, converged=False, population_factor=2.0, max_population=40
+    )
     opt = Restarting(PSO(n_particles=5), rule)
-    history = optimize(0, 1, Flat(), Params(3), opt, 5 + 5 + 5 + 10 + 10 + 10 + 20).history
+    history = optimize(
+        0, 1, Flat(), Params(3), opt, 5 + 5 + 5 + 10 + 10 + 10 + 20
+    ).history
     # Run 0: iterations 0-2 (the first sets the best, two more stall); run 1 has 10.
     assert history.restart.tolist() == [0, 0, 0, 1, 1, 1, 2]
     assert np.diff(history.n_evaluations).tolist() == [5, 5, 10, 10, 10, 20]
 
 
 def test_max_population_caps_the_growth():
-    rule = RestartRule(stall=1, converged=False, population_factor=10.0, max_population=12)
+    rule = RestartRule(
+        stall=1, converged=False, population_factor=10.0, max_population=12
+    )
     opt = Restarting(PSO(n_particles=5), rule)
     history = optimize(0, 1, Flat(), Params(3), opt, 5 + 5 + 12 + 12).history
     assert np.diff(history.n_evaluations).tolist() == [5, 12, 12]
@@ -62,8 +68,9 @@ def test_a_swarm_that_stopped_moving_has_converged():
     pso = PSO(n_particles=4)
     state = pso.init(3, np.random.default_rng(0))
     assert not pso.converged(state, 1e-3)
-    still = type(state)(**{**state.__dict__, "position": np.ones((4, 3)),
-                           "velocity": np.zeros((4, 3))})
+    still = type(state)(
+        **{**state.__dict__, "position": np.ones((4, 3)), "velocity": np.zeros((4, 3))}
+    )
     assert pso.converged(still, 1e-3)
 
 
@@ -78,22 +85,33 @@ def test_the_plain_command_restarts_and_the_paper_problems_do_not():
         assert (opt.init_position, opt.init_velocity) == (1.0, 0.1)
         _, _, opt = build(composed(f"problem={problem}", "optimizer=random"))
         assert opt.init_position == 1.0
-    _, _, opt = build(composed("problem=dpomdp", "problem.instance=dectiger",
-                               "optimizer.restart=null"))
+    _, _, opt = build(
+        composed(
+            "problem=dpomdp", "problem.instance=dectiger", "optimizer.restart=null"
+        )
+    )
     assert isinstance(opt, PSO)
 
 
 def test_a_bad_restart_option_is_refused_by_name():
-    with pytest.raises(ConfigError, match="optimizer.restart.population_factor must be"):
-        build(composed("problem=dpomdp", "problem.instance=dectiger",
-                       "optimizer.restart.population_factor=0.5"))
+    with pytest.raises(
+        ConfigError, match="optimizer.restart.population_factor must be"
+    ):
+        build(
+            composed(
+                "problem=dpomdp",
+                "problem.instance=dectiger",
+                "optimizer.restart.population_factor=0.5",
+            )
+        )
 
 
 def test_the_commands_in_the_docs_compose_and_build():
     from pathlib import Path
 
-    text = (Path(__file__).resolve().parents[1] / "docs" / "restarts-and-defaults.md"
-            ).read_text()
+    text = (
+        Path(__file__).resolve().parents[1] / "docs" / "restarts-and-defaults.md"
+    ).read_text()
     blocks = text.split("```")[1::2]
     assert len(blocks) == 2
     for block in blocks:

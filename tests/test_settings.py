@@ -29,8 +29,10 @@ RESULTS = REPO / "reports" / "leaderboard" / "results.csv"
 STUDY = REPO / "conf" / "leaderboard" / "default.yaml"
 TRIALS = 3  # the plain command's budget per trial, fewer trials (keep it fast)
 
-BROADCAST_100 = ("broadcastChannel-h100", ["problem.instance=broadcastChannel",
-                                           "problem.horizon=100", "policy.nodes=3"])
+BROADCAST_100 = (
+    "broadcastChannel-h100",
+    ["problem.instance=broadcastChannel", "problem.horizon=100", "policy.nodes=3"],
+)
 RECYCLING_3 = ("recycling-h3", ["problem.instance=recycling", "problem.horizon=3"])
 # (optimizer, policy) -> a cell outside the tuning cells (dectiger-h3, GridSmall-h3,
 # recycling-h4) where the leaderboard ran that pair.
@@ -40,12 +42,18 @@ PAIRS = {
     ("cmaes", "mlp"): RECYCLING_3,
     ("dice", "tabular"): RECYCLING_3,
     ("memetic", "tabular"): RECYCLING_3,
-    ("jesp", "tabular"): ("broadcastChannel-h3", ["problem.instance=broadcastChannel",
-                                                  "problem.horizon=3"]),
-    ("dp_jesp", "tabular"): ("broadcastChannel-h3", ["problem.instance=broadcastChannel",
-                                                     "problem.horizon=3"]),
-    ("brute_force", "tabular"): ("dectiger-h2", ["problem.instance=dectiger",
-                                                 "problem.horizon=2"]),
+    ("jesp", "tabular"): (
+        "broadcastChannel-h3",
+        ["problem.instance=broadcastChannel", "problem.horizon=3"],
+    ),
+    ("dp_jesp", "tabular"): (
+        "broadcastChannel-h3",
+        ["problem.instance=broadcastChannel", "problem.horizon=3"],
+    ),
+    ("brute_force", "tabular"): (
+        "dectiger-h2",
+        ["problem.instance=dectiger", "problem.horizon=2"],
+    ),
     ("pso", "fsc"): BROADCAST_100,
     ("cmaes", "fsc"): BROADCAST_100,
     ("random", "fsc"): BROADCAST_100,
@@ -60,28 +68,51 @@ def leaderboard_quartile(optimizer: str, policy: str, cell: str) -> float | None
     leaderboard (None if the pair is not there yet: the planners joined in issue 18;
     DP-JESP runs at its own budgets of best responses)."""
     searchers = yaml.safe_load(STUDY.read_text())["searchers"]
-    names = [s["name"] for s in searchers
-             if s["optimizer"] == optimizer and s.get("policy", "mlp") == policy]
+    names = [
+        s["name"]
+        for s in searchers
+        if s["optimizer"] == optimizer and s.get("policy", "mlp") == policy
+    ]
     results = pd.read_csv(RESULTS)
-    rows = results[(results.cell == cell) & (results.budget == 10_000)
-                   & results.searcher.isin(names) & (results.status == "ok")]
+    rows = results[
+        (results.cell == cell)
+        & (results.budget == 10_000)
+        & results.searcher.isin(names)
+        & (results.status == "ok")
+    ]
     return float(rows["value"].quantile(0.25)) if len(rows) else None
 
 
 def plain_run(optimizer: str, policy: str, overrides: list[str]) -> np.ndarray:
     with initialize_config_module("pso_decpomdp.conf", version_base="1.3"):
-        cfg = compose("config", overrides=["problem=dpomdp", f"optimizer={optimizer}",
-                                           f"policy={policy}", *overrides])
+        cfg = compose(
+            "config",
+            overrides=[
+                "problem=dpomdp",
+                f"optimizer={optimizer}",
+                f"policy={policy}",
+                *overrides,
+            ],
+        )
     problem, policy_, opt = build(cfg)
     budget = trial_budget(cfg, opt)
-    results = run_trials(problem, policy_, opt, trial_ids=range(TRIALS),
-                         evaluations=budget, seed=0, quiet=True)
+    results = run_trials(
+        problem,
+        policy_,
+        opt,
+        trial_ids=range(TRIALS),
+        evaluations=budget,
+        seed=0,
+        quiet=True,
+    )
     return np.array([r.best_fitness for r in results])
 
 
-@pytest.mark.parametrize("pair", [
-    pytest.param(p, marks=pytest.mark.slow) if p in SLOW else p for p in PAIRS
-], ids=["-".join(p) for p in PAIRS])
+@pytest.mark.parametrize(
+    "pair",
+    [pytest.param(p, marks=pytest.mark.slow) if p in SLOW else p for p in PAIRS],
+    ids=["-".join(p) for p in PAIRS],
+)
 def test_the_plain_command_matches_the_leaderboard_out_of_sample(pair):
     optimizer, policy = pair
     cell, overrides = PAIRS[pair]

@@ -1,5 +1,5 @@
 # @package _global_
-# The paper's navigation setting (SPEC §3, §6: w = 0.4, c1 = 0.8, c2 = 0.6, U(-1, 1)
+# The paper's navigation setting (docs/design.md §3, §6: w = 0.4, c1 = 0.8, c2 = 0.6, U(-1, 1)
 # initial positions, one swarm per trial), so problem=navigation and make paper
 # reproduce the paper whatever PSO's general defaults are. Overrides still win.
 optimizer:

@@ -25,13 +25,17 @@ def _build(group: str, node: DictConfig, objects: dict | None = None, **extra):
     """
     try:
         if objects:
-            return instantiate(node, _convert_="all", _partial_=True, **extra)(**objects)
+            return instantiate(node, _convert_="all", _partial_=True, **extra)(
+                **objects
+            )
         return instantiate(node, _convert_="all", **extra)
     except Exception as err:  # noqa: BLE001 (Hydra wraps every constructor error)
         message = str(err.__cause__ or err)
         # Library messages start with the offending field: make it a full config key.
         key = message.split(" ", 1)[0].split("[", 1)[0]
-        raise ConfigError(f"{group}.{message}" if key in node else f"{group}: {message}") from None
+        raise ConfigError(
+            f"{group}.{message}" if key in node else f"{group}: {message}"
+        ) from None
 
 
 def build(cfg: DictConfig):
@@ -56,14 +60,21 @@ def build(cfg: DictConfig):
         raise ConfigError(_kind_mismatch(optimizer_class, kind))
     options = OmegaConf.to_container(cfg.policy, resolve=True)
     options.pop("_target_")
-    policy = _build_with("policy", options, lambda: policy_class.for_problem(problem, **options))
+    policy = _build_with(
+        "policy", options, lambda: policy_class.for_problem(problem, **options)
+    )
     options, objects = _optimizer_options(cfg, optimizer_class, kind, problem, policy)
-    node = OmegaConf.masked_copy(cfg.optimizer, [k for k in cfg.optimizer if k != "restart"])
+    node = OmegaConf.masked_copy(
+        cfg.optimizer, [k for k in cfg.optimizer if k != "restart"]
+    )
     optimizer = _build("optimizer", node, objects, **options)
     restart = cfg.optimizer.get("restart")
     if restart is not None:
-        rule = _build_with("optimizer.restart", restart, lambda: RestartRule(
-            **OmegaConf.to_container(restart, resolve=True)))
+        rule = _build_with(
+            "optimizer.restart",
+            restart,
+            lambda: RestartRule(**OmegaConf.to_container(restart, resolve=True)),
+        )
         optimizer = with_restarts(optimizer, rule)
     return problem, policy, optimizer
 
@@ -80,12 +91,15 @@ def _optimizer_options(cfg: DictConfig, cls: type, kind: str, problem, policy):
         options["n_particles"] = cfg.n_particles
     if cls.needs_model:
         if problem.model is None:
+            finite = registry.options_where("problem", lambda c: c.has_model)
             raise ConfigError(
-                f"optimizer: {cls.__name__} plans with the model of a finite Dec-POMDP; "
-                "use problem=dpomdp or problem=dectiger"
+                f"optimizer: {cls.__name__} plans with the model of a finite "
+                f"Dec-POMDP; use problem={registry.or_list(finite)}"
             )
         objects = {
-            "model": problem.model, "horizon": problem.horizon, "discount": problem.gamma
+            "model": problem.model,
+            "horizon": problem.horizon,
+            "discount": problem.gamma,
         }
     return options, objects
 
@@ -101,8 +115,10 @@ def _class_of(group: str, node: DictConfig, contract: type) -> type:
 
 
 def _not_a(group: str, cls: type, contract: type) -> str:
-    return (f"{group}: {cls.__module__}.{cls.__qualname__} does not inherit "
-            f"{contract.__module__}.{contract.__name__}, the {group} contract")
+    return (
+        f"{group}: {cls.__module__}.{cls.__qualname__} does not inherit "
+        f"{contract.__module__}.{contract.__name__}, the {group} contract"
+    )
 
 
 def _build_with(group: str, node, make):
@@ -112,17 +128,22 @@ def _build_with(group: str, node, make):
     except ValueError as err:
         message = str(err)
         key = message.split(" ", 1)[0].split("[", 1)[0]
-        raise ConfigError(f"{group}.{message}" if key in node else f"{group}: {message}") from None
+        raise ConfigError(
+            f"{group}.{message}" if key in node else f"{group}: {message}"
+        ) from None
 
 
 def _kind_mismatch(optimizer_class: type, kind: str) -> str:
     """The refusal of a searcher and a policy of different parameter kinds; the
     options it suggests are read from the registry (conf/<group>/*.yaml)."""
     name = optimizer_class.__name__
-    policies = [f"policy={p}" for p in registry.options_where(
-        "policy", lambda c: c.params_kind == kind)]
+    policies = [
+        f"policy={p}"
+        for p in registry.options_where("policy", lambda c: c.params_kind == kind)
+    ]
     if kind == TABLES:
-        return f"optimizer: {name} searches action tables; use {registry.or_list(policies)}"
+        use = registry.or_list(policies)
+        return f"optimizer: {name} searches action tables; use {use}"
     tables = registry.options_where("policy", lambda c: c.params_kind == TABLES)
     searchers = registry.options_where("optimizer", lambda c: c.searches == TABLES)
     return (

@@ -49,7 +49,9 @@ class TrialResult:
 HISTORY_COLUMNS = list(result_files.HISTORY)
 
 
-def trial_streams(seed: int, trial: int) -> tuple[np.random.Generator, np.random.Generator]:
+def trial_streams(
+    seed: int, trial: int
+) -> tuple[np.random.Generator, np.random.Generator]:
     """(rng_ask, rng_eval) of a trial: independent children of its own SeedSequence."""
     sequence = np.random.SeedSequence(entropy=seed, spawn_key=(trial,))
     ask_seq, eval_seq = sequence.spawn(2)
@@ -57,7 +59,8 @@ def trial_streams(seed: int, trial: int) -> tuple[np.random.Generator, np.random
 
 
 def sanitize_fitness(fitness: np.ndarray) -> tuple[np.ndarray, int]:
-    """Stated rule: a NaN or infinite fitness counts as -inf, the worst; returns count."""
+    """Stated rule: a NaN or infinite fitness counts as -inf, the worst; returns
+    count."""
     fitness = np.asarray(fitness, dtype=np.float64)
     nonfinite = ~np.isfinite(fitness)
     return np.where(nonfinite, -np.inf, fitness), int(nonfinite.sum())
@@ -80,15 +83,22 @@ def run_trial(
         )
     except Exception as err:  # noqa: BLE001 (one bad trial must not stop the rest)
         return TrialResult(
-            trial=trial, best_fitness=float("nan"), n_evaluations=0, n_nonfinite=0,
-            wall_time_s=time.perf_counter() - start, best_params=np.zeros(policy.n_params),
-            history=pd.DataFrame(columns=HISTORY_COLUMNS), paths=None,
-            status="failed", error=f"{type(err).__name__}: {err}",
+            trial=trial,
+            best_fitness=float("nan"),
+            n_evaluations=0,
+            n_nonfinite=0,
+            wall_time_s=time.perf_counter() - start,
+            best_params=np.zeros(policy.n_params),
+            history=pd.DataFrame(columns=HISTORY_COLUMNS),
+            paths=None,
+            status="failed",
+            error=f"{type(err).__name__}: {err}",
         )
     if result.n_evaluations and result.n_nonfinite == result.n_evaluations:
         # Not a result: every policy scored NaN or infinity (counted as -inf).
         return replace(
-            result, status="failed",
+            result,
+            status="failed",
             error=f"every fitness was NaN or infinite ({result.n_nonfinite} of "
             f"{result.n_evaluations} evaluations)",
         )
@@ -189,28 +199,31 @@ def run_trials(
             stop_workers()
 
 
-def worker_count(n_jobs: int, n_tasks: int) -> int:
-    """Processes to start: at most one per core and one per trial (warns if capped).
+def worker_count(n_jobs: int, n_tasks: int, warn: bool = True) -> int:
+    """Processes to start: at most one per core and one per trial (``warn``: log it
+    if capped; the run's size check asks first, silently, so it is logged once).
 
     Negative counts follow joblib (-1 = every core, -2 = all but one).
     """
     cores = os.cpu_count() or 1
     wanted = n_jobs if n_jobs > 0 else max(1, cores + 1 + n_jobs)
     count = max(1, min(wanted, cores, n_tasks))
-    if n_jobs > cores:
+    if n_jobs > cores and warn:
         log.warning("n_jobs=%d is more than the %d cores: using %d process(es)",
                     n_jobs, cores, count)
     return count
 
 
-def stop_workers() -> None:
+def stop_workers(kill: bool = True) -> None:
     """End joblib's reusable worker processes now, instead of after their idle timeout
-    (they would outlive an interrupted run by minutes)."""
+    (they would outlive an interrupted run by minutes). ``kill=False``: idle workers
+    are let go and waited for (no semaphores left for the resource tracker)."""
     from joblib.externals.loky import reusable_executor
 
     executor = reusable_executor._executor
     if executor is not None:
-        executor.shutdown(wait=False, kill_workers=True)
+        executor.shutdown(wait=not kill, kill_workers=kill)
+        reusable_executor._executor = None
 
 
 def results_frames(
@@ -240,11 +253,14 @@ def results_frames(
         trials[name] = [r.scores.get(name, np.nan) for r in results]
     histories = [r.history.assign(trial=r.trial) for r in results if r.status == "ok"]
     iterations = pd.concat(
-        histories or [pd.DataFrame(columns=["trial", *HISTORY_COLUMNS])], ignore_index=True
+        histories or [pd.DataFrame(columns=["trial", *HISTORY_COLUMNS])],
+        ignore_index=True,
     )
     iterations = iterations[["trial"] + [c for c in iterations if c != "trial"]]
     frames = {"trials": trials, "iterations": iterations}
-    path_frames = [r.paths.assign(trial=r.trial) for r in results if r.paths is not None]
+    path_frames = [
+        r.paths.assign(trial=r.trial) for r in results if r.paths is not None
+    ]
     if path_frames:
         paths = pd.concat(path_frames, ignore_index=True)
         frames["paths"] = paths[["trial", *result_files.PATH]]

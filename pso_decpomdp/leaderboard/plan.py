@@ -38,9 +38,12 @@ from pso_decpomdp.leaderboard.study import (
     tuned_provenance,
     tuned_values,
 )
+from pso_decpomdp.rundir.io import atomic_write_bytes
 
 # Bumped when the layout of a study's results changes: older directories are refused.
 RESULTS_FORMAT = 1
+# The study's lock in its results directory: one make leaderboard at a time.
+LOCK = ".lock"
 # Settings that change results: a results directory with others is another study.
 IDENTITY_KEYS = ("version", "name", "seed", "trials", "trials_at", "budgets")
 
@@ -102,12 +105,12 @@ def exact_work(n_states: int, n_joint_observations: int, horizon: int) -> int:
 
 def belief_cells_log10(model, horizon: int) -> float:
     """log10 of the largest last belief level of a DP best response at ``horizon``:
-    max_i (|A_i| |Omega_i|)^(h-1) prod_{j != i} |Omega_j|^(h-1) |S| (planners/dp_jesp)."""
+    max_i (|A_i| |Omega_i|)^(h-1) prod_{j != i} |Omega_j|^(h-1) |S|
+    (planners/dp_jesp.py)."""
     omega, actions = model.n_observations, model.n_actions
     total = sum(log10(o) for o in omega)
     return max(
-        (horizon - 1) * (log10(a) + total) + log10(len(model.start))
-        for a in actions
+        (horizon - 1) * (log10(a) + total) + log10(len(model.start)) for a in actions
     )
 
 
@@ -186,9 +189,14 @@ def named_cells(study: Study) -> list[PlannedCell]:
             optimum = declared_optimum(problem)  # e.g. the paper's Tiger: 144
         cells.append(
             PlannedCell(
-                name=c.name, overrides=list(c.overrides), policies=list(c.policies),
-                optimum=optimum, optimum_kind=c.optimum_kind, source=source,
-                instance=instance, horizon=horizon,
+                name=c.name,
+                overrides=list(c.overrides),
+                policies=list(c.policies),
+                optimum=optimum,
+                optimum_kind=c.optimum_kind,
+                source=source,
+                instance=instance,
+                horizon=horizon,
             )
         )
     return cells
@@ -220,7 +228,9 @@ def make_plan(study: Study) -> Plan:
     names = [c.name for c in cells]
     duplicate = {n for n in names if names.count(n) > 1}
     if duplicate:
-        raise StudyError(f"{study.name}: cell name(s) {', '.join(sorted(duplicate))} twice")
+        raise StudyError(
+            f"{study.name}: cell name(s) {', '.join(sorted(duplicate))} twice"
+        )
     for name in study.tuning.cells:
         if name not in names:
             raise StudyError(
@@ -234,13 +244,19 @@ def make_plan(study: Study) -> Plan:
                 reason = exclusion(searcher, budget, cell)
                 if reason is not None:
                     excluded.append(
-                        {"searcher": searcher.name, "budget": budget,
-                         "cell": cell.name, "reason": reason}
+                        {
+                            "searcher": searcher.name,
+                            "budget": budget,
+                            "cell": cell.name,
+                            "reason": reason,
+                        }
                     )
                     continue
                 jobs.append(
                     Job(
-                        searcher=searcher.name, budget=budget, cell=cell.name,
+                        searcher=searcher.name,
+                        budget=budget,
+                        cell=cell.name,
                         directory=f"{multirun_name(searcher, budget)}/{cell.name}",
                         trials=job_trials(study, searcher, budget),
                     )
@@ -268,7 +284,9 @@ def cell_yaml(cell: PlannedCell) -> str:
         for part in parents:
             node = node.setdefault(part, {})
         node[leaf] = yaml.safe_load(value)
-    text = f"# @package _global_\n# Leaderboard cell {cell.name} (written by the plan).\n"
+    text = (
+        f"# @package _global_\n# Leaderboard cell {cell.name} (written by the plan).\n"
+    )
     body = ({"defaults": defaults} if defaults else {}) | values
     return text + yaml.safe_dump(body, sort_keys=False)
 
@@ -278,7 +296,7 @@ def write_cells(plan: Plan, root: Path) -> Path:
     directory = root / "conf" / "cell"
     directory.mkdir(parents=True, exist_ok=True)
     for cell in plan.cells:
-        (directory / f"{cell.name}.yaml").write_text(cell_yaml(cell))
+        atomic_write_bytes(directory / f"{cell.name}.yaml", cell_yaml(cell).encode())
     return root / "conf"
 
 
@@ -286,7 +304,9 @@ def multirun_overrides(
     plan: Plan, searcher: Searcher, budget: int, root: Path, launcher: list[str]
 ) -> list[str]:
     """decpomdp-pso arguments of one (searcher, budget) multirun; [] if no job."""
-    cells = [j.cell for j in plan.jobs if j.searcher == searcher.name and j.budget == budget]
+    cells = [
+        j.cell for j in plan.jobs if j.searcher == searcher.name and j.budget == budget
+    ]
     if not cells:
         return []
     # The costliest first, so the launcher's last jobs are short ones.
@@ -308,7 +328,7 @@ def multirun_overrides(
         *tuned,
         *(f"{key}={population}" for key in searcher.population_keys),
         f"iterations={budget // population}",
-        "evaluations=null",  # the budget is population x iterations, whatever settings say
+        "evaluations=null",  # population x iterations, whatever settings say
         f"trials={job_trials(study, searcher, budget)}",
         f"seed={study.seed}",
         "n_jobs=1",
@@ -338,20 +358,37 @@ def identity(study: Study) -> dict[str, Any]:
     }
 
 
-def claim_root(plan: Plan, root: Path) -> None:
-    """Create or reopen a study's results directory; refuse one of another study.
+def read_json_mapping(path: Path) -> dict[str, Any]:
+    """A JSON object from ``path``; StudyError (one line naming it) otherwise."""
+    try:
+        data = json.loads(Path(path).read_bytes())
+    except (ValueError, UnicodeDecodeError) as err:
+        raise StudyError(
+            f"{path}: not valid JSON ({str(err)[:60]}); restore or remove it"
+        ) from None
+    except OSError as err:
+        raise StudyError(f"{path}: {err.strerror or err}") from None
+    if not isinstance(data, dict):
+        raise StudyError(
+            f"{path}: not a JSON object (got {type(data).__name__}); "
+            "restore or remove it"
+        )
+    return data
+
+
+def check_root(plan: Plan, root: Path) -> None:
+    """Whether ``root`` may hold this study's results; reads only.
 
     ``<root>/study.json`` holds the settings that change results. A directory with
-    other settings, or with results but no study.json, is refused with one line.
+    other settings, or with files but no study.json, is refused with one line.
     """
     root = Path(root)
+    if root.exists() and not root.is_dir():
+        raise StudyError(f"--results {root}: not a directory")
     marker = root / "study.json"
     mine = identity(plan.study)
     if marker.is_file():
-        try:
-            theirs = json.loads(marker.read_text())
-        except json.JSONDecodeError:
-            raise StudyError(f"{marker}: not valid JSON") from None
+        theirs = read_json_mapping(marker)
         changed = [k for k in mine if theirs.get(k) != mine[k]]
         if changed:
             k = changed[0]
@@ -360,13 +397,26 @@ def claim_root(plan: Plan, root: Path) -> None:
                 f"{theirs.get(k)!r}, this study: {mine[k]!r}); choose another "
                 "--results directory or delete it"
             )
-    elif root.is_dir() and any(root.iterdir()):
+    elif root.is_dir() and any(p.name != LOCK for p in root.iterdir()):
         raise StudyError(
             f"{root} is not empty and has no study.json: not a leaderboard results "
             "directory; choose another --results directory"
         )
+    for name in ("trials.d", "runs", "conf"):  # symlinks would take results elsewhere
+        if (root / name).is_symlink():
+            raise StudyError(
+                f"{root / name}: a symlink; the study writes only inside --results"
+            )
+
+
+def claim_root(plan: Plan, root: Path) -> None:
+    """Write ``<root>/study.json`` (atomically) once ``check_root`` has passed."""
+    root = Path(root)
     root.mkdir(parents=True, exist_ok=True)
-    marker.write_text(json.dumps(mine, indent=1) + "\n")
+    atomic_write_bytes(
+        root / "study.json",
+        (json.dumps(identity(plan.study), indent=1) + "\n").encode(),
+    )
 
 
 def write_plan(plan: Plan, root: Path) -> Path:
@@ -392,5 +442,5 @@ def write_plan(plan: Plan, root: Path) -> Path:
         "finite_rule": asdict(plan.study.finite),
     }
     path = Path(root) / "plan.json"
-    path.write_text(json.dumps(data, indent=1) + "\n")
+    atomic_write_bytes(path, (json.dumps(data, indent=1) + "\n").encode())
     return path

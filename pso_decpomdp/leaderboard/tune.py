@@ -1,4 +1,5 @@
-"""One Optuna trial of make tune: a searcher's sampled hyperparameters on the tuning cells.
+"""One Optuna trial of make tune: a searcher's sampled hyperparameters on the tuning
+cells.
 
 A Hydra app (``python -m pso_decpomdp.leaderboard.tune -m ...``, config conf/tune.yaml)
 driven by Hydra's Optuna sweeper (TPE, study in SQLite). Each job composes the
@@ -20,9 +21,10 @@ from hydra import compose
 from omegaconf import DictConfig, OmegaConf
 
 from pso_decpomdp.experiment import cli
-from pso_decpomdp.experiment.runner import run_trials
+from pso_decpomdp.experiment.runner import run_trials, stop_workers
 from pso_decpomdp.leaderboard.plan import make_plan
 from pso_decpomdp.leaderboard.study import StudyError, load_study, study_path
+from pso_decpomdp.rundir import signals
 
 cli.register_schemas()  # every cell composes its own problem, policy and optimizer
 
@@ -48,11 +50,18 @@ def cell_overrides(cfg: DictConfig, searcher, cell, budget: int, trials: int,
         f"optimizer={searcher.optimizer}",
         f"policy={searcher.policy}",
         "~tuned",
-        *(f"optimizer.{k}={_value(v)}" for k, v in optimizer.items() if k != "_target_"),
+        *(
+            f"optimizer.{k}={_value(v)}"
+            for k, v in optimizer.items()
+            if k != "_target_"
+        ),
         *(f"policy.{k}={_value(v)}" for k, v in policy.items() if k != "_target_"),
         *(f"{key}={population}" for key in searcher.population_keys),
-        *([] if "n_particles" in searcher.population_keys
-          else [f"n_particles={cfg.n_particles}"]),
+        *(
+            []
+            if "n_particles" in searcher.population_keys
+            else [f"n_particles={cfg.n_particles}"]
+        ),
         f"iterations={budget // population}",
         f"trials={trials}",
         f"seed={seed}",
@@ -73,21 +82,31 @@ def objective(cfg: DictConfig) -> float:
         cell = plan.cell(name)
         run_cfg = compose(
             "config",
-            overrides=cell_overrides(cfg, searcher, cell, tuning.budget, tuning.trials,
-                                     tuning.seed),
+            overrides=cell_overrides(
+                cfg, searcher, cell, tuning.budget, tuning.trials, tuning.seed
+            ),
         )
         problem, policy, optimizer = cli.build(run_cfg)
         evaluations = cli.trial_budget(run_cfg, optimizer)
-        for result in run_trials(problem, policy, optimizer,
-                                 trial_ids=range(tuning.trials), evaluations=evaluations,
-                                 seed=tuning.seed, quiet=True):
+        cli.check_budget(run_cfg, problem, policy, optimizer, evaluations)
+        for result in run_trials(
+            problem,
+            policy,
+            optimizer,
+            trial_ids=range(tuning.trials),
+            evaluations=evaluations,
+            seed=tuning.seed,
+            quiet=True,
+        ):
             value = result.best_fitness if result.status == "ok" else -np.inf
             scale = max(abs(cell.optimum), 1.0)
             gaps.append(min((cell.optimum - value) / scale, 1e6))  # -inf: a large gap
     return float(np.mean(gaps))
 
 
-@hydra.main(version_base="1.3", config_path="pkg://pso_decpomdp.conf", config_name="tune")
+@hydra.main(
+    version_base="1.3", config_path="pkg://pso_decpomdp.conf", config_name="tune"
+)
 def _main(cfg: DictConfig) -> float:
     try:
         return objective(cfg)
@@ -96,5 +115,18 @@ def _main(cfg: DictConfig) -> float:
         raise SystemExit(2) from None
 
 
+def main() -> None:
+    """The sweep's process: SIGTERM, SIGHUP and Ctrl-C end it with status 130 and no
+    worker process left behind (the Optuna study keeps every finished trial)."""
+    signals.install()
+    try:
+        _main()
+    except KeyboardInterrupt:
+        stop_workers(kill=True)
+        print("make tune: interrupted", file=sys.stderr)
+        raise SystemExit(130) from None
+    stop_workers(kill=False)  # idle workers let go (no semaphores left behind)
+
+
 if __name__ == "__main__":
-    _main()
+    main()

@@ -48,6 +48,11 @@ class Optimizer:
             would do better than going on (default: it never says so).
         restart_count(state): runs it has started after the first (iterations.csv's
             ``restart`` column; default 0).
+
+    Declared sizes, so a run is refused before it allocates (validate.check_budget,
+    rundir/limits.py): ``largest_batch(n_params)`` is the most candidates one ``ask``
+    returns, ``memory_estimate(n_params)`` the bytes its state and one ask/tell take
+    (candidates included). Every optimizer defines both.
     """
 
     searches: ClassVar[ParamKind] = WEIGHTS
@@ -80,6 +85,19 @@ class Optimizer:
     def tell(self, state: Any, candidates: np.ndarray, fitness: np.ndarray) -> Any:
         raise NotImplementedError(f"{type(self).__name__} does not define tell")
 
+    def largest_batch(self, n_params: int) -> int:
+        raise NotImplementedError(
+            f"{type(self).__name__} does not define largest_batch"
+        )
+
+    def memory_estimate(self, n_params: int) -> float:
+        raise NotImplementedError(
+            f"{type(self).__name__} does not define memory_estimate"
+        )
+
+
+FLOAT = 8.0  # bytes of one float64
+
 
 def check_positive(name: str, value: Any, *, integer: bool = False) -> None:
     """Raise ValueError naming ``name`` unless value > 0 (and an int if asked)."""
@@ -105,7 +123,9 @@ def keep_best(state: State, candidates: np.ndarray, fitness: np.ndarray) -> Stat
     best = int(np.argmax(fitness))
     if fitness[best] > state.best_fitness:
         return replace(
-            state, best_position=candidates[best].copy(), best_fitness=float(fitness[best])
+            state,
+            best_position=candidates[best].copy(),
+            best_fitness=float(fitness[best]),
         )
     return state
 

@@ -15,6 +15,7 @@ from math import prod
 import numpy as np
 
 from pso_decpomdp.optimizers.base import (
+    FLOAT,
     Optimizer,
     check_positive,
     keep_best,
@@ -79,6 +80,13 @@ class BruteForce(Optimizer):
         """Every joint policy once: the trial's whole budget."""
         return self.count
 
+    def largest_batch(self, n_params: int) -> int:
+        return min(self.batch_size, self.count)
+
+    def memory_estimate(self, n_params: int) -> float:
+        """A batch's indices, decoded digits and float candidates."""
+        return 3 * FLOAT * self.largest_batch(n_params) * n_params
+
     def init(self, n_params: int, rng: np.random.Generator) -> BruteForceState:
         if n_params != len(self.radices):
             raise ValueError(
@@ -89,7 +97,8 @@ class BruteForce(Optimizer):
     def ask(
         self, state: BruteForceState, rng: np.random.Generator
     ) -> tuple[np.ndarray, BruteForceState]:
-        """The next batch of tables (at most ``batch_size``), then from the start again."""
+        """The next batch of tables (at most ``batch_size``), then from the start
+        again."""
         if state.next_index >= self.count:  # only if asked past the budget
             state = replace(state, next_index=0)
         stop = min(state.next_index + self.batch_size, self.count)

@@ -16,6 +16,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from pso_decpomdp.optimizers.base import (
+    FLOAT,
     Optimizer,
     check_positive,
     check_table_params,
@@ -81,11 +82,15 @@ class DICE(Optimizer):
 
     searches = TABLES
     population_keys = ("n_samples", "n_best")  # what a restart may grow (restarts.py)
-    budget_hint = ": n_samples x optimizer.iterations (optimizer.iterations=null gives the "\
+    budget_hint = (
+        ": n_samples x optimizer.iterations (optimizer.iterations=null gives the "
         "run's evaluations instead)"
+    )
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "table_shapes", table_shapes_of(self.table_shapes, "dice"))
+        object.__setattr__(
+            self, "table_shapes", table_shapes_of(self.table_shapes, "dice")
+        )
         check_positive("n_samples", self.n_samples, integer=True)
         check_positive("n_best", self.n_best, integer=True)
         if self.n_best > self.n_samples:
@@ -103,6 +108,15 @@ class DICE(Optimizer):
         """N x iterations policies, or None to use the run's budget."""
         return None if self.iterations is None else self.n_samples * self.iterations
 
+    def largest_batch(self, n_params: int) -> int:
+        return self.n_samples
+
+    def memory_estimate(self, n_params: int) -> float:
+        """The sampled tables (cumulative draws, samples, candidates) and the elite's
+        one-hot frequencies."""
+        most_actions = max((a for _, a in self.table_shapes), default=1)
+        return FLOAT * n_params * (3 * self.n_samples + self.n_best * most_actions)
+
     def init(self, n_params: int, rng: np.random.Generator) -> DICEState:
         check_table_params(n_params, self.table_shapes)
         uniform = tuple(np.full((h, a), 1.0 / a) for h, a in self.table_shapes)
@@ -114,11 +128,16 @@ class DICE(Optimizer):
         return all(bool((xi.max(axis=1) >= 1 - tolerance).all())
                    for xi in state.probabilities)
 
-    def ask(self, state: DICEState, rng: np.random.Generator) -> tuple[np.ndarray, DICEState]:
+    def ask(
+        self, state: DICEState, rng: np.random.Generator
+    ) -> tuple[np.ndarray, DICEState]:
         return sample_tables(state.probabilities, self.n_samples, rng), state
 
-    def tell(self, state: DICEState, candidates: np.ndarray, fitness: np.ndarray) -> DICEState:
-        """Fit xi to the best ``n_best`` (stable order: a tie keeps the earlier sample)."""
+    def tell(
+        self, state: DICEState, candidates: np.ndarray, fitness: np.ndarray
+    ) -> DICEState:
+        """Fit xi to the best ``n_best`` (stable order: a tie keeps the earlier
+        sample)."""
         if len(fitness) < self.n_samples:  # a batch cut by the budget: the last tell
             return tell_last(state, candidates, fitness)
         elite = candidates[np.argsort(-fitness, kind="stable")[: self.n_best]]
@@ -128,4 +147,6 @@ class DICE(Optimizer):
             for xi, f in zip(state.probabilities, frequencies)
         )
         state = keep_best(state, candidates, fitness)
-        return replace(state, probabilities=probabilities, iteration=state.iteration + 1)
+        return replace(
+            state, probabilities=probabilities, iteration=state.iteration + 1
+        )

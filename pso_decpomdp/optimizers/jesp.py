@@ -15,6 +15,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from pso_decpomdp.optimizers.base import (
+    FLOAT,
     Optimizer,
     check_positive,
     check_table_params,
@@ -81,6 +82,13 @@ class JESP(Optimizer):
 
     def restart_count(self, state: JESPState) -> int:
         return state.restarts
+
+    def largest_batch(self, n_params: int) -> int:
+        return min(self.batch_size, max(a**h for h, a in self.table_shapes))
+
+    def memory_estimate(self, n_params: int) -> float:
+        """A batch's digits and its candidates (the others' tables repeated)."""
+        return 3 * FLOAT * self.largest_batch(n_params) * n_params
 
     def init(self, n_params: int, rng: np.random.Generator) -> JESPState:
         check_table_params(n_params, self.table_shapes)

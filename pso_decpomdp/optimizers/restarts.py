@@ -112,6 +112,26 @@ class Restarting(Optimizer):
     def restart_count(self, state: RestartState) -> int:
         return state.restarts
 
+    def largest(self) -> Optimizer:
+        """The searcher at the largest population a restart can reach."""
+        if self.rule.population_factor == 1:
+            return self.searcher
+        return grown(
+            self.searcher, float(self.rule.max_population), self.rule.max_population
+        )
+
+    def largest_batch(self, n_params: int) -> int:
+        return max(
+            self.searcher.largest_batch(n_params),
+            self.largest().largest_batch(n_params),
+        )
+
+    def memory_estimate(self, n_params: int) -> float:
+        return max(
+            self.searcher.memory_estimate(n_params),
+            self.largest().memory_estimate(n_params),
+        )
+
     def __getattr__(self, name: str) -> Any:
         # Options of the wrapped searcher (n_particles, table_shapes, ...) read through.
         if name.startswith("__") or name in ("searcher", "rule"):
@@ -120,15 +140,14 @@ class Restarting(Optimizer):
 
     def init(self, n_params: int, rng: np.random.Generator) -> RestartState:
         inner = self.searcher.init(n_params, rng)
-        return RestartState(
-            self.searcher, inner, 0, 0, np.zeros(n_params), -np.inf, 0
-        )
+        return RestartState(self.searcher, inner, 0, 0, np.zeros(n_params), -np.inf, 0)
 
     def _converged(self, state: RestartState) -> bool:
         if self.rule.stall is not None and state.stalled >= self.rule.stall:
             return True
         return bool(
-            self.rule.converged and state.inner.iteration > 0
+            self.rule.converged
+            and state.inner.iteration > 0
             and state.searcher.converged(state.inner, self.rule.tolerance)
         )
 
@@ -139,8 +158,11 @@ class Restarting(Optimizer):
             )
             n_params = state.best_position.shape[0]
             state = dataclasses.replace(
-                state, searcher=searcher, inner=searcher.init(n_params, rng),
-                stalled=0, restarts=state.restarts + 1,
+                state,
+                searcher=searcher,
+                inner=searcher.init(n_params, rng),
+                stalled=0,
+                restarts=state.restarts + 1,
             )
         candidates, inner = state.searcher.ask(state.inner, rng)
         return candidates, dataclasses.replace(state, inner=inner)

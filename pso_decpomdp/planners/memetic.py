@@ -8,13 +8,13 @@ start but only from where they start. Here each iteration
 1. samples ``n_samples`` joint tables from DICE's distribution (optimizers/dice.py);
 2. after the runner has scored them, takes the ``n_polish`` best (not polished before
    in this run) and ``n_explore`` others (at ranks that rotate with the iteration, so
-   early on they are as good as random starts) and polishes each: best responses agent after agent
-   (planners/dp_jesp.py, ``BestResponse``) until a full round brings no strict
-   improvement. With ``lamarckian`` the polished table replaces its start in what
-   DICE is fitted to, with its exact value; by default DICE learns from its own
-   samples only (on boxPushing h3 every polished start lands in the 18.3 equilibrium,
-   and a distribution fitted to it never finds the 66.1 optimum that DICE's own
-   samples approach);
+   early on they are as good as random starts) and polishes each: best responses
+   agent after agent (planners/dp_jesp.py, ``BestResponse``) until a full round
+   brings no strict improvement. With ``lamarckian`` the polished table replaces
+   its start in what DICE is fitted to, with its exact value; by default DICE
+   learns from its own samples only (on boxPushing h3 every polished start lands in
+   the 18.3 equilibrium, and a distribution fitted to it never finds the 66.1
+   optimum that DICE's own samples approach);
 3. asks the runner to evaluate the polished tables at the head of the next batch, so
    the trial's best, like every searcher's, is a policy the runner has scored.
 
@@ -32,7 +32,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from pso_decpomdp.dpomdp.model import TabularDecPOMDP
-from pso_decpomdp.optimizers.base import check_positive, keep_best, table_blocks
+from pso_decpomdp.optimizers.base import FLOAT, check_positive, keep_best, table_blocks
 from pso_decpomdp.optimizers.dice import DICE, DICEState
 from pso_decpomdp.optimizers.jesp import IMPROVEMENT
 from pso_decpomdp.planners.base import Planner
@@ -79,7 +79,7 @@ class Memetic(Planner):
     n_best, alpha (DICE's); n_polish (best samples polished per iteration);
     n_explore (samples at rotating ranks polished too: on boxPushing h3 the best
     samples all climb to the 18.3 equilibrium and 3% of random starts to the 66.1
-    optimum); lamarckian (DICE is fitted to the polished tables instead of their starts);
+    optimum); lamarckian (DICE is fitted to the polished tables, not their starts);
     max_cells (refuse a best response needing more belief entries)."""
 
     model: TabularDecPOMDP = field(repr=False)
@@ -104,8 +104,10 @@ class Memetic(Planner):
         if self.n_explore < 0:
             raise ValueError(f"n_explore must be >= 0, got {self.n_explore}")
         if self.n_polish + self.n_explore > self.n_samples:
-            raise ValueError(f"n_polish + n_explore must be <= n_samples, got "
-                             f"{self.n_polish} + {self.n_explore} > {self.n_samples}")
+            raise ValueError(
+                f"n_polish + n_explore must be <= n_samples, got "
+                f"{self.n_polish} + {self.n_explore} > {self.n_samples}"
+            )
         check_positive("max_cells", self.max_cells, integer=True)
         check_cells(self.responses, self.max_cells, self.horizon)
 
@@ -113,7 +115,9 @@ class Memetic(Planner):
     def dice(self) -> DICE:
         cached = self.__dict__.get("_dice")
         if cached is None:
-            cached = DICE(self.n_samples, self.n_best, self.alpha, None, self.table_shapes)
+            cached = DICE(
+                self.n_samples, self.n_best, self.alpha, None, self.table_shapes
+            )
             object.__setattr__(self, "_dice", cached)
         return cached
 
@@ -121,13 +125,23 @@ class Memetic(Planner):
     def responses(self) -> list[BestResponse]:
         return cached_responses(self)
 
+    def largest_batch(self, n_params: int) -> int:
+        return self.n_samples + self.n_polish + self.n_explore  # polished ones first
+
+    def memory_estimate(self, n_params: int) -> float:
+        """DICE's sampling and the belief levels of the largest best response."""
+        return self.dice.memory_estimate(n_params) + FLOAT * 2 * max(
+            r.cells() for r in self.responses
+        )
+
     def converged(self, state: MemeticState, tolerance: float) -> bool:
         return self.dice.converged(state.inner, tolerance)
 
     def init(self, n_params: int, rng: np.random.Generator) -> MemeticState:
         inner = self.dice.init(n_params, rng)
-        return MemeticState(inner, np.empty((0, n_params)), (), np.zeros(n_params),
-                            -np.inf, 0)
+        return MemeticState(
+            inner, np.empty((0, n_params)), (), np.zeros(n_params), -np.inf, 0
+        )
 
     def ask(self, state: MemeticState, rng: np.random.Generator):
         samples, inner = self.dice.ask(state.inner, rng)
@@ -147,7 +161,7 @@ class Memetic(Planner):
         polished, seen = [], list(state.polished)
         blocks = table_blocks(self.table_shapes)
         order = np.argsort(-scores, kind="stable")
-        rest = order[self.n_polish:]
+        rest = order[self.n_polish :]
         shift = (state.iteration * self.n_explore) % len(rest) if len(rest) else 0
         explore = np.roll(rest, -shift)[: self.n_explore]
         for row in [*order[: self.n_polish], *explore]:
@@ -161,5 +175,10 @@ class Memetic(Planner):
             polished.append(table)
         inner = self.dice.tell(state.inner, samples, scores)
         pending = np.array(polished).reshape(len(polished), candidates.shape[1])
-        return replace(state, inner=inner, pending=pending,
-                       polished=tuple(seen[-MEMORY:]), iteration=iteration)
+        return replace(
+            state,
+            inner=inner,
+            pending=pending,
+            polished=tuple(seen[-MEMORY:]),
+            iteration=iteration,
+        )

@@ -2,7 +2,8 @@
 
 Two kinds of policy are read. A history policy maps each agent's observation history
 (length 0..h-1; no observation precedes the first action) to an action: a network
-(read as a table through one batched forward over every history, SPEC §2 inputs) or
+(read as a table through one batched forward over every history, docs/design.md §2
+inputs) or
 a table. A finite-state controller per agent (policy=fsc) maps nodes to actions and
 (node, observation) to nodes. Fitness is the expected return sum_t gamma^t R(s_t, a_t),
 exact by default (``evaluation: exact``) or a Monte-Carlo mean over ``n_episodes``
@@ -17,6 +18,7 @@ to ``MAX_HORIZON``.
 from __future__ import annotations
 
 import logging
+import stat
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
@@ -67,6 +69,7 @@ class FiniteDecPOMDP(Problem):
     max_exact_cells: int = MAX_EXACT_CELLS
 
     policy_forms: ClassVar[tuple[str, ...]] = (ACTION_TABLES, CONTROLLERS)
+    has_model: ClassVar[bool] = True
     model: TabularDecPOMDP = field(init=False, repr=False, compare=False)
     gamma: float = field(init=False, compare=False)
     resolved_encoding: str = field(init=False, compare=False)
@@ -82,7 +85,8 @@ class FiniteDecPOMDP(Problem):
             or not 1 <= self.horizon <= MAX_HORIZON
         ):
             raise ValueError(
-                f"horizon must be an integer in 1..{MAX_HORIZON:,}, got {self.horizon!r}"
+                f"horizon must be an integer in 1..{MAX_HORIZON:,}, got "
+                f"{self.horizon!r}"
             )
         if self.evaluation not in EVALUATIONS:
             raise ValueError(
@@ -103,7 +107,8 @@ class FiniteDecPOMDP(Problem):
         object.__setattr__(self, "resolved_encoding", encoding)
         known = self.optimum
         log.info(
-            "%s: horizon %d, encoding %s, evaluation %s, gamma %g, published optimum %s",
+            "%s: horizon %d, encoding %s, evaluation %s, gamma %g, published optimum "
+            "%s",
             self.name,
             self.horizon,
             encoding,
@@ -158,9 +163,13 @@ class FiniteDecPOMDP(Problem):
         counts = [history_count(m, self.horizon) for m in self.n_observations]
         limits.check_size(
             f"horizon {self.horizon} ({max(counts):,} observation histories per agent):"
-            " the history tables", 8.0 * sum(counts) * (self.horizon * slot + 4)
+            " the history tables",
+            8.0 * sum(counts) * (self.horizon * slot + 4),
         )
-        if self.evaluation == "exact" and self.evaluator.exact_cells() > self.max_exact_cells:
+        if (
+            self.evaluation == "exact"
+            and self.evaluator.exact_cells() > self.max_exact_cells
+        ):
             raise ValueError(
                 f"exact evaluation at horizon {self.horizon} needs "
                 f"{self.evaluator.exact_cells():,} (joint history, state) cells per "
@@ -207,6 +216,16 @@ class FiniteDecPOMDP(Problem):
         return None if known is None else known.value
 
     @property
+    def fitness_bound(self) -> float:
+        """No policy scores more: the published optimum (exact evaluation), else
+        sum_t gamma^t max R, which no sampled episode exceeds either."""
+        known = self.known_optimum
+        if known is not None and self.evaluation == "exact":
+            return known
+        steps = sum(self.gamma**t for t in range(self.horizon))
+        return float(steps * self.model.R.max())
+
+    @property
     def labels(self) -> dict[str, Any]:
         """Constant columns of the result CSVs: which model, horizon and evaluation."""
         evaluation = (
@@ -222,12 +241,21 @@ class FiniteDecPOMDP(Problem):
 
     def memory_estimate(self, n_particles: int, policy: Any) -> float:
         """Rough bytes of one evaluation of ``n_particles``: a history policy's action
-        tables and network outputs (its hidden layer too) over every history, plus
-        Monte-Carlo's episode arrays (exact evaluation works in bounded chunks)."""
+        tables and network outputs (its hidden layer too) over every history; a
+        controller's copies and its (joint node, state) distributions; plus
+        Monte-Carlo's episode arrays (exact evaluation of tables works in bounded
+        chunks)."""
         total = 0.0
-        if policy_form(self, policy) == ACTION_TABLES:
+        form = policy_form(self, policy)
+        if form == ACTION_TABLES:
             per_history = 8.0 * (2 + max(self.n_actions) + policy.floats_per_history())
             total += n_particles * sum(self.n_histories) * per_history
+        elif form == CONTROLLERS and self.evaluation == "exact":
+            # the controllers' (particle-last) copies and the (joint node, state)
+            # distribution of every particle, now and next
+            joint_nodes = policy.nodes ** self.n_agents
+            total += 8.0 * n_particles * (2 * policy.n_params
+                                          + 2 * joint_nodes * len(self.model.start))
         if self.evaluation == "montecarlo":
             total += 8.0 * n_particles * self.n_episodes * (self.n_agents + 6)
         return total
@@ -248,7 +276,9 @@ class FiniteDecPOMDP(Problem):
             return self.exact_value(policy, params)
         if policy_form(self, policy) == CONTROLLERS:
             controllers = policy.controllers(params)
-            return self.controller_evaluator.montecarlo(controllers, self.n_episodes, rng)
+            return self.controller_evaluator.montecarlo(
+                controllers, self.n_episodes, rng
+            )
         tables = self.action_tables(policy, params)
         return self.evaluator.montecarlo(tables, self.n_episodes, rng)
 
@@ -292,6 +322,31 @@ class FiniteDecPOMDP(Problem):
         return self.evaluator.exact(self.action_tables(policy, params))
 
 
+def model_file_problem(path: Path) -> str | None:
+    """Why ``path`` cannot be read as a model file, or None: it must be a regular
+    file (a FIFO would block, /dev/zero never ends) that fits the memory limit."""
+    try:
+        mode = path.stat().st_mode
+    except FileNotFoundError:
+        return "not found"
+    except OSError as err:
+        return f"cannot be read ({err.strerror})"
+    if stat.S_ISDIR(mode):
+        return "is a directory, not a .dpomdp file"
+    if not stat.S_ISREG(mode):
+        kind = ("a FIFO (named pipe)" if stat.S_ISFIFO(mode) else
+                "a character device" if stat.S_ISCHR(mode) else
+                "a block device" if stat.S_ISBLK(mode) else
+                "a socket" if stat.S_ISSOCK(mode) else "not a regular file")
+        return f"is {kind}, not a regular .dpomdp file"
+    size = path.stat().st_size
+    try:  # the text and its tokens are held while parsing
+        limits.check_size(f"{size:,} bytes", 16.0 * size)
+    except limits.SizeError as err:
+        return f"is too large to parse: {err}"
+    return None
+
+
 @dataclass(frozen=True, kw_only=True)
 class DPOMDP(FiniteDecPOMDP):
     """A ``.dpomdp`` model (problem=dpomdp): a bundled benchmark by name, or a file.
@@ -330,9 +385,10 @@ class DPOMDP(FiniteDecPOMDP):
             path = benchmarks.instance_path(self.instance)
         else:
             path = Path(self.file).expanduser()
-            if not path.is_file():
+            problem = model_file_problem(path)
+            if problem is not None:
                 raise ValueError(
-                    f"file {self.file!r} not found (resolved to {path.resolve()}; "
+                    f"file {self.file!r} {problem} (resolved to {path.resolve()}; "
                     "relative paths start at the working directory)"
                 )
         model = load_dpomdp(path)

@@ -1,4 +1,5 @@
-"""Navigation on the plane (SPEC §6): agents with continuous positions try to meet.
+"""Navigation on the plane (docs/design.md §6): agents with continuous positions try to
+meet.
 
 Each agent observes only its own position (scaled to [-1, 1] by the world box, or raw)
 and outputs a heading beta = pi * tanh(o). At every step all agents move at once by
@@ -8,7 +9,8 @@ an obstacle (a wall segment or an axis-aligned rectangle) is not made: that agen
 stays. Fitness is deterministic: the decrease of the mean pairwise distance between
 the agents from the start to the end of the horizon (for two agents, d(start) -
 d(end), the paper's reward), Euclidean by default or geodesic around the obstacles.
-Mazurowski & Zurada (2007); the default layout is SPEC's reconstruction of its Fig. 3.
+Mazurowski & Zurada (2007); the default layout is the reconstruction of its Fig. 3 in
+docs/design.md §6.
 """
 
 from __future__ import annotations
@@ -184,7 +186,9 @@ class Navigation(Problem):
                     )
         set_(self, "_geodesic", graph)
         # Fixed by the layout: computed once, not on every evaluation.
-        set_(self, "_start_spread", float(self.spread(np.asarray(self.starts)[None])[0]))
+        set_(
+            self, "_start_spread", float(self.spread(np.asarray(self.starts)[None])[0])
+        )
 
     @property
     def n_agents(self) -> int:
@@ -214,7 +218,10 @@ class Navigation(Problem):
                 f"navigation needs a policy for {self.n_agents} agents, got "
                 f"{policy.n_agents}"
             )
-        if isinstance(policy, MLPPolicy) and (policy.n_inputs, policy.n_outputs) != (2, 1):
+        if isinstance(policy, MLPPolicy) and (policy.n_inputs, policy.n_outputs) != (
+            2,
+            1,
+        ):
             raise ValueError(
                 "navigation needs networks with 2 inputs and 1 output, got "
                 f"{policy.n_inputs} and {policy.n_outputs}"
@@ -322,6 +329,11 @@ class Navigation(Problem):
             self.pair_distance(positions[:, i], positions[:, j]) for i, j in pairs
         )
         return total / len(pairs)
+
+    @property
+    def fitness_bound(self) -> float:
+        """No policy scores more than the start spread (the agents end >= 0 apart)."""
+        return self.start_spread()
 
     def start_spread(self) -> float:
         """Mean pairwise distance at the start (7.3 / 10.967 for the default layout)."""

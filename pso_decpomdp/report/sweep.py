@@ -27,7 +27,9 @@ from pso_decpomdp.result_files import HISTORY
 from pso_decpomdp.rundir.io import atomic_write_csv
 
 _TABLES = {"trials": TRIALS_COLUMNS, "iterations": ITERATIONS_COLUMNS}
-_OWN_COLUMNS = set(TRIALS_COLUMNS) | set(HISTORY) | set(ITERATIONS_COLUMNS) | {"job", "label"}
+_OWN_COLUMNS = (
+    set(TRIALS_COLUMNS) | set(HISTORY) | set(ITERATIONS_COLUMNS) | {"job", "label"}
+)
 
 
 def collect_sweep(
@@ -44,7 +46,8 @@ def collect_sweep(
 
     Returns:
         The table's own columns (for trials, ``status`` and ``error`` too: a job that
-        failed before any trial is one row with status ``failed`` and its error) (problem and optimizer included), then ``job`` (the
+        failed before any trial is one row with status ``failed`` and its error)
+        (problem and optimizer included), then ``job`` (the
         job subdirectory name, int; -1 for a single run), then one column per
         override key whose value differs between jobs, e.g. ``optimizer.w``, in the
         order Hydra lists them. A job that does not set a swept key has NaN there.
@@ -79,11 +82,21 @@ def collect_sweep(
         frames.append(frame)
     if not frames:
         raise ResultsError(f"{multirun_dir}: no job has finished a {table}.csv yet")
+    # Integer columns (trial, seed, n_evaluations, ...) stay integers beside a failed
+    # job's row, which has none of them: pandas would make them floats.
+    integers = {
+        c for f in frames for c in f.columns if pd.api.types.is_integer_dtype(f[c])
+    }
     merged = pd.concat(frames, ignore_index=True)
-    merged = merged[[c for c in _TABLES[table] if c in merged]
-                    + [c for c in merged if c not in _TABLES[table]]]
-    if failed and "trial" in merged:  # keep ids integers beside the failed jobs' rows
-        merged["trial"] = merged["trial"].astype("Int64")
+    merged = merged[
+        [c for c in _TABLES[table] if c in merged]
+        + [c for c in merged if c not in _TABLES[table]]
+    ]
+    for column in integers:
+        values = merged[column]
+        whole = values.dropna()
+        if values.isna().any() and (whole == whole.round()).all():
+            merged[column] = values.astype("Int64")
     merged.attrs["skipped_jobs"] = skipped
     merged.attrs["failed_jobs"] = failed
     return merged

@@ -88,7 +88,8 @@ def encode_trial(result: TrialResult) -> bytes:
 
 
 def decode_trial(data: bytes) -> TrialResult:
-    """Inverse of ``encode_trial``; raises ValueError (or a zip/key error) if damaged."""
+    """Inverse of ``encode_trial``; raises ValueError (or a zip/key error) if
+    damaged."""
     with np.load(io.BytesIO(data), allow_pickle=False) as arrays:
         meta = json.loads(str(arrays["meta"][()]))
 
@@ -152,6 +153,12 @@ class TrialStore:
             ResumeError: the directory holds results of another config, results that
                 no fingerprint vouches for, or a damaged run.json.
         """
+        for name in ("trials.d", "run.json", ".hydra"):
+            if (self.run_dir / name).is_symlink():  # results would land elsewhere
+                raise ResumeError(
+                    f"{self.run_dir / name}: a symlink; a run writes only inside its "
+                    "run directory: remove it or choose another hydra.run.dir"
+                )
         mine = fingerprint(config)
         theirs = self._read_meta()
         if theirs is not None:
