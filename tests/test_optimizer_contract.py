@@ -27,6 +27,7 @@ from pso_decpomdp.experiment.runner import optimize, run_trial, run_trials
 from pso_decpomdp.optimizers.base import Optimizer
 from pso_decpomdp.optimizers.restarts import RestartRule, with_restarts
 from pso_decpomdp.policies.base import TABLES
+from pso_decpomdp.policies.fsc import FSCPolicy
 from pso_decpomdp.policies.tabular import TabularPolicy
 from pso_decpomdp.problems.base import Problem
 from pso_decpomdp.problems.dec_tiger import DecTiger
@@ -64,6 +65,18 @@ class DecTigerTables(Problem):
     """Dec-Tiger h=3 over tables, for the planners (they need its model)."""
 
     policy = TabularPolicy(2, TIGER.n_histories, TIGER.n_actions)
+
+    def evaluate(self, policy, params, rng):
+        return TIGER.evaluate(self.policy, params, rng)
+
+
+FSC_TIGER = FSCPolicy(TIGER.n_actions, TIGER.n_observations, nodes=2)
+
+
+class DecTigerControllers(Problem):
+    """Dec-Tiger h=3 over 2-node controllers, for the planners of controllers."""
+
+    policy = FSC_TIGER
 
     def evaluate(self, policy, params, rng):
         return TIGER.evaluate(self.policy, params, rng)
@@ -107,17 +120,25 @@ def yaml_cases(path: Path) -> list[Case]:
     """The cases of one optimizer YAML: one per ``# test: key=value ...`` line (small
     options for a fast suite, ``evaluations=`` the budget), or one with the YAML's
     own options. The problem follows the class's declarations: a planner gets
-    Dec-Tiger's model, a table searcher table shapes, a weight searcher the sphere."""
+    Dec-Tiger's model (over tables or controllers, as it searches), a table
+    searcher table shapes, a weight searcher the sphere."""
     options = yaml.safe_load(path.read_text())
     options.pop("defaults", None)
     cls = get_class(options.pop("_target_"))
-    if cls.needs_model:
+    if cls.needs_model and cls.searches == TABLES:
         problem, n_params = DecTigerTables(), TIGER_PARAMS
         filled = {
             "model": TIGER.model,
             "horizon": TIGER.horizon,
             "discount": TIGER.gamma,
             "table_shapes": TIGER_SHAPES,
+        }
+    elif cls.needs_model:  # a planner of finite-state controllers
+        problem, n_params = DecTigerControllers(), FSC_TIGER.n_params
+        filled = {
+            "model": TIGER.model,
+            "horizon": TIGER.horizon,
+            "discount": TIGER.gamma,
         }
     elif cls.searches == TABLES:
         problem, n_params, filled = (
