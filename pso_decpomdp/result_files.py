@@ -20,8 +20,10 @@ TRIAL = ("trial", "seed", "best_fitness", "n_evaluations", "n_nonfinite",
 TRIAL_STATUS = ("status", "error")
 # A problem's final_scores add columns after these (problem=pettingzoo:
 # heldout_fitness, the best policy's return on the trial's held-out episodes).
-# Per iteration of a trial (one batch): the best and mean of the batch, best so far.
-HISTORY = ("iteration", "n_evaluations", "best_fitness", "mean_fitness", "best_so_far")
+# Per iteration of a trial (one batch): the best and mean of the batch, best so far,
+# and the restarts before it (where each of the searcher's runs began).
+HISTORY = ("iteration", "n_evaluations", "best_fitness", "mean_fitness", "best_so_far",
+           "restart")
 # Positions of the best policy so far at the recorded iterations (problems that draw
 # paths), and the world's layout for the figures.
 PATH = ("iteration", "agent", "t", "x", "y")
@@ -30,6 +32,7 @@ LAYOUT_KINDS = ("world", "segment", "rectangle", "start")
 
 # The columns a reader requires of each CSV (label columns a problem adds may follow).
 TRIALS_COLUMNS = (*LABELS, *TRIAL)
-ITERATIONS_COLUMNS = (*LABELS, "trial", *HISTORY)
+# ``restart`` is optional for readers: runs written before it have none.
+ITERATIONS_COLUMNS = (*LABELS, "trial", *(c for c in HISTORY if c != "restart"))
 PATHS_COLUMNS = (*LABELS, "trial", *PATH)
 LAYOUT_COLUMNS = LAYOUT

@@ -138,6 +138,7 @@ def run_study(args, plan, root: Path, out: Path, timing,
     """Every (searcher, budget) multirun, then the report; 130 if stopped."""
     from pso_decpomdp.leaderboard.invocation import Child
     from pso_decpomdp.leaderboard.plan import multirun_overrides, worker_env
+    from pso_decpomdp.leaderboard.study import searcher_budgets
 
     study = plan.study
     env = worker_env()
@@ -146,7 +147,7 @@ def run_study(args, plan, root: Path, out: Path, timing,
     timing.begin()
     failures = []
     for searcher in study.searchers:
-        for budget in study.budgets:
+        for budget in searcher_budgets(study, searcher):
             if child.stopped:
                 break
             command = multirun_overrides(plan, searcher, budget, root, launcher)

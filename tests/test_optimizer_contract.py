@@ -25,6 +25,7 @@ from hydra.utils import get_class
 
 from pso_decpomdp.experiment.runner import optimize, run_trial, run_trials
 from pso_decpomdp.optimizers.base import Optimizer
+from pso_decpomdp.optimizers.restarts import RestartRule, with_restarts
 from pso_decpomdp.policies.base import TABLES
 from pso_decpomdp.policies.fsc import FSCPolicy
 from pso_decpomdp.policies.tabular import TabularPolicy
@@ -111,6 +112,10 @@ TIGER_PARAMS = sum(TIGER.n_histories)
 TIGER_SHAPES = tuple(zip(TIGER.n_histories, TIGER.n_actions))
 
 
+def restarted(cls: type, rule: RestartRule | None, kwargs: dict) -> Optimizer:
+    return with_restarts(cls(**kwargs), rule)
+
+
 def yaml_cases(path: Path) -> list[Case]:
     """The cases of one optimizer YAML: one per ``# test: key=value ...`` line (small
     options for a fast suite, ``evaluations=`` the budget), or one with the YAML's
@@ -153,7 +158,10 @@ def yaml_cases(path: Path) -> list[Case]:
         }
         evaluations = extra.pop("evaluations", None)
         kwargs = {**options, **extra, **filled}
-        make = partial(cls, **kwargs)
+        # The restart rule wraps the searcher, as the command does (restarts.py).
+        rule = kwargs.pop("restart", None)
+        make = partial(restarted, cls, None if rule is None else RestartRule(**rule),
+                       kwargs)
         if evaluations is None:  # 25 batches and a cut one
             batch = len(
                 make().ask(

@@ -1,23 +1,29 @@
 # The benchmark leaderboard (make leaderboard; README "The benchmark leaderboard").
 # Every searcher on every cell, at equal budgets of evaluated policies per trial.
 # Read by pso_decpomdp/leaderboard/study.py (schema: Study); not a decpomdp-pso group.
-version: 1            # bump when a change here should not resume older results
+version: 2            # bump when a change here should not resume older results
 name: default
 seed: 0               # root seed of every job (trial i: SeedSequence(seed, (i,)))
 trials: 10            # trials per (cell, searcher, budget)
-budgets: [10000, 30000]    # evaluated policies per trial (1e5 did not fit: see README)
+trials_at: {100000: 5}     # fewer trials at the largest budget
+# Estimated from short runs (issue 18, per-trial CPU at 3,000 and 100,000 evaluations
+# on the new cells, the 2026-12-15 study's times on the others): about 4 CPU hours,
+# 2 hours on 2 quiet cores; CMA-ES on the larger cells and the memetic search on
+# fireFighting h4/h5 are most of it.
+budgets: [10000, 30000, 100000]    # evaluated policies per trial
 n_jobs: 2             # jobs in parallel (joblib launcher; each job runs its trials in order)
 tuned: default        # apply conf/tuned/leaderboard/default_<searcher>.yaml where it exists
 registered: true      # plus the searchers optimizer YAMLs declare ("# leaderboard:" lines)
 
 # Cells from the bundled finite benchmarks: every instance at every horizon below whose
 # exact evaluation costs at most max_work dense multiply-adds per joint policy,
-# |S|^2 JO (1 + JO + ... + JO^(h-2)) (about 1e9 of them run per second here), and
-# that has a published optimum.
+# |S|^2 JO (1 + JO + ... + JO^(h-2)), and that has a published optimum. 3e8 admits
+# the 33 cells up to h = 5 (Mars h3 at 2.7e8 is the largest; the sparse evaluator
+# takes 0.01-0.2 ms per policy on them); Grid3x3corners h4 and Mars h4 stay out.
 finite:
   instances: all
   horizons: [2, 3, 4, 5]
-  max_work: 100000
+  max_work: 300000000
   needs_optimum: true
   policies: [mlp, tabular]
 
@@ -132,7 +138,9 @@ searchers:
     policy: tabular
     population: 50
     population_keys: [optimizer.n_samples, n_particles]
-    overrides: [optimizer.iterations=null]   # the study's budget, not MADP's 2,500
+    # With restarts: the plain command's settings (conf/settings/dice_tabular.yaml),
+    # not the tuned single-run ones of conf/tuned/leaderboard/default_dice.yaml.
+    overrides: [optimizer.alpha=0.1, optimizer.n_best=5]
     search_space:
       optimizer.n_best: choice(5, 10, 20)
       optimizer.alpha: interval(0.05, 0.8)
@@ -152,10 +160,23 @@ searchers:
     policy: fsc
     population: 50
   # fsc_ascent (the controller planner) joins by its YAML's "# leaderboard:" line.
-  # Not here: DP-JESP (optimizer=dp_jesp). Its unit of work is one best response, a
-  # dynamic program over all of an agent's tables, not one evaluated policy, so an
-  # equal budget of evaluated policies would not be an equal budget; see README
-  # "Finite Dec-POMDPs" for its results.
+  # The planners: they plan with the model. DP-JESP's unit of work is one best
+  # response (a dynamic program over an agent's histories), not one evaluated
+  # policy, so it runs at its own budgets of best responses; the memetic search's
+  # polishing is work the count does not see. The equal-time view of the report
+  # (wall seconds per trial) is where they are ranked with everyone.
+  - name: memetic
+    optimizer: memetic
+    policy: tabular
+    population: 50
+    population_keys: [optimizer.n_samples, n_particles]
+    max_belief_cells: 50000000   # optimizer.max_cells: refused above
+  - name: dp_jesp
+    optimizer: dp_jesp
+    policy: tabular
+    population: 1        # one best response per evaluated joint policy
+    budgets: [100, 1000]  # best responses (1,000: the optimum on 32 of the 33 cells)
+    max_belief_cells: 50000000
 
 # make tune: every searcher gets the same effort on the same cells; the leaderboard
 # marks these cells (the values are fitted there) and reports on all the others too.

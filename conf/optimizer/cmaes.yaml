@@ -2,6 +2,7 @@
 # the run's: evaluations, or n_particles x iterations when that is null.
 # test: evaluations=403
 # test: popsize=6 diagonal=true evaluations=403
+# test: popsize=6 restart={"stall":4} evaluations=403
 defaults:
   - cmaes_schema
   - _self_
@@ -13,3 +14,4 @@ init_position: 1.0     # initial mean drawn U(-a, a) from the trial's stream
 restarts: true         # IPOP: restart with a larger population when cma stops
 popsize_factor: 2.0    # population multiplier at each restart
 diagonal: false        # true: separable CMA-ES (diagonal covariance), for large nets
+restart: null          # its own restarts (optimizers/restarts.py is the shared rule)

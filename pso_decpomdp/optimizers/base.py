@@ -42,6 +42,12 @@ class Optimizer:
         budget_hint: how to change that budget, appended to the refusal of
             ``evaluations=`` beside it.
         display_name: its name in tables and figures ("": the config option's).
+        population_keys: the constructor fields that are its population, which a
+            restart may grow (optimizers/restarts.py); () for none.
+        converged(state, tolerance): whether its run has converged, so a restart
+            would do better than going on (default: it never says so).
+        restart_count(state): runs it has started after the first (iterations.csv's
+            ``restart`` column; default 0).
 
     Declared sizes, so a run is refused before it allocates (validate.check_budget,
     rundir/limits.py): ``largest_batch(n_params)`` is the most candidates one ``ask``
@@ -55,11 +61,20 @@ class Optimizer:
     consumes_state: ClassVar[bool] = False
     budget_hint: ClassVar[str] = ""
     display_name: ClassVar[str] = ""
+    population_keys: ClassVar[tuple[str, ...]] = ()
 
     @property
     def evaluation_budget(self) -> int | None:
         """Evaluated policies per trial it fixes itself; None: the run's budget."""
         return None
+
+    def converged(self, state: Any, tolerance: float) -> bool:
+        """True when the run has converged (restarting would beat going on)."""
+        return False
+
+    def restart_count(self, state: Any) -> int:
+        """Runs started after the first so far (0: it never restarts)."""
+        return 0
 
     def init(self, n_params: int, rng: np.random.Generator) -> Any:
         raise NotImplementedError(f"{type(self).__name__} does not define init")

@@ -80,6 +80,9 @@ class JESP(Optimizer):
     def _random_tables(self, rng: np.random.Generator) -> np.ndarray:
         return random_tables(self.table_shapes, rng)
 
+    def restart_count(self, state: JESPState) -> int:
+        return state.restarts
+
     def largest_batch(self, n_params: int) -> int:
         return min(self.batch_size, max(a**h for h, a in self.table_shapes))
 

@@ -168,6 +168,31 @@ class BestResponse:
         return children.reshape(n_nodes * n_a * n_o, n_g * n_c, n_s)
 
 
+def cached_responses(planner) -> list[BestResponse]:
+    """Every agent's ``BestResponse`` for a (frozen) planner with ``model``,
+    ``horizon`` and ``discount``, built once and kept on the planner."""
+    cached = planner.__dict__.get("_responses")
+    if cached is None:
+        cached = [
+            BestResponse(planner.model, planner.horizon, i, planner.discount)
+            for i in range(planner.model.n_agents)
+        ]
+        object.__setattr__(planner, "_responses", cached)
+    return cached
+
+
+def check_cells(responses: list[BestResponse], max_cells: int, horizon: int) -> None:
+    """Raise ValueError (naming max_cells) if a best response would need more belief
+    entries than ``max_cells``."""
+    for response in responses:
+        if response.cells() > max_cells:
+            raise ValueError(
+                f"max_cells ({max_cells:,}) is too small: agent "
+                f"{response.agent}'s best response at horizon {horizon} needs "
+                f"{response.cells():,} belief entries; lower the horizon"
+            )
+
+
 @dataclass(frozen=True)
 class DPJESP(Planner):
     """Args: model, horizon, discount (from the CLI: the planner role), max_cells
@@ -187,24 +212,11 @@ class DPJESP(Planner):
             self, "table_shapes", table_shapes_of(self.table_shapes, "dp_jesp")
         )
         check_positive("max_cells", self.max_cells, integer=True)
-        for response in self.responses:
-            if response.cells() > self.max_cells:
-                raise ValueError(
-                    f"max_cells ({self.max_cells:,}) is too small: agent "
-                    f"{response.agent}'s best response at horizon {self.horizon} needs "
-                    f"{response.cells():,} belief entries; lower the horizon"
-                )
+        check_cells(self.responses, self.max_cells, self.horizon)
 
     @property
     def responses(self) -> list[BestResponse]:
-        cached = self.__dict__.get("_responses")
-        if cached is None:
-            cached = [
-                BestResponse(self.model, self.horizon, i, self.discount)
-                for i in range(self.model.n_agents)
-            ]
-            object.__setattr__(self, "_responses", cached)
-        return cached
+        return cached_responses(self)
 
     @property
     def blocks(self) -> list[slice]:
@@ -212,6 +224,9 @@ class DPJESP(Planner):
 
     def _random_tables(self, rng: np.random.Generator) -> np.ndarray:
         return random_tables(self.table_shapes, rng)
+
+    def restart_count(self, state: DPJESPState) -> int:
+        return state.restarts
 
     def largest_batch(self, n_params: int) -> int:
         return 1  # the current joint policy

@@ -23,10 +23,13 @@ from pso_decpomdp.report.loading import (
     read_table,
     varying_overrides,
 )
+from pso_decpomdp.result_files import HISTORY
 from pso_decpomdp.rundir.io import atomic_write_csv
 
 _TABLES = {"trials": TRIALS_COLUMNS, "iterations": ITERATIONS_COLUMNS}
-_OWN_COLUMNS = set(TRIALS_COLUMNS) | set(ITERATIONS_COLUMNS) | {"job", "label"}
+_OWN_COLUMNS = (
+    set(TRIALS_COLUMNS) | set(HISTORY) | set(ITERATIONS_COLUMNS) | {"job", "label"}
+)
 
 
 def collect_sweep(
@@ -81,11 +84,14 @@ def collect_sweep(
         raise ResultsError(f"{multirun_dir}: no job has finished a {table}.csv yet")
     # Integer columns (trial, seed, n_evaluations, ...) stay integers beside a failed
     # job's row, which has none of them: pandas would make them floats.
-    integers = {c for f in frames for c in f.columns
-                if pd.api.types.is_integer_dtype(f[c])}
+    integers = {
+        c for f in frames for c in f.columns if pd.api.types.is_integer_dtype(f[c])
+    }
     merged = pd.concat(frames, ignore_index=True)
-    merged = merged[[c for c in _TABLES[table] if c in merged]
-                    + [c for c in merged if c not in _TABLES[table]]]
+    merged = merged[
+        [c for c in _TABLES[table] if c in merged]
+        + [c for c in merged if c not in _TABLES[table]]
+    ]
     for column in integers:
         values = merged[column]
         whole = values.dropna()
