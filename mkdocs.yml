@@ -73,6 +73,7 @@ nav:
       - PettingZoo environments: pettingzoo.md
   - Searchers:
       - The searchers: searchers.md
+      - Restarts and defaults: restarts-and-defaults.md
   - Results:
       - The leaderboard: leaderboard.md
       - Figures and the paper report: paper.md

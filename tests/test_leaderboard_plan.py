@@ -52,18 +52,22 @@ def test_default_study_cells_follow_the_declared_rule():
     for inst in ("dectiger", "GridSmall", "broadcastChannel", "recycling"):
         assert [f"{inst}-h{h}" for h in (2, 3, 4, 5)] == [
             n for n in names if n.startswith(inst + "-")]
-    # Too costly (work above 1e5) or no published optimum: left out.
-    assert "oneDoor_2_7_0.20_0.00_0_2-h3" in names  # work 84,500
-    assert "oneDoor_2_7_0.20_0.00_0_2-h4" not in names  # work 354,900
-    assert "boxPushingUAI07-h2" not in names  # work 250,000
-    assert "fireFighting_2_3_3-h2" not in names  # work 746,496
+    # The 33 cells up to h = 5 with a published optimum and work <= 3e8; too costly
+    # (work above 3e8) or no published optimum: left out.
+    finite = [c for c in plan.cells if c.work is not None]
+    assert len(finite) == 33
+    assert {"oneDoor_2_7_0.20_0.00_0_2-h4", "boxPushingUAI07-h4", "Mars-h3",
+            "fireFighting_2_3_3-h5", "Grid3x3corners-h3"} <= set(names)
+    assert "Grid3x3corners-h4" not in names  # work 3.5e9
+    assert "Mars-h4" not in names  # work 1.7e10
     assert not any(n.startswith(("relay4", "fireFighting_2_4_3")) for n in names)
     assert {"tiger", "navigation-euclidean", "navigation-geodesic"} <= set(names)
     # Long horizons: finite-state controllers only.
     long = {"dectiger-h10", "GridSmall-h8", "recycling-h50", "broadcastChannel-h100"}
     assert long <= {c.name for c in plan.cells}
     assert all(c.policies == ["fsc"] for c in plan.cells if c.name in long)
-    assert study.trials >= 10 and len(study.budgets) == 2
+    assert study.trials >= 10 and study.budgets == [10000, 30000, 100000]
+    assert study.trials_at == {100000: 5}
     for cell in plan.cells:
         if cell.work is not None:
             assert cell.work <= study.finite.max_work and cell.optimum is not None
@@ -195,3 +199,20 @@ def test_a_tuning_trial_keeps_the_budget_whatever_holds_the_population():
     assert "iterations=40" in args
     assert "optimizer.n_samples=25" in args and "n_particles=25" in args
     assert "n_particles=50" not in args and "~tuned" in args
+
+
+def test_default_study_runs_the_planners_at_their_own_budgets_and_five_trials_at_1e5():
+    plan = make_plan(load_study(study_path("default")))
+    jobs = {(j.searcher, j.budget, j.cell): j for j in plan.jobs}
+    why = {(e["searcher"], e["budget"], e["cell"]): e["reason"] for e in plan.excluded}
+    assert {b for s, b, _ in jobs if s == "dp_jesp"} == {100, 1000}
+    # DP-JESP's best response at boxPushing h4 needs 1e8 belief entries > 5e7.
+    assert "max_belief_cells" in why[("dp_jesp", 1000, "boxPushingUAI07-h4")]
+    assert "max_belief_cells" in why[("memetic", 100_000, "boxPushingUAI07-h4")]
+    assert jobs[("memetic", 100_000, "boxPushingUAI07-h3")].trials == 5
+    assert jobs[("dice", 30_000, "recycling-h5")].trials == 10
+    study = plan.study
+    dp = next(s for s in study.searchers if s.name == "dp_jesp")
+    args = multirun_overrides(plan, dp, 1000, Path("/tmp/lb"), [])
+    assert "n_particles=1" in args and "iterations=1000" in args
+    assert "evaluations=null" in args  # settings/dp_jesp_tabular's 1,000 do not apply

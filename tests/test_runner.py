@@ -72,6 +72,7 @@ def test_history_is_consistent_with_the_budget():
         "best_fitness",
         "mean_fitness",
         "best_so_far",
+        "restart",
     ]
     for _, rows in it.groupby("trial"):
         assert list(rows.n_evaluations) == [6, 12, 18, 24, 30]

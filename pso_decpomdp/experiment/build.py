@@ -12,6 +12,7 @@ from omegaconf import DictConfig, OmegaConf
 from pso_decpomdp import registry
 from pso_decpomdp.experiment.validate import ConfigError, check_run_options
 from pso_decpomdp.optimizers.base import Optimizer
+from pso_decpomdp.optimizers.restarts import RestartRule, with_restarts
 from pso_decpomdp.policies.base import TABLES, Policy
 from pso_decpomdp.problems.base import Problem, policy_form
 
@@ -63,7 +64,18 @@ def build(cfg: DictConfig):
         "policy", options, lambda: policy_class.for_problem(problem, **options)
     )
     options, objects = _optimizer_options(cfg, optimizer_class, kind, problem, policy)
-    optimizer = _build("optimizer", cfg.optimizer, objects, **options)
+    node = OmegaConf.masked_copy(
+        cfg.optimizer, [k for k in cfg.optimizer if k != "restart"]
+    )
+    optimizer = _build("optimizer", node, objects, **options)
+    restart = cfg.optimizer.get("restart")
+    if restart is not None:
+        rule = _build_with(
+            "optimizer.restart",
+            restart,
+            lambda: RestartRule(**OmegaConf.to_container(restart, resolve=True)),
+        )
+        optimizer = with_restarts(optimizer, rule)
     return problem, policy, optimizer
 
 
@@ -103,8 +115,10 @@ def _class_of(group: str, node: DictConfig, contract: type) -> type:
 
 
 def _not_a(group: str, cls: type, contract: type) -> str:
-    return (f"{group}: {cls.__module__}.{cls.__qualname__} does not inherit "
-            f"{contract.__module__}.{contract.__name__}, the {group} contract")
+    return (
+        f"{group}: {cls.__module__}.{cls.__qualname__} does not inherit "
+        f"{contract.__module__}.{contract.__name__}, the {group} contract"
+    )
 
 
 def _build_with(group: str, node, make):

@@ -124,7 +124,7 @@ def optimize(
     start = time.perf_counter()
     rng_ask, rng_eval = trial_streams(seed, trial)
     state = optimizer.init(policy.n_params, rng_ask)
-    rows: list[tuple[int, int, float, float, float]] = []
+    rows: list[tuple[int, int, float, float, float, int]] = []
     paths = []
     n_evaluations = n_nonfinite = 0
     record = set(record_iterations) if problem.draws_paths else set()
@@ -138,9 +138,8 @@ def optimize(
         n_nonfinite += bad
         finite = fitness[np.isfinite(fitness)]
         mean = float(finite.mean()) if finite.size else -np.inf
-        rows.append(
-            (iteration, n_evaluations, float(fitness.max()), mean, state.best_fitness)
-        )
+        rows.append((iteration, n_evaluations, float(fitness.max()), mean,
+                     state.best_fitness, optimizer.restart_count(state)))
         if iteration in record:
             frame = problem.paths(policy, state.best_position[None, :])
             paths.append(frame.assign(iteration=iteration))

@@ -13,6 +13,7 @@ import math
 from omegaconf import DictConfig, OmegaConf
 
 from pso_decpomdp.experiment.runner import worker_count
+from pso_decpomdp.optimizers.restarts import searcher_of
 from pso_decpomdp.rundir import limits
 
 
@@ -31,8 +32,10 @@ def check_known_keys(node: DictConfig, prefix: str = "") -> None:
     fields = [f.name for f in dataclasses.fields(schema)]
     missing = [f for f in fields if f not in node]
     if missing:  # e.g. ``~trials``
-        raise ConfigError(f"{prefix}{missing[0]} is missing: it has no default to fall "
-                          "back on (was it deleted with ~?)")
+        raise ConfigError(
+            f"{prefix}{missing[0]} is missing: it has no default to fall "
+            "back on (was it deleted with ~?)"
+        )
     for key in node:
         if key not in fields:
             close = difflib.get_close_matches(str(key), fields, n=1)
@@ -83,9 +86,10 @@ def check_run_options(cfg: DictConfig) -> None:
             f"record_iterations must be >= 0, got {list(cfg.record_iterations)}"
         )
     try:  # results of every trial stay in memory until the CSVs are written
-        limits.check_size(f"trials={cfg.trials} x iterations={cfg.iterations} (the "
-                          "result tables)", limits.result_tables(cfg.trials,
-                                                                 cfg.iterations))
+        limits.check_size(
+            f"trials={cfg.trials} x iterations={cfg.iterations} (the result tables)",
+            limits.result_tables(cfg.trials, cfg.iterations),
+        )
     except limits.SizeError as err:
         raise ConfigError(str(err)) from None
 
@@ -149,7 +153,8 @@ def trial_budget(cfg: DictConfig, optimizer) -> int:
     if own is not None:
         if cfg.evaluations is not None:
             raise ConfigError(
-                f"evaluations: {type(optimizer).__name__} fixes its own budget "
+                f"evaluations: {type(searcher_of(optimizer)).__name__} fixes its own "
+                "budget "
                 f"({own:,} policies per trial){optimizer.budget_hint}; "
                 "leave evaluations=null"
             )

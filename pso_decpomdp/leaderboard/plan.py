@@ -30,6 +30,8 @@ from pso_decpomdp.leaderboard.study import (
     Searcher,
     Study,
     StudyError,
+    job_trials,
+    searcher_budgets,
     searcher_population,
     size_limit,
     tuned_path,
@@ -44,7 +46,7 @@ RESULTS_FORMAT = 1
 # The study's lock in its results directory: one make leaderboard at a time.
 LOCK = ".lock"
 # Settings that change results: a results directory with others is another study.
-IDENTITY_KEYS = ("version", "name", "seed", "trials", "budgets")
+IDENTITY_KEYS = ("version", "name", "seed", "trials", "trials_at", "budgets")
 
 
 @dataclass(frozen=True)
@@ -61,6 +63,7 @@ class PlannedCell:
     horizon: int | None = None
     joint_policies_log10: float | None = None  # log10 prod_i A_i^H_i
     best_response_log10: float | None = None  # log10 max_i A_i^H_i
+    belief_cells_log10: float | None = None  # log10 of DP-JESP's largest belief level
     work: int | None = None  # dense multiply-adds of one exact evaluation
     max_budget: int | None = None  # the cell is not run at larger budgets
 
@@ -102,6 +105,17 @@ def exact_work(n_states: int, n_joint_observations: int, horizon: int) -> int:
     return n_states * n_states * n_joint_observations * steps
 
 
+def belief_cells_log10(model, horizon: int) -> float:
+    """log10 of the largest last belief level of a DP best response at ``horizon``:
+    max_i (|A_i| |Omega_i|)^(h-1) prod_{j != i} |Omega_j|^(h-1) |S|
+    (planners/dp_jesp.py)."""
+    omega, actions = model.n_observations, model.n_actions
+    total = sum(log10(o) for o in omega)
+    return max(
+        (horizon - 1) * (log10(a) + total) + log10(len(model.start)) for a in actions
+    )
+
+
 def finite_cells(study: Study) -> list[PlannedCell]:
     """The (instance, horizon) cells the study's ``finite`` rule admits, in order."""
     from pso_decpomdp.dpomdp.histories import history_count
@@ -141,6 +155,7 @@ def finite_cells(study: Study) -> list[PlannedCell]:
                     horizon=h,
                     joint_policies_log10=sum(tables),
                     best_response_log10=max(tables),
+                    belief_cells_log10=belief_cells_log10(model, h),
                     work=work,
                 )
             )
@@ -196,6 +211,7 @@ def exclusion(searcher: Searcher, budget: int, cell: PlannedCell) -> str | None:
     limits = (
         ("max_joint_policies", cell.joint_policies_log10, "joint policies"),
         ("max_best_response", cell.best_response_log10, "tables in one best response"),
+        ("max_belief_cells", cell.belief_cells_log10, "belief entries (DP)"),
     )
     for key, size_log10, what in limits:
         limit = size_limit(getattr(searcher, key), budget)
@@ -225,20 +241,26 @@ def make_plan(study: Study) -> Plan:
             )
     jobs, excluded = [], []
     for searcher in study.searchers:
-        for budget in study.budgets:
+        for budget in searcher_budgets(study, searcher):
             for cell in cells:
                 reason = exclusion(searcher, budget, cell)
                 if reason is not None:
                     excluded.append(
-                        {"searcher": searcher.name, "budget": budget,
-                         "cell": cell.name, "reason": reason}
+                        {
+                            "searcher": searcher.name,
+                            "budget": budget,
+                            "cell": cell.name,
+                            "reason": reason,
+                        }
                     )
                     continue
                 jobs.append(
                     Job(
-                        searcher=searcher.name, budget=budget, cell=cell.name,
+                        searcher=searcher.name,
+                        budget=budget,
+                        cell=cell.name,
                         directory=f"{multirun_name(searcher, budget)}/{cell.name}",
-                        trials=searcher.trials or study.trials,
+                        trials=job_trials(study, searcher, budget),
                     )
                 )
     return Plan(study, cells, jobs, excluded)
@@ -308,7 +330,8 @@ def multirun_overrides(
         *tuned,
         *(f"{key}={population}" for key in searcher.population_keys),
         f"iterations={budget // population}",
-        f"trials={searcher.trials or study.trials}",
+        "evaluations=null",  # population x iterations, whatever settings say
+        f"trials={job_trials(study, searcher, budget)}",
         f"seed={study.seed}",
         "n_jobs=1",
         "quiet=true",
@@ -342,13 +365,16 @@ def read_json_mapping(path: Path) -> dict[str, Any]:
     try:
         data = json.loads(Path(path).read_bytes())
     except (ValueError, UnicodeDecodeError) as err:
-        raise StudyError(f"{path}: not valid JSON ({str(err)[:60]}); restore or "
-                         "remove it") from None
+        raise StudyError(
+            f"{path}: not valid JSON ({str(err)[:60]}); restore or remove it"
+        ) from None
     except OSError as err:
         raise StudyError(f"{path}: {err.strerror or err}") from None
     if not isinstance(data, dict):
-        raise StudyError(f"{path}: not a JSON object (got {type(data).__name__}); "
-                         "restore or remove it")
+        raise StudyError(
+            f"{path}: not a JSON object (got {type(data).__name__}); "
+            "restore or remove it"
+        )
     return data
 
 
@@ -380,16 +406,19 @@ def check_root(plan: Plan, root: Path) -> None:
         )
     for name in ("trials.d", "runs", "conf"):  # symlinks would take results elsewhere
         if (root / name).is_symlink():
-            raise StudyError(f"{root / name}: a symlink; the study writes only inside "
-                             "--results")
+            raise StudyError(
+                f"{root / name}: a symlink; the study writes only inside --results"
+            )
 
 
 def claim_root(plan: Plan, root: Path) -> None:
     """Write ``<root>/study.json`` (atomically) once ``check_root`` has passed."""
     root = Path(root)
     root.mkdir(parents=True, exist_ok=True)
-    atomic_write_bytes(root / "study.json",
-                       (json.dumps(identity(plan.study), indent=1) + "\n").encode())
+    atomic_write_bytes(
+        root / "study.json",
+        (json.dumps(identity(plan.study), indent=1) + "\n").encode(),
+    )
 
 
 def write_plan(plan: Plan, root: Path) -> Path:

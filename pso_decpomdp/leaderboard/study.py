@@ -31,8 +31,17 @@ TUNED_DIR = CONF / "tuned" / "leaderboard"
 BUDGET = "budget"
 # Keys the study itself sets on every job (or that say where results go): a cell's
 # or searcher's overrides may not set them.
-STUDY_KEYS = ("trials", "seed", "iterations", "evaluations", "trial_offset", "n_jobs",
-              "quiet", "output_root", "hydra")
+STUDY_KEYS = (
+    "trials",
+    "seed",
+    "iterations",
+    "evaluations",
+    "trial_offset",
+    "n_jobs",
+    "quiet",
+    "output_root",
+    "hydra",
+)
 # Names that become directories (cells, searchers): one safe path component each.
 SAFE_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.+-]*")
 
@@ -75,8 +84,12 @@ class Searcher:
     population: int = 50  # candidates per iteration (a tuned n_particles wins)
     population_keys: list[str] = field(default_factory=lambda: ["n_particles"])
     trials: int | None = None  # e.g. 1 for a deterministic search
+    budgets: list[int] | None = (
+        None  # its own budgets (a planner's unit is not a policy)
+    )
     max_joint_policies: str | None = None  # "budget" or a number: where it can finish
     max_best_response: str | None = None  # "budget" or a number (JESP-like)
+    max_belief_cells: str | None = None  # a number: DP best responses (DP-JESP-like)
     overrides: list[str] = field(default_factory=list)
     search_space: dict[str, str] = field(default_factory=dict)  # Optuna sweeper syntax
 
@@ -98,6 +111,7 @@ class Study:
     name: str = MISSING
     seed: int = 0
     trials: int = 10
+    trials_at: dict[int, int] = field(default_factory=dict)  # budget -> trials there
     budgets: list[int] = MISSING
     n_jobs: int = 2  # parallel jobs of the joblib launcher
     tuned: str | None = None  # conf/tuned/leaderboard/<tuned>_<searcher>.yaml, or none
@@ -130,8 +144,10 @@ def study_path(size: str) -> Path:
     """
     known = sorted(p.stem for p in STUDY_DIR.glob("*.yaml"))
     if size not in known:
-        raise StudyError(f"size={size}: no study conf/leaderboard/{size}.yaml (known: "
-                         f"{', '.join(known)})")
+        raise StudyError(
+            f"size={size}: no study conf/leaderboard/{size}.yaml (known: "
+            f"{', '.join(known)})"
+        )
     return STUDY_DIR / f"{size}.yaml"
 
 
@@ -141,8 +157,10 @@ def load_study(path: Path) -> Study:
     try:
         raw = yaml.safe_load(path.read_text(encoding="utf-8"))
         if not isinstance(raw, dict):
-            raise StudyError(f"{path}: not a study (a YAML mapping of version, name, "
-                             f"budgets, searchers, ...), got {type(raw).__name__}")
+            raise StudyError(
+                f"{path}: not a study (a YAML mapping of version, name, "
+                f"budgets, searchers, ...), got {type(raw).__name__}"
+            )
         merged = OmegaConf.merge(OmegaConf.structured(Study), raw)
         study: Study = OmegaConf.to_object(merged)
     except (OSError, yaml.YAMLError, UnicodeDecodeError) as err:
@@ -203,18 +221,26 @@ def check_study(study: Study, path: Path) -> None:
         raise StudyError(
             f"{where} budgets must be positive counts, got {study.budgets}"
         )
-    if study.trials < 1:
-        raise StudyError(f"{where} trials must be >= 1, got {study.trials}")
+    if study.trials < 1 or any(t < 1 for t in study.trials_at.values()):
+        raise StudyError(
+            f"{where} trials must be >= 1, got {study.trials} "
+            f"(trials_at: {dict(study.trials_at)})"
+        )
     if study.seed < 0:
-        raise StudyError(f"{where} seed must be >= 0 (a SeedSequence entropy), got "
-                         f"{study.seed}")
+        raise StudyError(
+            f"{where} seed must be >= 0 (a SeedSequence entropy), got {study.seed}"
+        )
     if study.n_jobs < 1:
-        raise StudyError(f"{where} n_jobs must be >= 1 (parallel jobs), got "
-                         f"{study.n_jobs}")
-    if not safe_name(study.name) or (study.tuned is not None
-                                     and not safe_name(study.tuned)):
-        raise StudyError(f"{where} name and tuned must be plain names (letters, "
-                         f"digits, _ . + -), got {study.name!r}, {study.tuned!r}")
+        raise StudyError(
+            f"{where} n_jobs must be >= 1 (parallel jobs), got {study.n_jobs}"
+        )
+    if not safe_name(study.name) or (
+        study.tuned is not None and not safe_name(study.tuned)
+    ):
+        raise StudyError(
+            f"{where} name and tuned must be plain names (letters, "
+            f"digits, _ . + -), got {study.name!r}, {study.tuned!r}"
+        )
     _check_tuning(study, where)
     known = benchmarks.instances()
     if study.finite.instances != "all":
@@ -236,8 +262,10 @@ def check_study(study: Study, path: Path) -> None:
             )
         _check_overrides(cell.overrides, f"{where} cells.{cell.name}")
         if cell.optimum is not None and not math.isfinite(cell.optimum):
-            raise StudyError(f"{where} cells.{cell.name}.optimum must be a finite "
-                             f"number or null, got {cell.optimum}")
+            raise StudyError(
+                f"{where} cells.{cell.name}.optimum must be a finite "
+                f"number or null, got {cell.optimum}"
+            )
         if cell.optimum_kind not in ("optimum", "upper_bound"):
             raise StudyError(
                 f"{where} cells.{cell.name}.optimum_kind must be optimum or "
@@ -268,7 +296,7 @@ def check_study(study: Study, path: Path) -> None:
                 f"{key}.policy: unknown policy {s.policy!r} "
                 f"(conf/policy has: {', '.join(policies)})"
             )
-        for limit in ("max_joint_policies", "max_best_response"):
+        for limit in ("max_joint_policies", "max_best_response", "max_belief_cells"):
             value = getattr(s, limit)
             if value is not None and str(value) != BUDGET:
                 try:
@@ -283,8 +311,10 @@ def check_study(study: Study, path: Path) -> None:
         population = searcher_population(s, study.tuned)
         if population < 1:
             raise StudyError(f"{key}.population must be >= 1, got {population}")
+        if s.budgets is not None and (not s.budgets or any(b < 1 for b in s.budgets)):
+            raise StudyError(f"{key}.budgets must be positive counts, got {s.budgets}")
         trials = s.trials or study.trials
-        for budget in study.budgets:
+        for budget in searcher_budgets(study, s):
             if budget < population:
                 raise StudyError(
                     f"{key}: budget {budget} is below one population "
@@ -324,8 +354,9 @@ def _check_tuning(study: Study, where: str) -> None:
     tuning = study.tuning
     for name in ("budget", "trials", "n_trials"):
         if getattr(tuning, name) < 1:
-            raise StudyError(f"{where} tuning.{name} must be >= 1, got "
-                             f"{getattr(tuning, name)}")
+            raise StudyError(
+                f"{where} tuning.{name} must be >= 1, got {getattr(tuning, name)}"
+            )
     if tuning.seed < 0:
         raise StudyError(f"{where} tuning.seed must be >= 0, got {tuning.seed}")
     try:
@@ -335,6 +366,19 @@ def _check_tuning(study: Study, where: str) -> None:
         )
     except limits.SizeError as err:
         raise StudyError(str(err)) from None
+
+
+def searcher_budgets(study: Study, searcher: Searcher) -> list[int]:
+    """The budgets ``searcher`` runs at: its own, else the study's."""
+    return (
+        list(searcher.budgets) if searcher.budgets is not None else list(study.budgets)
+    )
+
+
+def job_trials(study: Study, searcher: Searcher, budget: int) -> int:
+    """Trials of one (searcher, budget): the searcher's own count (a deterministic
+    search), else the study's count at that budget, else the study's count."""
+    return searcher.trials or study.trials_at.get(budget, study.trials)
 
 
 def tuned_path(tuned: str | None, searcher: str) -> Path | None:

@@ -167,6 +167,9 @@ class CMAES(Optimizer):
             strategy = cma.CMAEvolutionStrategy(x0, self.sigma0, options)
         return strategy, normals
 
+    def restart_count(self, state: CMAESState) -> int:
+        return state.restarts
+
     def init(self, n_params: int, rng: np.random.Generator) -> CMAESState:
         popsize = self.popsize or self.default_popsize(n_params)
         strategy, normals = self._strategy(n_params, popsize, rng)

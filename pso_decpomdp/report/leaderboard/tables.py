@@ -24,9 +24,21 @@ BASELINE = "random"  # the searcher every normalized score is measured from
 ALPHA = 0.05  # significance level of the Mann-Whitney tests
 
 SUMMARY_COLUMNS = [
-    "cell", "budget", "searcher", "n_trials", "n_failed", "mean", "std", "median",
-    "best", "share_at_optimum", "optimum", "abs_gap_of_mean", "rel_gap_of_mean",
-    "median_rel_gap", "wall_time_s",
+    "cell",
+    "budget",
+    "searcher",
+    "n_trials",
+    "n_failed",
+    "mean",
+    "std",
+    "median",
+    "best",
+    "share_at_optimum",
+    "optimum",
+    "abs_gap_of_mean",
+    "rel_gap_of_mean",
+    "median_rel_gap",
+    "wall_time_s",
 ]
 
 
@@ -46,12 +58,17 @@ def cell_summary(trials: pd.DataFrame) -> pd.DataFrame:
         scale = max(abs(optimum), 1.0) if np.isfinite(optimum) else np.nan
         rows.append(
             {
-                "cell": cell, "budget": int(budget), "searcher": searcher,
-                "n_trials": n, "n_failed": int((part["status"] != "ok").sum()),
-                "mean": mean, "std": std,
+                "cell": cell,
+                "budget": int(budget),
+                "searcher": searcher,
+                "n_trials": n,
+                "n_failed": int((part["status"] != "ok").sum()),
+                "mean": mean,
+                "std": std,
                 "median": np.median(values) if n else np.nan,
                 "best": values.max() if n else np.nan,
-                "share_at_optimum": ok["reached"].mean() if n and np.isfinite(optimum)
+                "share_at_optimum": ok["reached"].mean()
+                if n and np.isfinite(optimum)
                 else np.nan,
                 "optimum": optimum,
                 "abs_gap_of_mean": optimum - mean,
@@ -90,19 +107,29 @@ def best_and_tests(trials: pd.DataFrame, summary: pd.DataFrame) -> pd.DataFrame:
         for row in part.itertuples(index=False):
             key = _rank_key(row._asdict())
             tol = benchmarks.OPTIMUM_RTOL * max(1.0, abs(best_key[0]))
-            tied = bool(np.all(np.abs(np.subtract(key, best_key)) <= tol)) if all(
-                np.isfinite(key)
-            ) else False
+            tied = (
+                bool(np.all(np.abs(np.subtract(key, best_key)) <= tol))
+                if all(np.isfinite(key))
+                else False
+            )
             record = {
-                "cell": cell, "budget": budget, "searcher": row.searcher,
-                "is_best": row.searcher == best.searcher, "tied_best": tied,
-                "p_value": np.nan, "a12": np.nan, "differs": False,
+                "cell": cell,
+                "budget": budget,
+                "searcher": row.searcher,
+                "is_best": row.searcher == best.searcher,
+                "tied_best": tied,
+                "p_value": np.nan,
+                "a12": np.nan,
+                "differs": False,
             }
             values = ok.loc[ok["searcher"] == row.searcher, "value"].to_numpy()
             if row.searcher != best.searcher and values.size and best_values.size:
                 test = mann_whitney(best_values, values)
-                record |= {"p_value": test.p_value, "a12": test.a12,
-                           "differs": test.p_value < ALPHA}
+                record |= {
+                    "p_value": test.p_value,
+                    "a12": test.a12,
+                    "differs": test.p_value < ALPHA,
+                }
             out.append(record)
     return pd.DataFrame(out)
 
@@ -152,8 +179,14 @@ def normalized_scores(summary: pd.DataFrame, baseline: str = BASELINE) -> pd.Dat
         )
         for row in part.itertuples(index=False):
             score = np.nan if flat else (row.mean - base_mean) / span
-            rows.append({"cell": cell, "budget": budget, "searcher": row.searcher,
-                         "score": score})
+            rows.append(
+                {
+                    "cell": cell,
+                    "budget": budget,
+                    "searcher": row.searcher,
+                    "score": score,
+                }
+            )
     return pd.DataFrame(rows, columns=["cell", "budget", "searcher", "score"])
 
 
@@ -174,7 +207,9 @@ def headline(
     for (budget, searcher), part in merged.groupby(["budget", "searcher"], sort=False):
         rows.append(
             {
-                "budget": budget, "searcher": searcher, "cells": len(part),
+                "budget": budget,
+                "searcher": searcher,
+                "cells": len(part),
                 "best_on": int(part["top"].sum()),
                 "sole_best_on": int(part["sole"].sum()),
                 "median_at_optimum": int((part["median_rel_gap"] <= 1e-6).sum()),
@@ -183,5 +218,81 @@ def headline(
                 "median_rel_gap": part["median_rel_gap"].median(),
             }
         )
-    return pd.DataFrame(rows).sort_values(["budget", "sole_best_on", "best_on"],
-                                          ascending=[True, False, False])
+    return pd.DataFrame(rows).sort_values(
+        ["budget", "sole_best_on", "best_on"], ascending=[True, False, False]
+    )
+
+
+TIME_LIMITS = (1.0, 10.0, 100.0)  # wall seconds per trial of the equal-time view
+
+
+def equal_time(summary: pd.DataFrame, limits=TIME_LIMITS) -> pd.DataFrame:
+    """The equal-time view: per (time limit, cell, searcher), the searcher's largest
+    budget whose mean wall time per trial fits in the limit, and its median and
+    share at the optimum there.
+
+    Evaluated policies are not an equal cost across searchers: a planner's best
+    response or the memetic search's polishing is work the count does not see. Wall
+    seconds per trial (every trial runs on one core) are. ``is_best``: the highest
+    median on the cell within the limit (ties, within the optimum's rounding, count
+    for each); searchers with no budget that fits are left out of that limit.
+    """
+    rows = []
+    for limit in limits:
+        for (cell, searcher), part in summary.groupby(["cell", "searcher"], sort=False):
+            fits = part[(part["wall_time_s"] <= limit) & (part["n_trials"] > 0)]
+            if fits.empty:
+                continue
+            row = fits.loc[fits["budget"].idxmax()]
+            rows.append(
+                {
+                    "time_limit_s": limit,
+                    "cell": cell,
+                    "searcher": searcher,
+                    "budget": int(row["budget"]),
+                    "wall_time_s": row["wall_time_s"],
+                    "median": row["median"],
+                    "median_rel_gap": row["median_rel_gap"],
+                    "share_at_optimum": row["share_at_optimum"],
+                }
+            )
+    columns = [
+        "time_limit_s",
+        "cell",
+        "searcher",
+        "budget",
+        "wall_time_s",
+        "median",
+        "median_rel_gap",
+        "share_at_optimum",
+        "is_best",
+    ]
+    view = pd.DataFrame(rows, columns=columns[:-1])
+    if view.empty:
+        return view.assign(is_best=pd.Series(dtype=bool))[columns]
+    top = view.groupby(["time_limit_s", "cell"])["median"].transform("max")
+    tol = benchmarks.OPTIMUM_RTOL * np.maximum(1.0, top.abs())
+    return view.assign(is_best=(top - view["median"]) <= tol)[columns]
+
+
+def equal_time_headline(view: pd.DataFrame) -> pd.DataFrame:
+    """Per (time limit, searcher): cells it ran within the limit, cells where it is
+    best, cells where its median trial reached the optimum."""
+    rows = []
+    for (limit, searcher), part in view.groupby(
+        ["time_limit_s", "searcher"], sort=False
+    ):
+        rows.append(
+            {
+                "time_limit_s": limit,
+                "searcher": searcher,
+                "cells": len(part),
+                "best_on": int(part["is_best"].sum()),
+                "median_at_optimum": int((part["median_rel_gap"] <= 1e-6).sum()),
+            }
+        )
+    columns = ["time_limit_s", "searcher", "cells", "best_on", "median_at_optimum"]
+    frame = pd.DataFrame(rows, columns=columns)
+    return frame.sort_values(
+        ["time_limit_s", "best_on", "median_at_optimum"], ascending=[True, False, False]
+    )

@@ -1,0 +1,10 @@
+# @package _global_
+# PSO on PettingZoo environments: the settings its results were measured with
+# (docs/pettingzoo.md: w 0.4, c1 0.8, c2 0.6, U(-1, 1), one swarm per trial), not
+# the finite benchmarks' conf/settings/pso_mlp.yaml. Overrides still win.
+optimizer:
+  w: 0.4
+  c1: 0.8
+  c2: 0.6
+  init_position: 1.0
+  restart: null
