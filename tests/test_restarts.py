@@ -119,3 +119,17 @@ def test_the_commands_in_the_docs_compose_and_build():
         assert words[0] == "decpomdp-pso"
         _, _, opt = build(composed(*words[1:]))
         assert isinstance(opt, Restarting)
+
+
+def test_a_budget_that_ends_inside_the_memetic_polished_rows():
+    """The memetic search's batch is its polished tables, then DICE's samples; a
+    budget cut inside the polished rows leaves DICE an empty share (bench_restarts
+    found the crash on fireFighting h5)."""
+    cfg = composed(
+        "problem=dpomdp", "problem.instance=dectiger", "problem.horizon=2",
+        "optimizer=memetic", "evaluations=51",
+    )
+    problem, policy, opt = build(cfg)
+    result = optimize(0, 0, problem, policy, opt, 51)
+    assert result.history.n_evaluations.iloc[-1] == 51
+    assert result.best_fitness == result.history.best_fitness.max()

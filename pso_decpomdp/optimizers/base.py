@@ -118,8 +118,11 @@ State = TypeVar("State")
 def keep_best(state: State, candidates: np.ndarray, fitness: np.ndarray) -> State:
     """``state`` with the batch's best adopted as best so far if strictly better.
 
-    Ties keep the incumbent, and within a batch the first maximum wins.
+    Ties keep the incumbent, and within a batch the first maximum wins. An empty
+    batch (a searcher's share of a batch the budget cut short) changes nothing.
     """
+    if len(fitness) == 0:
+        return state
     best = int(np.argmax(fitness))
     if fitness[best] > state.best_fitness:
         return replace(
