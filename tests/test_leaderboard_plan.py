@@ -201,6 +201,29 @@ def test_a_tuning_trial_keeps_the_budget_whatever_holds_the_population():
     assert "n_particles=50" not in args and "~tuned" in args
 
 
+def test_tuning_overrides_of_a_restarting_searcher_compose():
+    """Every optimizer's composed config (restart rules are dicts) turns into
+    overrides Hydra parses and that give the same config back (make tune)."""
+    from hydra import compose, initialize_config_module
+
+    from pso_decpomdp.experiment.config import register_schemas
+    from pso_decpomdp.leaderboard.study import Searcher
+    from pso_decpomdp.leaderboard.tune import cell_overrides
+
+    register_schemas()
+    plan = make_plan(load_study(study_path("quick")))
+    cell = plan.cell("dectiger-h2")
+    with initialize_config_module("pso_decpomdp.conf", version_base="1.3"):
+        cfg = compose(
+            "config", overrides=[*cell.overrides, "optimizer=pso", "policy=mlp"]
+        )
+        assert isinstance(cfg.optimizer.restart.stall, int)  # a dict to pass on
+        pso = Searcher(name="pso", optimizer="pso", policy="mlp")
+        again = compose("config", overrides=cell_overrides(cfg, pso, cell, 400, 1, 1))
+    assert again.optimizer.restart == cfg.optimizer.restart
+    assert again.optimizer.w == cfg.optimizer.w
+
+
 def test_default_study_runs_the_planners_at_their_own_budgets_and_five_trials_at_1e5():
     plan = make_plan(load_study(study_path("default")))
     jobs = {(j.searcher, j.budget, j.cell): j for j in plan.jobs}

@@ -30,11 +30,16 @@ cli.register_schemas()  # every cell composes its own problem, policy and optimi
 
 
 def _value(value: Any) -> str:
-    """An override's right-hand side for a plain config value."""
+    """An override's right-hand side for a config value, in Hydra's override
+    grammar (a restart rule is a dict: ``{stall:30,converged:true}``)."""
     if value is None:
         return "null"
     if isinstance(value, bool):
         return "true" if value else "false"
+    if isinstance(value, dict):
+        return "{" + ",".join(f"{k}:{_value(v)}" for k, v in value.items()) + "}"
+    if isinstance(value, (list, tuple)):
+        return "[" + ",".join(_value(v) for v in value) + "]"
     return str(value)
 
 
