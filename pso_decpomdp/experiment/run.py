@@ -52,7 +52,7 @@ def run(cfg: DictConfig, out_dir: Path, overrides: list[str] | None = None) -> f
             evaluations = trial_budget(cfg, optimizer)
             check_budget(cfg, problem, policy, optimizer, evaluations)
             stored = store.load()
-            check_stored_values(store, stored, getattr(problem, "fitness_bound", None))
+            check_stored_values(store, stored, problem.fitness_bound)
         except ResumeError as err:
             raise ConfigError(str(err)) from None
         with signals.deferred():

@@ -20,7 +20,7 @@ def write_results(
     if not results:
         return
     frames = results_frames(results, labels, seed)
-    bound = getattr(problem, "fitness_bound", None)  # the report refuses values above
+    bound = problem.fitness_bound  # the report refuses values above
     frames["trials"]["fitness_bound"] = np.nan if bound is None else float(bound)
     for name, frame in frames.items():
         atomic_write_csv(frame, out_dir / f"{name}.csv")

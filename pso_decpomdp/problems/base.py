@@ -39,6 +39,8 @@ class Problem:
             planner on a problem without one, to name those that have).
         known_optimum: the best fitness known (proven or published), for the
             end-of-run summary; None when there is none.
+        fitness_bound: no policy scores more (a stored or reported value above it
+            is refused: an evaluator bug or a forged file); None when none is known.
         draws_paths: it has ``paths``: positions of the agents under one joint
             policy, recorded at ``record_iterations`` into paths.csv.
         display_name: the name in tables and figures ("" : the config option's).
@@ -51,6 +53,7 @@ class Problem:
     horizon: int | None = None
     gamma: float = 1.0
     known_optimum: float | None = None
+    fitness_bound: float | None = None
     draws_paths: ClassVar[bool] = False
     display_name: ClassVar[str] = ""
 
