@@ -6,10 +6,11 @@ name: default
 seed: 0               # root seed of every job (trial i: SeedSequence(seed, (i,)))
 trials: 10            # trials per (cell, searcher, budget)
 trials_at: {100000: 5}     # fewer trials at the largest budget
-# Estimated from short runs (issue 18, per-trial CPU at 3,000 and 100,000 evaluations
-# on the new cells, the 2026-12-15 study's times on the others): about 4 CPU hours,
-# 2 hours on 2 quiet cores; CMA-ES on the larger cells and the memetic search on
-# fireFighting h4/h5 are most of it.
+# Sized to finish in about two hours on 2 cores: with every searcher at every
+# budget the study was estimated at 3.5 hours or more (CMA-ES on the larger cells,
+# the memetic search on fireFighting h4/h5, the controller planner's gradients), so
+# the costly searchers run at some budgets only (their `budgets:` below). The
+# controller searchers come last.
 budgets: [10000, 30000, 100000]    # evaluated policies per trial
 n_jobs: 2             # jobs in parallel (joblib launcher; each job runs its trials in order)
 tuned: default        # apply conf/tuned/leaderboard/default_<searcher>.yaml where it exists
@@ -130,6 +131,7 @@ searchers:
     optimizer: cmaes
     policy: mlp
     population: 50        # the budget's unit only: CMA-ES keeps cma's own population
+    budgets: [10000]      # 10-70x DICE's time per trial (issue 18's measurements)
     search_space:
       optimizer.sigma0: interval(0.1, 2.0)
       optimizer.init_position: interval(0.25, 4.0)
@@ -144,21 +146,6 @@ searchers:
     search_space:
       optimizer.n_best: choice(5, 10, 20)
       optimizer.alpha: interval(0.05, 0.8)
-  # Finite-state controllers: PSO with Clerc's constriction constants (the paper's
-  # setting collapses on controllers: docs/problems/fsc.md) and CMA-ES.
-  - name: pso-fsc
-    optimizer: pso
-    policy: fsc
-    population: 50
-    overrides: [optimizer.w=0.7298, optimizer.c1=1.49618, optimizer.c2=1.49618]
-  - name: cmaes-fsc
-    optimizer: cmaes
-    policy: fsc
-    population: 50
-  - name: random-fsc    # the normalization's baseline on the long cells
-    optimizer: random
-    policy: fsc
-    population: 50
   # fsc_ascent (the controller planner) joins by its YAML's "# leaderboard:" line.
   # The planners: they plan with the model. DP-JESP's unit of work is one best
   # response (a dynamic program over an agent's histories), not one evaluated
@@ -171,12 +158,29 @@ searchers:
     population: 50
     population_keys: [optimizer.n_samples, n_particles]
     max_belief_cells: 50000000   # optimizer.max_cells: refused above
+    budgets: [100000]    # its polishing costs minutes per trial on fireFighting h5
   - name: dp_jesp
     optimizer: dp_jesp
     policy: tabular
     population: 1        # one best response per evaluated joint policy
     budgets: [100, 1000]  # best responses (1,000: the optimum on 32 of the 33 cells)
     max_belief_cells: 50000000
+  # Finite-state controllers: PSO with Clerc's constriction constants (the paper's
+  # setting collapses on controllers: docs/problems/fsc.md) and CMA-ES.
+  - name: pso-fsc
+    optimizer: pso
+    policy: fsc
+    population: 50
+    overrides: [optimizer.w=0.7298, optimizer.c1=1.49618, optimizer.c2=1.49618]
+  - name: cmaes-fsc
+    optimizer: cmaes
+    policy: fsc
+    population: 50
+    budgets: [10000, 30000]
+  - name: random-fsc    # the normalization's baseline on the long cells
+    optimizer: random
+    policy: fsc
+    population: 50
 
 # make tune: every searcher gets the same effort on the same cells; the leaderboard
 # marks these cells (the values are fitted there) and reports on all the others too.

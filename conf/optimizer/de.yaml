@@ -3,7 +3,7 @@
 # test: evaluations=203
 # test: base=best F=0.8 CR=0.3 evaluations=203
 # test: restart={"stall":3} evaluations=203
-# leaderboard: policy=mlp population=50 search_space.n_particles=choice(20,50,100,200) search_space.optimizer.F=interval(0.2,1.2) search_space.optimizer.CR=interval(0.0,1.0) search_space.optimizer.base=choice(rand,best) search_space.optimizer.init_position=interval(0.25,4.0)
+# leaderboard: policy=mlp population=50 budgets=[10000] search_space.n_particles=choice(20,50,100,200) search_space.optimizer.F=interval(0.2,1.2) search_space.optimizer.CR=interval(0.0,1.0) search_space.optimizer.base=choice(rand,best) search_space.optimizer.init_position=interval(0.25,4.0)
 defaults:
   - de_schema
   - _self_

@@ -3,7 +3,7 @@
 # batched, Adam on the softmax logits. Selects policy=fsc (docs/long-horizons.md).
 # The budget counts proposed controllers; each step's gradient is extra work.
 # test: periodic_depth=0 clocks=false evaluations=23
-# leaderboard: policy=fsc population=20
+# leaderboard: policy=fsc population=20 budgets=[1000] trials=5
 defaults:
   - fsc_ascent_schema
   - override /policy@_global_.policy: fsc
