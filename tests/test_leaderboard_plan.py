@@ -156,6 +156,14 @@ def test_results_of_another_study_version_are_refused(tmp_path):
         check_root(plan, tmp_path / "other")
 
 
+def test_a_study_with_trials_at_resumes_its_own_results(tmp_path):
+    # study.json's keys are strings (JSON): budget 100000 must still match 100000
+    plan = make_plan(load_study(study_path("default")))
+    assert plan.study.trials_at
+    claim_root(plan, tmp_path / "lb")
+    check_root(plan, tmp_path / "lb")
+
+
 def test_make_leaderboard_refuses_bad_input_with_exit_2(tmp_path, capsys):
     import importlib.util
 

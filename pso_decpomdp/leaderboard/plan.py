@@ -388,7 +388,8 @@ def check_root(plan: Plan, root: Path) -> None:
     if root.exists() and not root.is_dir():
         raise StudyError(f"--results {root}: not a directory")
     marker = root / "study.json"
-    mine = identity(plan.study)
+    # compared as study.json holds it: JSON's keys are strings (trials_at's budgets)
+    mine = json.loads(json.dumps(identity(plan.study)))
     if marker.is_file():
         theirs = read_json_mapping(marker)
         changed = [k for k in mine if theirs.get(k) != mine[k]]
