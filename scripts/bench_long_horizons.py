@@ -7,9 +7,11 @@ independent reference in the same run:
 
 - h = 100: ``FSCEvaluator.exact`` (the sparse kernel where O is sparse) against
   ``exact_dense`` (the dense-observation kernel, the one used before);
-- h = inf: ``FSCEvaluator.exact`` (the product chain built from T's entries, stacked
-  LAPACK or one block-diagonal SuperLU solve) against ``ProductChain.infinite_dense``
-  (dense chains by einsum, ``numpy.linalg.solve``), where that fits in memory.
+- h = inf: ``FSCEvaluator.exact`` (BiCGSTAB on d (I - gamma M) = b0 with the sparse
+  kernel's step, ``fsc_krylov``) against ``ProductChain.infinite_dense`` (dense chains
+  by einsum, ``numpy.linalg.solve``) where that fits in memory, and beside both the
+  product chain's own solve (``ProductChain.infinite``: the chain built from T's
+  entries, stacked LAPACK or one block-diagonal SuperLU solve), the fast path before.
 
 Every pair is checked to agree before it is timed. Prints the table and writes
 timings/long_horizons.md with the load average (the machine may be shared).
@@ -58,16 +60,20 @@ def rows() -> list[tuple]:
         np.testing.assert_allclose(finite.exact(c), finite.exact_dense(c), rtol=1e-10)
         fast = best_ms(partial(finite.exact, c), 5)
         dense = best_ms(partial(finite.exact_dense, c), 3)
-        out.append((name, m.n_states, "100", fast, dense))
+        out.append((name, m.n_states, "100", fast, dense, math.nan))
         infinite = FSCEvaluator(m, math.inf, GAMMA)
         value = infinite.exact(c)
-        fast = best_ms(partial(infinite.exact, c), 3)
+        np.testing.assert_allclose(
+            value, infinite.chain.infinite(c, GAMMA), rtol=1e-10, atol=1e-9
+        )
+        fast = best_ms(partial(infinite.exact, c), 5)
+        chain = best_ms(partial(infinite.chain.infinite, c, GAMMA), 3)
         dense = math.nan
         if m.n_states * NODES**2 <= DENSE_INF_ROWS:
             reference = infinite.chain.infinite_dense(c, GAMMA)
             np.testing.assert_allclose(value, reference, rtol=1e-9, atol=1e-9)
             dense = best_ms(partial(infinite.chain.infinite_dense, c, GAMMA), 1)
-        out.append((name, m.n_states, "inf", fast, dense))
+        out.append((name, m.n_states, "inf", fast, dense, chain))
     return out
 
 
@@ -87,26 +93,34 @@ def main() -> None:
             f"controllers, gamma = {GAMMA}, one thread, best of several calls. Load "
             f"average before: {loads[0]}, after: {loads[1]}.\n"
         ),
-        "| problem | states | h | fast ms | reference ms | reference / fast | target |",
-        "|---|---|---|---|---|---|---|",
+        ("| problem | states | h | fast ms | reference ms | reference / fast "
+        "| chain solve ms | chain / fast | target |"),
+        "|---|---|---|---|---|---|---|---|---|",
     ]
-    for name, states, h, fast, dense in table:
+
+    def ms(x: float) -> str:
+        return "-" if math.isnan(x) else f"{x:.3f}"
+
+    def ratio(x: float, fast: float) -> str:
+        return "" if math.isnan(x) else f"{x / fast:.1f}x"
+
+    for name, states, h, fast, dense, chain in table:
         target = TARGET_MS.get(name)
-        ratio = "" if math.isnan(dense) else f"{dense / fast:.1f}x"
         lines.append(
-            f"| {name} | {states} | {h} | {fast:.3f} | "
-            f"{'-' if math.isnan(dense) else f'{dense:.3f}'} | {ratio} | "
+            f"| {name} | {states} | {h} | {fast:.3f} | {ms(dense)} | "
+            f"{ratio(dense, fast)} | {ms(chain)} | {ratio(chain, fast)} | "
             f"{'' if target is None else f'<= {target:g}'} |"
         )
     lines += [
         "",
         (
             "h = 100: fast = `FSCEvaluator.exact` (`fsc_sparse_kernel` where O is "
-            "sparse), reference = `exact_dense` (`fsc_kernel`). h = inf: fast = the "
-            "product chain from T's entries and its solve (`fsc_chain`), reference = "
+            "sparse), reference = `exact_dense` (`fsc_kernel`). h = inf: fast = "
+            "BiCGSTAB with the sparse kernel's step (`fsc_krylov`), reference = "
             "dense chains by einsum and `numpy.linalg.solve` (skipped above "
-            f"{DENSE_INF_ROWS} chain rows: Mars has 1,024). Values agree before "
-            "timing.\n"
+            f"{DENSE_INF_ROWS} chain rows: Mars has 1,024), chain solve = the "
+            "product chain built from T's entries and solved by LAPACK or SuperLU "
+            "(`fsc_chain`, the fast path before). Values agree before timing.\n"
         ),
     ]
     text = "\n".join(lines) + "\n"

@@ -10,7 +10,8 @@ import pytest
 from conftest import run_cli, run_dirs
 
 from pso_decpomdp import benchmarks
-from pso_decpomdp.dpomdp.evaluation.fsc import FSCEvaluator
+from pso_decpomdp.dpomdp.evaluation import fsc
+from pso_decpomdp.dpomdp.evaluation.fsc import INFINITE_RTOL, FSCEvaluator
 from pso_decpomdp.dpomdp.evaluation.fsc_chain import DENSE_ROWS, ProductChain
 from pso_decpomdp.dpomdp.evaluation.fsc_reference import infinite_value_reference
 from pso_decpomdp.dpomdp.parser import load_dpomdp
@@ -125,6 +126,40 @@ def test_sparse_and_dense_solves_agree_on_a_large_model():
     assert np.allclose(chain.infinite(c, 0.9), chain.infinite_dense(c, 0.9), atol=1e-9)
     finite = chain.finite_dense(c, 20, 0.9)
     assert np.allclose(finite, FSCEvaluator(m, 20, 0.9).exact(c), atol=1e-9)
+
+
+@pytest.mark.parametrize(
+    "name, nodes, gamma, scale",
+    [
+        ("boxPushingUAI07", 2, 0.9, 2.0),  # 400 rows: the chain's sparse branch
+        ("boxPushingUAI07", 2, 0.99, 30.0),  # near-deterministic, slow mixing
+        ("fireFighting_2_3_3", 2, 0.9, 2.0),  # dense observations
+        ("dectiger", 3, 0.5, 30.0),
+        ("GridSmall", 2, 0.95, 1.0),
+    ],
+)
+def test_bicgstab_values_equal_the_chain_within_their_certified_bound(
+    name, nodes, gamma, scale
+):
+    m, c = _batch(name, nodes, 70, scale=scale)  # more than one block of lanes
+    evaluator = FSCEvaluator(m, math.inf, gamma)
+    values, certified = evaluator._krylov(c)
+    assert certified.all()  # no controller needed the chain here
+    reference = ProductChain(m).infinite(c, gamma)
+    bound = INFINITE_RTOL * np.abs(m.R).max() / (1 - gamma)
+    assert np.abs(values - reference).max() <= bound
+    assert np.array_equal(evaluator.exact(c), values)
+
+
+def test_a_controller_bicgstab_cannot_certify_is_solved_by_the_chain(monkeypatch):
+    m, c = _batch("dectiger", 2, 5)
+    evaluator = FSCEvaluator(m, math.inf, 0.9)
+    monkeypatch.setattr(fsc, "INFINITE_RTOL", 0.0)  # nothing can be certified
+    values, certified = evaluator._krylov(c)
+    assert not certified.any()
+    reference = ProductChain(m).infinite(c, 0.9)
+    assert np.allclose(values, reference, rtol=1e-8)  # the iterate, uncertified
+    assert np.array_equal(evaluator.exact(c), reference)
 
 
 def test_the_6_node_dec_tiger_controller_is_worth_13_4486_at_gamma_09():

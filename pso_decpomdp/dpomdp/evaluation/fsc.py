@@ -2,7 +2,8 @@
 
 ``FSCEvaluator.exact`` is exact at any horizon: it propagates the distribution over
 (state, node of every agent), |S| K^n numbers per controller, so the cost is linear in
-the horizon (the compiled kernel is in ``fsc_kernel``). ``montecarlo`` samples
+the horizon (the compiled kernels are ``fsc_kernel`` and ``fsc_sparse_kernel``; at
+an infinite horizon ``fsc_krylov``). ``montecarlo`` samples
 episodes with common random numbers: every particle faces the same uniform draws for
 the start state, every agent's action and node choice, the next state and the joint
 observation. The plain-loop references are in ``fsc_reference``.
@@ -17,13 +18,19 @@ from itertools import product
 
 import numpy as np
 
-from pso_decpomdp.dpomdp.evaluation.fsc_chain import ProductChain
-from pso_decpomdp.dpomdp.evaluation.fsc_kernel import controller_values
+from pso_decpomdp.dpomdp.evaluation.fsc_chain import ProductChain, subset
+from pso_decpomdp.dpomdp.evaluation.fsc_kernel import BLOCK, controller_values
+from pso_decpomdp.dpomdp.evaluation.fsc_krylov import krylov_controller_values
 from pso_decpomdp.dpomdp.evaluation.fsc_sparse_kernel import sparse_controller_values
 from pso_decpomdp.dpomdp.model import TabularDecPOMDP, strides
 from pso_decpomdp.policies.fsc import Controllers
+from pso_decpomdp.rundir import limits
 
 SPARSE_OBSERVATIONS = 0.5  # O's nonzero fraction up to which the sparse kernel pays
+# h = inf by BiCGSTAB: certified within this fraction of max|R| / (1 - gamma), the
+# largest |value| any controller can have
+INFINITE_RTOL = 1e-13
+KRYLOV_VECTORS = 12  # (rows, BLOCK) arrays the BiCGSTAB kernel holds at once
 
 
 @dataclass(frozen=True)
@@ -184,14 +191,14 @@ class FSCEvaluator:
     def exact(self, controllers: Controllers) -> np.ndarray:
         """Exact expected return sum_t gamma^t E[R(s_t, a_t)] of each joint controller:
         the sparse kernel where O is sparse, ``exact_dense`` where it is not (about
-        30% faster there: Dec-Tiger, broadcast), the product chain's solve at inf.
+        30% faster there: Dec-Tiger, broadcast); at inf ``infinite_krylov``.
 
         Returns:
             (P,) float64.
         """
         self._check(controllers)
         if math.isinf(self.horizon):
-            return self.chain.infinite(controllers, float(self.discount))
+            return self.infinite_krylov(controllers)
         if not self.sparse_observations:
             return self.exact_dense(controllers)
         pi, eta, pi_offset, eta_offset, q_digits = self._stacked(controllers)
@@ -205,6 +212,41 @@ class FSCEvaluator:
             obs_ptr, obs_jo, obs_p, q_digits, a_digits,
             self.model.joint_observation_components, (*groups, class_of_group),
             int(self.horizon), float(self.discount),
+        )
+
+    def infinite_krylov(self, controllers: Controllers) -> np.ndarray:
+        """(P,) infinite-horizon values by ``fsc_krylov`` (M never built), each
+        certified within ``INFINITE_RTOL`` max|R| / (1 - gamma); a controller it
+        cannot certify is solved by the product chain instead. Several to 30 times
+        faster than the chain's solve on the bundled models (timings/long_horizons.md).
+        """
+        values, certified = self._krylov(controllers)
+        if not certified.all():
+            rest = np.flatnonzero(~certified)
+            values[rest] = self.chain.infinite(
+                subset(controllers, rest), float(self.discount)
+            )
+        return values
+
+    def _krylov(self, controllers: Controllers) -> tuple[np.ndarray, np.ndarray]:
+        """(values, certified) of ``fsc_krylov.krylov_controller_values``."""
+        gamma = float(self.discount)
+        rows = self.model.n_states * controllers.nodes**self.model.n_agents
+        limits.check_size(
+            f"the BiCGSTAB vectors of {rows:,} (state, joint node) rows",
+            8.0 * KRYLOV_VECTORS * rows * BLOCK,
+        )
+        pi, eta, pi_offset, eta_offset, q_digits = self._stacked(controllers)
+        (start, reward, indptr, indices, data, _, a_digits, groups) = self._model_arrays
+        class_of_group, obs_ptr, obs_jo, obs_p = self._sparse_observations
+        return krylov_controller_values(
+            pi, eta, pi_offset, eta_offset,
+            np.array(self.model.n_actions, dtype=np.int64),
+            np.array(self.model.n_observations, dtype=np.int64),
+            controllers.nodes, start, reward, indptr, indices, data,
+            obs_ptr, obs_jo, obs_p, q_digits, a_digits,
+            self.model.joint_observation_components, (*groups, class_of_group),
+            gamma, INFINITE_RTOL * float(np.abs(reward).max()) / (1.0 - gamma),
         )
 
     def exact_dense(self, controllers: Controllers) -> np.ndarray:

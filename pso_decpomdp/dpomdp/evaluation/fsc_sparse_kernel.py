@@ -44,36 +44,13 @@ def _move_agent(x, y, eta, row0, o, n_o, k, n_a, n_b, n):
 
 
 @njit(**JIT)
-def _block_values(
-    pi,
-    eta,
-    pi_offset,
-    eta_offset,
-    n_actions,
-    n_observations,
-    nodes,
-    start,
-    reward,
-    t_indptr,
-    t_indices,
-    t_data,
-    obs_ptr,
-    obs_jo,
-    obs_p,
-    q_digits,
-    a_digits,
-    o_digits,
-    groups,
-    horizon,
-    discount,
-    value,
-    n,
-):
-    """Expected return of one block of n joint controllers into ``value``."""
+def block_setup(pi, pi_offset, n_actions, q_digits, a_digits, groups, reward, n):
+    """What does not change over time, for one block of n controllers:
+    (w_sum (G, Q, BLOCK): each T group's summed action weights, r_eff (S, Q, BLOCK):
+    the expected reward of every (s, q))."""
     wide_vectors()
-    group_t, group_o, members_ptr, members, group_class = groups
-    n_states = start.shape[0]
-    n_agents = n_actions.shape[0]
+    group_t, members_ptr, members = groups[0], groups[2], groups[3]
+    n_states = reward.shape[0]
     n_q = q_digits.shape[0]
     n_groups = group_t.shape[0]
     w = np.empty((n_q, BLOCK))
@@ -93,11 +70,111 @@ def _block_values(
                 for q in range(n_q):
                     for lane in range(n):
                         r_eff[s, q, lane] += r * w[q, lane]
+    return w_sum, r_eff
+
+
+@njit(**JIT)
+def step(b, b_new, work, w_sum, eta, eta_offset, n_observations, nodes, chain, n):
+    """b_new = b M: one step of the (state, joint node) distribution of n lanes.
+
+    ``work`` is (z (S, Q, BLOCK), x (Q, BLOCK), x2 (Q, BLOCK)) scratch; ``chain`` the
+    model's sparse arrays (t_indptr, t_indices, t_data, obs_ptr, obs_jo, obs_p,
+    o_digits, groups).
+    """
+    wide_vectors()
+    z, x, x2 = work
+    t_indptr, t_indices, t_data, obs_ptr, obs_jo, obs_p, o_digits, groups = chain
+    group_t, group_o, group_class = groups[0], groups[1], groups[4]
+    n_states, n_q = b.shape[0], b.shape[1]
+    n_agents = eta_offset.shape[0]
+    n_groups = group_t.shape[0]
+    b_new[:, :, :n] = 0.0
+    for g in range(n_groups):
+        if g == 0 or group_o[g] != group_o[g - 1]:
+            z[:, :, :n] = 0.0  # groups are sorted by O class
+        ja = group_t[g]
+        for s in range(n_states):
+            row = ja * n_states + s
+            for k in range(t_indptr[row], t_indptr[row + 1]):
+                p = t_data[k]
+                s2 = t_indices[k]
+                for q in range(n_q):
+                    for lane in range(n):
+                        z[s2, q, lane] += p * b[s, q, lane] * w_sum[g, q, lane]
+        if g < n_groups - 1 and group_o[g + 1] == group_o[g]:
+            continue
+        c = group_class[g]
+        for s2 in range(n_states):
+            row = c * n_states + s2
+            for k in range(obs_ptr[row], obs_ptr[row + 1]):
+                p = obs_p[k]
+                jo = obs_jo[k]
+                for q in range(n_q):
+                    for lane in range(n):
+                        x[q, lane] = p * z[s2, q, lane]
+                src, dst = x, x2
+                n_a, n_b = 1, n_q // nodes
+                for i in range(n_agents):
+                    _move_agent(
+                        src,
+                        dst,
+                        eta,
+                        eta_offset[i],
+                        o_digits[jo, i],
+                        n_observations[i],
+                        nodes,
+                        n_a,
+                        n_b,
+                        n,
+                    )
+                    src, dst = dst, src
+                    n_a *= nodes
+                    n_b //= nodes
+                for q in range(n_q):
+                    for lane in range(n):
+                        b_new[s2, q, lane] += src[q, lane]
+
+
+@njit(**JIT)
+def scratch(n_states, n_q):
+    """The work arrays ``step`` needs."""
+    return (
+        np.zeros((n_states, n_q, BLOCK)),
+        np.empty((n_q, BLOCK)),
+        np.empty((n_q, BLOCK)),
+    )
+
+
+@njit(**JIT)
+def _block_values(
+    pi,
+    eta,
+    pi_offset,
+    eta_offset,
+    n_actions,
+    n_observations,
+    nodes,
+    start,
+    reward,
+    chain,
+    q_digits,
+    a_digits,
+    horizon,
+    discount,
+    value,
+    n,
+):
+    """Expected return of one block of n joint controllers into ``value``."""
+    wide_vectors()
+    groups = chain[7]
+    n_states = start.shape[0]
+    n_q = q_digits.shape[0]
+    w_sum, r_eff = block_setup(
+        pi, pi_offset, n_actions, q_digits, a_digits, groups, reward, n
+    )
     b = np.zeros((n_states, n_q, BLOCK))
     b_new = np.zeros((n_states, n_q, BLOCK))
-    z = np.zeros((n_states, n_q, BLOCK))
-    x = np.empty((n_q, BLOCK))
-    x2 = np.empty((n_q, BLOCK))
+    work = scratch(n_states, n_q)
     for s in range(n_states):
         for lane in range(n):
             b[s, 0, lane] = start[s]  # every agent starts in node 0
@@ -111,53 +188,7 @@ def _block_values(
                     value[lane] += scale * b[s, q, lane] * r_eff[s, q, lane]
         if t == horizon - 1:
             break
-        b_new[:, :, :n] = 0.0
-        for g in range(n_groups):
-            if g == 0 or group_o[g] != group_o[g - 1]:
-                z[:, :, :n] = 0.0  # groups are sorted by O class
-            ja = group_t[g]
-            for s in range(n_states):
-                for k in range(
-                    t_indptr[ja * n_states + s], t_indptr[ja * n_states + s + 1]
-                ):
-                    p = t_data[k]
-                    s2 = t_indices[k]
-                    for q in range(n_q):
-                        for lane in range(n):
-                            z[s2, q, lane] += p * b[s, q, lane] * w_sum[g, q, lane]
-            if g < n_groups - 1 and group_o[g + 1] == group_o[g]:
-                continue
-            c = group_class[g]
-            for s2 in range(n_states):
-                for k in range(
-                    obs_ptr[c * n_states + s2], obs_ptr[c * n_states + s2 + 1]
-                ):
-                    p = obs_p[k]
-                    jo = obs_jo[k]
-                    for q in range(n_q):
-                        for lane in range(n):
-                            x[q, lane] = p * z[s2, q, lane]
-                    src, dst = x, x2
-                    n_a, n_b = 1, n_q // nodes
-                    for i in range(n_agents):
-                        _move_agent(
-                            src,
-                            dst,
-                            eta,
-                            eta_offset[i],
-                            o_digits[jo, i],
-                            n_observations[i],
-                            nodes,
-                            n_a,
-                            n_b,
-                            n,
-                        )
-                        src, dst = dst, src
-                        n_a *= nodes
-                        n_b //= nodes
-                    for q in range(n_q):
-                        for lane in range(n):
-                            b_new[s2, q, lane] += src[q, lane]
+        step(b, b_new, work, w_sum, eta, eta_offset, n_observations, nodes, chain, n)
         b, b_new = b_new, b
         scale *= discount
 
@@ -198,6 +229,7 @@ def sparse_controller_values(
     pi_block = np.zeros((pi.shape[0], BLOCK))
     eta_block = np.zeros((eta.shape[0], BLOCK))
     value = np.empty(BLOCK)
+    chain = (t_indptr, t_indices, t_data, obs_ptr, obs_jo, obs_p, o_digits, groups)
     for first in range(0, n_particles, BLOCK):
         n = min(BLOCK, n_particles - first)
         pi_block[:, :n] = pi[:, first : first + n]
@@ -212,16 +244,9 @@ def sparse_controller_values(
             nodes,
             start,
             reward,
-            t_indptr,
-            t_indices,
-            t_data,
-            obs_ptr,
-            obs_jo,
-            obs_p,
+            chain,
             q_digits,
             a_digits,
-            o_digits,
-            groups,
             horizon,
             discount,
             value,
