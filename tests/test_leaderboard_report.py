@@ -280,6 +280,48 @@ def test_docs_summary_and_readme_headline(tmp_path):
     assert not update_headline(root, "x")
 
 
+def test_goal_table_and_stuck_trials(tmp_path):
+    """The goal counts the cells where each searcher's median trial is at the
+    optimum, planners apart; a trial no better after the previous budget's
+    evaluations is stuck, with its restarts since."""
+    values = {("c", "dice"): [OPT, OPT - 1, OPT - 1], ("c", "dp_jesp"): [OPT] * 3}
+    root = write_study(tmp_path / "study", values)
+    plan = json.loads((root / "plan.json").read_text())
+    plan["identity"]["budgets"] = [50, 100]
+    plan["cells"][0]["work"] = 16  # a cell of the finite rule
+    (root / "plan.json").write_text(json.dumps(plan))
+    rows = []  # (trial, n_evaluations, best_so_far, restart)
+    rows += [(0, 50, OPT - 1, 0), (0, 100, OPT, 1)]
+    rows += [(1, 40, OPT - 1, 0), (1, 50, OPT - 1, 1), (1, 100, OPT - 1, 3)]
+    rows += [(2, 50, OPT - 2, 0), (2, 100, OPT - 1, 0)]
+    pd.DataFrame(
+        [("dpomdp", "dice", t, i, n, b, b, b, r) for i, (t, n, b, r) in enumerate(rows)],
+        columns=["problem", "optimizer", "trial", "iteration", "n_evaluations",
+                 "best_fitness", "mean_fitness", "best_so_far", "restart"],
+    ).to_csv(root / "runs/dice-100/c/iterations.csv", index=False)
+    board = load_leaderboard(root)
+    result = tables(board)
+    goal = result["goal"].set_index("searcher")
+    assert goal.loc["dice", "share_at_optimum"] == pytest.approx(1 / 3)
+    assert not goal.loc["dice", "median_at_optimum"]
+    assert goal.loc["dice", "gap_of_median"] == pytest.approx(1.0)
+    assert goal.loc["dp_jesp", "median_at_optimum"]
+    assert goal.loc["dp_jesp", "uses_model"] and not goal.loc["dice", "uses_model"]
+    counts = result["goal_counts"].set_index("searcher")
+    assert counts.loc["dp_jesp", "median_at_optimum"] == 1
+    assert counts.loc["dice", "median_at_optimum"] == 0
+    stuck = result["stuck"].set_index("trial")
+    assert list(stuck.index) == [1, 2]  # trial 0 reached the optimum
+    assert stuck.loc[1, "stuck"] and stuck.loc[1, "restarts"] == 2
+    assert not stuck.loc[2, "stuck"] and stuck.loc[2, "value_before"] == OPT - 2
+    out = tmp_path / "report"
+    write_leaderboard(root, out)
+    text = (out / "README.md").read_text()
+    assert "1 of 1; best black-box searcher (no model): DICE, 0 of 1" in text
+    assert "| c | 5.190812 | **100%** | 33% (−1) |" in text
+    assert (out / "goal.csv").is_file() and (out / "stuck.csv").is_file()
+
+
 def test_a_missing_or_broken_plan_is_named(tmp_path):
     with pytest.raises(ResultsError, match="plan.json: file not found"):
         load_leaderboard(tmp_path)

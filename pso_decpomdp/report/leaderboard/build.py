@@ -22,6 +22,12 @@ import pandas as pd
 
 from pso_decpomdp.report import style
 from pso_decpomdp.report.leaderboard import figures
+from pso_decpomdp.report.leaderboard.goal import (
+    goal_cells,
+    goal_counts,
+    goal_table,
+    stuck_trials,
+)
 from pso_decpomdp.report.leaderboard.results import Leaderboard, load_leaderboard
 from pso_decpomdp.report.leaderboard.tables import (
     ALPHA,
@@ -59,7 +65,11 @@ def tables(board: Leaderboard) -> dict[str, pd.DataFrame]:
         scores, on=["cell", "budget", "searcher"], how="left"
     )
     view = equal_time(summary)
+    goal = goal_table(board, merged)
     return {
+        "goal": goal,
+        "goal_counts": goal_counts(goal, len(goal_cells(board))),
+        "stuck": stuck_trials(board),
         "summary": merged,
         "headline": headline(summary, tests, scores),
         "scores": scores,
@@ -167,6 +177,92 @@ def equal_time_markdown(head: pd.DataFrame) -> str:
     return text + markdown_table(shown)
 
 
+def goal_markdown(goal: pd.DataFrame, counts: pd.DataFrame, n_cells: int) -> str:
+    """The goal table: per cell, each searcher's share of trials at the optimum
+    (bold where the median trial is there, with the median's gap where not)."""
+    if goal.empty:
+        return "No finite cell with a published optimum.\n"
+    names = {
+        r.searcher: f"{figures.searcher_name(r.searcher)} ({_budget(r.budget)})"
+        for r in counts.itertuples(index=False)
+    }
+    order = list(counts["searcher"])
+    lines = [
+        "| cell | optimum | " + " | ".join(names[s] for s in order) + " |",
+        "|---|---:|" + "---:|" * len(order),
+    ]
+    for cell, part in goal.groupby("cell", sort=False):
+        by = {r.searcher: r for r in part.itertuples(index=False)}
+        row = [cell, _num(part["optimum"].iloc[0], 7)]
+        for s in order:
+            r = by.get(s)
+            if r is None:
+                row.append("")
+            elif r.median_at_optimum:
+                row.append(f"**{_share(r.share_at_optimum)}**")
+            else:
+                gap = _num(r.gap_of_median, 3)
+                row.append(f"{_share(r.share_at_optimum)} (−{gap})")
+        lines.append("| " + " | ".join(row) + " |")
+    total = ["**median at the optimum**", f"of {n_cells}"] + [
+        f"**{int(counts.set_index('searcher').loc[s, 'median_at_optimum'])}**"
+        for s in order
+    ]
+    lines.append("| " + " | ".join(total) + " |")
+    best = counts.iloc[0]
+    blind = counts[~counts["uses_model"]]
+    text = (
+        f"Share of trials at the published optimum on the {n_cells} finite cells, "
+        "each searcher at its largest budget (evaluated policies; DP-JESP: best "
+        "responses); bold: the median trial is at the optimum; in brackets the "
+        "median's gap where it is not. Best single method: "
+        f"{figures.searcher_name(best.searcher)}, {best.median_at_optimum} of "
+        f"{n_cells}"
+    )
+    if not blind.empty:
+        b = blind.iloc[0]
+        text += (
+            "; best black-box searcher (no model): "
+            f"{figures.searcher_name(b.searcher)}, {b.median_at_optimum} of {n_cells}"
+        )
+    return text + ".\n\n" + "\n".join(lines) + "\n"
+
+
+def _budget(budget: int) -> str:
+    return f"{budget / 1000:g}k" if budget >= 1000 else str(budget)
+
+
+def stuck_markdown(stuck: pd.DataFrame, budgets: list[int]) -> str:
+    """Trials at the largest budget that missed the optimum and whether they were
+    still at their value of the previous budget (and how often they restarted)."""
+    if len(budgets) < 2:
+        return "One budget only.\n"
+    last, before = budgets[-1], budgets[-2]
+    text = (
+        f"Trials at {last:,} evaluations that missed the optimum, with their best "
+        f"at {before:,} evaluations (the same trial: same seed). Stuck: no better "
+        f"after {before:,}; restarts: fresh starts after {before:,} (a stuck trial "
+        "with restarts converged again and again at or below its value; one with "
+        "none never met its convergence test). Every row: stuck.csv.\n\n"
+    )
+    if stuck.empty:
+        return text + "None: every trial reached the optimum.\n"
+    per = (
+        stuck.groupby("searcher", sort=False)
+        .agg(
+            missed=("trial", "size"),
+            stuck=("stuck", "sum"),
+            stuck_without_restart=(
+                "restarts",
+                lambda r: int(((r == 0) & stuck.loc[r.index, "stuck"]).sum()),
+            ),
+        )
+        .reset_index()
+    )
+    per["searcher"] = per["searcher"].map(figures.searcher_name)
+    return text + markdown_table(per)
+
+
 def summary_markdown(board: Leaderboard, result: dict[str, pd.DataFrame]) -> str:
     """The summary on the leaderboard's docs page: headline and largest gaps."""
     identity = board.plan["identity"]
@@ -248,6 +344,8 @@ def write_leaderboard(
         ("summary", result["summary"]),
         ("headline", result["headline"]),
         ("equal_time", result["equal_time"]),
+        ("goal", result["goal"]),
+        ("stuck", result["stuck"]),
         ("excluded", pd.DataFrame(board.plan["excluded"],
                                   columns=["searcher", "budget", "cell", "reason"])),
     ):
@@ -275,6 +373,11 @@ def write_leaderboard(
     parts += ["## Settings\n", settings_markdown(board), "## Headline\n",
               summary_markdown(board, result)]
     parts.append(f"![Normalized score per cell and searcher]({HEATMAP}.png)\n")
+    n_goal = len(goal_cells(board))
+    parts += ["## The goal: the optimum on every finite cell\n",
+              goal_markdown(result["goal"], result["goal_counts"], n_goal),
+              "## Trials that stopped improving\n",
+              stuck_markdown(result["stuck"], board.budgets)]
     parts += ["## Equal time\n", equal_time_markdown(result["equal_time_headline"])]
     parts.append("![Performance profile](leaderboard_profile.png)\n")
     for budget in board.budgets:
@@ -340,10 +443,13 @@ def readme_headline(board: Leaderboard, result: dict[str, pd.DataFrame]) -> str:
         "median trial at the optimum": head["median_at_optimum"],
         "mean normalized score": head["mean_score"],
     })
+    n_goal = len(goal_cells(board))
     return (
         f"{len(board.cells)} cells, {board.plan['identity']['trials']} trials per "
         f"cell, {budget:,} evaluated policies per trial; normalized score: 0 = random "
         "search's mean, 1 = the optimum.\n\n" + markdown_table(frame)
+        + "\n**The goal table.** "
+        + goal_markdown(result["goal"], result["goal_counts"], n_goal)
     )
 
 

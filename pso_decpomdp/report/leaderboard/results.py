@@ -35,6 +35,7 @@ ITERATION_TABLE = [
     "trial",
     "n_evaluations",
     "best_so_far",
+    "restart",
     "cell",
     "searcher",
     "budget",
@@ -50,7 +51,7 @@ class Leaderboard:
     trials: pd.DataFrame  # one row per trial: cell, searcher, budget, value, gaps
     iterations: (
         pd.DataFrame
-    )  # cell, searcher, budget, trial, n_evaluations, best_so_far
+    )  # cell, searcher, budget, trial, n_evaluations, best_so_far, restart
 
     @property
     def budgets(self) -> list[int]:
@@ -170,9 +171,18 @@ def load_leaderboard(root: Path) -> Leaderboard:
         if not ok.any():
             continue  # every trial failed: there are no iterations to read
         iterations = read_table(directory / "iterations.csv", ITERATIONS_COLUMNS)
+        # restart: which start of a restarting searcher the iteration belongs to
+        restart = (
+            pd.to_numeric(iterations["restart"], errors="coerce").fillna(0).astype(int)
+            if "restart" in iterations
+            else 0
+        )
         iteration_frames.append(
             iterations[["trial", "n_evaluations", "best_so_far"]].assign(
-                cell=job["cell"], searcher=job["searcher"], budget=int(job["budget"])
+                restart=restart,
+                cell=job["cell"],
+                searcher=job["searcher"],
+                budget=int(job["budget"]),
             )
         )
     if not trial_frames:
