@@ -252,10 +252,12 @@ def stuck_markdown(stuck: pd.DataFrame, budgets: list[int]) -> str:
         .agg(
             missed=("trial", "size"),
             stuck=("stuck", "sum"),
-            stuck_without_restart=(
-                "restarts",
-                lambda r: int(((r == 0) & stuck.loc[r.index, "stuck"]).sum()),
-            ),
+            **{
+                "stuck, no restart": (
+                    "restarts",
+                    lambda r: int(((r == 0) & stuck.loc[r.index, "stuck"]).sum()),
+                )
+            },
         )
         .reset_index()
     )
