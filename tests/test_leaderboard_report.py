@@ -295,7 +295,10 @@ def test_goal_table_and_stuck_trials(tmp_path):
     rows += [(1, 40, OPT - 1, 0), (1, 50, OPT - 1, 1), (1, 100, OPT - 1, 3)]
     rows += [(2, 50, OPT - 2, 0), (2, 100, OPT - 1, 0)]
     pd.DataFrame(
-        [("dpomdp", "dice", t, i, n, b, b, b, r) for i, (t, n, b, r) in enumerate(rows)],
+        [
+            ("dpomdp", "dice", t, i, n, b, b, b, r)
+            for i, (t, n, b, r) in enumerate(rows)
+        ],
         columns=["problem", "optimizer", "trial", "iteration", "n_evaluations",
                  "best_fitness", "mean_fitness", "best_so_far", "restart"],
     ).to_csv(root / "runs/dice-100/c/iterations.csv", index=False)
