@@ -236,10 +236,12 @@ def test_default_study_runs_the_planners_at_their_own_budgets_and_five_trials_at
     plan = make_plan(load_study(study_path("default")))
     jobs = {(j.searcher, j.budget, j.cell): j for j in plan.jobs}
     why = {(e["searcher"], e["budget"], e["cell"]): e["reason"] for e in plan.excluded}
-    assert {b for s, b, _ in jobs if s == "dp_jesp"} == {100, 1000}
+    assert {b for s, b, _ in jobs if s == "dp_jesp"} == {1000}
+    assert jobs[("dp_jesp", 1000, "Mars-h3")].trials == 5
     # DP-JESP's best response at boxPushing h4 needs 1e8 belief entries > 5e7.
     assert "max_belief_cells" in why[("dp_jesp", 1000, "boxPushingUAI07-h4")]
-    assert "max_belief_cells" in why[("memetic", 100_000, "boxPushingUAI07-h4")]
+    # the memetic search stops at 2e6 cells (Mars h3: 3.8e7)
+    assert "max_belief_cells" in why[("memetic", 100_000, "Mars-h3")]
     assert jobs[("memetic", 100_000, "boxPushingUAI07-h3")].trials == 5
     assert jobs[("dice", 30_000, "recycling-h5")].trials == 10
     study = plan.study

@@ -157,13 +157,16 @@ searchers:
     policy: tabular
     population: 50
     population_keys: [optimizer.n_samples, n_particles]
-    max_belief_cells: 50000000   # optimizer.max_cells: refused above
-    budgets: [100000]    # its polishing costs minutes per trial on fireFighting h5
+    # its polishing costs over half an hour per trial on Mars h3 and fireFighting h5
+    # (10^7 belief cells): refused above 2e6 (GridSmall h5 and up)
+    max_belief_cells: 2000000   # optimizer.max_cells
+    budgets: [100000]
   - name: dp_jesp
     optimizer: dp_jesp
     policy: tabular
     population: 1        # one best response per evaluated joint policy
-    budgets: [100, 1000]  # best responses (1,000: the optimum on 32 of the 33 cells)
+    budgets: [1000]      # best responses (1,000: the optimum on 32 of the 33 cells)
+    trials: 5
     max_belief_cells: 50000000
   # Finite-state controllers: PSO with Clerc's constriction constants (the paper's
   # setting collapses on controllers: docs/problems/fsc.md) and CMA-ES.
@@ -176,7 +179,7 @@ searchers:
     optimizer: cmaes
     policy: fsc
     population: 50
-    budgets: [10000, 30000]
+    budgets: [10000]
   - name: random-fsc    # the normalization's baseline on the long cells
     optimizer: random
     policy: fsc
