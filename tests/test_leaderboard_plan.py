@@ -249,3 +249,7 @@ def test_default_study_runs_the_planners_at_their_own_budgets_and_five_trials_at
     args = multirun_overrides(plan, dp, 1000, Path("/tmp/lb"), [])
     assert "n_particles=1" in args and "iterations=1000" in args
     assert "evaluations=null" in args  # settings/dp_jesp_tabular's 1,000 do not apply
+    # every searcher's budget is population x iterations (JESP batches 500 at a time)
+    jesp = next(s for s in study.searchers if s.name == "jesp")
+    args = multirun_overrides(plan, jesp, 100_000, Path("/tmp/lb"), [])
+    assert "n_particles=500" in args and "iterations=200" in args

@@ -118,7 +118,9 @@ searchers:
     optimizer: jesp
     policy: tabular
     population: 500
-    population_keys: [optimizer.batch_size]
+    # n_particles too: the budget is n_particles x iterations (without it JESP got
+    # the default 200 x iterations, 40% of the budget)
+    population_keys: [optimizer.batch_size, n_particles]
     max_best_response: budget
   - name: brute_force
     optimizer: brute_force
