@@ -201,17 +201,23 @@ class FSCEvaluator:
             return self.infinite_krylov(controllers)
         if not self.sparse_observations:
             return self.exact_dense(controllers)
+        return sparse_controller_values(
+            *self._sparse_arguments(controllers), int(self.horizon),
+            float(self.discount),
+        )
+
+    def _sparse_arguments(self, controllers: Controllers) -> tuple:
+        """The arguments ``fsc_sparse_kernel`` and ``fsc_krylov`` share."""
         pi, eta, pi_offset, eta_offset, q_digits = self._stacked(controllers)
         (start, reward, indptr, indices, data, _, a_digits, groups) = self._model_arrays
         class_of_group, obs_ptr, obs_jo, obs_p = self._sparse_observations
-        return sparse_controller_values(
+        return (
             pi, eta, pi_offset, eta_offset,
             np.array(self.model.n_actions, dtype=np.int64),
             np.array(self.model.n_observations, dtype=np.int64),
             controllers.nodes, start, reward, indptr, indices, data,
             obs_ptr, obs_jo, obs_p, q_digits, a_digits,
             self.model.joint_observation_components, (*groups, class_of_group),
-            int(self.horizon), float(self.discount),
         )
 
     def infinite_krylov(self, controllers: Controllers) -> np.ndarray:
@@ -236,16 +242,9 @@ class FSCEvaluator:
             f"the BiCGSTAB vectors of {rows:,} (state, joint node) rows",
             8.0 * KRYLOV_VECTORS * rows * BLOCK,
         )
-        pi, eta, pi_offset, eta_offset, q_digits = self._stacked(controllers)
-        (start, reward, indptr, indices, data, _, a_digits, groups) = self._model_arrays
-        class_of_group, obs_ptr, obs_jo, obs_p = self._sparse_observations
+        reward = self._model_arrays[1]
         return krylov_controller_values(
-            pi, eta, pi_offset, eta_offset,
-            np.array(self.model.n_actions, dtype=np.int64),
-            np.array(self.model.n_observations, dtype=np.int64),
-            controllers.nodes, start, reward, indptr, indices, data,
-            obs_ptr, obs_jo, obs_p, q_digits, a_digits,
-            self.model.joint_observation_components, (*groups, class_of_group),
+            *self._sparse_arguments(controllers),
             gamma, INFINITE_RTOL * float(np.abs(reward).max()) / (1.0 - gamma),
         )
 
