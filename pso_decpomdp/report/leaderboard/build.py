@@ -247,19 +247,13 @@ def stuck_markdown(stuck: pd.DataFrame, budgets: list[int]) -> str:
     )
     if stuck.empty:
         return text + "None: every trial reached the optimum.\n"
+    flags = stuck.assign(no_restart=stuck["stuck"] & (stuck["restarts"] == 0))
     per = (
-        stuck.groupby("searcher", sort=False)
-        .agg(
-            missed=("trial", "size"),
-            stuck=("stuck", "sum"),
-            **{
-                "stuck, no restart": (
-                    "restarts",
-                    lambda r: int(((r == 0) & stuck.loc[r.index, "stuck"]).sum()),
-                )
-            },
-        )
+        flags.groupby("searcher", sort=False)
+        .agg(missed=("trial", "size"), stuck=("stuck", "sum"),
+             no_restart=("no_restart", "sum"))
         .reset_index()
+        .rename(columns={"no_restart": "stuck, no restart"})
     )
     per["searcher"] = per["searcher"].map(figures.searcher_name)
     return text + markdown_table(per)

@@ -117,8 +117,8 @@ def goal_table(board: Leaderboard, summary: pd.DataFrame) -> pd.DataFrame:
 
 
 def goal_counts(goal: pd.DataFrame, n_cells: int) -> pd.DataFrame:
-    """Per searcher: goal cells run, cells where its median trial is at the optimum,
-    and the cells it misses (all goal cells it did not reach, run or not)."""
+    """Per searcher: its goal budget, whether it uses the model, goal cells run, and
+    cells where its median trial is at the optimum (out of ``n_cells``)."""
     rows = []
     for searcher, part in goal.groupby("searcher", sort=False):
         reached = part[part["median_at_optimum"]]
