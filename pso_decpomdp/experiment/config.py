@@ -29,7 +29,7 @@ from pso_decpomdp.optimizers.restarts import RestartRule
 FILLED_IN = {
     "policy": {
         "n_agents", "n_inputs", "n_outputs", "n_histories", "n_actions",
-        "n_observations",
+        "n_observations", "layers",
     },
     "optimizer": {"n_particles", "table_shapes", "model", "horizon", "discount"},
     "problem": set(),

@@ -7,7 +7,9 @@ declarations alone, before anything is built:
 - ``forms``: how a problem can read it. ``action_tables``: an action per observation
   history, ``action_tables(params, history_inputs, n_actions)``; ``headings``: a
   heading per continuous observation, ``act_heading(params, obs)``; ``controllers``:
-  finite-state controllers, ``controllers(params)``; ``outputs``: the raw outputs
+  finite-state controllers, ``controllers(params)``; ``layered_controllers``:
+  time-indexed deterministic controllers, ``decode(params)`` (policies/layered.py);
+  ``outputs``: the raw outputs
   for a batch of observation vectors, ``forward(params, obs)``, which the problem
   decodes into its own action spaces. A problem lists the forms it
   reads in ``policy_forms`` (problems/base.py), in order of preference.
@@ -34,7 +36,8 @@ ACTION_TABLES = "action_tables"
 HEADINGS = "headings"
 CONTROLLERS = "controllers"
 OUTPUTS = "outputs"
-FORMS = (ACTION_TABLES, HEADINGS, CONTROLLERS, OUTPUTS)
+LAYERED = "layered_controllers"
+FORMS = (ACTION_TABLES, HEADINGS, CONTROLLERS, OUTPUTS, LAYERED)
 
 WEIGHTS = "weights"
 TABLES = "tables"

@@ -7,7 +7,13 @@ from typing import Any, ClassVar
 import numpy as np
 import pandas as pd
 
-from pso_decpomdp.policies.base import ACTION_TABLES, CONTROLLERS, HEADINGS, OUTPUTS
+from pso_decpomdp.policies.base import (
+    ACTION_TABLES,
+    CONTROLLERS,
+    HEADINGS,
+    LAYERED,
+    OUTPUTS,
+)
 
 # What each policy form needs from a problem, for the message of a mismatch.
 FORM_NEEDS = {
@@ -15,6 +21,7 @@ FORM_NEEDS = {
     HEADINGS: "continuous observations to steer by",
     CONTROLLERS: "finite observations per agent",
     OUTPUTS: "observation vectors to act on",
+    LAYERED: "a finite model (layered controllers)",
 }
 
 

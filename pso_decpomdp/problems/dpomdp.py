@@ -32,13 +32,14 @@ import numpy as np
 from pso_decpomdp import benchmarks
 from pso_decpomdp.dpomdp.histories import history_count, history_inputs
 from pso_decpomdp.dpomdp.model import TabularDecPOMDP
-from pso_decpomdp.policies.base import ACTION_TABLES, CONTROLLERS
+from pso_decpomdp.policies.base import ACTION_TABLES, CONTROLLERS, LAYERED
 from pso_decpomdp.problems.base import Problem, policy_form
 from pso_decpomdp.rundir import limits
 
 if TYPE_CHECKING:  # the evaluators bring the compiled kernels: imported when used
     from pso_decpomdp.dpomdp.evaluation.evaluator import Evaluator
     from pso_decpomdp.dpomdp.evaluation.fsc import FSCEvaluator
+    from pso_decpomdp.dpomdp.evaluation.layered import LayeredEvaluator
 
 log = logging.getLogger("pso_decpomdp")
 EVALUATIONS = ("exact", "montecarlo")
@@ -114,7 +115,7 @@ class FiniteDecPOMDP(Problem):
     encoding: str = "auto"
     max_exact_cells: int = MAX_EXACT_CELLS
 
-    policy_forms: ClassVar[tuple[str, ...]] = (ACTION_TABLES, CONTROLLERS)
+    policy_forms: ClassVar[tuple[str, ...]] = (ACTION_TABLES, CONTROLLERS, LAYERED)
     has_model: ClassVar[bool] = True
     model: TabularDecPOMDP = field(init=False, repr=False, compare=False)
     gamma: float = field(init=False, compare=False)
@@ -244,6 +245,13 @@ class FiniteDecPOMDP(Problem):
         return FSCEvaluator(self.model, self.horizon, self.gamma)
 
     @cached_property
+    def layered_evaluator(self) -> LayeredEvaluator:
+        """Evaluation of joint layered controllers (policies/layered.py)."""
+        from pso_decpomdp.dpomdp.evaluation.layered import LayeredEvaluator
+
+        return LayeredEvaluator(self.model, self.horizon, self.gamma)
+
+    @cached_property
     def history_inputs(self) -> list[np.ndarray]:
         """Per agent, (H_i, single_observation_size) network inputs of its histories."""
         self.check_form(ACTION_TABLES)
@@ -316,6 +324,13 @@ class FiniteDecPOMDP(Problem):
             joint_nodes = policy.nodes ** self.n_agents
             total += 8.0 * n_particles * (2 * policy.n_params
                                           + 2 * joint_nodes * len(self.model.start))
+        elif form == LAYERED:
+            # one layer's gathered next values and observation weights per particle
+            joint_nodes = policy.width ** self.n_agents
+            cells = joint_nodes * len(self.model.start) * (
+                2 * self.model.n_joint_observations + 4
+            )
+            total += 8.0 * n_particles * (2 * policy.n_params + cells)
         if self.evaluation == "montecarlo":
             total += 8.0 * n_particles * self.n_episodes * (self.n_agents + 6)
         return total
@@ -334,7 +349,7 @@ class FiniteDecPOMDP(Problem):
         """
         if self.evaluation == "exact":
             return self.exact_value(policy, params)
-        if policy_form(self, policy) == CONTROLLERS:
+        if policy_form(self, policy) in (CONTROLLERS, LAYERED):
             controllers = policy.controllers(params)
             return self.controller_evaluator.montecarlo(
                 controllers, self.n_episodes, rng
@@ -361,8 +376,8 @@ class FiniteDecPOMDP(Problem):
         if self.evaluation != "exact":
             raise NotImplementedError("montecarlo evaluation has no loop reference")
         m, h, g = self.model, self.horizon, self.gamma
-        if policy_form(self, policy) == CONTROLLERS:
-            c = policy.controllers(params)
+        if policy_form(self, policy) in (CONTROLLERS, LAYERED):
+            c = policy.controllers(params)  # layered: in their policy=fsc form
             return np.array([
                 controller_value_reference(
                     m, [a[p] for a in c.actions], [t[p] for t in c.transitions], h, g
@@ -377,8 +392,11 @@ class FiniteDecPOMDP(Problem):
 
     def exact_value(self, policy: Any, params: np.ndarray) -> np.ndarray:
         """Exact expected return whatever ``evaluation`` says (for reporting)."""
-        if policy_form(self, policy) == CONTROLLERS:
+        form = policy_form(self, policy)
+        if form == CONTROLLERS:
             return self.controller_evaluator.exact(policy.controllers(params))
+        if form == LAYERED:
+            return self.layered_evaluator.values(*policy.decode(params))
         return self.evaluator.exact(self.action_tables(policy, params))
 
 
