@@ -50,12 +50,6 @@ class LayeredEvaluator:
         """(JA, S) expected reward R(s, a), joint action first."""
         return np.ascontiguousarray(self.model.R.T)
 
-    @cached_property
-    def transitions(self) -> list:
-        """Per joint action, T(s' | s, a) as CSR (S, S')."""
-        n, T = self.model.n_states, self.model.T.tocsr()
-        return [T[a * n : (a + 1) * n] for a in range(self.model.n_joint_actions)]
-
     def backup(
         self, ja: np.ndarray, jnext: np.ndarray, v_next: np.ndarray
     ) -> np.ndarray:
@@ -72,7 +66,7 @@ class LayeredEvaluator:
         )
         for a in np.unique(flat_ja):
             sel = flat_ja == a
-            flat_z[sel] = (self.transitions[a] @ flat_y[sel].T).T
+            flat_z[sel] = (m.T_blocks[a] @ flat_y[sel].T).T
         return self.reward[ja] + gamma * z
 
     def joint_nodes(

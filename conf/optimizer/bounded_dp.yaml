@@ -1,0 +1,20 @@
+# Bounded dynamic programming (MBDP, Seuken & Zilberstein 2007, with PBPG's
+# point-based backup, Wu, Zilberstein & Chen 2010): policy trees built bottom-up,
+# max_trees kept per agent and step at belief points of heuristic rollouts; the
+# trees as a layered controller (policy=layered, sized here: no node count to
+# choose). A planner (it uses the model); one evaluated controller per DP run.
+# test: max_trees=2 restarts=2
+defaults:
+  - bounded_dp_schema
+  - override /policy@_global_.policy: layered
+  - _self_
+
+_target_: pso_decpomdp.planners.bounded_dp.BoundedDP
+max_trees: 3              # trees kept per agent and step (the controller's width)
+points_per_tree: 2        # belief points sampled per kept tree
+heuristics: [mdp, random, policy]  # rollouts: MDP policy, random, best controller so far
+restarts: 3               # DP runs per trial (evaluated controllers); null: the run's budget
+tolerance: 0.1            # h = inf: layers H with gamma^H max|R| / (1 - gamma) <= this
+exact_assignments: 4096   # enumerate an agent's sub-tree choices up to this many
+alternation_starts: 4     # alternating maximization's starts beyond that
+restart: null             # its own restarts (optimizers/restarts.py is the shared rule)

@@ -1,0 +1,401 @@
+"""Bounded dynamic programming: policy trees built bottom-up, a few kept per step.
+
+Memory-bounded DP (Seuken & Zilberstein 2007) with the point-based backup of PBPG
+(Wu, Zilberstein & Chen 2010). From the last step up, layer t keeps at most
+``max_trees`` policy trees per agent, the best joint trees at belief points that
+heuristic rollouts from the start distribution reach at step t (IMBDP: a portfolio
+of heuristics, ``heuristics``: the MDP policy on the sampled state, uniformly random
+joint actions, and, from the second run on, the best controller found so far).
+
+The backup at a belief b does not enumerate the |A_i| max_trees^|O_i| trees of each
+agent. For a joint action a the choice of sub-tree per observation, delta_i: O_i ->
+kept trees of layer t + 1, is an assignment over the value table
+
+    w(o_1, o_2, q_1, q_2) = sum_s b(s) sum_s' T(s' | s, a) O(o_1 o_2 | a, s')
+                            V_{t+1}(s', q_1, q_2),
+
+maximizing sum_o w(o, delta_1(o_1), delta_2(o_2)): solved exactly by enumerating the
+agent with fewer choices (max_trees^|O_i| <= ``exact_assignments``) and answering
+each with the other's best choice per observation, else by alternating
+maximization between the agents from ``alternation_starts`` starts. The best joint
+action wins; its two trees join the layer unless already there. Each layer costs the
+same, so the cost grows linearly in h.
+
+The trees are a layered controller (policies/layered.py, selected and sized by this
+planner's YAML): layer t holds the roots of the kept depth h - t trees, node 0 of
+layer 0 the best joint tree at the start distribution. At h = inf (gamma < 1) the
+layers are the truncation horizon H of ``tolerance`` (gamma^H max|R| / (1 - gamma)
+<= tolerance) and the last layer returns to node 0 of layer 0: a periodic
+controller, which the runner values exactly at h = inf.
+
+Each ask is one run of the DP (``restarts`` runs per trial, fresh belief points from
+``rng_ask`` each time) proposing one controller; the runner's evaluator scores it
+and the best is kept. The planner's own value of a proposal (``planned_value``) is
+the exact finite-horizon value of the same trees (the truncated one at h = inf).
+Two agents (docs/long-horizons.md).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+from itertools import product
+
+import numpy as np
+
+from pso_decpomdp.dpomdp.evaluation.layered import LayeredEvaluator
+from pso_decpomdp.dpomdp.model import TabularDecPOMDP
+from pso_decpomdp.optimizers.base import FLOAT, check_positive, keep_best
+from pso_decpomdp.planners.base import Planner
+from pso_decpomdp.policies.base import WEIGHTS
+from pso_decpomdp.policies.layered import LayeredPolicy, layers_for
+
+HEURISTICS = ("mdp", "random", "policy")
+ALTERNATIONS = 50  # rounds of alternating maximization at most (it stops when stable)
+CHUNK = 1 << 22  # floats of one exact-assignment chunk
+ROLLOUTS = 4  # sampled runs per belief point wanted, per heuristic
+DISTINCT = 1e-3  # beliefs closer than this (L1) count as one point
+
+
+@dataclass(frozen=True)
+class BoundedDPState:
+    """The best controller so far and the planner's value of its last proposal."""
+
+    best_position: np.ndarray
+    best_fitness: float
+    iteration: int
+    planned_value: float = math.nan
+
+
+@dataclass(frozen=True)
+class Layer:
+    """One layer of kept trees: per agent actions (M,) and moves (M, O_i) into the
+    next layer, and the joint nodes' values V (M^2, S)."""
+
+    actions: list[np.ndarray]
+    moves: list[np.ndarray]
+    values: np.ndarray
+
+
+def assignment_exact(w: np.ndarray, limit: int) -> tuple[np.ndarray, list[np.ndarray]]:
+    """Best (value (A,), [delta_1 (A, O_1), delta_2 (A, O_2)]) of w (A, O1, O2, M1, M2)
+    by enumerating the agent with fewer choices (at most ``limit``) and the other's
+    best reply per observation; None where that agent has more than ``limit``."""
+    n_a, o1, o2, m1, m2 = w.shape
+    if m2**o2 <= m1**o1:
+        enumerated, wt = 1, w.transpose(0, 1, 3, 2, 4)  # (A, O1, M1, O2, M2)
+    else:
+        enumerated, wt = 0, w.transpose(0, 2, 4, 1, 3)  # (A, O2, M2, O1, M1)
+    n_obs, width = wt.shape[3], wt.shape[4]
+    choices = np.array(list(product(range(width), repeat=n_obs)), dtype=np.int64)
+    if len(choices) > limit:
+        return None
+    n_reply = wt.shape[1]
+    per = max(1, CHUNK // (n_a * n_reply * wt.shape[2] * n_obs))
+    rows = np.arange(n_a)
+    best_value = np.full(n_a, -np.inf)
+    best_choice = np.zeros((n_a, n_obs), dtype=np.int64)
+    best_reply = np.zeros((n_a, n_reply), dtype=np.int64)
+    columns = np.arange(n_obs)
+    for lo in range(0, len(choices), per):
+        d = choices[lo : lo + per]  # (D, n_obs)
+        u = wt[:, :, :, columns, d].sum(axis=-1)  # (A, O_r, M_r, D)
+        reply = u.argmax(axis=2)  # (A, O_r, D): the other's best choice
+        total = u.max(axis=2).sum(axis=1)  # (A, D)
+        k = total.argmax(axis=1)  # (A,)
+        better = total[rows, k] > best_value
+        best_value = np.where(better, total[rows, k], best_value)
+        best_choice[better] = d[k[better]]
+        best_reply[better] = reply[rows, :, k][better]
+    deltas = [best_reply, best_choice] if enumerated == 1 else [best_choice, best_reply]
+    return best_value, deltas
+
+
+def assignment_alternating(
+    w: np.ndarray, starts: int, rng: np.random.Generator
+) -> tuple[np.ndarray, list[np.ndarray]]:
+    """(value (A,), [delta_1, delta_2]) of w (A, O1, O2, M1, M2) by alternating
+    maximization (each agent's best choice per observation given the other's) from
+    ``starts`` starts: all-zeros, then random; the best local optimum per action."""
+    n_a, o1, o2, m1, m2 = w.shape
+    d2 = rng.integers(0, m2, (n_a, starts, o2))
+    d2[:, 0] = 0
+    w1 = w.transpose(0, 1, 3, 2, 4)[:, None]  # (A, 1, O1, M1, O2, M2)
+    w2 = w.transpose(0, 2, 4, 1, 3)[:, None]  # (A, 1, O2, M2, O1, M1)
+    value = np.full((n_a, starts), -np.inf)
+    for _ in range(ALTERNATIONS):
+        u1 = np.take_along_axis(w1, d2[:, :, None, None, :, None], axis=-1)
+        d1 = u1[..., 0].sum(axis=-1).argmax(axis=-1)  # (A, K, O1)
+        u2 = np.take_along_axis(w2, d1[:, :, None, None, :, None], axis=-1)
+        u2 = u2[..., 0].sum(axis=-1)  # (A, K, O2, M2)
+        new_d2, new_value = u2.argmax(axis=-1), u2.max(axis=-1).sum(axis=-1)
+        stable = np.array_equal(new_d2, d2)
+        d2, value = new_d2, new_value
+        if stable:
+            break
+    k = value.argmax(axis=1)
+    rows = np.arange(n_a)
+    return value[rows, k], [d1[rows, k], d2[rows, k]]
+
+
+@dataclass(frozen=True)
+class BoundedDP(Planner):
+    """Args: model, horizon, discount (from the CLI: the planner role), max_trees
+    (trees kept per agent and step: the controller's width), points_per_tree (belief
+    points sampled per kept tree), heuristics (the rollout portfolio, from
+    ``HEURISTICS``), restarts (DP runs per trial, each one evaluated controller;
+    null: the run's budget), tolerance (h = inf: the truncation's tail),
+    exact_assignments (enumerate an agent's sub-tree choices up to this many),
+    alternation_starts (starts of the alternating maximization otherwise)."""
+
+    model: TabularDecPOMDP = field(repr=False)
+    horizon: float
+    discount: float = 1.0
+    max_trees: int = 3
+    points_per_tree: int = 2
+    heuristics: tuple[str, ...] = HEURISTICS
+    restarts: int | None = 3
+    tolerance: float = 0.1
+    exact_assignments: int = 4096
+    alternation_starts: int = 4
+
+    searches = WEIGHTS  # the layered controller's entries (policy=layered)
+    display_name = "bounded DP"
+    budget_hint = (
+        ": optimizer.restarts DP runs (optimizer.restarts=null gives the run's "
+        "evaluations instead)"
+    )
+
+    def __post_init__(self) -> None:
+        if self.model.n_agents != 2:
+            raise ValueError(
+                f"bounded_dp plans for 2 agents; the model has {self.model.n_agents}"
+            )
+        for name in ("max_trees", "points_per_tree", "exact_assignments",
+                     "alternation_starts"):
+            check_positive(name, getattr(self, name), integer=True)
+        check_positive("tolerance", self.tolerance)
+        if self.restarts is not None:
+            check_positive("restarts", self.restarts, integer=True)
+        heuristics = tuple(self.heuristics)
+        unknown = sorted(set(heuristics) - set(HEURISTICS))
+        if not heuristics or unknown:
+            raise ValueError(
+                f"heuristics must be a non-empty list from {list(HEURISTICS)}, "
+                f"got {list(heuristics)}"
+            )
+        object.__setattr__(self, "heuristics", heuristics)
+
+    @property
+    def evaluation_budget(self) -> int | None:
+        return self.restarts
+
+    @property
+    def policy(self) -> LayeredPolicy:
+        """The controllers it proposes (policy=layered sized by its YAML)."""
+        m = self.model
+        layers = layers_for(m, self.horizon, self.discount, self.tolerance)
+        return LayeredPolicy(m.n_actions, m.n_observations, layers, self.max_trees,
+                             self.tolerance)
+
+    @property
+    def evaluator(self) -> LayeredEvaluator:
+        return LayeredEvaluator(self.model, self.horizon, self.discount)
+
+    def check_params(self, n_params: int) -> None:
+        policy = self.policy
+        if n_params != policy.n_params:
+            raise ValueError(
+                f"bounded_dp proposes layered controllers (policy=layered) of "
+                f"{policy.layers} layers x {self.max_trees} nodes ({policy.n_params} "
+                f"parameters), got {n_params}: leave policy.width and "
+                "policy.tolerance to the planner's max_trees and tolerance"
+            )
+
+    def largest_batch(self, n_params: int) -> int:
+        return 1
+
+    def memory_estimate(self, n_params: int) -> float:
+        """One layer's point backup (w tables of every belief point, the exact
+        enumeration's chunk), the layers' values and the rollouts' beliefs."""
+        m, width = self.model, self.max_trees
+        layers = self.policy.layers
+        points = width * self.points_per_tree
+        s, a, jo = m.n_states, m.n_joint_actions, m.n_joint_observations
+        backup = points * a * (s * jo + jo * width**2) + 4 * CHUNK
+        kept = layers * width**2 * s + width**2 * s * (jo + 2)
+        beliefs = len(self.heuristics) * points * layers * s
+        return FLOAT * (backup + kept + beliefs + 4 * n_params)
+
+    # -- ask / tell ------------------------------------------------------------------
+    def init(self, n_params: int, rng: np.random.Generator) -> BoundedDPState:
+        self.check_params(n_params)
+        return BoundedDPState(np.zeros(n_params), -np.inf, 0)
+
+    def ask(self, state: BoundedDPState, rng: np.random.Generator):
+        """One DP run's controller, (1, n_params)."""
+        best = None if state.iteration == 0 else state.best_position
+        layers = self.plan(rng, best)
+        position = self.to_params(layers)
+        planned = float(layers[0].values[0] @ self.model.start)
+        return position[None], replace(state, planned_value=planned)
+
+    def tell(self, state: BoundedDPState, candidates: np.ndarray, fitness: np.ndarray):
+        state = keep_best(state, candidates, fitness)
+        return replace(state, iteration=state.iteration + 1)
+
+    # -- the DP ----------------------------------------------------------------------
+    def plan(self, rng: np.random.Generator, incumbent: np.ndarray | None) -> list[Layer]:
+        """The kept trees of every layer, the last layer first built."""
+        policy = self.policy
+        n_layers, width = policy.layers, self.max_trees
+        beliefs = self.belief_points(rng, incumbent)  # per step (B, S)
+        ev = self.evaluator
+        v = np.zeros((width**2, self.model.n_states))
+        layers: list[Layer] = []
+        for t in range(n_layers - 1, -1, -1):
+            points = beliefs[t][:1] if t == 0 else beliefs[t]
+            layer = self.backup_layer(ev, points, v, rng)
+            layers.append(layer)
+            v = layer.values
+        return layers[::-1]
+
+    def backup_layer(self, ev: LayeredEvaluator, points: np.ndarray, v_next,
+                     rng) -> Layer:
+        """The trees kept at one step: the best joint tree at each belief point in
+        turn, each agent's tree added unless already there or the layer is full."""
+        m, width = self.model, self.max_trees
+        trees: list[list[tuple]] = [[], []]
+        for belief in points:
+            actions, deltas = self.best_joint_tree(belief, v_next, rng)
+            for i in range(2):
+                tree = (actions[i], tuple(deltas[i]))
+                if tree not in trees[i] and len(trees[i]) < width:
+                    trees[i].append(tree)
+            if min(len(t) for t in trees) == width:
+                break
+        acts, moves = [], []
+        for i, kept in enumerate(trees):
+            kept = kept + [kept[0]] * (width - len(kept))  # padding: never reached
+            acts.append(np.array([a for a, _ in kept], dtype=np.int64))
+            moves.append(np.array([d for _, d in kept], dtype=np.int64).reshape(
+                width, m.n_observations[i]))
+        ja, jnext = ev.joint_nodes([a[None] for a in acts], [d[None] for d in moves])
+        values = ev.backup(ja, jnext, v_next[None])[0]
+        return Layer(acts, moves, values)
+
+    def value_tables(self, belief: np.ndarray, v_next: np.ndarray):
+        """(r (A,), w (A, O1, O2, M1, M2)) at ``belief``: immediate rewards and the
+        value table of the module docstring."""
+        m, width = self.model, self.max_trees
+        reached = np.stack([belief @ t for t in m.T_blocks])  # (A, S')
+        w = np.einsum("as,aso,qs->aoq", reached, m.O, v_next, optimize=True)
+        o1, o2 = m.n_observations
+        return belief @ m.R, w.reshape(len(reached), o1, o2, width, width)
+
+    def best_joint_tree(self, belief: np.ndarray, v_next: np.ndarray, rng):
+        """((a_1, a_2), [delta_1 (O1,), delta_2 (O2,)]) of the best joint tree at
+        ``belief`` over the next layer's kept trees."""
+        r, w = self.value_tables(belief, v_next)
+        found = assignment_exact(w, self.exact_assignments)
+        if found is None:
+            found = assignment_alternating(w, self.alternation_starts, rng)
+        value, deltas = found
+        ja = int(np.argmax(r + self.discount * value))
+        acts = self.model.joint_action_components[ja]
+        return (int(acts[0]), int(acts[1])), [d[ja] for d in deltas]
+
+    def to_params(self, layers: list[Layer]) -> np.ndarray:
+        """The flat layered controller; the last layer's moves go to node 0."""
+        actions = [np.stack([layer.actions[i] for layer in layers]) for i in range(2)]
+        moves = [np.stack([layer.moves[i] for layer in layers]) for i in range(2)]
+        return self.policy.encode(actions, moves)
+
+    # -- belief points ---------------------------------------------------------------
+    def mdp_q(self, n_layers: int) -> np.ndarray:
+        """(L, S, A) Q_t of the fully observable MDP with L - t steps to go."""
+        m = self.model
+        q = np.zeros((n_layers, m.n_states, m.n_joint_actions))
+        v = np.zeros(m.n_states)
+        for t in range(n_layers - 1, -1, -1):
+            q[t] = m.R + self.discount * np.stack([tb @ v for tb in m.T_blocks], axis=1)
+            v = q[t].max(axis=1)
+        return q
+
+    def belief_points(self, rng: np.random.Generator, incumbent) -> list:
+        """Per step, up to B = max_trees x points_per_tree distinct beliefs (B, S):
+        ``ROLLOUTS`` x B sampled runs per heuristic, interleaved, each belief kept
+        unless within ``DISTINCT`` (L1) of one kept before (the policy heuristic only
+        with an incumbent)."""
+        n_layers = self.policy.layers
+        points = self.max_trees * self.points_per_tree
+        used = [h for h in self.heuristics if h != "policy" or incumbent is not None]
+        if not used:
+            used = ["random"]
+        runs = [
+            self.rollouts(h, ROLLOUTS * points, n_layers, rng, incumbent) for h in used
+        ]
+        mixed = np.stack(runs, axis=2).reshape(n_layers, -1, self.model.n_states)
+        return [distinct(candidates, points) for candidates in mixed]
+
+    def rollouts(self, heuristic: str, count: int, n_layers: int,
+                 rng: np.random.Generator, incumbent) -> np.ndarray:
+        """(L, count, S) beliefs of ``count`` sampled runs of ``heuristic``: the
+        belief given the joint actions and joint observations so far."""
+        m = self.model
+        belief = np.tile(m.start, (count, 1))
+        state = rng.choice(m.n_states, size=count, p=m.start)
+        out = np.empty((n_layers, count, m.n_states))
+        if heuristic == "mdp":
+            q = self.mdp_q(n_layers)
+        if heuristic == "policy":
+            actions, moves = self.policy.decode(incumbent[None])
+            nodes = np.zeros((2, count), dtype=np.int64)
+        a_stride = m.n_actions[1]
+        for t in range(n_layers):
+            out[t] = belief
+            if t == n_layers - 1:
+                break
+            if heuristic == "mdp":
+                ja = q[t][state].argmax(axis=1)
+            elif heuristic == "random":
+                ja = rng.integers(0, m.n_joint_actions, count)
+            else:
+                ja = (actions[0][0, t, nodes[0]] * a_stride
+                      + actions[1][0, t, nodes[1]])
+            nxt = np.empty(count, dtype=np.int64)
+            reached = np.empty_like(belief)
+            for a in np.unique(ja):
+                sel = ja == a
+                block = m.T_blocks[a]
+                reached[sel] = (block.T @ belief[sel].T).T
+                rows = block[state[sel]].toarray()  # (n, S') P(s' | s, a)
+                nxt[sel] = sample_rows(rows, rng)
+            jo = sample_rows(m.O[ja, nxt], rng)
+            belief = reached * m.O[ja, :, jo]
+            belief /= belief.sum(axis=1, keepdims=True)
+            state = nxt
+            if heuristic == "policy":
+                obs = m.joint_observation_components[jo]
+                for i in range(2):
+                    nodes[i] = moves[i][0, t, nodes[i], obs[:, i]]
+        return out
+
+
+def sample_rows(probabilities: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """One index per row of ``probabilities`` (n, K), by inverse CDF."""
+    cumulative = np.cumsum(probabilities, axis=1)
+    u = rng.random(len(probabilities)) * cumulative[:, -1]
+    return np.minimum((cumulative <= u[:, None]).sum(axis=1), probabilities.shape[1] - 1)
+
+
+def distinct(candidates: np.ndarray, count: int) -> np.ndarray:
+    """The first ``count`` rows of ``candidates`` (n, S) no closer than
+    ``DISTINCT`` (L1) to an earlier kept row, in order."""
+    kept = [candidates[0]]
+    for belief in candidates[1:]:
+        if len(kept) == count:
+            break
+        if np.abs(np.array(kept) - belief).sum(axis=1).min() > DISTINCT:
+            kept.append(belief)
+    return np.array(kept)
