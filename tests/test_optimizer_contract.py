@@ -28,6 +28,7 @@ from pso_decpomdp.optimizers.base import Optimizer
 from pso_decpomdp.optimizers.restarts import RestartRule, with_restarts
 from pso_decpomdp.policies.base import TABLES
 from pso_decpomdp.policies.fsc import FSCPolicy
+from pso_decpomdp.policies.layered import LayeredPolicy
 from pso_decpomdp.policies.tabular import TabularPolicy
 from pso_decpomdp.problems.base import Problem
 from pso_decpomdp.problems.dec_tiger import DecTiger
@@ -80,6 +81,21 @@ class DecTigerControllers(Problem):
 
     def evaluate(self, policy, params, rng):
         return TIGER.evaluate(self.policy, params, rng)
+
+
+@dataclass(frozen=True)
+class DecTigerLayered(Problem):
+    """Dec-Tiger h=3 over layered controllers of a planner's width (bounded_dp)."""
+
+    policy: LayeredPolicy
+
+    def evaluate(self, policy, params, rng):
+        return TIGER.evaluate(self.policy, params, rng)
+
+
+def proposes_layered(path: Path) -> bool:
+    """The YAML selects policy=layered (its planner sizes it: width = max_trees)."""
+    return "override /policy@_global_.policy: layered" in path.read_text()
 
 
 class NonFinite(Problem):
@@ -158,6 +174,10 @@ def yaml_cases(path: Path) -> list[Case]:
         }
         evaluations = extra.pop("evaluations", None)
         kwargs = {**options, **extra, **filled}
+        if cls.needs_model and proposes_layered(path):
+            layered = LayeredPolicy(TIGER.n_actions, TIGER.n_observations, 3,
+                                    kwargs["max_trees"])
+            problem, n_params = DecTigerLayered(layered), layered.n_params
         # The restart rule wraps the searcher, as the command does (restarts.py).
         rule = kwargs.pop("restart", None)
         make = partial(restarted, cls, None if rule is None else RestartRule(**rule),

@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 import yaml
 from hydra.utils import get_class, instantiate
+from omegaconf import OmegaConf
 
 from pso_decpomdp.optimizers.base import random_tables
 from pso_decpomdp.policies.base import FORMS, TABLES, Policy
@@ -29,7 +30,8 @@ ROWS = 6
 def node(group: str, option: str) -> dict:
     text = yaml.safe_load((CONF / group / f"{option}.yaml").read_text())
     text.pop("defaults", None)
-    return text
+    # a value that follows the optimizer (${oc.select:...}) takes its default here
+    return OmegaConf.to_container(OmegaConf.create(text), resolve=True)
 
 
 def options(group: str) -> list[str]:

@@ -3,7 +3,7 @@
 # max_trees kept per agent and step at belief points of heuristic rollouts; the
 # trees as a layered controller (policy=layered, sized here: no node count to
 # choose). A planner (it uses the model); one evaluated controller per DP run.
-# test: max_trees=2 restarts=2
+# test: max_trees=3 points_per_tree=1 heuristics=[random,policy] sweeps=0 restarts=null evaluations=9
 defaults:
   - bounded_dp_schema
   - override /policy@_global_.policy: layered
@@ -17,4 +17,5 @@ restarts: 3               # DP runs per trial (evaluated controllers); null: the
 tolerance: 0.1            # h = inf: layers H with gamma^H max|R| / (1 - gamma) <= this
 exact_assignments: 4096   # enumerate an agent's sub-tree choices up to this many
 alternation_starts: 4     # alternating maximization's starts beyond that
+sweeps: 10                # node-by-node best-response sweeps over the kept trees
 restart: null             # its own restarts (optimizers/restarts.py is the shared rule)

@@ -47,6 +47,7 @@ from pso_decpomdp.dpomdp.evaluation.layered import LayeredEvaluator
 from pso_decpomdp.dpomdp.model import TabularDecPOMDP
 from pso_decpomdp.optimizers.base import FLOAT, check_positive, keep_best
 from pso_decpomdp.planners.base import Planner
+from pso_decpomdp.planners.node_sweeps import layer_values, sweep
 from pso_decpomdp.policies.base import WEIGHTS
 from pso_decpomdp.policies.layered import LayeredPolicy, layers_for
 
@@ -117,7 +118,7 @@ def assignment_alternating(
     """(value (A,), [delta_1, delta_2]) of w (A, O1, O2, M1, M2) by alternating
     maximization (each agent's best choice per observation given the other's) from
     ``starts`` starts: all-zeros, then random; the best local optimum per action."""
-    n_a, o1, o2, m1, m2 = w.shape
+    n_a, _, o2, _, m2 = w.shape
     d2 = rng.integers(0, m2, (n_a, starts, o2))
     d2[:, 0] = 0
     w1 = w.transpose(0, 1, 3, 2, 4)[:, None]  # (A, 1, O1, M1, O2, M2)
@@ -146,7 +147,9 @@ class BoundedDP(Planner):
     ``HEURISTICS``), restarts (DP runs per trial, each one evaluated controller;
     null: the run's budget), tolerance (h = inf: the truncation's tail),
     exact_assignments (enumerate an agent's sub-tree choices up to this many),
-    alternation_starts (starts of the alternating maximization otherwise)."""
+    alternation_starts (starts of the alternating maximization otherwise), sweeps
+    (node-by-node best-response sweeps over the kept trees, node_sweeps.py; 0:
+    none)."""
 
     model: TabularDecPOMDP = field(repr=False)
     horizon: float
@@ -158,6 +161,7 @@ class BoundedDP(Planner):
     tolerance: float = 0.1
     exact_assignments: int = 4096
     alternation_starts: int = 4
+    sweeps: int = 10
 
     searches = WEIGHTS  # the layered controller's entries (policy=layered)
     display_name = "bounded DP"
@@ -174,6 +178,8 @@ class BoundedDP(Planner):
         for name in ("max_trees", "points_per_tree", "exact_assignments",
                      "alternation_starts"):
             check_positive(name, getattr(self, name), integer=True)
+        if not isinstance(self.sweeps, int) or self.sweeps < 0:
+            raise ValueError(f"sweeps must be an integer >= 0, got {self.sweeps!r}")
         check_positive("tolerance", self.tolerance)
         if self.restarts is not None:
             check_positive("restarts", self.restarts, integer=True)
@@ -236,8 +242,14 @@ class BoundedDP(Planner):
         """One DP run's controller, (1, n_params)."""
         best = None if state.iteration == 0 else state.best_position
         layers = self.plan(rng, best)
-        position = self.to_params(layers)
-        planned = float(layers[0].values[0] @ self.model.start)
+        actions = [np.stack([layer.actions[i] for layer in layers]) for i in range(2)]
+        moves = [np.stack([layer.moves[i] for layer in layers]) for i in range(2)]
+        ev = self.evaluator
+        for _ in range(self.sweeps):
+            if not sweep(ev, actions, moves):
+                break
+        planned = float(layer_values(ev, actions, moves)[0][0] @ self.model.start)
+        position = self.policy.encode(actions, moves)
         return position[None], replace(state, planned_value=planned)
 
     def tell(self, state: BoundedDPState, candidates: np.ndarray, fitness: np.ndarray):
@@ -245,7 +257,7 @@ class BoundedDP(Planner):
         return replace(state, iteration=state.iteration + 1)
 
     # -- the DP ----------------------------------------------------------------------
-    def plan(self, rng: np.random.Generator, incumbent: np.ndarray | None) -> list[Layer]:
+    def plan(self, rng: np.random.Generator, incumbent) -> list[Layer]:
         """The kept trees of every layer, the last layer first built."""
         policy = self.policy
         n_layers, width = policy.layers, self.max_trees
@@ -305,12 +317,6 @@ class BoundedDP(Planner):
         acts = self.model.joint_action_components[ja]
         return (int(acts[0]), int(acts[1])), [d[ja] for d in deltas]
 
-    def to_params(self, layers: list[Layer]) -> np.ndarray:
-        """The flat layered controller; the last layer's moves go to node 0."""
-        actions = [np.stack([layer.actions[i] for layer in layers]) for i in range(2)]
-        moves = [np.stack([layer.moves[i] for layer in layers]) for i in range(2)]
-        return self.policy.encode(actions, moves)
-
     # -- belief points ---------------------------------------------------------------
     def mdp_q(self, n_layers: int) -> np.ndarray:
         """(L, S, A) Q_t of the fully observable MDP with L - t steps to go."""
@@ -340,20 +346,22 @@ class BoundedDP(Planner):
 
     def rollouts(self, heuristic: str, count: int, n_layers: int,
                  rng: np.random.Generator, incumbent) -> np.ndarray:
-        """(L, count, S) beliefs of ``count`` sampled runs of ``heuristic``: the
-        belief given the joint actions and joint observations so far."""
+        """(L, 3 count, S) beliefs of ``count`` sampled runs of ``heuristic``, per run
+        the belief given the joint actions and the joint observations so far, then
+        given agent 0's observations only, then agent 1's (what one agent knows:
+        trees that act on their own observations are best at those)."""
         m = self.model
-        belief = np.tile(m.start, (count, 1))
+        beliefs = np.tile(m.start, (3, count, 1))  # joint view, agent 0, agent 1
         state = rng.choice(m.n_states, size=count, p=m.start)
-        out = np.empty((n_layers, count, m.n_states))
+        out = np.empty((n_layers, count, 3, m.n_states))
         if heuristic == "mdp":
             q = self.mdp_q(n_layers)
         if heuristic == "policy":
             actions, moves = self.policy.decode(incumbent[None])
             nodes = np.zeros((2, count), dtype=np.int64)
-        a_stride = m.n_actions[1]
+        observation = m.O.reshape(m.n_joint_actions, m.n_states, *m.n_observations)
         for t in range(n_layers):
-            out[t] = belief
+            out[t] = beliefs.transpose(1, 0, 2)
             if t == n_layers - 1:
                 break
             if heuristic == "mdp":
@@ -361,32 +369,37 @@ class BoundedDP(Planner):
             elif heuristic == "random":
                 ja = rng.integers(0, m.n_joint_actions, count)
             else:
-                ja = (actions[0][0, t, nodes[0]] * a_stride
+                ja = (actions[0][0, t, nodes[0]] * m.n_actions[1]
                       + actions[1][0, t, nodes[1]])
             nxt = np.empty(count, dtype=np.int64)
-            reached = np.empty_like(belief)
+            reached = np.empty_like(beliefs)
             for a in np.unique(ja):
                 sel = ja == a
                 block = m.T_blocks[a]
-                reached[sel] = (block.T @ belief[sel].T).T
-                rows = block[state[sel]].toarray()  # (n, S') P(s' | s, a)
-                nxt[sel] = sample_rows(rows, rng)
+                for view in range(3):
+                    reached[view, sel] = (block.T @ beliefs[view, sel].T).T
+                nxt[sel] = sample_rows(block[state[sel]].toarray(), rng)
             jo = sample_rows(m.O[ja, nxt], rng)
-            belief = reached * m.O[ja, :, jo]
-            belief /= belief.sum(axis=1, keepdims=True)
+            obs = m.joint_observation_components[jo]
+            likelihood = (m.O[ja, :, jo],
+                          observation[ja, :, obs[:, 0], :].sum(axis=-1),
+                          observation[ja, :, :, obs[:, 1]].sum(axis=-1))
+            for view in range(3):
+                b = reached[view] * likelihood[view]
+                beliefs[view] = b / b.sum(axis=1, keepdims=True)
             state = nxt
             if heuristic == "policy":
-                obs = m.joint_observation_components[jo]
                 for i in range(2):
                     nodes[i] = moves[i][0, t, nodes[i], obs[:, i]]
-        return out
+        return out.reshape(n_layers, 3 * count, m.n_states)
 
 
 def sample_rows(probabilities: np.ndarray, rng: np.random.Generator) -> np.ndarray:
     """One index per row of ``probabilities`` (n, K), by inverse CDF."""
     cumulative = np.cumsum(probabilities, axis=1)
     u = rng.random(len(probabilities)) * cumulative[:, -1]
-    return np.minimum((cumulative <= u[:, None]).sum(axis=1), probabilities.shape[1] - 1)
+    index = (cumulative <= u[:, None]).sum(axis=1)
+    return np.minimum(index, probabilities.shape[1] - 1)
 
 
 def distinct(candidates: np.ndarray, count: int) -> np.ndarray:

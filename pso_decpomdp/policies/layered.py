@@ -31,7 +31,9 @@ def truncation_layers(max_abs_reward: float, discount: float, tolerance: float) 
     """The fewest layers H with gamma^H max|R| / (1 - gamma) <= tolerance: what any
     policy can still earn after H steps (gamma < 1)."""
     if not 0.0 < discount < 1.0:
-        raise ValueError(f"an infinite horizon needs a discount in (0, 1), got {discount}")
+        raise ValueError(
+            f"an infinite horizon needs a discount in (0, 1), got {discount}"
+        )
     if not tolerance > 0.0:
         raise ValueError(f"tolerance must be > 0, got {tolerance!r}")
     tail = max_abs_reward / (1.0 - discount)

@@ -105,7 +105,8 @@ class LayeredEvaluator:
         v = np.zeros((p, q, self.model.n_states))
         if math.isinf(self.horizon):
             gamma = self.discount
-            passes = max(1, math.ceil(math.log(INFINITE_RTOL) / (layers * math.log(gamma))))
+            per_pass = layers * math.log(gamma)
+            passes = max(1, math.ceil(math.log(INFINITE_RTOL) / per_pass))
             for _ in range(passes):
                 for t in range(layers - 1, -1, -1):
                     v = self.backup(*joint[t], v)
