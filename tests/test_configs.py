@@ -114,6 +114,9 @@ def test_yaml_values_are_the_library_defaults(group, option):
 
     text, schema = schema_of(group, option)
     defaults = OmegaConf.to_container(OmegaConf.structured(schema))
+    # a value that follows the optimizer (${oc.select:key,default}) repeats it too
+    text = {k: v for k, v in text.items() if k != "defaults"}
+    text = OmegaConf.to_container(OmegaConf.create(text), resolve=True)
     for key in set(text) - {"defaults", "restart"}:
         assert text[key] == defaults[key], f"{group}/{option}.yaml: {key}"
     if isinstance(text.get("restart"), dict):  # a searcher's own restart rule: every

@@ -259,13 +259,14 @@ def test_the_commands_of_the_long_horizons_page_compose_and_build():
         for line in page.splitlines()
         if line.startswith("decpomdp-pso ")
     ]
-    assert len(commands) == 3
+    assert len(commands) == 4
     for overrides in commands:
         with initialize_config_module("pso_decpomdp.conf", version_base="1.3"):
             cfg = compose("config", overrides=overrides, return_hydra_config=False)
         problem, policy, _ = cli.build(cfg)
         assert problem.gamma < 1 or problem.horizon < math.inf
-        assert policy.nodes >= 1
+        # a controller's nodes: policy=fsc's K, or a layered controller's layers
+        assert getattr(policy, "nodes", None) or policy.layers * policy.width >= 1
 
 
 def test_the_memory_estimate_holds_one_infinite_horizon_chain():
