@@ -11,6 +11,7 @@ defaults:
   - budget: ${problem}
   - optional settings: ${optimizer}_${policy}
   - optional tuned: ${problem}_${optimizer}
+  - override hydra/help: decpomdp  # our own --help (conf/hydra/help/)
 
 trials: 20             # independent trials, each with its own spawned seed
 trial_offset: 0        # first trial id: split a study into jobs (ids offset..offset+trials-1)

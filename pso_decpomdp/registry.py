@@ -21,6 +21,7 @@ import yaml
 
 GROUPS = ("problem", "policy", "optimizer")
 _PLAIN = re.compile(r"[A-Za-z0-9_.-]+")
+_DOCS_REFERENCE = re.compile(r" \(docs/[^)]*\)|, docs/design\.md §\d+")
 
 
 @dataclass(frozen=True)
@@ -38,6 +39,15 @@ class Entry:
         from hydra.utils import get_class
 
         return get_class(self.target)
+
+    @property
+    def summary(self) -> str:
+        """The YAML's first comment line, one sentence, without a docs/ reference
+        (``decpomdp-pso --help`` lists it)."""
+        first = self.path.read_text().splitlines()[0]
+        if not first.startswith("# "):
+            raise ValueError(f"{self.path}: its first line is not a comment")
+        return _DOCS_REFERENCE.sub("", first[2:].strip())
 
     @property
     def display_name(self) -> str:

@@ -1,5 +1,5 @@
-# Exhaustive search over joint policy tables (it selects policy=tabular); iterations are
-# computed (ceil(count / batch_size)) and n_particles is not used.
+# Exhaustive search over every joint policy table (selects policy=tabular).
+# Iterations are computed (ceil(count / batch_size)) and n_particles is not used.
 # test: batch_size=50 evaluations=333
 defaults:
   - brute_force_schema

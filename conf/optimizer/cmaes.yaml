@@ -1,5 +1,5 @@
-# CMA-ES over network weights (the `cma` package) with IPOP restarts. The budget is
-# the run's: evaluations, or n_particles x iterations when that is null.
+# CMA-ES over network weights (the `cma` package) with IPOP restarts.
+# The budget is the run's: evaluations, or n_particles x iterations when that is null.
 # test: evaluations=403
 # test: popsize=6 diagonal=true evaluations=403
 # test: popsize=6 restart={"stall":4} evaluations=403

@@ -1,5 +1,5 @@
-# Differential evolution over network weights, DE/rand/1/bin (Storn & Price 1997),
-# population = the run's n_particles. Defaults are Storn & Price's F = 0.5, CR = 0.9.
+# Differential evolution over network weights, DE/rand/1/bin (Storn & Price 1997).
+# Population = the run's n_particles. Defaults are Storn & Price's F = 0.5, CR = 0.9.
 # test: evaluations=203
 # test: base=best F=0.8 CR=0.3 evaluations=203
 # test: restart={"stall":3} evaluations=203

@@ -1,5 +1,5 @@
-# DICE: cross-entropy search over action tables (Oliehoek, Kooij & Vlassis 2008;
-# MADP's DICEPSPlanner). Selects policy=tabular. A collapsed distribution restarts
+# DICE: cross-entropy search over action tables (selects policy=tabular).
+# Oliehoek, Kooij & Vlassis 2008; MADP's DICEPSPlanner. A collapsed distribution restarts
 # (optionally with a growing population, as IPOP does) until the budget is spent.
 # test: n_samples=20 n_best=4 evaluations=333
 # test: n_samples=20 n_best=4 alpha=0.8 restart={"stall":2,"tolerance":0.05,"population_factor":1.5} evaluations=333

@@ -1,5 +1,6 @@
-# DP-JESP (Nair et al. 2003): JESP whose best response is dynamic programming over
-# the agent's own histories, with the model (a planner). Selects policy=tabular;
+# DP-JESP: alternating best responses by dynamic programming (a planner, the model).
+# Nair et al. 2003: JESP whose best response is dynamic programming over the agent's
+# own histories, with the model. Selects policy=tabular;
 # random restarts until the run's budget of evaluated joint policies is spent.
 # test: evaluations=23
 defaults:

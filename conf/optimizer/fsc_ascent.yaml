@@ -1,6 +1,6 @@
-# Structured starts (periodic policy trees, clocks) and exact-gradient ascent on
-# finite-state controllers: a planner (it uses the model), n_particles climbers
-# batched, Adam on the softmax logits. Selects policy=fsc (docs/long-horizons.md).
+# Exact-gradient ascent on finite-state controllers (a planner, selects policy=fsc).
+# Structured starts (periodic policy trees, clocks), then n_particles climbers
+# batched, Adam on the softmax logits (docs/long-horizons.md).
 # The budget counts proposed controllers; each step's gradient is extra work.
 # test: periodic_depth=0 clocks=false evaluations=23
 # leaderboard: policy=fsc population=20 budgets=[1000] trials=5

@@ -1,5 +1,6 @@
-# Memetic search (planners/memetic.py): DICE's samples, the best polished by
-# alternating best responses (the DP-JESP step) with the model. Selects policy=tabular.
+# Memetic search: DICE's samples polished by best responses (a planner, the model).
+# planners/memetic.py: DICE's samples, the best polished by alternating best
+# responses (the DP-JESP step) with the model. Selects policy=tabular.
 # Its best responses are work the evaluation count does not see: compare it by time.
 # test: n_samples=10 n_best=3 restart=null evaluations=233
 # test: n_samples=10 n_best=3 alpha=0.9 lamarckian=true restart={"stall":3,"population_factor":1.5} evaluations=233

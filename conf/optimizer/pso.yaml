@@ -1,4 +1,5 @@
-# Synchronous PSO (docs/design.md §3). Defaults: Clerc's constriction constants; per policy form,
+# Synchronous particle swarm optimization, the paper's searcher (docs/design.md §3).
+# Defaults: Clerc's constriction constants; per policy form,
 # conf/settings/pso_<policy>.yaml; the paper's settings: conf/tuned/<problem>_pso.yaml.
 # test: w=0.7 c1=1.5 c2=1.5 evaluations=203
 # test: topology=ring evaluations=203

@@ -1,5 +1,6 @@
-# A finite-state controller per agent: softmax logits for P(action | node) and
-# P(next node | node, observation), start in node 0 (finite Dec-POMDPs, any horizon).
+# A finite-state controller per agent, for finite Dec-POMDPs at any horizon.
+# Softmax logits for P(action | node) and P(next node | node, observation), start
+# in node 0.
 defaults:
   - fsc_schema
   - _self_

@@ -1,4 +1,4 @@
-# Deterministic action tables (one action per observation history), for brute_force and jesp.
+# Deterministic action tables, one action per observation history (JESP, DICE, ...).
 defaults:
   - tabular_schema
   - _self_

@@ -1,5 +1,5 @@
-# A cooperative PettingZoo parallel environment (docs/pettingzoo.md); needs the
-# pettingzoo extra: pip install -e ".[pettingzoo]".
+# A cooperative PettingZoo parallel environment, e.g. MPE2's simple_spread.
+# docs/pettingzoo.md; needs the pettingzoo extra: pip install -e ".[pettingzoo]".
 defaults:
   - pettingzoo_schema
   - _self_

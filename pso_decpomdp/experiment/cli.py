@@ -18,7 +18,7 @@ from hydra.types import RunMode
 from omegaconf import DictConfig, OmegaConf
 
 from pso_decpomdp import registry
-from pso_decpomdp.experiment import callbacks, jobs
+from pso_decpomdp.experiment import callbacks, help, jobs
 from pso_decpomdp.experiment.build import build
 from pso_decpomdp.experiment.config import register_schemas
 from pso_decpomdp.experiment.run import TrialsFailed, check_stored_values, run
@@ -46,6 +46,7 @@ def _run_id() -> str:
 
 
 OmegaConf.register_new_resolver("run_id", _run_id, use_cache=True, replace=True)
+OmegaConf.register_new_resolver("decpomdp_options", help.options_text, replace=True)
 
 
 def _fail(err: Exception, status: int) -> float:

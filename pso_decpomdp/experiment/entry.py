@@ -17,7 +17,14 @@ from pso_decpomdp.rundir import signals
 
 
 def _one_line(err: BaseException) -> str:
-    """The first line of an error, with the key OmegaConf names, if any."""
+    """The first line of an error, with the key OmegaConf names, if any; an unknown
+    choice or key gets the valid ones instead (experiment/suggest.py)."""
+    from pso_decpomdp.experiment import suggest
+
+    listed = suggest.unknown_choice(str(err)) or suggest.unknown_key(
+        str(err), err.__cause__)
+    if listed:
+        return listed
     lines = [line.strip() for line in str(err).splitlines() if line.strip()]
     text = lines[0] if lines else type(err).__name__
     cause = err.__cause__

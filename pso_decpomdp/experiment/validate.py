@@ -7,11 +7,11 @@ line and exit status 2.
 from __future__ import annotations
 
 import dataclasses
-import difflib
 import math
 
 from omegaconf import DictConfig, OmegaConf
 
+from pso_decpomdp.experiment import suggest
 from pso_decpomdp.experiment.runner import worker_count
 from pso_decpomdp.optimizers.restarts import searcher_of
 from pso_decpomdp.rundir import limits
@@ -38,9 +38,7 @@ def check_known_keys(node: DictConfig, prefix: str = "") -> None:
         )
     for key in node:
         if key not in fields:
-            close = difflib.get_close_matches(str(key), fields, n=1)
-            hint = f" (did you mean {prefix}{close[0]}?)" if close else ""
-            raise ConfigError(f"{prefix}{key} is not a config key{hint}")
+            raise ConfigError(suggest.key_line(prefix, str(key), fields))
         child = node._get_node(key)
         if isinstance(child, DictConfig):
             check_known_keys(child, f"{prefix}{key}.")

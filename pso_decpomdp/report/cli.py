@@ -1,10 +1,11 @@
-"""Command line of the report: ``figures``, ``sweep`` and ``paper`` subcommands.
+"""Command line of the report, ``decpomdp-pso-report`` (or ``python -m
+pso_decpomdp.report``):
 
-    python -m pso_decpomdp.report figures [DIR ...] [--out OUT]
-    python -m pso_decpomdp.report sweep DIR [--out FILE]
-    python -m pso_decpomdp.report paper --study tiger=DIR [--study ...] --out OUT
-    python -m pso_decpomdp.report benchmarks [--csv]
-    python -m pso_decpomdp.report pettingzoo RUN [--out OUT]
+    decpomdp-pso-report figures [DIR ...] [--out OUT]
+    decpomdp-pso-report sweep DIR [--out FILE]
+    decpomdp-pso-report paper --study tiger=DIR [--study ...] --out OUT
+    decpomdp-pso-report benchmarks [--csv]
+    decpomdp-pso-report pettingzoo RUN [--out OUT]
 
 A missing or malformed CSV ends with one line naming the file and exit status 2.
 """
@@ -72,7 +73,10 @@ def _pettingzoo(args: argparse.Namespace) -> int:
 
 def parser() -> argparse.ArgumentParser:
     """The argument parser (exposed for the scripts and tests)."""
-    top = argparse.ArgumentParser(prog="python -m pso_decpomdp.report")
+    top = argparse.ArgumentParser(
+        prog="decpomdp-pso-report",
+        description="Figures, tables and reports from decpomdp-pso's result files.",
+    )
     sub = top.add_subparsers(dest="command", required=True)
     figures = sub.add_parser(
         "figures", help="figures and summary tables of run or multirun directories"
