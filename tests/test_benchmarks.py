@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import shutil
+from pathlib import Path
 
 import pytest
 
@@ -25,6 +26,16 @@ def test_license_and_provenance_ship_beside_the_files():
     assert "GNU GENERAL PUBLIC LICENSE" in (root / "COPYING").read_text()
     assert "Version 3" in (root / "COPYING").read_text()
     assert "MADPToolbox/MADP" in (root / "SOURCES.md").read_text()
+
+
+def test_the_package_declares_both_licenses_as_spdx():
+    # A TOML table here makes setuptools warn on every install; the files must exist.
+    import tomllib
+
+    repo = Path(__file__).resolve().parents[1]
+    project = tomllib.loads((repo / "pyproject.toml").read_text())["project"]
+    assert project["license"] == "MIT AND GPL-3.0-or-later"
+    assert all((repo / name).is_file() for name in project["license-files"])
 
 
 def test_instances_are_the_valid_models():
