@@ -4,7 +4,8 @@ A job that fails (a config error, a refused resume, failed trials) or is stopped
 not raise into Hydra, which would cancel the jobs after it; it prints its line,
 reports itself (``report_job``: under ``<sweep dir>/.jobs/`` and to the launching
 process, pso_decpomdp/jobs.py) and returns. After the last job, ``AggregateSweep``
-writes sweep.csv (failed jobs included, with their errors). The exit status and the
+writes sweep.csv (failed jobs included, with their errors) and prints the jobs'
+comparison (report/comparison.py). The exit status and the
 line naming the failed jobs come from the launching process itself (``cli.main``),
 so they do not depend on this callback being configured. A job that failed in a
 fresh directory keeps its error there, in ``job_error.json``, so
@@ -71,6 +72,7 @@ class AggregateSweep(Callback):
         self.previous_snapshot = snapshot.read_bytes() if snapshot.is_file() else None
 
     def on_multirun_end(self, config: DictConfig, **kwargs: Any) -> None:
+        from pso_decpomdp.report.comparison import sweep_comparison
         from pso_decpomdp.report.loading import ResultsError
         from pso_decpomdp.report.sweep import write_sweep_csv
 
@@ -86,3 +88,5 @@ class AggregateSweep(Callback):
             log.info("sweep table: %s", path)
         except ResultsError as err:
             log.warning("no sweep table: %s", err)
+            return
+        print(sweep_comparison(sweep_dir), flush=True)

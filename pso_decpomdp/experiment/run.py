@@ -185,8 +185,9 @@ def _run_trials(
     best = np.array([r.best_fitness for r in kept if r.status == "ok"])
     if best.size:
         log.info(
-            "best fitness over %d trials: mean %.4g, std %.4g, max %.4g",
-            len(best), best.mean(), best.std(), best.max(),
+            "best fitness over %d trials: mean %.4g, std %.4g (ddof 1), max %.4g",
+            len(best), best.mean(), best.std(ddof=1) if best.size > 1 else 0.0,
+            best.max(),
         )
     print(run_summary(best, n_trials=len(results), out_dir=out_dir,
                       optimum=problem.known_optimum), flush=True)
