@@ -1,4 +1,5 @@
-# Bounded dynamic programming (MBDP, Seuken & Zilberstein 2007, with PBPG's
+# Bounded DP: policy trees built bottom-up, a few kept per step (a planner).
+# Memory-bounded dynamic programming (MBDP, Seuken & Zilberstein 2007, with PBPG's
 # point-based backup, Wu, Zilberstein & Chen 2010): policy trees built bottom-up,
 # max_trees kept per agent and step at belief points of heuristic rollouts; the
 # trees as a layered controller (policy=layered, sized here: no node count to

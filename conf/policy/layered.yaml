@@ -1,5 +1,6 @@
-# Layered (time-indexed) deterministic controllers: per agent, layers of width nodes,
-# node 0 of layer 0 first, the last layer closing back to layer 0 (policies/layered.py).
+# Layered deterministic controllers: policy trees per step, in controller form.
+# Per agent, layers of width nodes, node 0 of layer 0 first, the last layer closing
+# back to layer 0 (policies/layered.py).
 # Layers: the horizon, or at inf the truncation horizon of tolerance. The planner
 # bounded_dp selects it and sizes it: width and tolerance follow its options.
 defaults:

@@ -39,6 +39,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
+from functools import cached_property
 from itertools import product
 
 import numpy as np
@@ -204,7 +205,7 @@ class BoundedDP(Planner):
         return LayeredPolicy(m.n_actions, m.n_observations, layers, self.max_trees,
                              self.tolerance)
 
-    @property
+    @cached_property
     def evaluator(self) -> LayeredEvaluator:
         return LayeredEvaluator(self.model, self.horizon, self.discount)
 
@@ -300,8 +301,12 @@ class BoundedDP(Planner):
         """(r (A,), w (A, O1, O2, M1, M2)) at ``belief``: immediate rewards and the
         value table of the module docstring."""
         m, width = self.model, self.max_trees
-        reached = np.stack([belief @ t for t in m.T_blocks])  # (A, S')
-        w = np.einsum("as,aso,qs->aoq", reached, m.O, v_next, optimize=True)
+        ev = self.evaluator
+        reached = np.stack(
+            [ev.after_action(belief[None], a)[0] for a in range(m.n_joint_actions)]
+        )  # (A, S')
+        weighted = (reached[:, :, None] * m.O).transpose(0, 2, 1)  # (A, O, S')
+        w = weighted @ v_next.T  # (A, O, Q)
         o1, o2 = m.n_observations
         return belief @ m.R, w.reshape(len(reached), o1, o2, width, width)
 

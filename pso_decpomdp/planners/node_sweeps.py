@@ -50,7 +50,7 @@ def forward(ev: LayeredEvaluator, actions: list, moves: list, t: int, rho):
     ja, jnext = ja[0], jnext[0]  # (Q,), (Q, JO)
     out = np.zeros_like(rho)
     for q in np.flatnonzero(rho.sum(axis=0) > 0):
-        reached = rho[:, q] @ m.T_blocks[ja[q]]  # (S',)
+        reached = ev.after_action(rho[:, q][None], ja[q])[0]  # (S',)
         weights = reached[:, None] * m.O[ja[q]]  # (S', JO)
         np.add.at(out.T, jnext[q], weights.T)
     return out
@@ -80,17 +80,23 @@ def respond(ev: LayeredEvaluator, actions, moves, t: int, agent: int, rho, v_nex
     n_act = m.n_actions[agent]
     scores = np.empty((n_act, width))
     choices = np.empty((n_act, width, n_obs), dtype=np.int64)
+    current = np.zeros(width)
+    mine, delta = actions[agent][t], moves[agent][t]
+    # z[j, s', o_i, q_i'] = sum_o_j O(o | a, s') V'(s', q_i', next_j(q_j, o_j))
     for a in range(n_act):
         ja = a * m.n_actions[1] + their_action if agent == 0 else (
             their_action * m.n_actions[1] + a)
         reward = np.einsum("sij,sj->i", occupancy, m.R[:, ja])
-        after = np.stack([occupancy[:, :, j].T @ m.T_blocks[ja[j]].toarray()
+        after = np.stack([ev.after_action(occupancy[:, :, j].T, ja[j])
                           for j in range(width)], axis=1)  # (M_i, M_j, S')
-        u = np.einsum("ijs,jsxy,jsyq->ixq", after, observation[ja], ahead,
-                      optimize=True)  # (M_i, O_i, M_i')
+        z = observation[ja] @ ahead  # (M_j, S', O_i, M_i')
+        u = (after.reshape(width, -1) @ z.reshape(-1, n_obs * width)).reshape(
+            width, n_obs, width)  # (M_i, O_i, M_i')
         choices[a] = u.argmax(axis=2)
         scores[a] = reward + gamma * u.max(axis=2).sum(axis=1)
-    current = score_of(ev, actions, moves, t, agent, occupancy, ahead, observation)
+        now = mine == a  # the nodes whose current action is a: their current score
+        picked = np.take_along_axis(u[now], delta[now][:, :, None], axis=2)
+        current[now] = reward[now] + gamma * picked[..., 0].sum(axis=1)
     best = scores.argmax(axis=0)
     gain = scores[best, np.arange(width)] - current
     tolerance = GAIN * max(1.0, float(np.abs(m.R).max()))
@@ -98,29 +104,6 @@ def respond(ev: LayeredEvaluator, actions, moves, t: int, agent: int, rho, v_nex
     actions[agent][t][change] = best[change]
     moves[agent][t][change] = choices[best[change], np.flatnonzero(change)]
     return int(change.sum())
-
-
-def score_of(ev, actions, moves, t, agent, occupancy, ahead, observation):
-    """(M_i,) what each node of the agent adds with its current choice."""
-    m, gamma = ev.model, ev.discount
-    width = actions[0].shape[1]
-    their_action = actions[1 - agent][t]
-    out = np.zeros(width)
-    for i in range(width):
-        a = actions[agent][t][i]
-        ja = a * m.n_actions[1] + their_action if agent == 0 else (
-            their_action * m.n_actions[1] + a)
-        delta = moves[agent][t][i]  # (O_i,)
-        for j in range(width):
-            rho = occupancy[:, i, j]
-            if not rho.any():
-                continue
-            after = rho @ m.T_blocks[ja[j]]  # (S',)
-            picked = ahead[j][:, :, delta]  # (S', O_j, O_i)
-            obs = observation[ja[j]]  # (S', O_i, O_j)
-            future = np.einsum("s,sxy,syx->", after, obs, picked)
-            out[i] += rho @ m.R[:, ja[j]] + gamma * future
-    return out
 
 
 def sweep(ev: LayeredEvaluator, actions: list, moves: list) -> int:

@@ -30,6 +30,8 @@ import numpy as np
 from pso_decpomdp.dpomdp.evaluation.fsc import INFINITE_RTOL
 from pso_decpomdp.dpomdp.model import TabularDecPOMDP, strides
 
+DENSE_BYTES = 64e6  # a dense T up to this size: faster products than CSR
+
 
 @dataclass(frozen=True, eq=False)
 class LayeredEvaluator:
@@ -46,6 +48,21 @@ class LayeredEvaluator:
     discount: float = 1.0
 
     @cached_property
+    def dense_transitions(self) -> np.ndarray | None:
+        """(JA, S, S') T where it is small enough (``DENSE_BYTES``), else None."""
+        m = self.model
+        if 8.0 * m.n_joint_actions * m.n_states**2 > DENSE_BYTES:
+            return None
+        return m.dense_T()
+
+    def after_action(self, belief: np.ndarray, ja: int) -> np.ndarray:
+        """(n, S') sum_s belief(s) T(s' | s, a) of the rows of ``belief`` (n, S)."""
+        dense = self.dense_transitions
+        if dense is not None:
+            return belief @ dense[ja]
+        return (self.model.T_blocks[ja].T @ belief.T).T
+
+    @cached_property
     def reward(self) -> np.ndarray:
         """(JA, S) expected reward R(s, a), joint action first."""
         return np.ascontiguousarray(self.model.R.T)
@@ -59,14 +76,18 @@ class LayeredEvaluator:
         rows = np.arange(ja.shape[0])[:, None, None]
         # y[p, q, s'] = sum_o O(o | a, s') V'(s', next(q, o))
         ahead = v_next[rows, jnext]  # (P, Q, JO, S')
-        y = np.einsum("pqos,pqso->pqs", ahead, m.O[ja], optimize=True)
+        y = np.einsum("pqos,pqso->pqs", ahead, m.O[ja])
         z = np.empty_like(y)
         flat_ja, flat_y, flat_z = ja.ravel(), y.reshape(-1, y.shape[2]), z.reshape(
             -1, y.shape[2]
         )
+        dense = self.dense_transitions
         for a in np.unique(flat_ja):
             sel = flat_ja == a
-            flat_z[sel] = (m.T_blocks[a] @ flat_y[sel].T).T
+            if dense is not None:
+                flat_z[sel] = flat_y[sel] @ dense[a].T
+            else:
+                flat_z[sel] = (m.T_blocks[a] @ flat_y[sel].T).T
         return self.reward[ja] + gamma * z
 
     def joint_nodes(
