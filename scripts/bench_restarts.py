@@ -26,10 +26,9 @@ import pandas as pd
 from hydra import compose, initialize_config_module
 
 from pso_decpomdp import benchmarks
-from pso_decpomdp.experiment.cli import build  # the CLI registers the schemas
+from pso_decpomdp.experiment.cli import make_setup  # the CLI registers the schemas
 from pso_decpomdp.experiment.config import register_schemas
 from pso_decpomdp.experiment.runner import optimize
-from pso_decpomdp.experiment.validate import trial_budget
 from pso_decpomdp.report.stats import markdown_table
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -68,13 +67,15 @@ def run_cell(cell: str, optimizer: str, policy: str, trials: int) -> list[dict]:
         overrides.append(f"evaluations={BUDGET}")
     with initialize_config_module("pso_decpomdp.conf", version_base="1.3"):
         cfg = compose("config", overrides=overrides)
-    problem, policy_, opt = build(cfg)
-    budget = trial_budget(cfg, opt)
+    setup = make_setup(cfg)
+    budget = setup.evaluations
     optimum = benchmarks.optimum(instance, int(horizon)).value
     rows = []
     for trial in range(trials):
         start = time.process_time()
-        result = optimize(trial, 0, problem, policy_, opt, budget)
+        result = optimize(
+            trial, 0, setup.problem, setup.policy, setup.searcher, budget
+        )
         history = result.history
         early = history[history.n_evaluations <= budget * EARLY // BUDGET]
         at_early = float(early.best_so_far.iloc[-1]) if len(early) else -np.inf

@@ -77,6 +77,7 @@ def _compose_and_run(overrides: list[str]) -> None:
     from pso_decpomdp.experiment import cli
 
     cli.register_schemas(cli.registry.chosen(overrides))  # as cli.main does first
+    cli.started = False  # composing, as in a new process
     job_name = Path(cli.__file__).stem  # what hydra.main names the job (cli.log)
     with initialize_config_module("pso_decpomdp.conf", version_base="1.3",
                                   job_name=job_name):

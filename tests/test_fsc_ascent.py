@@ -15,7 +15,6 @@ from pso_decpomdp.planners.clocks import best_clock, clock_values
 from pso_decpomdp.planners.fsc_ascent import (
     FSCAscent,
     clock_entries,
-    nodes_of,
     onehot_params,
 )
 from pso_decpomdp.policies.fsc import FSCPolicy
@@ -79,7 +78,7 @@ def test_a_20_step_clock_beats_the_memoryless_broadcast_value_at_h100():
 def test_the_planner_finds_the_periodic_dec_tiger_controller_at_gamma_09():
     m = model("dectiger")
     policy = FSCPolicy(m.n_actions, m.n_observations, nodes=7)
-    planner = FSCAscent(m, math.inf, 0.9, n_particles=6, patience=3)
+    planner = FSCAscent(m, math.inf, 0.9, policy, n_particles=6, patience=3)
     rng = np.random.default_rng(1)
     state = planner.init(policy.n_params, rng)
     evaluator = FSCEvaluator(m, math.inf, 0.9)
@@ -92,8 +91,12 @@ def test_the_planner_finds_the_periodic_dec_tiger_controller_at_gamma_09():
     assert 13.4 <= state.best_fitness <= 13.4486 + 1e-6
 
 
-def test_a_vector_that_is_no_controller_is_refused():
+def test_the_planner_takes_the_runs_controllers_and_refuses_other_vectors():
     m = model("dectiger")
-    assert nodes_of(m, FSCPolicy(m.n_actions, m.n_observations, nodes=5).n_params) == 5
-    with pytest.raises(ValueError, match="no controller of this model"):
-        nodes_of(m, 11)
+    policy = FSCPolicy(m.n_actions, m.n_observations, nodes=5)
+    planner = FSCAscent(m, 3, 1.0, policy, n_particles=2)
+    assert planner.controllers(policy.n_params) is policy
+    with pytest.raises(ValueError, match="is not the 130 parameters of 5-node"):
+        planner.init(11, np.random.default_rng(0))
+    with pytest.raises(ValueError, match="searches finite-state controllers"):
+        FSCAscent(m, 3, 1.0, None)

@@ -22,7 +22,7 @@ from omegaconf.errors import OmegaConfBaseException
 from pso_decpomdp import benchmarks
 from pso_decpomdp.dpomdp.parser import DpomdpError, decode_text, parse_dpomdp
 from pso_decpomdp.experiment import cli
-from pso_decpomdp.experiment.entry import _one_line
+from pso_decpomdp.experiment.entry import one_line as _one_line
 from pso_decpomdp.rundir import limits
 
 SMALL = ("dectiger", "dectiger_skewed", "broadcastChannel", "recycling", "2generals",
@@ -145,11 +145,7 @@ def test_random_overrides_give_a_config_or_one_config_error(hydra_config, overri
     args = [f"{k}={_value(v)}" for k, v in overrides.items()]
     try:
         cfg = compose("config", overrides=args)
-        cli.check_run_options(cfg)
-        problem, policy, optimizer = cli.build(cfg)
-        cli.check_budget(
-            cfg, problem, policy, optimizer, cli.trial_budget(cfg, optimizer)
-        )
+        cli.make_setup(cfg)
     except cli.ConfigError as err:
         assert "\n" not in str(err)
     except (HydraException, OmegaConfBaseException) as err:

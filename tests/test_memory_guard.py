@@ -20,8 +20,7 @@ def hydra_config():
 def _checked(*overrides: str) -> None:
     """What ``decpomdp-pso`` checks before it allocates anything (cli.run)."""
     cfg = compose("config", overrides=["trials=1", *overrides])
-    problem, policy, optimizer = cli.build(cfg)
-    cli.check_budget(cfg, problem, policy, optimizer, cli.trial_budget(cfg, optimizer))
+    cli.make_setup(cfg)
 
 
 @pytest.mark.parametrize("overrides, named", [
@@ -79,7 +78,7 @@ def test_a_bad_memory_limit_is_one_config_error(hydra_config, monkeypatch, value
         match=f"DECPOMDP_PSO_MAX_MEMORY must be a "
         f"positive size such as 4GB .* got '{value}'",
     ):
-        cli.check_run_options(compose("config"))
+        cli.make_setup(compose("config"))
 
 
 def test_the_limit_says_where_it_comes_from(monkeypatch):
@@ -99,10 +98,7 @@ def test_the_n_jobs_cap_is_logged_once_per_run(hydra_config, caplog):
     from pso_decpomdp.experiment.runner import worker_count
 
     cfg = compose("config", overrides=["trials=4", "n_jobs=1000"])
-    problem, policy, optimizer = cli.build(cfg)
     with caplog.at_level(logging.WARNING, logger="pso_decpomdp"):
-        cli.check_budget(
-            cfg, problem, policy, optimizer, cli.trial_budget(cfg, optimizer)
-        )
+        cli.make_setup(cfg)
         worker_count(cfg.n_jobs, cfg.trials)
     assert caplog.text.count("n_jobs=1000 is more than the") == 1

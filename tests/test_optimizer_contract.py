@@ -150,6 +150,8 @@ def yaml_cases(path: Path) -> list[Case]:
         problem, n_params, filled = Sphere(), 5, {}
     if cls.takes_n_particles:
         filled["n_particles"] = 8
+    if cls.takes_policy:
+        filled["policy"] = problem.policy
     lines = re.findall(r"^# test:(.*)$", path.read_text(), re.MULTILINE) or [""]
     cases = []
     for i, line in enumerate(lines):

@@ -20,9 +20,7 @@ import yaml
 from hydra import compose, initialize_config_module
 
 from pso_decpomdp import benchmarks
-from pso_decpomdp.experiment.cli import build  # the CLI registers the schemas
-from pso_decpomdp.experiment.runner import run_trials
-from pso_decpomdp.experiment.validate import trial_budget
+from pso_decpomdp.experiment.cli import make_setup  # registers the schemas
 
 REPO = Path(__file__).resolve().parents[1]
 RESULTS = REPO / "reports" / "leaderboard" / "results.csv"
@@ -94,17 +92,7 @@ def plain_run(optimizer: str, policy: str, overrides: list[str]) -> np.ndarray:
                 *overrides,
             ],
         )
-    problem, policy_, opt = build(cfg)
-    budget = trial_budget(cfg, opt)
-    results = run_trials(
-        problem,
-        policy_,
-        opt,
-        trial_ids=range(TRIALS),
-        evaluations=budget,
-        seed=0,
-        quiet=True,
-    )
+    results = make_setup(cfg).run_trials(range(TRIALS), quiet=True)
     return np.array([r.best_fitness for r in results])
 
 

@@ -1,7 +1,9 @@
 """Building a run's objects from a composed config: problem, policy, optimizer.
 
 The combination is checked from what each side declares (policies/base.py,
-problems/base.py) before the policy and the optimizer are built.
+problems/base.py) before the policy and the optimizer are built. Only
+``experiment/setup.py`` calls ``build``: it runs the config's checks before and the
+budget's after, in one order.
 """
 
 from __future__ import annotations
@@ -10,7 +12,7 @@ from hydra.utils import get_class, instantiate
 from omegaconf import DictConfig, OmegaConf
 
 from pso_decpomdp import registry
-from pso_decpomdp.experiment.validate import ConfigError, check_run_options
+from pso_decpomdp.experiment.validate import ConfigError
 from pso_decpomdp.optimizers.base import Optimizer
 from pso_decpomdp.optimizers.restarts import RestartRule, with_restarts
 from pso_decpomdp.policies.base import TABLES, Policy
@@ -39,12 +41,12 @@ def _build(group: str, node: DictConfig, objects: dict | None = None, **extra):
 
 
 def build(cfg: DictConfig):
-    """(problem, policy, optimizer) from a composed config; raises ConfigError.
+    """(problem, policy, optimizer) from a config ``check_run_options`` passed;
+    raises ConfigError.
 
     The combination is checked from what each side declares (policies/base.py,
     problems/base.py) before the policy and the optimizer are built.
     """
-    check_run_options(cfg)
     problem = _build("problem", cfg.problem)
     if not isinstance(problem, Problem):
         raise ConfigError(_not_a("problem", type(problem), Problem))
@@ -82,11 +84,12 @@ def build(cfg: DictConfig):
 def _optimizer_options(cfg: DictConfig, cls: type, kind: str, problem, policy):
     """(options, objects) the optimizer class declares it needs: the swarm size
     (``takes_n_particles``), table shapes (it searches tables) and, as objects, the
-    model (``needs_model``: planners, see pso_decpomdp/planners). The command hands
-    optimizers sizes and models, never the problem."""
+    policy (``takes_policy``) and the model (``needs_model``: planners, see
+    pso_decpomdp/planners). The command hands optimizers sizes, the policy and
+    models, never the problem."""
     options, objects = {}, {}
     if kind == TABLES:
-        options["table_shapes"] = [list(s) for s in policy.table_shapes]
+        options["table_shapes"] = [list(s) for s in policy.search_space.table_shapes]
     if cls.takes_n_particles:
         options["n_particles"] = cfg.n_particles
     if cls.needs_model:
@@ -101,6 +104,8 @@ def _optimizer_options(cfg: DictConfig, cls: type, kind: str, problem, policy):
             "horizon": problem.horizon,
             "discount": problem.gamma,
         }
+    if cls.takes_policy:
+        objects["policy"] = policy
     return options, objects
 
 

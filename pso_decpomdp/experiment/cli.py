@@ -23,19 +23,14 @@ from pso_decpomdp.experiment.build import build
 from pso_decpomdp.experiment.config import register_schemas
 from pso_decpomdp.experiment.run import TrialsFailed, check_stored_values, run
 from pso_decpomdp.experiment.runner import stop_workers
-from pso_decpomdp.experiment.validate import (
-    ConfigError,
-    check_budget,
-    check_run_options,
-    trial_budget,
-)
+from pso_decpomdp.experiment.setup import Setup, make_setup
+from pso_decpomdp.experiment.validate import ConfigError
 from pso_decpomdp.experiment.write import RESULT_FILES, write_results
 from pso_decpomdp.rundir import lifecycle, signals
 
 __all__ = [
-    "RESULT_FILES", "ConfigError", "TrialsFailed", "build", "check_budget",
-    "check_run_options", "check_stored_values", "main", "register_schemas", "run",
-    "trial_budget",
+    "RESULT_FILES", "ConfigError", "Setup", "TrialsFailed", "build",
+    "check_stored_values", "main", "make_setup", "register_schemas", "run",
     "write_results",
 ]
 
@@ -46,6 +41,10 @@ def _run_id() -> str:
 
 
 OmegaConf.register_new_resolver("run_id", _run_id, use_cache=True, replace=True)
+
+# False until Hydra calls the task function: what fails before is composing the
+# config, which the console entry reports in one line whatever raised it.
+started = False
 
 
 def _fail(err: Exception, status: int) -> float:
@@ -111,6 +110,8 @@ def _multirun_job(cfg: DictConfig) -> float:
     version_base="1.3", config_path="pkg://pso_decpomdp.conf", config_name="config"
 )
 def _hydra_main(cfg: DictConfig) -> float:
+    global started
+    started = True
     if HydraConfig.get().mode == RunMode.MULTIRUN:
         return _multirun_job(cfg)
     return _run_job(cfg)
@@ -124,6 +125,8 @@ def main() -> None:
     Only the schemas of the options the command line chooses are registered, so only
     their classes are imported (compose-API callers call ``register_schemas()``).
     """
+    global started
+    started = False
     register_schemas(registry.chosen(sys.argv[1:]))
     launched = jobs.Jobs()
     signals.set_forwarder(launched.forward)

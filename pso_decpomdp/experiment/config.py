@@ -31,7 +31,9 @@ FILLED_IN = {
         "n_agents", "n_inputs", "n_outputs", "n_histories", "n_actions",
         "n_observations",
     },
-    "optimizer": {"n_particles", "table_shapes", "model", "horizon", "discount"},
+    "optimizer": {
+        "n_particles", "table_shapes", "model", "horizon", "discount", "policy"
+    },
     "problem": set(),
 }
 

@@ -16,7 +16,7 @@ from contextlib import contextmanager
 from pso_decpomdp.rundir import signals
 
 
-def _one_line(err: BaseException) -> str:
+def one_line(err: BaseException) -> str:
     """The first line of an error, with the key OmegaConf names, if any."""
     lines = [line.strip() for line in str(err).splitlines() if line.strip()]
     text = lines[0] if lines else type(err).__name__
@@ -35,7 +35,8 @@ def _one_line(err: BaseException) -> str:
 def one_line_errors(full_error: bool) -> Iterator[None]:
     """Turn what escapes the app into one line and an exit status: 130 for SIGTERM or
     Ctrl-C, 2 for a config Hydra or OmegaConf refused or a directory that cannot be
-    written. ``full_error`` lets the refusals through with their traceback."""
+    written, or any error while Hydra composes the config (before the task
+    function runs). ``full_error`` lets the refusals through with their traceback."""
     refused: tuple[type[BaseException], ...] = ()
     try:
         from hydra.errors import HydraException
@@ -47,10 +48,12 @@ def one_line_errors(full_error: bool) -> Iterator[None]:
         print("decpomdp-pso: interrupted", file=sys.stderr)
         raise SystemExit(130) from None
     except Exception as err:
-        if full_error or not isinstance(err, (*refused, OSError)):
+        cli = sys.modules.get("pso_decpomdp.experiment.cli")
+        composing = cli is not None and not cli.started  # e.g. OmegaConf's asserts
+        if full_error or not (composing or isinstance(err, (*refused, OSError))):
             raise
-        if isinstance(err, refused):
-            print(f"decpomdp-pso: error: {_one_line(err)}", file=sys.stderr)
+        if composing or isinstance(err, refused):
+            print(f"decpomdp-pso: error: {one_line(err)}", file=sys.stderr)
         else:  # e.g. the run directory cannot be created
             where = f" {err.filename}" if err.filename else ""
             print(f"decpomdp-pso: error: cannot write{where}: {err.strerror or err} "

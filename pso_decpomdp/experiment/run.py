@@ -8,18 +8,12 @@ from pathlib import Path
 
 import numpy as np
 from hydra.core.hydra_config import HydraConfig
-from omegaconf import DictConfig, OmegaConf
+from omegaconf import DictConfig
 
 from pso_decpomdp.benchmarks import exceeds_optimum
-from pso_decpomdp.experiment.build import build
-from pso_decpomdp.experiment.runner import run_trials
+from pso_decpomdp.experiment.setup import Setup, make_setup
 from pso_decpomdp.experiment.summary import run_summary
-from pso_decpomdp.experiment.validate import (
-    ConfigError,
-    check_budget,
-    check_run_options,
-    trial_budget,
-)
+from pso_decpomdp.experiment.validate import ConfigError
 from pso_decpomdp.experiment.write import RESULT_FILES, write_results
 from pso_decpomdp.rundir import lifecycle, signals
 from pso_decpomdp.rundir.checkpoint import ResumeError, TrialStore
@@ -40,19 +34,15 @@ def run(cfg: DictConfig, out_dir: Path, overrides: list[str] | None = None) -> f
     once; the CSVs are rebuilt from all stored trials at the end, on Ctrl-C or SIGTERM,
     and on any error, so nothing finished is lost or hidden.
     """
-    check_run_options(cfg)
+    setup = make_setup(cfg)
     refuse_a_linked_log(out_dir)
     check_run_directory(out_dir)
-    config = OmegaConf.to_container(cfg, resolve=True)
     with lifecycle.locked(out_dir):
         store = TrialStore(out_dir)
         try:
-            store.check(config, RESULT_FILES)
-            problem, policy, optimizer = build(cfg)
-            evaluations = trial_budget(cfg, optimizer)
-            check_budget(cfg, problem, policy, optimizer, evaluations)
+            store.check(setup.config, RESULT_FILES)
             stored = store.load()
-            check_stored_values(store, stored, problem.fitness_bound)
+            check_stored_values(store, stored, setup.problem.fitness_bound)
         except ResumeError as err:
             raise ConfigError(str(err)) from None
         with signals.deferred():
@@ -66,9 +56,7 @@ def run(cfg: DictConfig, out_dir: Path, overrides: list[str] | None = None) -> f
             log.info(
                 "removed %d stale temporary file(s) of an interrupted run", len(stale)
             )
-        return _run_trials(
-            cfg, out_dir, store, stored, problem, policy, optimizer, evaluations
-        )
+        return _run_trials(setup, out_dir, store, stored)
 
 
 def check_stored_values(store: TrialStore, stored: dict, bound: float | None) -> None:
@@ -125,28 +113,14 @@ def refuse_a_linked_log(out_dir: Path) -> None:
                       "directory: remove it or choose another hydra.run.dir")
 
 
-def _labels(cfg: DictConfig, problem, optimizer) -> dict:
-    choices = HydraConfig.get().runtime.choices if HydraConfig.initialized() else {}
-    labels = {
-        "problem": choices.get("problem", type(problem).__name__),
-        "optimizer": choices.get("optimizer", type(optimizer).__name__),
-    }
-    # Finite Dec-POMDPs add instance, horizon and evaluation (exact | montecarlo:N).
-    labels.update(problem.labels)
-    return labels
-
-
-def _run_trials(
-    cfg, out_dir, store, stored, problem, policy, optimizer, evaluations: int
-) -> float:
-    labels = _labels(cfg, problem, optimizer)
-    trial_ids = list(range(cfg.trial_offset, cfg.trial_offset + cfg.trials))
+def _run_trials(setup: Setup, out_dir: Path, store: TrialStore, stored: dict) -> float:
+    labels, problem, trial_ids = setup.labels, setup.problem, list(setup.trial_ids)
     results = dict(stored)  # every stored trial stays visible, requested or not
     todo = [t for t in trial_ids if t not in results or results[t].status != "ok"]
     log.info(
         "%s with %s: trials %d..%d x %d evaluated policies, %d parameters, into %s",
         labels["problem"], labels["optimizer"], trial_ids[0], trial_ids[-1],
-        evaluations, policy.n_params, out_dir,
+        setup.evaluations, setup.space.n_params, out_dir,
     )
     done = len(trial_ids) - len(todo)
     if done:
@@ -155,17 +129,12 @@ def _run_trials(
     if beyond:
         log.warning(
             "%s holds %d more finished trial(s) than trials=%d asks for (ids %d..%d); "
-            "they stay in the CSVs", out_dir, len(beyond), cfg.trials, beyond[0],
+            "they stay in the CSVs", out_dir, len(beyond), len(trial_ids), beyond[0],
             beyond[-1],
         )
     try:
         signals.check()  # a signal whose exception was lost during start-up
-        for result in run_trials(
-            problem, policy, optimizer,
-            trial_ids=todo, evaluations=evaluations, seed=cfg.seed,
-            n_jobs=cfg.n_jobs, record_iterations=list(cfg.record_iterations),
-            quiet=cfg.quiet,
-        ):
+        for result in setup.run_trials(todo):
             with signals.deferred():  # the trial file and run.json change together
                 store.save(result)
                 results[result.trial] = result
@@ -179,7 +148,7 @@ def _run_trials(
     finally:
         with signals.deferred():  # all CSVs of one moment, or none changed
             write_results(out_dir, problem, [results[t] for t in sorted(results)],
-                          labels, cfg.seed)
+                          labels, setup.seed)
     kept = [results[t] for t in sorted(results)]
     failed = [r for r in kept if r.status != "ok"]
     best = np.array([r.best_fitness for r in kept if r.status == "ok"])

@@ -10,7 +10,15 @@ from pso_decpomdp.experiment.runner import results_frames
 from pso_decpomdp.result_files import RESULT_FILES
 from pso_decpomdp.rundir.io import atomic_write_csv, atomic_write_npz
 
-__all__ = ["RESULT_FILES", "write_results"]
+__all__ = ["RESULT_FILES", "result_frames", "write_results"]
+
+
+def result_frames(problem, results: list, labels: dict, seed: int) -> dict:
+    """The tables of trials.csv, iterations.csv and (if recorded) paths.csv."""
+    frames = results_frames(results, labels, seed)
+    bound = problem.fitness_bound  # the report refuses values above
+    frames["trials"]["fitness_bound"] = np.nan if bound is None else float(bound)
+    return frames
 
 
 def write_results(
@@ -19,9 +27,7 @@ def write_results(
     """Rebuild every result file of ``out_dir`` from the finished trials, atomically."""
     if not results:
         return
-    frames = results_frames(results, labels, seed)
-    bound = problem.fitness_bound  # the report refuses values above
-    frames["trials"]["fitness_bound"] = np.nan if bound is None else float(bound)
+    frames = result_frames(problem, results, labels, seed)
     for name, frame in frames.items():
         atomic_write_csv(frame, out_dir / f"{name}.csv")
     layout = problem.layout()  # obstacles and starts, for the path figures

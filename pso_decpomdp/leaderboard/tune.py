@@ -21,26 +21,13 @@ from hydra import compose
 from omegaconf import DictConfig, OmegaConf
 
 from pso_decpomdp.experiment import cli
-from pso_decpomdp.experiment.runner import run_trials, stop_workers
+from pso_decpomdp.experiment.overrides import override_value
+from pso_decpomdp.experiment.runner import stop_workers
 from pso_decpomdp.leaderboard.plan import make_plan
 from pso_decpomdp.leaderboard.study import StudyError, load_study, study_path
 from pso_decpomdp.rundir import signals
 
 cli.register_schemas()  # every cell composes its own problem, policy and optimizer
-
-
-def _value(value: Any) -> str:
-    """An override's right-hand side for a config value, in Hydra's override
-    grammar (a restart rule is a dict: ``{stall:30,converged:true}``)."""
-    if value is None:
-        return "null"
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, dict):
-        return "{" + ",".join(f"{k}:{_value(v)}" for k, v in value.items()) + "}"
-    if isinstance(value, (list, tuple)):
-        return "[" + ",".join(_value(v) for v in value) + "]"
-    return str(value)
 
 
 def cell_overrides(cfg: DictConfig, searcher, cell, budget: int, trials: int,
@@ -56,11 +43,11 @@ def cell_overrides(cfg: DictConfig, searcher, cell, budget: int, trials: int,
         f"policy={searcher.policy}",
         "~tuned",
         *(
-            f"optimizer.{k}={_value(v)}"
+            f"optimizer.{k}={override_value(v)}"
             for k, v in optimizer.items()
             if k != "_target_"
         ),
-        *(f"policy.{k}={_value(v)}" for k, v in policy.items() if k != "_target_"),
+        *(f"policy.{k}={override_value(v)}" for k, v in policy.items() if k != "_target_"),
         *(f"{key}={population}" for key in searcher.population_keys),
         *(
             []
@@ -91,18 +78,8 @@ def objective(cfg: DictConfig) -> float:
                 cfg, searcher, cell, tuning.budget, tuning.trials, tuning.seed
             ),
         )
-        problem, policy, optimizer = cli.build(run_cfg)
-        evaluations = cli.trial_budget(run_cfg, optimizer)
-        cli.check_budget(run_cfg, problem, policy, optimizer, evaluations)
-        for result in run_trials(
-            problem,
-            policy,
-            optimizer,
-            trial_ids=range(tuning.trials),
-            evaluations=evaluations,
-            seed=tuning.seed,
-            quiet=True,
-        ):
+        setup = cli.make_setup(run_cfg)
+        for result in setup.run_trials(quiet=True):
             value = result.best_fitness if result.status == "ok" else -np.inf
             scale = max(abs(cell.optimum), 1.0)
             gaps.append(min((cell.optimum - value) / scale, 1e6))  # -inf: a large gap

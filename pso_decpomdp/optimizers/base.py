@@ -37,6 +37,8 @@ class Optimizer:
             policy=tabular).
         takes_n_particles: its constructor takes the run's ``n_particles``.
         needs_model: it plans with the finite model (planners/base.py).
+        takes_policy: its constructor takes the run's policy object (``policy``),
+            e.g. to read a controller's node count instead of re-deriving it.
         consumes_state: the exception above.
         evaluation_budget: a budget it fixes itself (policies per trial), or None.
         budget_hint: how to change that budget, appended to the refusal of
@@ -58,6 +60,7 @@ class Optimizer:
     searches: ClassVar[ParamKind] = WEIGHTS
     takes_n_particles: ClassVar[bool] = False
     needs_model: ClassVar[bool] = False
+    takes_policy: ClassVar[bool] = False
     consumes_state: ClassVar[bool] = False
     budget_hint: ClassVar[str] = ""
     display_name: ClassVar[str] = ""

@@ -67,18 +67,6 @@ class AscentState:
     iteration: int
 
 
-def nodes_of(model: TabularDecPOMDP, n_params: int) -> int:
-    """K of an FSC parameter vector of ``model`` (sum_i K A_i + K^2 O_i = n_params)."""
-    a, o = sum(model.n_actions), sum(model.n_observations)
-    k = round((-a + math.sqrt(a * a + 4 * o * n_params)) / (2 * o))
-    if k < 1 or k * a + k * k * o != n_params:
-        raise ValueError(
-            f"fsc_ascent searches finite-state controllers (policy=fsc); {n_params} "
-            "parameters are no controller of this model"
-        )
-    return k
-
-
 def periodic_entries(
     model: TabularDecPOMDP, tables: list[np.ndarray], depth: int, nodes: int
 ) -> tuple[list[np.ndarray], list[np.ndarray]]:
@@ -131,6 +119,7 @@ class FSCAscent(Planner):
     model: TabularDecPOMDP = field(repr=False)
     horizon: float
     discount: float = 1.0
+    policy: FSCPolicy | None = field(default=None, repr=False)  # the run's (CLI)
     n_particles: int = 20
     learning_rate: float = 0.1
     init_scale: float = 1.0
@@ -145,9 +134,15 @@ class FSCAscent(Planner):
 
     searches = WEIGHTS  # softmax logits of policy=fsc, not tables
     takes_n_particles = True  # the climbers: the run's n_particles
+    takes_policy = True  # the controllers' node count, from the run's policy
     display_name = "FSC ascent"
 
     def __post_init__(self) -> None:
+        if not isinstance(self.policy, FSCPolicy):
+            raise ValueError(
+                "policy: fsc_ascent searches finite-state controllers (policy=fsc), "
+                f"got {type(self.policy).__name__}"
+            )
         check_positive("n_particles", self.n_particles, integer=True)
         check_positive("learning_rate", self.learning_rate)
         check_positive("init_scale", self.init_scale)
@@ -168,13 +163,18 @@ class FSCAscent(Planner):
     def memory_estimate(self, n_params: int) -> float:
         """Climbers, Adam moments and gradients, plus one gradient chunk (a
         climber's dense chain and partials, bounded by the chunk size)."""
-        nodes = self.climbing_nodes(self.policy(n_params).nodes)
+        nodes = self.climbing_nodes(self.controllers(n_params).nodes)
         state = 8.0 * self.n_particles * n_params * 6
         return state + max(CHUNK_BYTES, gradient_bytes(self.model, nodes))
 
-    def policy(self, n_params: int) -> FSCPolicy:
-        m = self.model
-        return FSCPolicy(m.n_actions, m.n_observations, nodes_of(m, n_params))
+    def controllers(self, n_params: int) -> FSCPolicy:
+        """The run's policy, checked against the searched vectors' length."""
+        if n_params != self.policy.n_params:
+            raise ValueError(
+                f"n_params {n_params} is not the {self.policy.n_params} parameters "
+                f"of {self.policy.nodes}-node controllers"
+            )
+        return self.policy
 
     def climbing_nodes(self, nodes: int) -> int:
         """Nodes of a random climber: ``climber_nodes``, else the most that keep its
@@ -226,7 +226,7 @@ class FSCAscent(Planner):
         return x
 
     def init(self, n_params: int, rng: np.random.Generator) -> AscentState:
-        policy = self.policy(n_params)
+        policy = self.controllers(n_params)
         b = self.n_particles
         position = self._random(b, policy, rng)
         starts = self.structured_starts(policy, rng)[: max(1, b // 2)]
@@ -253,7 +253,7 @@ class FSCAscent(Planner):
         """Every climber's next point: one Adam step up the exact gradient."""
         if state.iteration == 0:
             return state.position.copy(), state
-        policy = self.policy(state.position.shape[1])
+        policy = self.controllers(state.position.shape[1])
         climbing = ~state.frozen
         value = np.full(len(climbing), -np.inf)
         grad = np.zeros_like(state.position)

@@ -26,6 +26,7 @@ has a ``for_problem`` constructor, plus one YAML in conf/policy/ naming it in
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Any, ClassVar, Literal
 
 import numpy as np
@@ -39,6 +40,19 @@ FORMS = (ACTION_TABLES, HEADINGS, CONTROLLERS, OUTPUTS)
 WEIGHTS = "weights"
 TABLES = "tables"
 ParamKind = Literal["weights", "tables"]
+
+
+@dataclass(frozen=True)
+class SearchSpace:
+    """What a searcher searches: ``n_params`` coordinates of one kind.
+
+    ``weights``: any real vector; ``tables``: per agent an integer action per
+    observation history, ``table_shapes`` giving each agent's (histories, actions).
+    """
+
+    kind: ParamKind
+    n_params: int
+    table_shapes: tuple[tuple[int, int], ...] = ()
 
 
 class Policy:
@@ -64,6 +78,12 @@ class Policy:
     def for_problem(cls, problem: Any, **options: Any) -> Policy:
         """The policy sized for ``problem`` (it reads the problem's declared sizes)."""
         raise NotImplementedError(f"{cls.__name__} does not define for_problem")
+
+    @property
+    def search_space(self) -> SearchSpace:
+        """The space its flat vectors fill (what the command hands a searcher)."""
+        shapes = getattr(self, "table_shapes", ()) if self.params_kind == TABLES else ()
+        return SearchSpace(self.params_kind, self.n_params, tuple(shapes))
 
     def floats_per_history(self) -> int:
         """Working floats per observation history its ``action_tables`` holds beside
