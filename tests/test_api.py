@@ -9,11 +9,10 @@ import sys
 import numpy as np
 import pandas as pd
 import pytest
+from conftest import run_cli
 
 import pso_decpomdp as api
 from pso_decpomdp.experiment.validate import ConfigError
-
-from conftest import run_cli
 
 
 def test_import_stays_light():
@@ -167,3 +166,28 @@ def test_read_results_of_a_command_run(tmp_path):
     tables = api.read_results(out)
     assert list(tables["trials"].trial) == [0, 1]
     assert set(tables["iterations"].iteration) == {0, 1}
+
+
+def _python_blocks(page) -> list[str]:
+    import re
+
+    return re.findall(r"^```python\n(.*?)^```", page.read_text(encoding="utf-8"),
+                      re.MULTILINE | re.DOTALL)
+
+
+def test_the_pages_examples_run(tmp_path, monkeypatch, capsys):
+    """Every ``python`` block of docs/api.md, the five-line example first."""
+    from pathlib import Path
+
+    page = Path(__file__).resolve().parents[1] / "docs" / "api.md"
+    blocks = _python_blocks(page)
+    assert len(blocks) >= 3
+    assert len([line for line in blocks[0].splitlines() if line.strip()]) == 5
+    monkeypatch.chdir(tmp_path)
+    spaces: list[dict] = [{} for _ in blocks]
+    for block, namespace in zip(blocks, spaces, strict=True):
+        exec(compile(block, str(page), "exec"), namespace)  # noqa: S102
+    assert capsys.readouterr().out.startswith(
+        "Result(dectiger with cmaes: 3 trials x 10,000 evaluations, best 5.19081")
+    first = spaces[0]
+    assert first["dp"].evaluate(first["result"]) == first["result"].best_fitness

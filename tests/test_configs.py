@@ -98,6 +98,8 @@ def test_schema_fields_are_the_constructor_arguments(group, option):
     passed = {"n_particles", "table_shapes"}
     if group == "optimizer" and target.needs_model:
         passed |= {"model", "horizon", "discount"}
+    if group == "optimizer" and target.takes_policy:
+        passed.add("policy")
     arguments = set(inspect.signature(target).parameters) - passed
     if group == "optimizer":  # the CLI's restart wrapper (optimizers/restarts.py)
         arguments.add("restart")

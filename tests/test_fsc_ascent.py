@@ -98,5 +98,5 @@ def test_the_planner_takes_the_runs_controllers_and_refuses_other_vectors():
     assert planner.controllers(policy.n_params) is policy
     with pytest.raises(ValueError, match="is not the 130 parameters of 5-node"):
         planner.init(11, np.random.default_rng(0))
-    with pytest.raises(ValueError, match="searches finite-state controllers"):
+    with pytest.raises(TypeError, match="searches finite-state controllers"):
         FSCAscent(m, 3, 1.0, None)

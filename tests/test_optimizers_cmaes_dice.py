@@ -175,8 +175,7 @@ def test_a_planner_needs_a_finite_model():
 def test_trial_budget(overrides, budget):
     with initialize_config_module("pso_decpomdp.conf", version_base="1.3"):
         cfg = compose("config", overrides=["problem=dectiger", *overrides])
-    _, _, optimizer = cli.build(cfg)
-    assert cli.trial_budget(cfg, optimizer) == budget
+    assert cli.make_setup(cfg).evaluations == budget
 
 
 def test_a_fixed_budget_and_evaluations_together_are_refused():
@@ -190,6 +189,5 @@ def test_a_fixed_budget_and_evaluations_together_are_refused():
                 "evaluations=100",
             ],
         )
-    _, _, optimizer = cli.build(cfg)
     with pytest.raises(cli.ConfigError, match="evaluations: DICE fixes its own budget"):
-        cli.trial_budget(cfg, optimizer)
+        cli.make_setup(cfg)

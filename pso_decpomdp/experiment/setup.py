@@ -18,7 +18,11 @@ from omegaconf import DictConfig, OmegaConf
 from pso_decpomdp import registry
 from pso_decpomdp.experiment.build import build
 from pso_decpomdp.experiment.runner import TrialResult, run_trials
-from pso_decpomdp.experiment.validate import check_budget, check_run_options, trial_budget
+from pso_decpomdp.experiment.validate import (
+    check_budget,
+    check_run_options,
+    trial_budget,
+)
 from pso_decpomdp.optimizers.base import Optimizer
 from pso_decpomdp.policies.base import Policy, SearchSpace
 from pso_decpomdp.problems.base import Problem

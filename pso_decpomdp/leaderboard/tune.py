@@ -13,7 +13,6 @@ the leaderboard reports (``results.gap_columns``).
 from __future__ import annotations
 
 import sys
-from typing import Any
 
 import hydra
 import numpy as np
@@ -47,7 +46,11 @@ def cell_overrides(cfg: DictConfig, searcher, cell, budget: int, trials: int,
             for k, v in optimizer.items()
             if k != "_target_"
         ),
-        *(f"policy.{k}={override_value(v)}" for k, v in policy.items() if k != "_target_"),
+        *(
+            f"policy.{k}={override_value(v)}"
+            for k, v in policy.items()
+            if k != "_target_"
+        ),
         *(f"{key}={population}" for key in searcher.population_keys),
         *(
             []

@@ -139,7 +139,7 @@ class FSCAscent(Planner):
 
     def __post_init__(self) -> None:
         if not isinstance(self.policy, FSCPolicy):
-            raise ValueError(
+            raise TypeError(
                 "policy: fsc_ascent searches finite-state controllers (policy=fsc), "
                 f"got {type(self.policy).__name__}"
             )
