@@ -80,11 +80,13 @@ def compose(problem: str | Sequence[str] = "tiger", policy: str | None = None,
         problem: a conf/problem option, a bundled benchmark's name (GridSmall: as
             ``problem=dpomdp problem.instance=GridSmall``) or a ``.dpomdp`` path;
             or a list of the command's override strings.
-        policy, optimizer: options of conf/policy and conf/optimizer (None: the
-            config's default or the searcher's own choice, as on the command line).
-        overrides: more override strings, after those.
-        problem_options, policy_options, optimizer_options: keys of that group.
-        **options: top-level keys (``trials``, ``evaluations``, ``seed``, ...).
+        policy: an option of conf/policy (None: the config's default or the
+            searcher's own choice, as on the command line).
+        optimizer: an option of conf/optimizer (None: the config's default).
+        **options: ``overrides`` (more override strings, after those),
+            ``problem_options``, ``policy_options``, ``optimizer_options`` (keys
+            of that group), and top-level keys (``trials``, ``evaluations``,
+            ``seed``, ...).
 
     Raises:
         ConfigError: an unknown key, a wrong type or an option that does not exist,

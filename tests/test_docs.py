@@ -86,3 +86,35 @@ def test_links_to_repository_files_point_into_the_published_copy():
     assert hook._site_uri("paper.md", "../no/such/file.png") is None
     assert hook._site_uri("paper.md", "https://example.org/x.png") is None
     assert hook._site_uri("paper.md", "../../outside.md") is None
+
+
+def _table_options(page: str, row: str) -> set[str]:
+    """The backticked options in the second column of a page's table row ``row``."""
+    text = (ROOT / "docs" / page).read_text(encoding="utf-8")
+    line = next(ln for ln in text.splitlines() if ln.startswith(f"| `{row}` |"))
+    return set(re.findall(r"`([^`]+)`", line.split("|")[2]))
+
+
+@pytest.mark.parametrize("group", ["problem", "policy", "optimizer"])
+def test_the_usage_table_lists_every_registered_option(group):
+    from pso_decpomdp import registry
+
+    assert _table_options("usage.md", f"{group}=") == set(registry.options(group))
+
+
+def test_the_searchers_page_has_a_row_per_registered_searcher():
+    from pso_decpomdp import registry
+
+    text = (ROOT / "docs" / "searchers.md").read_text(encoding="utf-8")
+    rows = set(re.findall(r"^\| `(\w+)` \|", text, re.MULTILINE))
+    assert rows == set(registry.options("optimizer"))
+
+
+def test_the_layout_names_every_module():
+    """docs/layout.md names every module of the package (by file name)."""
+    text = (ROOT / "docs" / "layout.md").read_text(encoding="utf-8")
+    package = ROOT / "pso_decpomdp"
+    modules = {p.name for p in package.rglob("*.py")
+               if p.name != "__init__.py" and "conf" not in p.parts}
+    missing = sorted(m for m in modules if m not in text and m[:-3] not in text)
+    assert not missing

@@ -52,7 +52,7 @@ def one_line_errors(full_error: bool) -> Iterator[None]:
         composing = cli is not None and not cli.started  # e.g. OmegaConf's asserts
         if full_error or not (composing or isinstance(err, (*refused, OSError))):
             raise
-        if composing or isinstance(err, refused):
+        if not isinstance(err, OSError):
             print(f"decpomdp-pso: error: {one_line(err)}", file=sys.stderr)
         else:  # e.g. the run directory cannot be created
             where = f" {err.filename}" if err.filename else ""
