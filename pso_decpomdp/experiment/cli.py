@@ -18,7 +18,7 @@ from hydra.types import RunMode
 from omegaconf import DictConfig, OmegaConf
 
 from pso_decpomdp import registry
-from pso_decpomdp.experiment import callbacks, jobs
+from pso_decpomdp.experiment import callbacks, help, jobs
 from pso_decpomdp.experiment.build import build
 from pso_decpomdp.experiment.config import register_schemas
 from pso_decpomdp.experiment.run import TrialsFailed, check_stored_values, run
@@ -41,6 +41,7 @@ def _run_id() -> str:
 
 
 OmegaConf.register_new_resolver("run_id", _run_id, use_cache=True, replace=True)
+OmegaConf.register_new_resolver("decpomdp_options", help.options_text, replace=True)
 
 # False until Hydra calls the task function: what fails before is composing the
 # config, which the console entry reports in one line whatever raised it.
