@@ -135,7 +135,7 @@ def test_the_api_refuses_what_the_command_refuses_in_its_words(tmp_path, options
 def test_refusals_of_combinations_are_the_commands():
     with pytest.raises(ConfigError, match="searches action tables"):
         api.build("dectiger", "mlp", "jesp")
-    with pytest.raises(ConfigError, match="Could not override 'optimizer.nope'"):
+    with pytest.raises(ConfigError, match="optimizer.nope is not a config key"):
         api.compose("tiger", optimizer_options={"nope": 1})
     with pytest.raises(ConfigError, match="takes no further options"):
         api.build(api.compose("tiger"), trials=3)

@@ -106,7 +106,7 @@ def _as_lists(value: Any) -> Any:
 @dataclass
 class RunConfig:
     """Top-level run options; the budget per trial is ``evaluations`` policies, or
-    ``n_particles x iterations`` when it is null (cli.trial_budget)."""
+    ``n_particles x iterations`` when it is null (validate.trial_budget, called by setup.make_setup)."""
 
     problem: Any = MISSING
     policy: Any = MISSING

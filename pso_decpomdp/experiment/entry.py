@@ -59,7 +59,8 @@ def one_line_errors(full_error: bool) -> Iterator[None]:
         composing = cli is not None and not cli.started  # e.g. OmegaConf's asserts
         if full_error or not (composing or isinstance(err, (*refused, OSError))):
             raise
-        if not isinstance(err, OSError):
+        # Hydra's MissingConfigException is an OSError too: a refusal first.
+        if isinstance(err, refused) or not isinstance(err, OSError):
             print(f"decpomdp-pso: error: {one_line(err)}", file=sys.stderr)
         else:  # e.g. the run directory cannot be created
             where = f" {err.filename}" if err.filename else ""
