@@ -106,7 +106,8 @@ def _as_lists(value: Any) -> Any:
 @dataclass
 class RunConfig:
     """Top-level run options; the budget per trial is ``evaluations`` policies, or
-    ``n_particles x iterations`` when it is null (validate.trial_budget, called by setup.make_setup)."""
+    ``n_particles x iterations`` when it is null (validate.trial_budget, which
+    setup.make_setup calls)."""
 
     problem: Any = MISSING
     policy: Any = MISSING
