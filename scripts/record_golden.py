@@ -29,6 +29,7 @@ BUDGET = ["evaluations=300"]
 OWN_BUDGET = {
     "brute_force": ["problem.horizon=2"],  # every table: 27 x 27
     "dice": ["optimizer.iterations=null", "evaluations=300"],
+    "bounded_dp": ["optimizer.restarts=2"],  # one evaluated controller per DP run
 }
 
 
