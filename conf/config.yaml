@@ -8,7 +8,7 @@ defaults:
   - policy: mlp
   - optimizer: pso
   - _self_
-  - budget: ${problem}
+  - optional budget: ${problem}
   - optional settings: ${optimizer}_${policy}
   - optional tuned: ${problem}_${optimizer}
   - override hydra/help: decpomdp  # our own --help (conf/hydra/help/)

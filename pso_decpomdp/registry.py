@@ -54,6 +54,23 @@ class Entry:
         """The class's declared ``display_name``, else the option's name."""
         return self.load().display_name or self.option
 
+    def annotations(self, channel: str) -> list[dict[str, str]]:
+        """The YAML's ``# <channel>: key=value ...`` lines, each as its words by key
+        (values unparsed). Two channels exist: ``test`` (small options for the
+        optimizer contract suite) and ``leaderboard`` (a searcher the default study
+        takes); comments, so Hydra never sees them as config keys."""
+        lines = re.findall(rf"^# {re.escape(channel)}:(.*)$", self.path.read_text(),
+                           re.MULTILINE)
+        out = []
+        for line in lines:
+            words = [w.partition("=") for w in line.split()]
+            bad = [k for k, sep, _ in words if not sep]
+            if bad:
+                raise ValueError(f"{self.path}: # {channel}: {bad[0]!r} is not "
+                                 "key=value")
+            out.append({k: v for k, _, v in words})
+        return out
+
 
 def conf_dir() -> Path:
     """The config directory (conf/ in a checkout, pso_decpomdp/conf when installed)."""

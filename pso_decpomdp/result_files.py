@@ -1,5 +1,7 @@
-"""A run's result files and their columns, defined once: the run writes them
-(experiment/runner.py, experiment/write.py), the reports read them (report/).
+"""A run's result files and their columns, defined once, and the finished trial they
+hold (``TrialResult``): the run writes them (experiment/runner.py,
+experiment/write.py), the run directory stores them (rundir/checkpoint.py), the
+reports read them (report/); all import from here, none from experiment/.
 
 Every table starts with the run's label columns (``LABELS``, then those a problem
 adds, e.g. a finite model's instance and horizon), so tables of several runs
@@ -7,6 +9,11 @@ concatenate without losing where rows came from.
 """
 
 from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import pandas as pd
 
 RESULT_FILES = (
     "trials.csv", "iterations.csv", "paths.csv", "best_params.npz", "layout.csv"
@@ -36,3 +43,24 @@ TRIALS_COLUMNS = (*LABELS, *TRIAL)
 ITERATIONS_COLUMNS = (*LABELS, "trial", *(c for c in HISTORY if c != "restart"))
 PATHS_COLUMNS = (*LABELS, "trial", *PATH)
 LAYOUT_COLUMNS = LAYOUT
+
+
+@dataclass(frozen=True)
+class TrialResult:
+    """One finished trial; ``history`` holds one row per iteration."""
+
+    trial: int
+    best_fitness: float
+    n_evaluations: int
+    n_nonfinite: int
+    wall_time_s: float
+    best_params: np.ndarray
+    history: pd.DataFrame
+    paths: pd.DataFrame | None
+    status: str = "ok"  # "ok" or "failed"
+    error: str = ""  # the exception of a failed trial
+    # The problem's final_scores of best_params (e.g. held-out return): extra columns.
+    scores: dict[str, float] = field(default_factory=dict)
+
+
+HISTORY_COLUMNS = list(HISTORY)

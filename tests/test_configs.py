@@ -118,8 +118,11 @@ def test_yaml_values_are_the_library_defaults(group, option):
     defaults = OmegaConf.to_container(OmegaConf.structured(schema))
     for key in set(text) - {"defaults", "restart"}:
         assert text[key] == defaults[key], f"{group}/{option}.yaml: {key}"
-    if isinstance(text.get("restart"), dict):  # a searcher's own restart rule: every
-        assert set(text["restart"]) == set(defaults_of_restart())  # option, spelled out
+    restart = text.get("restart")
+    if restart == {"stall": None, "converged": False}:  # off, switchable on
+        return
+    if isinstance(restart, dict):  # a searcher's own restart rule: every option,
+        assert set(restart) == set(defaults_of_restart())  # spelled out
 
 
 def defaults_of_restart():

@@ -10,7 +10,6 @@ then checked for it.
 from __future__ import annotations
 
 import pickle
-import re
 from collections.abc import Callable
 from dataclasses import dataclass
 from functools import partial
@@ -23,9 +22,15 @@ import pytest
 import yaml
 from hydra.utils import get_class
 
+from pso_decpomdp import registry
 from pso_decpomdp.experiment.runner import optimize, run_trial, run_trials
 from pso_decpomdp.optimizers.base import Optimizer
-from pso_decpomdp.optimizers.restarts import RestartRule, with_restarts
+from pso_decpomdp.optimizers.restarts import (
+    Restarting,
+    RestartRule,
+    searcher_of,
+    with_restarts,
+)
 from pso_decpomdp.policies.base import TABLES
 from pso_decpomdp.policies.fsc import FSCPolicy
 from pso_decpomdp.policies.tabular import TabularPolicy
@@ -152,12 +157,10 @@ def yaml_cases(path: Path) -> list[Case]:
         filled["n_particles"] = 8
     if cls.takes_policy:
         filled["policy"] = problem.policy
-    lines = re.findall(r"^# test:(.*)$", path.read_text(), re.MULTILINE) or [""]
+    lines = registry.entry("optimizer", path.stem).annotations("test") or [{}]
     cases = []
-    for i, line in enumerate(lines):
-        extra = {
-            k: yaml.safe_load(v) for k, v in (w.split("=", 1) for w in line.split())
-        }
+    for i, words in enumerate(lines):
+        extra = {k: yaml.safe_load(v) for k, v in words.items()}
         evaluations = extra.pop("evaluations", None)
         kwargs = {**options, **extra, **filled}
         # The restart rule wraps the searcher, as the command does (restarts.py).
@@ -196,6 +199,20 @@ def test_every_configured_optimizer_has_a_case():
     assert {p.stem for p in CONF.glob("*.yaml")} <= {c.name for c in CASES}
     for case in CASES:
         assert isinstance(case.make(), Optimizer)
+
+
+def test_the_capability_list_names_every_declared_capability():
+    declared = {name for name, hint in Optimizer.__annotations__.items()
+                if "ClassVar" in str(hint)} - {"CAPABILITIES"}
+    assert set(Optimizer.CAPABILITIES) == declared | {"evaluation_budget"}
+
+
+@pytest.mark.parametrize("case", CASES, ids=IDS)
+def test_a_restarted_searcher_declares_what_its_searcher_declares(case):
+    inner = searcher_of(case.make())
+    wrapped = Restarting(inner, RestartRule(stall=3))
+    for name in Optimizer.CAPABILITIES:
+        assert getattr(wrapped, name) == getattr(inner, name), name
 
 
 @pytest.mark.parametrize("case", CASES, ids=IDS)

@@ -9,4 +9,6 @@ defaults:
 _target_: pso_decpomdp.optimizers.brute_force.BruteForce
 batch_size: 65536      # joint policies evaluated per iteration
 max_count: 20000000    # refuse to enumerate more joint policies than this
-restart: null          # one enumeration is the whole space
+restart:               # off: one enumeration is the whole space
+  stall: null          # (optimizer.restart.stall=N switches it on)
+  converged: false

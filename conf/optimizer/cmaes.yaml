@@ -14,4 +14,6 @@ init_position: 1.0     # initial mean drawn U(-a, a) from the trial's stream
 restarts: true         # IPOP: restart with a larger population when cma stops
 popsize_factor: 2.0    # population multiplier at each restart
 diagonal: false        # true: separable CMA-ES (diagonal covariance), for large nets
-restart: null          # its own restarts (optimizers/restarts.py is the shared rule)
+restart:               # off: its own restarts (optimizers/restarts.py is the shared rule)
+  stall: null          # (optimizer.restart.stall=N switches it on)
+  converged: false

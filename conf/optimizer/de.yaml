@@ -13,4 +13,6 @@ F: 0.5                 # differential weight: v = x_r1 + F (x_r2 - x_r3)
 CR: 0.9                # crossover probability per coordinate (one always crosses)
 base: rand             # rand (DE/rand/1/bin) | best (DE/best/1/bin)
 init_position: 1.0     # the initial population is U(-a, a)
-restart: null          # a rule restarts it when stalled (optimizers/restarts.py)
+restart:               # off: a rule restarts it when stalled (optimizers/restarts.py)
+  stall: null          # (optimizer.restart.stall=N switches it on)
+  converged: false

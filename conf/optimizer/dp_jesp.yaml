@@ -10,4 +10,6 @@ defaults:
 
 _target_: pso_decpomdp.planners.dp_jesp.DPJESP
 max_cells: 50000000    # refuse a best response needing more belief entries than this
-restart: null          # its own restarts (optimizers/restarts.py is the shared rule)
+restart:               # off: its own restarts (optimizers/restarts.py is the shared rule)
+  stall: null          # (optimizer.restart.stall=N switches it on)
+  converged: false

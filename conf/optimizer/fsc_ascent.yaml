@@ -20,4 +20,6 @@ tree_restarts: 50      # DP-JESP random restarts per tree depth
 clocks: true           # also start from open-loop cycles of 1..K nodes
 start_scale: 30.0      # structured starts' logits: this times the one-hot choice
 max_cells: 2000000     # skip a tree depth whose best response needs more cells
-restart: null          # a rule restarts it when stalled (optimizers/restarts.py)
+restart:               # off: a rule restarts it when stalled (optimizers/restarts.py)
+  stall: null          # (optimizer.restart.stall=N switches it on)
+  converged: false

@@ -9,4 +9,6 @@ defaults:
 _target_: pso_decpomdp.optimizers.jesp.JESP
 batch_size: 65536          # candidate tables evaluated per iteration
 max_candidates: 20000000   # refuse a best response over more tables than this
-restart: null          # its own restarts (optimizers/restarts.py is the shared rule)
+restart:               # off: its own restarts (optimizers/restarts.py is the shared rule)
+  stall: null          # (optimizer.restart.stall=N switches it on)
+  converged: false

@@ -6,4 +6,6 @@ defaults:
 
 _target_: pso_decpomdp.optimizers.random_search.RandomSearch
 init_position: 1.0     # draws are U(-a, a), PSO's initial distribution
-restart: null          # draws never converge: nothing to restart
+restart:               # off: draws never converge: nothing to restart
+  stall: null          # (optimizer.restart.stall=N switches it on)
+  converged: false

@@ -7,4 +7,4 @@ optimizer:
   c1: 0.8
   c2: 0.6
   init_position: 1.0
-  restart: null
+  restart: {stall: null, converged: false}  # off: one swarm per trial

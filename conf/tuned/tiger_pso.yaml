@@ -7,4 +7,4 @@ optimizer:
   c1: 1.5
   c2: 1.5
   init_position: 1.0
-  restart: null
+  restart: {stall: null, converged: false}  # off: one swarm per trial

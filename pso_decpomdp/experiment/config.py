@@ -25,17 +25,28 @@ from omegaconf import MISSING
 from pso_decpomdp import registry
 from pso_decpomdp.optimizers.restarts import RestartRule
 
-# Constructor arguments the CLI fills in from the problem, the policy or the run.
-FILLED_IN = {
-    "policy": {
-        "n_agents", "n_inputs", "n_outputs", "n_histories", "n_actions",
-        "n_observations",
-    },
-    "optimizer": {
-        "n_particles", "table_shapes", "model", "horizon", "discount", "policy"
-    },
-    "problem": set(),
-}
+
+class SchemaError(ValueError):
+    """A class whose fields cannot make a config schema (one line, naming it)."""
+
+
+def filled_in(group: str, cls: type) -> set[str]:
+    """Constructor arguments the command fills in from the problem, the policy or
+    the run, as the class declares them (policies/base.py, optimizers/base.py)."""
+    if group == "policy":
+        return set(cls.problem_sizes)
+    if group != "optimizer":
+        return set()
+    from pso_decpomdp.policies.base import TABLES
+
+    out = {"n_particles"} if cls.takes_n_particles else set()
+    if cls.searches == TABLES:
+        out.add("table_shapes")
+    if cls.needs_model:
+        out |= {"model", "horizon", "discount"}
+    if cls.takes_policy:
+        out.add("policy")
+    return out
 
 
 def _config_type(hint: Any) -> Any:
@@ -61,8 +72,9 @@ def schema(group: str, target: str) -> type:
     cls = get_class(target)
     hints = typing.get_type_hints(cls)
     specs: list[tuple] = [("_target_", str, field(default=target))]
+    filled = filled_in(group, cls)
     for f in dataclasses.fields(cls):
-        if not f.init or f.name in FILLED_IN[group]:
+        if not f.init or f.name in filled:
             continue
         default = f.default
         if (
@@ -70,6 +82,13 @@ def schema(group: str, target: str) -> type:
             and f.default_factory is not dataclasses.MISSING
         ):
             default = f.default_factory()
+        if default is dataclasses.MISSING:
+            raise SchemaError(
+                f"{group}: {cls.__name__}.{f.name} has no default and is not "
+                "filled in by the command: give it a default, or declare it ("
+                + ("problem_sizes" if group == "policy" else "takes_n_particles, "
+                   "takes_policy, needs_model") + ")"
+            )
         if isinstance(default, tuple):
             default = _as_lists(default)
         kind = _config_type(hints[f.name])
@@ -83,20 +102,27 @@ def schema(group: str, target: str) -> type:
         else:
             specs.append((f.name, kind, field(default=default)))
     if group == "optimizer":  # every searcher may be restarted (optimizers/restarts.py)
-        specs.append(("restart", Optional[RestartConfig], field(default=None)))
+        specs.append(("restart", Optional[RestartConfig], field(default_factory=_off)))
     return dataclasses.make_dataclass(f"{cls.__name__}Config", specs)
 
 
 @dataclass
 class RestartConfig:
-    """``optimizer.restart``: the options of optimizers.restarts.RestartRule (null:
-    the searcher runs once per trial). Defaults are RestartRule's."""
+    """``optimizer.restart``: the options of optimizers.restarts.RestartRule (null,
+    or ``stall: null`` with ``converged: false``: the searcher runs once per trial).
+    Defaults are RestartRule's."""
 
     stall: Optional[int] = RestartRule.stall
     converged: bool = RestartRule.converged
     tolerance: float = RestartRule.tolerance
     population_factor: float = RestartRule.population_factor
     max_population: int = RestartRule.max_population
+
+
+def _off() -> RestartConfig:
+    """A rule that never fires: restarts off, and ``optimizer.restart.stall=N`` on
+    the command line switches them on (a null node could not take the key)."""
+    return RestartConfig(stall=None, converged=False)
 
 
 def _as_lists(value: Any) -> Any:

@@ -12,7 +12,7 @@ import os
 import sys
 import time
 from collections.abc import Iterable, Iterator, Sequence
-from dataclasses import dataclass, field, replace
+from dataclasses import replace
 from functools import partial
 from typing import Any
 
@@ -23,29 +23,11 @@ from pso_decpomdp import result_files
 from pso_decpomdp.optimizers.base import Optimizer
 from pso_decpomdp.policies.mlp import MLPPolicy
 from pso_decpomdp.problems.base import Problem
+from pso_decpomdp.result_files import HISTORY_COLUMNS, TrialResult
 
 log = logging.getLogger("pso_decpomdp")
 
 
-@dataclass(frozen=True)
-class TrialResult:
-    """One finished trial; ``history`` holds one row per iteration."""
-
-    trial: int
-    best_fitness: float
-    n_evaluations: int
-    n_nonfinite: int
-    wall_time_s: float
-    best_params: np.ndarray
-    history: pd.DataFrame
-    paths: pd.DataFrame | None
-    status: str = "ok"  # "ok" or "failed"
-    error: str = ""  # the exception of a failed trial
-    # The problem's final_scores of best_params (e.g. held-out return): extra columns.
-    scores: dict[str, float] = field(default_factory=dict)
-
-
-HISTORY_COLUMNS = list(result_files.HISTORY)
 
 
 def trial_streams(

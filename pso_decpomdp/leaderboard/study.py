@@ -181,13 +181,10 @@ def registered_searchers() -> list[Searcher]:
     (``search_space.<key>=<range>`` entries fill its search space)."""
     out = []
     for option, entry in registry.entries("optimizer").items():
-        for line in re.findall(
-            r"^# leaderboard:(.*)$", entry.path.read_text(), re.MULTILINE
-        ):
+        for words in entry.annotations("leaderboard"):
             fields: dict[str, Any] = {"name": option, "optimizer": option}
             space: dict[str, str] = {}
-            for word in line.split():
-                key, _, value = word.partition("=")
+            for key, value in words.items():
                 if key.startswith("search_space."):
                     space[key.removeprefix("search_space.")] = value
                 else:

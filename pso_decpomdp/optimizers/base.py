@@ -57,6 +57,12 @@ class Optimizer:
     (candidates included). Every optimizer defines both.
     """
 
+    # The names above, read by wrappers that forward them (optimizers/restarts.py).
+    CAPABILITIES: ClassVar[tuple[str, ...]] = (
+        "searches", "takes_n_particles", "needs_model", "takes_policy",
+        "consumes_state", "evaluation_budget", "budget_hint", "display_name",
+        "population_keys",
+    )
     searches: ClassVar[ParamKind] = WEIGHTS
     takes_n_particles: ClassVar[bool] = False
     needs_model: ClassVar[bool] = False

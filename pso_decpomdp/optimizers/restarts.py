@@ -61,6 +61,12 @@ class RestartRule:
             )
         check_positive("max_population", self.max_population, integer=True)
 
+    @property
+    def off(self) -> bool:
+        """Never restarts: no stall count and no convergence test (the YAMLs'
+        ``stall: null, converged: false``, which a command line can switch on)."""
+        return self.stall is None and not self.converged
+
 
 @dataclass(frozen=True)
 class RestartState:
@@ -88,26 +94,12 @@ def grown(searcher: Any, factor: float, cap: int) -> Any:
 @dataclass(frozen=True)
 class Restarting(Optimizer):
     """``searcher`` restarted by ``rule`` until the runner's budget is spent. Its
-    declared capabilities are the searcher's."""
+    declared capabilities (``Optimizer.CAPABILITIES``) are the searcher's: each is a
+    property reading it there, since the base class's defaults would shadow
+    ``__getattr__``."""
 
     searcher: Optimizer
     rule: RestartRule = RestartRule()
-
-    @property
-    def consumes_state(self) -> bool:  # type: ignore[override]
-        return self.searcher.consumes_state
-
-    @property
-    def evaluation_budget(self) -> int | None:
-        return self.searcher.evaluation_budget
-
-    @property
-    def budget_hint(self) -> str:  # type: ignore[override]
-        return self.searcher.budget_hint
-
-    @property
-    def display_name(self) -> str:  # type: ignore[override]
-        return self.searcher.display_name
 
     def restart_count(self, state: RestartState) -> int:
         return state.restarts
@@ -177,9 +169,19 @@ class Restarting(Optimizer):
         )
 
 
+def _forwarded(name: str) -> property:
+    return property(lambda self: getattr(self.searcher, name),
+                    doc=f"The searcher's ``{name}``.")
+
+
+for _name in Optimizer.CAPABILITIES:
+    setattr(Restarting, _name, _forwarded(_name))
+
+
 def with_restarts(searcher: Any, rule: RestartRule | None) -> Any:
-    """``searcher`` itself when ``rule`` is None, else the restarting wrapper."""
-    return searcher if rule is None else Restarting(searcher, rule)
+    """``searcher`` itself when ``rule`` is None or never fires, else the restarting
+    wrapper."""
+    return searcher if rule is None or rule.off else Restarting(searcher, rule)
 
 
 def searcher_of(optimizer: Any) -> Any:

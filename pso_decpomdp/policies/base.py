@@ -63,6 +63,9 @@ class Policy:
     Attributes:
         forms: the ways problems can read it (``FORMS``).
         params_kind: ``weights`` or ``tables``.
+        problem_sizes: the constructor fields ``for_problem`` fills in from the
+            problem (agents, inputs, actions, ...): never config keys, so the
+            config schema leaves them out (experiment/config.py).
         n_agents: agents.
         n_params: length of one particle's flat vector.
         display_name: its name in tables and figures ("": the config option's).
@@ -70,6 +73,7 @@ class Policy:
 
     forms: ClassVar[tuple[str, ...]] = ()
     params_kind: ClassVar[ParamKind] = WEIGHTS
+    problem_sizes: ClassVar[tuple[str, ...]] = ()
     display_name: ClassVar[str] = ""
     n_agents: int
     n_params: int

@@ -69,6 +69,7 @@ class FSCPolicy(Policy):
 
     forms: ClassVar[tuple[str, ...]] = (CONTROLLERS,)
     params_kind: ClassVar[ParamKind] = WEIGHTS
+    problem_sizes: ClassVar[tuple[str, ...]] = ("n_actions", "n_observations")
 
     def __post_init__(self) -> None:
         integer = isinstance(self.nodes, (int, np.integer)) and not isinstance(

@@ -65,6 +65,7 @@ class MLPPolicy(Policy):
 
     forms: ClassVar[tuple[str, ...]] = (ACTION_TABLES, HEADINGS, OUTPUTS)
     params_kind: ClassVar[ParamKind] = WEIGHTS
+    problem_sizes: ClassVar[tuple[str, ...]] = ("n_agents", "n_inputs", "n_outputs")
 
     def floats_per_history(self) -> int:
         """The hidden layer's outputs, held for every history while tables are read."""

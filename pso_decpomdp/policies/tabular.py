@@ -32,6 +32,7 @@ class TabularPolicy(Policy):
 
     forms: ClassVar[tuple[str, ...]] = (ACTION_TABLES,)
     params_kind: ClassVar[ParamKind] = TABLES
+    problem_sizes: ClassVar[tuple[str, ...]] = ("n_agents", "n_histories", "n_actions")
 
     @classmethod
     def for_problem(cls, problem: Any, **options: Any) -> TabularPolicy:

@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from pso_decpomdp.experiment.runner import HISTORY_COLUMNS, TrialResult
+from pso_decpomdp.result_files import HISTORY_COLUMNS, TrialResult
 from pso_decpomdp.rundir.io import atomic_file, atomic_write_bytes
 
 # Keys that change how a run executes, never what it computes.
