@@ -18,17 +18,13 @@ import datetime as dt
 import os
 import platform
 import time
-from dataclasses import replace
 from functools import partial
 from pathlib import Path
 
 import numba
 import numpy as np
 
-from pso_decpomdp.experiment.runner import run_trial
-from pso_decpomdp.optimizers.pso import PSO
-from pso_decpomdp.policies.mlp import MLPPolicy
-from pso_decpomdp.problems.navigation import Navigation
+import pso_decpomdp as dp
 
 N_PARTICLES, ITERATIONS = 2000, 100
 TARGET = 3e7  # agent-steps/s, the target for the fast path
@@ -58,33 +54,31 @@ def cpu_name() -> str:
 
 def main() -> None:
     load_before = os.getloadavg()[0]
-    problem = Navigation()
-    policy = MLPPolicy(problem.n_agents, 2, 1)
-    params = np.random.default_rng(0).uniform(-1, 1, (N_PARTICLES, policy.n_params))
-    agent_steps = N_PARTICLES * problem.horizon * problem.n_agents
     rows = {}
     for backend, repeats, trials in (("numpy", 7, 1), ("numba", 100, 3)):
-        variant = replace(problem, backend=backend)
-        variant.evaluate(policy, params, None)  # warm-up: compile or load the cache
-        best, median, cpu = time_calls(
-            partial(variant.evaluate, policy, params, None), repeats
+        # The command's problem=navigation run (the paper's PSO) at the paper's size.
+        setup = dp.build(["problem=navigation", f"problem.backend={backend}",
+                          f"n_particles={N_PARTICLES}", f"iterations={ITERATIONS}",
+                          "trials=1"])
+        problem, policy = setup.problem, setup.policy
+        params = np.random.default_rng(0).uniform(
+            -1, 1, (N_PARTICLES, policy.n_params)
         )
-        optimizer = PSO(n_particles=N_PARTICLES, w=0.4, c1=0.8, c2=0.6)
+        agent_steps = N_PARTICLES * problem.horizon * problem.n_agents
+        problem.evaluate(policy, params, None)  # warm-up: compile or load the cache
+        best, median, cpu = time_calls(
+            partial(problem.evaluate, policy, params, None), repeats
+        )
         trial = np.inf
         for _ in range(trials):  # the same trial; keep the least disturbed run
             start = time.perf_counter()
-            result = run_trial(
-                0, 0, variant, policy, optimizer, N_PARTICLES * ITERATIONS
-            )
+            (result,) = setup.run_trials()
             trial = min(trial, time.perf_counter() - start)
         rows[backend] = (best, median, cpu, trial, result.best_fitness)
     # The optimizer's own share of a trial: ask/tell without any rollout.
     pso_only = np.inf
     for _ in range(3):
-        optimizer, rng = (
-            PSO(n_particles=N_PARTICLES, w=0.4, c1=0.8, c2=0.6),
-            np.random.default_rng(1),
-        )
+        optimizer, rng = setup.searcher, np.random.default_rng(1)
         state = optimizer.init(policy.n_params, rng)
         start = time.perf_counter()
         for _ in range(ITERATIONS):
