@@ -70,6 +70,8 @@ class LayeredPolicy(Policy):
     tolerance: float = 0.1
 
     forms: ClassVar[tuple[str, ...]] = (LAYERED,)
+    # layers follow the problem's horizon (``for_problem``), not the command line
+    problem_sizes: ClassVar[tuple[str, ...]] = ("n_actions", "n_observations", "layers")
     params_kind: ClassVar[ParamKind] = WEIGHTS
     display_name: ClassVar[str] = "layered controller"
 
