@@ -11,12 +11,13 @@ defaults:
   - _self_
 
 _target_: pso_decpomdp.planners.bounded_dp.BoundedDP
-max_trees: 3              # trees kept per agent and step (the controller's width)
-points_per_tree: 2        # belief points sampled per kept tree
+max_trees: 5              # trees kept per agent and step (the controller's width)
+points_per_tree: 3        # belief points sampled per kept tree
 heuristics: [mdp, random, policy]  # rollouts: MDP policy, random, best controller so far
 restarts: 3               # DP runs per trial (evaluated controllers); null: the run's budget
 tolerance: 0.1            # h = inf: layers H with gamma^H max|R| / (1 - gamma) <= this
 exact_assignments: 4096   # enumerate an agent's sub-tree choices up to this many
 alternation_starts: 4     # alternating maximization's starts beyond that
 sweeps: 10                # node-by-node best-response sweeps over the kept trees
+periods: 3                # also periodic controllers of the DP over 1..periods steps
 restart: null             # its own restarts (optimizers/restarts.py is the shared rule)

@@ -28,6 +28,12 @@ layers are the truncation horizon H of ``tolerance`` (gamma^H max|R| / (1 - gamm
 <= tolerance) and the last layer returns to node 0 of layer 0: a periodic
 controller, which the runner values exactly at h = inf.
 
+Periodic candidates (``periods``): the DP over 1..periods steps only, its layers
+repeated over the L layers (a leaf moves to the root), planned at the run's gamma
+and, where gamma < 1, undiscounted (Dec-Tiger's listen-listen-open trees are best
+at gamma = 1 but not at 0.9). Whichever closed controller is worth most (the
+evaluator's exact value) is then improved by the node sweeps (node_sweeps.py).
+
 Each ask is one run of the DP (``restarts`` runs per trial, fresh belief points from
 ``rng_ask`` each time) proposing one controller; the runner's evaluator scores it
 and the best is kept. The planner's own value of a proposal (``planned_value``) is
@@ -150,19 +156,21 @@ class BoundedDP(Planner):
     exact_assignments (enumerate an agent's sub-tree choices up to this many),
     alternation_starts (starts of the alternating maximization otherwise), sweeps
     (node-by-node best-response sweeps over the kept trees, node_sweeps.py; 0:
-    none)."""
+    none), periods (also the DP over 1..periods steps, repeated: a periodic
+    controller; 0: none)."""
 
     model: TabularDecPOMDP = field(repr=False)
     horizon: float
     discount: float = 1.0
-    max_trees: int = 3
-    points_per_tree: int = 2
+    max_trees: int = 5
+    points_per_tree: int = 3
     heuristics: tuple[str, ...] = HEURISTICS
     restarts: int | None = 3
     tolerance: float = 0.1
     exact_assignments: int = 4096
     alternation_starts: int = 4
     sweeps: int = 10
+    periods: int = 3
 
     searches = WEIGHTS  # the layered controller's entries (policy=layered)
     display_name = "bounded DP"
@@ -179,8 +187,10 @@ class BoundedDP(Planner):
         for name in ("max_trees", "points_per_tree", "exact_assignments",
                      "alternation_starts"):
             check_positive(name, getattr(self, name), integer=True)
-        if not isinstance(self.sweeps, int) or self.sweeps < 0:
-            raise ValueError(f"sweeps must be an integer >= 0, got {self.sweeps!r}")
+        for name in ("sweeps", "periods"):
+            value = getattr(self, name)
+            if not isinstance(value, int) or value < 0:
+                raise ValueError(f"{name} must be an integer >= 0, got {value!r}")
         check_positive("tolerance", self.tolerance)
         if self.restarts is not None:
             check_positive("restarts", self.restarts, integer=True)
@@ -240,30 +250,58 @@ class BoundedDP(Planner):
         return BoundedDPState(np.zeros(n_params), -np.inf, 0)
 
     def ask(self, state: BoundedDPState, rng: np.random.Generator):
-        """One DP run's controller, (1, n_params)."""
-        best = None if state.iteration == 0 else state.best_position
-        layers = self.plan(rng, best)
-        actions = [np.stack([layer.actions[i] for layer in layers]) for i in range(2)]
-        moves = [np.stack([layer.moves[i] for layer in layers]) for i in range(2)]
+        """One DP run's controller, (1, n_params): the DP over all L layers, or over
+        1..``periods`` steps repeated (a periodic controller), whichever closed
+        controller is worth most, then improved by the node sweeps."""
+        incumbent = None if state.iteration == 0 else state.best_position
+        n_layers = self.policy.layers
+        found = [self.controller(rng, incumbent, n_layers, self.evaluator)]
+        for period in range(1, min(self.periods, n_layers - 1) + 1):
+            for ev in self.period_evaluators:
+                found.append(self.controller(rng, incumbent, period, ev))
+        params = np.stack([self.policy.encode(*c) for c in found])
         ev = self.evaluator
+        actions, moves = found[int(np.argmax(ev.values(*self.policy.decode(params))))]
         for _ in range(self.sweeps):
             if not sweep(ev, actions, moves):
                 break
         planned = float(layer_values(ev, actions, moves)[0][0] @ self.model.start)
-        position = self.policy.encode(actions, moves)
-        return position[None], replace(state, planned_value=planned)
+        return self.policy.encode(actions, moves)[None], replace(
+            state, planned_value=planned
+        )
+
+    @cached_property
+    def period_evaluators(self) -> list[LayeredEvaluator]:
+        """The backups of a periodic controller's DP: at the run's gamma, and
+        undiscounted where gamma < 1 (within a short period the discount is mostly
+        a bias towards acting now: Dec-Tiger's listen-listen-open trees are best at
+        gamma = 1 but not at 0.9; the closed controllers are then valued exactly)."""
+        out = [self.evaluator]
+        if self.discount < 1.0:
+            out.append(LayeredEvaluator(self.model, self.horizon, 1.0))
+        return out
+
+    def controller(self, rng: np.random.Generator, incumbent, period: int,
+                   ev: LayeredEvaluator):
+        """(actions, moves) of the L layers: the kept trees of a DP over ``period``
+        steps with ``ev``'s backups, repeated when shorter than L (a leaf's moves go
+        to the root)."""
+        layers = self.plan(rng, incumbent, period, ev)
+        repeat = np.arange(self.policy.layers) % period
+        actions = [np.stack([x.actions[i] for x in layers])[repeat] for i in range(2)]
+        moves = [np.stack([x.moves[i] for x in layers])[repeat] for i in range(2)]
+        return actions, moves
 
     def tell(self, state: BoundedDPState, candidates: np.ndarray, fitness: np.ndarray):
         state = keep_best(state, candidates, fitness)
         return replace(state, iteration=state.iteration + 1)
 
     # -- the DP ----------------------------------------------------------------------
-    def plan(self, rng: np.random.Generator, incumbent) -> list[Layer]:
-        """The kept trees of every layer, the last layer first built."""
-        policy = self.policy
-        n_layers, width = policy.layers, self.max_trees
-        beliefs = self.belief_points(rng, incumbent)  # per step (B, S)
-        ev = self.evaluator
+    def plan(self, rng: np.random.Generator, incumbent, n_layers: int,
+             ev: LayeredEvaluator) -> list[Layer]:
+        """The kept trees of ``n_layers`` steps, the last step's first built."""
+        width = self.max_trees
+        beliefs = self.belief_points(rng, incumbent, n_layers)  # per step (B, S)
         v = np.zeros((width**2, self.model.n_states))
         layers: list[Layer] = []
         for t in range(n_layers - 1, -1, -1):
@@ -280,7 +318,7 @@ class BoundedDP(Planner):
         m, width = self.model, self.max_trees
         trees: list[list[tuple]] = [[], []]
         for belief in points:
-            actions, deltas = self.best_joint_tree(belief, v_next, rng)
+            actions, deltas = self.best_joint_tree(belief, v_next, rng, ev)
             for i in range(2):
                 tree = (actions[i], tuple(deltas[i]))
                 if tree not in trees[i] and len(trees[i]) < width:
@@ -310,15 +348,18 @@ class BoundedDP(Planner):
         o1, o2 = m.n_observations
         return belief @ m.R, w.reshape(len(reached), o1, o2, width, width)
 
-    def best_joint_tree(self, belief: np.ndarray, v_next: np.ndarray, rng):
+    def best_joint_tree(self, belief: np.ndarray, v_next: np.ndarray, rng,
+                        ev: LayeredEvaluator | None = None):
         """((a_1, a_2), [delta_1 (O1,), delta_2 (O2,)]) of the best joint tree at
-        ``belief`` over the next layer's kept trees."""
+        ``belief`` over the next layer's kept trees (``ev``'s discount: the run's
+        by default)."""
+        gamma = (ev or self.evaluator).discount
         r, w = self.value_tables(belief, v_next)
         found = assignment_exact(w, self.exact_assignments)
         if found is None:
             found = assignment_alternating(w, self.alternation_starts, rng)
         value, deltas = found
-        ja = int(np.argmax(r + self.discount * value))
+        ja = int(np.argmax(r + gamma * value))
         acts = self.model.joint_action_components[ja]
         return (int(acts[0]), int(acts[1])), [d[ja] for d in deltas]
 
@@ -333,12 +374,11 @@ class BoundedDP(Planner):
             v = q[t].max(axis=1)
         return q
 
-    def belief_points(self, rng: np.random.Generator, incumbent) -> list:
+    def belief_points(self, rng: np.random.Generator, incumbent, n_layers) -> list:
         """Per step, up to B = max_trees x points_per_tree distinct beliefs (B, S):
         ``ROLLOUTS`` x B sampled runs per heuristic, interleaved, each belief kept
         unless within ``DISTINCT`` (L1) of one kept before (the policy heuristic only
         with an incumbent)."""
-        n_layers = self.policy.layers
         points = self.max_trees * self.points_per_tree
         used = [h for h in self.heuristics if h != "policy" or incumbent is not None]
         if not used:
