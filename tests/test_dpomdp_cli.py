@@ -9,6 +9,8 @@ import pytest
 from conftest import run_cli
 
 from pso_decpomdp import benchmarks
+from pso_decpomdp.dpomdp.bounds import upper_bound
+from pso_decpomdp.problems.dpomdp import DPOMDP
 
 
 def cli(tmp_path: Path, *overrides: str):
@@ -49,6 +51,12 @@ def test_gridsmall_runs_with_every_optimizer(tmp_path, overrides):
     horizon = int(trials.horizon.iloc[0])  # the bundled table's optimum at that horizon
     assert (trials.optimum == benchmarks.optimum("GridSmall", horizon).value).all()
     assert (tmp_path / "iterations.csv").exists()
+    # every run records the model's upper bound and prints the gap to it
+    bound = upper_bound(DPOMDP(instance="GridSmall", horizon=horizon).model,
+                        horizon, 1.0).value
+    assert (trials.upper_bound == bound).all()
+    assert (trials.best_fitness <= bound).all()
+    assert f"upper bound {bound:.6g} (from the model): gap " in result.stdout
     if "optimizer=brute_force" in overrides:
         assert trials.best_fitness.iloc[0] == pytest.approx(
             benchmarks.optimum("GridSmall", 2).value, abs=1e-6

@@ -279,7 +279,13 @@ def test_the_memory_estimate_holds_one_infinite_horizon_chain():
     )
 
 
-def test_the_fitness_bound_of_an_infinite_horizon_is_the_geometric_sum():
+def test_the_fitness_bound_of_an_infinite_horizon_is_the_upper_bound():
+    """Exact evaluation: the model's upper bound (well below the geometric sum
+    sum_t gamma^t max R = 200); Monte-Carlo: the geometric sum."""
     problem = DPOMDP(instance="dectiger", horizon="inf", discount=0.9)
-    assert problem.fitness_bound == pytest.approx(10 * problem.model.R.max())
-    assert problem.fitness_bound >= 13.4486  # the periodic controller's value
+    assert problem.fitness_bound == problem.upper_bound
+    assert 13.4486 <= problem.fitness_bound < 10 * problem.model.R.max()
+    sampled = DPOMDP(instance="dectiger", horizon=30, discount=0.9,
+                     evaluation="montecarlo")
+    assert sampled.fitness_bound == pytest.approx(
+        sum(0.9**t for t in range(30)) * sampled.model.R.max())

@@ -132,6 +132,9 @@ def test_problems_declare_the_most_a_policy_can_score():
     assert exact.fitness_bound == pytest.approx(5.190812)  # the published optimum
     sampled = DPOMDP(instance="dectiger", horizon=3, evaluation="montecarlo")
     assert sampled.fitness_bound == pytest.approx(3 * sampled.model.R.max())
+    unpublished = DPOMDP(instance="dectiger", horizon=11)  # no optimum: the bound's
+    assert unpublished.fitness_bound == unpublished.upper_bound
+    assert 15.184 < unpublished.fitness_bound < 11 * unpublished.model.R.max()
 
 
 def _trials_csv(path: Path, **columns) -> Path:

@@ -20,6 +20,20 @@ def test_plateaus_are_counted_and_the_optimum_named():
     assert "results: out/run" in text and "decpomdp-pso-report figures out/run" in text
 
 
+def test_the_gaps_to_the_optimum_and_the_upper_bound_are_printed():
+    best = np.array([9.0, 8.0, 10.0])
+    text = run_summary(best, n_trials=3, optimum=10.0, upper_bound=12.5,
+                       out_dir=Path("r"))
+    assert ("known optimum 10: reached by 1 of 3; gap 0.000% (best trial), "
+            "10.000% (median)") in text
+    assert ("upper bound 12.5 (from the model): gap 20.000% (best trial), "
+            "28.000% (median)") in text
+    # gaps are relative to max(|reference|, 1), as in the leaderboard
+    small = run_summary(np.array([-0.5]), n_trials=1, optimum=None, upper_bound=0.0,
+                        out_dir=Path("r"))
+    assert "upper bound 0 (from the model): gap 50.000% (best trial)" in small
+
+
 def test_many_values_give_statistics():
     best = np.linspace(1.0, 2.0, 20)
     text = run_summary(best, n_trials=20, optimum=None, out_dir=Path("r"))

@@ -31,6 +31,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 import scipy.sparse as sp
 
+from pso_decpomdp.rundir import limits
+
 if TYPE_CHECKING:
     from pso_decpomdp.dpomdp.model import TabularDecPOMDP
 
@@ -149,6 +151,9 @@ class BoundArrays:
     @classmethod
     def of(cls, model: TabularDecPOMDP) -> BoundArrays:
         S, JA, JO = model.n_states, model.n_joint_actions, model.n_joint_observations
+        # (transition entry, joint observation) products, three arrays of them
+        limits.check_size("the upper bound's observation-transition table",
+                          24.0 * model.T.nnz * JO)
         T = model.T.tocoo()
         a, s = np.divmod(T.row, S)  # row a * S + s
         s_next, p = T.col, T.data

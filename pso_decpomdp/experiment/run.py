@@ -189,7 +189,8 @@ def _run_trials(
             len(best), best.mean(), best.std(), best.max(),
         )
     print(run_summary(best, n_trials=len(results), out_dir=out_dir,
-                      optimum=problem.known_optimum), flush=True)
+                      optimum=problem.known_optimum,
+                      upper_bound=problem.upper_bound), flush=True)
     if failed:
         raise TrialsFailed(
             f"{len(failed)} of {len(kept)} trials failed (first: trial "

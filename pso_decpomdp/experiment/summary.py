@@ -31,17 +31,28 @@ def _distribution(best: np.ndarray) -> list[str]:
     return [line]
 
 
+def _gaps(best: np.ndarray, reference: float) -> str:
+    """The best and the median trial's gap to ``reference``, relative as in the
+    leaderboard: (reference - value) / max(|reference|, 1)."""
+    scale = max(abs(reference), 1.0)
+    gap = [(reference - v) / scale for v in (best.max(), np.median(best))]
+    return f"gap {gap[0]:.3%} (best trial), {gap[1]:.3%} (median)"
+
+
 def run_summary(
     best: np.ndarray,
     *,
     n_trials: int,
     optimum: float | None,
     out_dir: Path,
+    upper_bound: float | None = None,
 ) -> str:
-    """Final fitness of the finished trials, the known optimum, the files, the figures.
+    """Final fitness of the finished trials, the known optimum and the upper bound
+    with the gaps to them, the files, the figures.
 
     ``best`` holds the best fitness of every trial that finished (failed ones are
-    left out and counted); ``optimum`` is the published or proven optimum, if known.
+    left out and counted); ``optimum`` is the published or proven optimum, if known;
+    ``upper_bound`` one computed from the model (no policy scores more).
     """
     best = np.asarray(best, dtype=np.float64)
     lines = [f"final fitness of {best.size} of {n_trials} trials:"]
@@ -49,9 +60,11 @@ def run_summary(
         lines += _distribution(best)
     if optimum is not None and np.isfinite(optimum):
         reached = sum(reaches_optimum(v, optimum) for v in best)
-        lines.append(
-            f"  known optimum {optimum:g}: reached by {reached} of {best.size}"
-        )
+        line = f"  known optimum {optimum:g}: reached by {reached} of {best.size}"
+        lines.append(line + (f"; {_gaps(best, optimum)}" if best.size else ""))
+    if upper_bound is not None and np.isfinite(upper_bound):
+        line = f"  upper bound {upper_bound:.6g} (from the model)"
+        lines.append(line + (f": {_gaps(best, upper_bound)}" if best.size else ""))
     lines.append(f"results: {out_dir}")
     # Shell-quoted, so the line can be pasted whatever the path holds (spaces, $);
     # make's RUN= splits at spaces, so it is offered only for a plain path.

@@ -22,6 +22,8 @@ def write_results(
     frames = results_frames(results, labels, seed)
     bound = problem.fitness_bound  # the report refuses values above
     frames["trials"]["fitness_bound"] = np.nan if bound is None else float(bound)
+    upper = problem.upper_bound  # from the model (finite Dec-POMDPs)
+    frames["trials"]["upper_bound"] = np.nan if upper is None else float(upper)
     for name, frame in frames.items():
         atomic_write_csv(frame, out_dir / f"{name}.csv")
     layout = problem.layout()  # obstacles and starts, for the path figures

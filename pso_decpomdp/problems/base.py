@@ -41,6 +41,9 @@ class Problem:
             end-of-run summary; None when there is none.
         fitness_bound: no policy scores more (a stored or reported value above it
             is refused: an evaluator bug or a forged file); None when none is known.
+        upper_bound: a bound computed from the model (finite Dec-POMDPs,
+            ``dpomdp/bounds.py``), recorded in trials.csv and the summary; None
+            where there is none.
         draws_paths: it has ``paths``: positions of the agents under one joint
             policy, recorded at ``record_iterations`` into paths.csv.
         display_name: the name in tables and figures ("" : the config option's).
@@ -54,6 +57,7 @@ class Problem:
     gamma: float = 1.0
     known_optimum: float | None = None
     fitness_bound: float | None = None
+    upper_bound: float | None = None
     draws_paths: ClassVar[bool] = False
     display_name: ClassVar[str] = ""
 

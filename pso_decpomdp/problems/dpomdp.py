@@ -37,6 +37,7 @@ from pso_decpomdp.problems.base import Problem, policy_form
 from pso_decpomdp.rundir import limits
 
 if TYPE_CHECKING:  # the evaluators bring the compiled kernels: imported when used
+    from pso_decpomdp.dpomdp.bounds import UpperBound
     from pso_decpomdp.dpomdp.evaluation.evaluator import Evaluator
     from pso_decpomdp.dpomdp.evaluation.fsc import FSCEvaluator
 
@@ -270,13 +271,33 @@ class FiniteDecPOMDP(Problem):
         known = self.optimum
         return None if known is None else known.value
 
+    @cached_property
+    def bounds(self) -> UpperBound | None:
+        """The model's upper bounds at this horizon and gamma (``dpomdp/bounds.py``),
+        or None where the model is too large for them (logged)."""
+        from pso_decpomdp.dpomdp.bounds import upper_bound
+
+        try:
+            return upper_bound(self.model, self.horizon, self.gamma)
+        except limits.SizeError as err:
+            log.warning("%s: no upper bound: %s", self.name, err)
+            return None
+
+    @property
+    def upper_bound(self) -> float | None:
+        """No joint policy's expected return is above it (the tightest bound)."""
+        return None if self.bounds is None else self.bounds.value
+
     @property
     def fitness_bound(self) -> float:
-        """No policy scores more: the published optimum (exact evaluation), else
-        sum_t gamma^t max R, which no sampled episode exceeds either."""
+        """No policy scores more: the published optimum or the upper bound (exact
+        evaluation), else sum_t gamma^t max R, which no sampled episode exceeds
+        either."""
         known = self.known_optimum
         if known is not None and self.evaluation == "exact":
             return known
+        if self.evaluation == "exact" and self.upper_bound is not None:
+            return self.upper_bound
         if math.isinf(self.horizon):
             steps = 1.0 / (1.0 - self.gamma)  # gamma < 1 there
         else:
