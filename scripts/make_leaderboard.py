@@ -1,6 +1,6 @@
 """Run the benchmark leaderboard and write its report: ``make leaderboard``.
 
-    python scripts/make_leaderboard.py [size=default|quick] [--results DIR]
+    python scripts/make_leaderboard.py [size=default|long|quick] [--results DIR]
         [--out reports/leaderboard] [--launcher joblib|slurm] [--hydra KEY=VALUE ...]
         [--report-only]
 
@@ -8,8 +8,9 @@ The study is conf/leaderboard/<size>.yaml. Its results go to outputs/leaderboard
 <size>/ (fixed, so running again resumes a killed study: finished trials are
 reloaded, not recomputed); one Hydra multirun per (searcher, budget) with the joblib
 launcher (``--launcher slurm``: the same jobs as SLURM array jobs through submitit).
-Then the report goes to ``--out``; the repository's own report (reports/leaderboard,
-size=default) also refreshes the summary in docs/leaderboard.md and the headline in
+Then the report goes to ``--out``; the repository's own reports are
+reports/leaderboard (size=default) and reports/leaderboard-long (size=long); the
+first also refreshes the summary in docs/leaderboard.md and the headline in
 README.md. Relative paths are taken from the current directory. Bad input ends with
 one line and exit status 2, before anything is written; ``--out`` is replaced only if
 it holds nothing but an earlier report (pso_decpomdp/leaderboard/output.py).
@@ -56,7 +57,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument(
         "--out",
         type=Path,
-        help="default reports/leaderboard (size=default) or <results>/report",
+        help="default reports/leaderboard (size=default), reports/leaderboard-long "
+        "(size=long) or <results>/report",
     )
     ap.add_argument("--launcher", choices=LAUNCHERS, default="joblib")
     ap.add_argument(
@@ -96,11 +98,15 @@ def main(argv: list[str] | None = None) -> int:
             else REPO / "outputs" / "leaderboard" / size
         )
         default_report = size == "default" and args.results is None
+        # The studies with a report of their own in the repository.
+        committed = {"default": "leaderboard", "long": "leaderboard-long"}
         out = (
             args.out.absolute()
             if args.out
             else (
-                REPO / "reports" / "leaderboard" if default_report else root / "report"
+                REPO / "reports" / committed[size]
+                if size in committed and args.results is None
+                else root / "report"
             )
         )
         study = load_study(study_path(size))

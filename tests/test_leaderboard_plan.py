@@ -253,3 +253,45 @@ def test_default_study_runs_the_planners_at_their_own_budgets_and_five_trials_at
     jesp = next(s for s in study.searchers if s.name == "jesp")
     args = multirun_overrides(plan, jesp, 100_000, Path("/tmp/lb"), [])
     assert "n_particles=500" in args and "iterations=200" in args
+
+
+def test_an_optional_searcher_that_is_not_registered_is_skipped_in_one_line(
+        tmp_path, capsys):
+    path = study_file(tmp_path, **{"searchers.0.optimizer": "annealing",
+                                   "searchers.0.optional": True})
+    study = load_study(path)
+    assert "pso" not in [s.name for s in study.searchers]
+    err = capsys.readouterr().err.strip()
+    assert err == ("quick.yaml: searchers.pso skipped: optimizer=annealing is not "
+                   "registered (no conf/optimizer/annealing.yaml)")
+
+
+def test_long_study_measures_every_cell_against_an_optimum_or_the_upper_bound():
+    """The long cells: published optima where known, else the model's upper bound;
+    no cell fixes the planners' node count."""
+    import math
+
+    from pso_decpomdp import benchmarks
+    from pso_decpomdp.dpomdp.bounds import upper_bound
+    from pso_decpomdp.dpomdp.parser import load_dpomdp
+
+    plan = make_plan(load_study(study_path("long")))
+    cells = {c.name: c for c in plan.cells}
+    assert len(cells) == 18
+    bounded = {n for n, c in cells.items() if c.optimum_kind == "upper_bound"}
+    assert bounded == {"boxPushingUAI07-h10", "Mars-inf", "boxPushingUAI07-inf",
+                       "recycling-inf", "GridSmall-inf", "broadcastChannel-inf",
+                       "dectiger-inf"}
+    for name, cell in cells.items():
+        assert not any(o.startswith("policy.nodes") for o in cell.overrides)
+        gamma = 0.9 if math.isinf(cell.horizon) else 1.0
+        if name in bounded:
+            model = load_dpomdp(benchmarks.instance_path(cell.instance))
+            assert cell.optimum == upper_bound(model, cell.horizon, gamma).value
+            assert "upper bound from the model" in cell.source
+        else:
+            assert cell.optimum == benchmarks.optimum(
+                cell.instance, cell.horizon).value
+    planners = {s.name: s for s in plan.study.searchers}
+    assert planners["fsc_ascent"].budgets == [1000]
+    assert not any("nodes" in o for s in planners.values() for o in s.overrides)

@@ -325,6 +325,33 @@ def test_goal_table_and_stuck_trials(tmp_path):
     assert (out / "goal.csv").is_file() and (out / "stuck.csv").is_file()
 
 
+def test_cells_without_an_optimum_are_measured_against_the_upper_bound(tmp_path):
+    """A named cell of a bundled instance with no published optimum carries the
+    model's upper bound (the plan's optimum_kind upper_bound): the heat map, the
+    gaps and the goal table measure against it and say so."""
+    bound = 9.27101896739818
+    values = {("b", "fsc_ascent"): [9.15, 9.1, 9.2], ("b", "random"): [8.0] * 3}
+    root = write_study(tmp_path / "study", values, optimum=bound)
+    plan = json.loads((root / "plan.json").read_text())
+    plan["cells"][0] |= {"optimum_kind": "upper_bound", "instance": "broadcastChannel",
+                         "horizon": None}
+    (root / "plan.json").write_text(json.dumps(plan))
+    result = tables(load_leaderboard(root))
+    from pso_decpomdp.report.leaderboard.tables import reference_gaps
+
+    gaps = reference_gaps(result["summary"])
+    assert set(gaps["reference_kind"]) == {"upper_bound"}
+    assert set(gaps["reference"]) == {bound}
+    goal = result["goal"].set_index("searcher")
+    assert goal.loc["fsc_ascent", "optimum_kind"] == "upper_bound"
+    assert goal.loc["fsc_ascent", "gap_of_median"] == pytest.approx(bound - 9.15)
+    out = tmp_path / "report"
+    write_leaderboard(root, out)
+    text = (out / "README.md").read_text()
+    assert "| b | ≤ 9.271019 |" in text
+    assert "≤: no optimum is published, the reference is the upper bound" in text
+
+
 def test_a_missing_or_broken_plan_is_named(tmp_path):
     with pytest.raises(ResultsError, match="plan.json: file not found"):
         load_leaderboard(tmp_path)

@@ -162,6 +162,21 @@ def finite_cells(study: Study) -> list[PlannedCell]:
     return cells
 
 
+def model_bound(instance: str, horizon: float, discount: str) -> tuple[float, str]:
+    """(upper bound, its source) of a bundled instance at ``horizon`` and
+    ``problem.discount`` (one, file or a number), from dpomdp/bounds.py."""
+    from pso_decpomdp.dpomdp.bounds import upper_bound
+    from pso_decpomdp.dpomdp.parser import load_dpomdp
+    from pso_decpomdp.problems.dpomdp import parse_discount
+
+    model = load_dpomdp(benchmarks.instance_path(instance))
+    bound = upper_bound(model, horizon, parse_discount(discount, model.discount))
+    return bound.value, (
+        "upper bound from the model (centralized belief tree of depth "
+        f"{bound.depth} over the fast informed bound, dpomdp/bounds.py)"
+    )
+
+
 def declared_optimum(problem: str) -> float | None:
     """The ``known_optimum`` a problem class declares for every instance (None when it
     has none, or when it depends on the instance: finite models)."""
@@ -173,7 +188,7 @@ def named_cells(study: Study) -> list[PlannedCell]:
     cells = []
     for c in study.cells:
         instance = horizon = problem = None
-        discount = 1.0
+        discount, discount_text = 1.0, "one"
         optimum = c.optimum
         source = c.source
         for item in c.overrides:
@@ -184,18 +199,25 @@ def named_cells(study: Study) -> list[PlannedCell]:
                 instance = value
             elif key == "problem.horizon":
                 horizon = parse_horizon(yaml.safe_load(value))
-            elif key == "problem.discount" and value not in ("one", "file"):
-                discount = float(value)
+            elif key == "problem.discount":
+                discount_text = value
+                if value not in ("one", "file"):
+                    discount = float(value)
+        kind = c.optimum_kind
         if optimum is None and instance is not None and horizon is not None:
             known = benchmarks.optimum(instance, horizon, discount)
             if known is not None:
                 optimum, source = known.value, known.source
+            elif instance in benchmarks.instances():
+                # none published: the gaps are to the bound computed from the model
+                optimum, source = model_bound(instance, horizon, discount_text)
+                kind = "upper_bound"
         if optimum is None and problem is not None and instance is horizon is None:
             optimum = declared_optimum(problem)  # e.g. the paper's Tiger: 144
         cells.append(
             PlannedCell(
                 name=c.name, overrides=list(c.overrides), policies=list(c.policies),
-                optimum=optimum, optimum_kind=c.optimum_kind, source=source,
+                optimum=optimum, optimum_kind=kind, source=source,
                 instance=instance, horizon=horizon, max_budget=c.max_budget,
             )
         )

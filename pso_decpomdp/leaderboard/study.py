@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 import re
+import sys
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -92,6 +93,10 @@ class Searcher:
     max_belief_cells: str | None = None  # a number: DP best responses (DP-JESP-like)
     overrides: list[str] = field(default_factory=list)
     search_space: dict[str, str] = field(default_factory=dict)  # Optuna sweeper syntax
+    # A searcher still being built elsewhere: where its optimizer is not registered
+    # the study runs without it, saying so in one line (any other unknown name is
+    # refused).
+    optional: bool = False
 
 
 @dataclass
@@ -171,8 +176,19 @@ def load_study(path: Path) -> Study:
     if study.registered:
         listed = {s.name for s in study.searchers}
         study.searchers += [s for s in registered_searchers() if s.name not in listed]
+    study.searchers = [s for s in study.searchers if not _skipped(s, path)]
     check_study(study, path)
     return study
+
+
+def _skipped(searcher: Searcher, path: Path) -> bool:
+    """An optional searcher whose optimizer is not registered: say so, skip it."""
+    if not searcher.optional or searcher.optimizer in _options("optimizer"):
+        return False
+    print(f"{path.name}: searchers.{searcher.name} skipped: optimizer="
+          f"{searcher.optimizer} is not registered (no conf/optimizer/"
+          f"{searcher.optimizer}.yaml)", file=sys.stderr)
+    return True
 
 
 def registered_searchers() -> list[Searcher]:

@@ -193,7 +193,8 @@ def goal_markdown(goal: pd.DataFrame, counts: pd.DataFrame, n_cells: int) -> str
     ]
     for cell, part in goal.groupby("cell", sort=False):
         by = {r.searcher: r for r in part.itertuples(index=False)}
-        row = [cell, _num(part["optimum"].iloc[0], 7)]
+        bound = part["optimum_kind"].iloc[0] == "upper_bound"
+        row = [cell, ("≤ " if bound else "") + _num(part["optimum"].iloc[0], 7)]
         for s in order:
             r = by.get(s)
             if r is None:
@@ -212,7 +213,9 @@ def goal_markdown(goal: pd.DataFrame, counts: pd.DataFrame, n_cells: int) -> str
     best = counts.iloc[0]
     blind = counts[~counts["uses_model"]]
     text = (
-        f"Share of trials at the published optimum on the {n_cells} finite cells, "
+        f"Share of trials at the published optimum on the {n_cells} finite cells "
+        "(≤: no optimum is published, the reference is the upper bound computed "
+        "from the model, which a trial reaches only where the bound is tight), "
         "each searcher at its largest budget (evaluated policies; DP-JESP: best "
         "responses); bold: the median trial is at the optimum; in brackets the "
         "median's gap where it is not. Best single method: "

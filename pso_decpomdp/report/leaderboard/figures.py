@@ -62,19 +62,18 @@ def plot_heatmap(board: Leaderboard, summary: pd.DataFrame) -> plt.Figure:
     gap of 100% or more), so a large gap never looks small; each square prints the
     gap and the normalized score (0 = random search's mean, 1 = the optimum; "opt"
     where random search is at the optimum too, "–" where the score is undefined).
-    The reference is the optimum (or upper bound) where one is known, else the best
-    value any searcher reached there (cells marked "*"). A blank is left where the
-    searcher did not run; tuning cells are marked with a dagger.
+    The reference is the optimum where one is known, else an upper bound (cells
+    marked "≤"), else the best value any searcher reached there (cells marked "*").
+    A blank is left where the searcher did not run; tuning cells are marked with a
+    dagger.
     """
     gaps = reference_gaps(summary).set_index(["cell", "budget", "searcher"])
     scores = summary
     cells, searchers, budgets = board.cells, board.searchers, board.budgets
     tuning = set(board.plan.get("tuning_cells", []))
     ran = board.trials.groupby(["cell", "budget", "searcher"]).size()
-    best_known = {
-        cell for (cell, _, _), kind in gaps["reference_kind"].items()
-        if kind == "best known"
-    }
+    kinds = {cell: kind for (cell, _, _), kind in gaps["reference_kind"].items()}
+    marks = {"best known": " *", "upper_bound": " ≤"}
     with plt.rc_context(style.RC):
         fig, axes = plt.subplots(
             1, len(budgets), figsize=(1.2 + 0.85 * len(searchers) * len(budgets) + 2.2,
@@ -120,12 +119,13 @@ def plot_heatmap(board: Leaderboard, summary: pd.DataFrame) -> plt.Figure:
             ax.tick_params(length=0)
         axes[0][0].set_yticks(
             range(len(cells)),
-            [c + (" *" if c in best_known else "") + (" †" if c in tuning else "")
+            [c + marks.get(kinds.get(c), "") + (" †" if c in tuning else "")
              for c in cells],
         )
         bar = fig.colorbar(image, ax=axes[0].tolist(), fraction=0.04, pad=0.02)
         bar.set_ticks([0.0, 1 / 3, 2 / 3, 1.0], labels=["≥100%", "1%", "0.01%", "0"])
-        bar.set_label("gap of the mean to the optimum\n(* to the best known value)")
+        bar.set_label("gap of the mean to the optimum\n(≤ to the upper bound, "
+                      "* to the best known value)")
     return fig
 
 

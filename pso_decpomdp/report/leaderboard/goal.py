@@ -1,8 +1,9 @@
 """The goal table and the stuck trials: does each searcher use its whole budget?
 
-- ``goal_table``: on every finite cell with a published optimum (the study's
-  ``finite`` rule), each searcher at its largest budget (the study's largest, or a
-  planner's own): the share of trials at the optimum, the median and its gap. One
+- ``goal_table``: on every finite Dec-POMDP cell with a published optimum, or
+  where none is published the model's upper bound, each searcher at its largest
+  budget (the study's largest, or a planner's own): the share of trials at the
+  optimum, the median and its gap. One
   method reaching the optimum in the median trial on every cell is the goal; the
   count per searcher is ``goal_counts``, black-box searchers (no model) apart.
 - ``stuck_trials``: trials at the study's largest budget that missed the optimum,
@@ -27,6 +28,7 @@ from pso_decpomdp.report.leaderboard.results import Leaderboard
 GOAL_COLUMNS = [
     "cell",
     "optimum",
+    "optimum_kind",
     "searcher",
     "budget",
     "uses_model",
@@ -58,14 +60,17 @@ def uses_model(board: Leaderboard, searcher: str) -> bool:
 
 
 def goal_cells(board: Leaderboard) -> list[str]:
-    """The finite cells (the study's ``finite`` rule) with a published optimum."""
-    return [
-        c["name"]
-        for c in board.plan["cells"]
-        if c.get("work") is not None
-        and c.get("optimum") is not None
-        and c.get("optimum_kind", "optimum") == "optimum"
-    ]
+    """The finite Dec-POMDP cells with a reference value: a published optimum or,
+    where none is published, the model's upper bound (the plan's ``optimum_kind``
+    says which)."""
+    def counted(c: dict) -> bool:
+        if c.get("optimum") is None:
+            return False
+        if c.get("work") is not None:  # a cell of the finite rule
+            return c.get("optimum_kind", "optimum") == "optimum"
+        return c.get("instance") is not None  # a named cell of a bundled instance
+
+    return [c["name"] for c in board.plan["cells"] if counted(c)]
 
 
 def goal_budgets(board: Leaderboard, summary: pd.DataFrame) -> dict[str, int]:
@@ -96,6 +101,7 @@ def goal_table(board: Leaderboard, summary: pd.DataFrame) -> pd.DataFrame:
                 {
                     "cell": r.cell,
                     "optimum": r.optimum,
+                    "optimum_kind": r.optimum_kind,
                     "searcher": searcher,
                     "budget": budget,
                     "uses_model": model,

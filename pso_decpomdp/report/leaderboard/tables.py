@@ -35,6 +35,7 @@ SUMMARY_COLUMNS = [
     "best",
     "share_at_optimum",
     "optimum",
+    "optimum_kind",
     "abs_gap_of_mean",
     "rel_gap_of_mean",
     "median_rel_gap",
@@ -71,6 +72,8 @@ def cell_summary(trials: pd.DataFrame) -> pd.DataFrame:
                 if n and np.isfinite(optimum)
                 else np.nan,
                 "optimum": optimum,
+                "optimum_kind": part["optimum_kind"].iloc[0]
+                if "optimum_kind" in part else "optimum",
                 "abs_gap_of_mean": optimum - mean,
                 "rel_gap_of_mean": (optimum - mean) / scale,
                 "median_rel_gap": ok["rel_gap"].median() if n else np.nan,
@@ -136,13 +139,15 @@ def best_and_tests(trials: pd.DataFrame, summary: pd.DataFrame) -> pd.DataFrame:
 
 def reference_gaps(summary: pd.DataFrame) -> pd.DataFrame:
     """``summary`` keys with the gap of the mean to the cell's reference value:
-    ``reference`` = the optimum (or upper bound) where one is known, else the best
-    final value any searcher reached on the cell (``reference_kind`` "best known");
+    ``reference`` = the optimum or the upper bound where one is known
+    (``reference_kind`` "optimum" or "upper_bound"), else the best final value any
+    searcher reached on the cell ("best known");
     ``rel_gap_to_reference`` = (reference - mean) / max(|reference|, 1)."""
     rows = []
     for cell, part in summary.groupby("cell", sort=False):
         optimum = float(part["optimum"].iloc[0])
         known = np.isfinite(optimum)
+        kind = str(part["optimum_kind"].iloc[0]) if known else "best known"
         best = part["best"].to_numpy(np.float64)
         reference = optimum if known else (
             float(np.nanmax(best)) if np.isfinite(best).any() else np.nan
@@ -152,7 +157,7 @@ def reference_gaps(summary: pd.DataFrame) -> pd.DataFrame:
             rows.append({
                 "cell": cell, "budget": row.budget, "searcher": row.searcher,
                 "reference": reference,
-                "reference_kind": "optimum" if known else "best known",
+                "reference_kind": kind,
                 "rel_gap_to_reference": (reference - row.mean) / scale,
             })
     return pd.DataFrame(rows, columns=[
