@@ -147,7 +147,8 @@ def reference_gaps(summary: pd.DataFrame) -> pd.DataFrame:
     for cell, part in summary.groupby("cell", sort=False):
         optimum = float(part["optimum"].iloc[0])
         known = np.isfinite(optimum)
-        kind = str(part["optimum_kind"].iloc[0]) if known else "best known"
+        kind = ("best known" if not known else str(part["optimum_kind"].iloc[0])
+                if "optimum_kind" in part else "optimum")
         best = part["best"].to_numpy(np.float64)
         reference = optimum if known else (
             float(np.nanmax(best)) if np.isfinite(best).any() else np.nan
