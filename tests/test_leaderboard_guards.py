@@ -208,8 +208,8 @@ def test_a_study_that_is_not_utf8_is_one_line(tmp_path):
 @pytest.mark.parametrize("size", ["../../conf/tune", "../leaderboard/quick", "/etc/x",
                                   "Quick"])
 def test_size_is_a_name_of_conf_leaderboard_only(size):
-    with pytest.raises(StudyError, match=f"size={size}: no study .*known: default, long, "
-                       "quick"):
+    with pytest.raises(StudyError, match=f"size={size}: no study .*known: default, "
+                       "long, quick"):
         study_path(size)
 
 

@@ -16,39 +16,42 @@ def _tables(model):
         model.n_joint_observations
 
 
-def mdp_q_reference(model, steps: int, discount: float) -> np.ndarray:
-    """Q_MDP with ``steps`` steps to go, (S, JA), by loops."""
-    T, _, R, S, JA, _ = _tables(model)
+def _backed_up(model, steps: int, discount: float, future) -> np.ndarray:
+    """``steps`` backups Q(s, a) <- R(s, a) + gamma future(Q, s, a) from Q = 0."""
+    _, _, R, S, JA, _ = _tables(model)
     Q = np.zeros((S, JA))
     for _ in range(steps):
         new = np.zeros((S, JA))
         for s in range(S):
             for a in range(JA):
-                future = 0.0
-                for s2 in range(S):
-                    future += T[a, s, s2] * max(Q[s2, b] for b in range(JA))
-                new[s, a] = R[s, a] + discount * future
+                new[s, a] = R[s, a] + discount * future(Q, s, a)
         Q = new
     return Q
+
+
+def mdp_q_reference(model, steps: int, discount: float) -> np.ndarray:
+    """Q_MDP with ``steps`` steps to go, (S, JA): sum_s' T max_a' Q(s', a')."""
+    T, _, _, S, JA, _ = _tables(model)
+
+    def future(Q, s, a):
+        return sum(T[a, s, s2] * max(Q[s2, b] for b in range(JA)) for s2 in range(S))
+
+    return _backed_up(model, steps, discount, future)
 
 
 def fib_q_reference(model, steps: int, discount: float) -> np.ndarray:
-    """Q_FIB with ``steps`` steps to go, (S, JA), by loops."""
-    T, O, R, S, JA, JO = _tables(model)
-    Q = np.zeros((S, JA))
-    for _ in range(steps):
-        new = np.zeros((S, JA))
-        for s in range(S):
-            for a in range(JA):
-                future = 0.0
-                for o in range(JO):
-                    future += max(
-                        sum(T[a, s, s2] * O[a, s2, o] * Q[s2, b] for s2 in range(S))
-                        for b in range(JA)
-                    )
-                new[s, a] = R[s, a] + discount * future
-        Q = new
-    return Q
+    """Q_FIB with ``steps`` steps to go, (S, JA):
+    sum_o max_a' sum_s' T O Q(s', a')."""
+    T, O, _, S, JA, JO = _tables(model)
+
+    def future(Q, s, a):
+        return sum(
+            max(sum(T[a, s, s2] * O[a, s2, o] * Q[s2, b] for s2 in range(S))
+                for b in range(JA))
+            for o in range(JO)
+        )
+
+    return _backed_up(model, steps, discount, future)
 
 
 def tree_value_reference(
