@@ -31,7 +31,9 @@ FILLED_IN = {
         "n_agents", "n_inputs", "n_outputs", "n_histories", "n_actions",
         "n_observations",
     },
-    "optimizer": {"n_particles", "table_shapes", "model", "horizon", "discount"},
+    "optimizer": {
+        "n_particles", "table_shapes", "model", "horizon", "discount", "policy"
+    },
     "problem": set(),
 }
 
@@ -104,7 +106,8 @@ def _as_lists(value: Any) -> Any:
 @dataclass
 class RunConfig:
     """Top-level run options; the budget per trial is ``evaluations`` policies, or
-    ``n_particles x iterations`` when it is null (cli.trial_budget)."""
+    ``n_particles x iterations`` when it is null (validate.trial_budget, which
+    setup.make_setup calls)."""
 
     problem: Any = MISSING
     policy: Any = MISSING
