@@ -133,6 +133,8 @@ def test_report_lists_every_bundled_benchmark(capsys):
     )
     assert row.discount == 0.9
     assert "h4 2.241577" in row["published optima (γ = 1)"]
+    # the belief tree over the FIB of the shared-observation POMDP (dpomdp/bounds.py)
+    assert row["upper bound (γ = 0.9, h = inf)"] == pytest.approx(8.329724, abs=1e-6)
     fire = table.set_index("instance").loc[
         "fireFighting_2_3_3", "published optima (γ = 1)"
     ]

@@ -18,8 +18,8 @@ def result_frames(problem, results: list, labels: dict, seed: int) -> dict:
     frames = results_frames(results, labels, seed)
     bound = problem.fitness_bound  # the report refuses values above
     frames["trials"]["fitness_bound"] = np.nan if bound is None else float(bound)
-    upper = problem.upper_bound  # from the model (finite Dec-POMDPs)
-    frames["trials"]["upper_bound"] = np.nan if upper is None else float(upper)
+    if problem.upper_bound is not None:  # from the model (finite Dec-POMDPs)
+        frames["trials"]["upper_bound"] = float(problem.upper_bound)
     return frames
 
 
