@@ -102,6 +102,14 @@ def test_the_usage_table_lists_every_registered_option(group):
     assert _table_options("usage.md", f"{group}=") == set(registry.options(group))
 
 
+def test_the_design_names_every_registered_searcher():
+    from pso_decpomdp import registry
+
+    text = (ROOT / "docs" / "design.md").read_text(encoding="utf-8")
+    named = set(re.findall(r"`optimizer=(\w+)`", text))
+    assert named == set(registry.options("optimizer"))
+
+
 def test_the_searchers_page_has_a_row_per_registered_searcher():
     from pso_decpomdp import registry
 
