@@ -321,13 +321,14 @@ def test_the_docs_page_shows_the_done_when_commands():
             "problem.env=mpe2.simple_adversary_v3",
             "problem.env mpe2.simple_adversary_v3",
         ),
-        ("problem.env=no_such_module_zoo", "no module named"),
+        ("problem.env=no_such_module_zoo", "problem.cooperative must be true for"),
+        ("problem.env=no_such_module_zoo problem.cooperative=true", "no module named"),
         ("problem.backend=fast", "problem.backend must be one of"),
     ],
 )
 def test_the_command_refuses_with_a_config_error(override, message):
     with pytest.raises(ConfigError, match=re.escape(message)):
-        build(composed(["problem=pettingzoo", override]))
+        build(composed(["problem=pettingzoo", *override.split()]))
 
 
 def test_the_leaderboard_has_a_simple_spread_cell():

@@ -6,7 +6,7 @@ problems/base.py) before the policy and the optimizer are built.
 
 from __future__ import annotations
 
-from hydra.utils import get_class, instantiate
+from hydra.utils import get_class
 from omegaconf import DictConfig, OmegaConf
 
 from pso_decpomdp import registry
@@ -16,26 +16,48 @@ from pso_decpomdp.optimizers.restarts import RestartRule, with_restarts
 from pso_decpomdp.policies.base import TABLES, Policy
 from pso_decpomdp.problems.base import Problem, policy_form
 
+# Keys by which Hydra's instantiate would import, call or build what a value names.
+CALL_KEYS = frozenset({"_target_", "_args_", "_partial_", "_convert_", "_recursive_"})
 
-def _build(group: str, node: DictConfig, objects: dict | None = None, **extra):
-    """Instantiate one config group, turning a ValueError into one that names the group.
 
-    ``objects`` are passed to the constructor as they are (Hydra would try to turn a
-    dataclass such as the model into a config).
+def _build(group: str, node: DictConfig, contract: type, objects: dict | None = None,
+           **extra):
+    """One config group's object: the class its ``_target_`` names, checked to
+    inherit ``contract`` before it is called with the group's values as plain data
+    (a nested ``_target_`` is refused, never instantiated). A constructor's
+    ValueError becomes a ConfigError naming the group's key.
+
+    ``objects`` are passed to the constructor as they are (the model, a dataclass).
     """
+    cls = _class_of(group, node, contract)
+    options = OmegaConf.to_container(node, resolve=True)
+    options.pop("_target_")
+    _refuse_call_keys(options, group)
     try:
-        if objects:
-            return instantiate(node, _convert_="all", _partial_=True, **extra)(
-                **objects
-            )
-        return instantiate(node, _convert_="all", **extra)
-    except Exception as err:  # noqa: BLE001 (Hydra wraps every constructor error)
-        message = str(err.__cause__ or err)
+        return cls(**options, **extra, **(objects or {}))
+    except Exception as err:  # noqa: BLE001 (any constructor error is a refusal)
+        message = str(err)
         # Library messages start with the offending field: make it a full config key.
         key = message.split(" ", 1)[0].split("[", 1)[0]
         raise ConfigError(
             f"{group}.{message}" if key in node else f"{group}: {message}"
         ) from None
+
+
+def _refuse_call_keys(value, where: str) -> None:
+    """Values below a group's ``_target_`` are data: no key of Hydra's
+    instantiation syntax anywhere (``problem.env_kwargs.x._target_``)."""
+    if isinstance(value, dict):
+        for key, item in value.items():
+            if key in CALL_KEYS:
+                raise ConfigError(
+                    f"{where}.{key}: values below a config group's _target_ are "
+                    "plain data; nothing they name is imported or called"
+                )
+            _refuse_call_keys(item, f"{where}.{key}")
+    elif isinstance(value, list):
+        for i, item in enumerate(value):
+            _refuse_call_keys(item, f"{where}[{i}]")
 
 
 def build(cfg: DictConfig):
@@ -45,9 +67,7 @@ def build(cfg: DictConfig):
     problems/base.py) before the policy and the optimizer are built.
     """
     check_run_options(cfg)
-    problem = _build("problem", cfg.problem)
-    if not isinstance(problem, Problem):
-        raise ConfigError(_not_a("problem", type(problem), Problem))
+    problem = _build("problem", cfg.problem, Problem)
     policy_class = _class_of("policy", cfg.policy, Policy)
     optimizer_class = _class_of("optimizer", cfg.optimizer, Optimizer)
     try:
@@ -60,6 +80,7 @@ def build(cfg: DictConfig):
         raise ConfigError(_kind_mismatch(optimizer_class, kind))
     options = OmegaConf.to_container(cfg.policy, resolve=True)
     options.pop("_target_")
+    _refuse_call_keys(options, "policy")
     policy = _build_with(
         "policy", options, lambda: policy_class.for_problem(problem, **options)
     )
@@ -67,7 +88,7 @@ def build(cfg: DictConfig):
     node = OmegaConf.masked_copy(
         cfg.optimizer, [k for k in cfg.optimizer if k != "restart"]
     )
-    optimizer = _build("optimizer", node, objects, **options)
+    optimizer = _build("optimizer", node, Optimizer, objects, **options)
     restart = cfg.optimizer.get("restart")
     if restart is not None:
         rule = _build_with(

@@ -25,7 +25,9 @@ See docs/pettingzoo.md.
 from __future__ import annotations
 
 import importlib
+import importlib.util
 import math
+import sys
 from dataclasses import dataclass, field, fields
 from typing import Any, ClassVar
 
@@ -122,17 +124,29 @@ class Spaces:
         return actions
 
 
-def _import_env(name: str) -> Any:
-    if not isinstance(name, str) or not name:
+def check_env_name(name: Any) -> None:
+    """A dotted module path (``mpe2.simple_spread_v4``), checked as text."""
+    if not (isinstance(name, str) and name
+            and all(part.isidentifier() for part in name.split("."))):
         raise ValueError(f"env must be a module path such as mpe2.simple_spread_v4, "
                          f"got {name!r}")
-    try:
-        module = importlib.import_module(name)
-    except ModuleNotFoundError as err:
+
+
+def _import_env(name: str) -> Any:
+    """The module's ``parallel_env``; the module is found (``find_spec``) before it
+    is imported, and only once the name passed the cooperative check."""
+    found, missing = name in sys.modules, name  # imported already: nothing runs
+    if not found:
+        try:
+            found = importlib.util.find_spec(name) is not None
+        except ModuleNotFoundError as err:  # a parent package is missing
+            missing = err.name
+    if not found:
         hint = ""
-        if err.name in ("mpe2", "pettingzoo"):
+        if missing.split(".")[0] in ("mpe2", "pettingzoo"):
             hint = " (pip install 'decpomdp-pso[pettingzoo]')"
-        raise ValueError(f"env {name}: no module named {err.name!r}{hint}") from None
+        raise ValueError(f"env {name}: no module named {missing!r}{hint}")
+    module = importlib.import_module(name)
     make = getattr(module, "parallel_env", None)  # a foreign module's API, not ours
     if not callable(make):  # the CLI turns a ValueError into a one-line refusal
         raise ValueError(  # noqa: TRY004
@@ -190,8 +204,9 @@ class PettingZoo(Problem):
                 f"env_kwargs must be a mapping, got {self.env_kwargs!r}"
             )
         set_(self, "env_kwargs", dict(self.env_kwargs))
+        check_env_name(self.env)
+        self._check_cooperative()  # before anything is imported or built
         make = _import_env(self.env)
-        self._check_cooperative()
         try:
             env = make(**self.env_kwargs)
         except (TypeError, ValueError, AssertionError) as err:

@@ -16,12 +16,12 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
-import yaml
 
 from pso_decpomdp.report import build
 from pso_decpomdp.report.known import known
-from pso_decpomdp.report.loading import ResultsError, RunData, job_dirs, load_runs
+from pso_decpomdp.report.loading import RunData, job_dirs, load_runs
 from pso_decpomdp.report.markers import PAPER_HEADLINE, PAPER_NUMBERS
+from pso_decpomdp.report.snapshot import read_snapshot
 from pso_decpomdp.report.stats import compare, summarize
 
 PAPER_TIGER = {"share_optimum": 0.08, "share_plateaus": 0.60, "trials": 100}
@@ -29,14 +29,9 @@ PAPER_NAVIGATION = {"mean": 5.68, "std": 0.45, "best": 6.5, "trials": 100}
 
 
 def read_config(job: Path) -> dict[str, Any]:
-    """A job's composed config from Hydra's .hydra/config.yaml ({} if absent)."""
-    path = Path(job) / ".hydra" / "config.yaml"
-    if not path.is_file():
-        return {}
-    try:
-        return yaml.safe_load(path.read_text()) or {}
-    except yaml.YAMLError as err:
-        raise ResultsError(f"{path}: not valid YAML ({err})") from None
+    """A job's composed config snapshot as plain data ({} if absent; report/snapshot.py
+    refuses one that names anything to call)."""
+    return read_snapshot(job, required=False)
 
 
 def _settings(study_dir: Path) -> list[str]:

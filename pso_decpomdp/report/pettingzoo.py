@@ -1,7 +1,9 @@
 """Baselines and the episode figure of a problem=pettingzoo run.
 
-``decpomdp-pso-report pettingzoo RUN`` rebuilds the run's problem from its
-``.hydra/config.yaml`` and writes, into RUN:
+``decpomdp-pso-report pettingzoo RUN`` makes the run's problem again from its config
+snapshot, read as plain data (report/snapshot.py: the class is always PettingZoo, the
+environment one of MPE2's cooperative tasks, every keyword argument a scalar;
+nothing the snapshot names is imported or called), and writes, into RUN:
 
 - ``baselines.csv``: per trial, the held-out return (on that trial's held-out seeds,
   the ones its best policy was scored on) of the hand-written simple_spread heuristic
@@ -16,16 +18,19 @@ it again whenever episode.csv is there).
 
 from __future__ import annotations
 
+from dataclasses import fields
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
-from omegaconf import OmegaConf
 
+from pso_decpomdp.policies.mlp import MLPPolicy
 from pso_decpomdp.problems import spread_heuristic
+from pso_decpomdp.problems.pettingzoo import COOPERATIVE, PettingZoo
 from pso_decpomdp.report import style
 from pso_decpomdp.report.loading import ResultsError, read_finished_trials, read_table
+from pso_decpomdp.report.snapshot import SNAPSHOT, plain_scalars, read_snapshot, section
 from pso_decpomdp.report.style import plt
 from pso_decpomdp.rundir.io import atomic_write_csv
 
@@ -33,21 +38,48 @@ EPISODE_COLUMNS = ("env", "policy", "trial", "seed", "landmark", "index", "t", "
 RANDOM_SEED_KEY = 3  # the random-actions baseline's SeedSequence child (trial, 3)
 
 
-def rebuild(run_dir: Path):
-    """(problem, policy, config) of a run directory, from its config snapshot."""
-    from pso_decpomdp.experiment.cli import ConfigError, build
+PROBLEM_TARGET = f"{PettingZoo.__module__}.{PettingZoo.__qualname__}"
+POLICY_TARGET = f"{MLPPolicy.__module__}.{MLPPolicy.__qualname__}"
+# What the policy's config may set (the sizes come from the problem).
+POLICY_OPTIONS = ("hidden", "activation", "shared")
 
-    path = Path(run_dir) / ".hydra" / "config.yaml"
-    if not path.is_file():
-        raise ResultsError(f"{path}: file not found (not a run directory?)")
-    cfg = OmegaConf.load(path)
-    if not str(cfg.problem.get("_target_", "")).endswith("pettingzoo.PettingZoo"):
-        raise ResultsError(f"{path}: not a problem=pettingzoo run")
+
+def problem_of_run(run_dir: Path) -> tuple[PettingZoo, MLPPolicy]:
+    """(problem, policy) of a problem=pettingzoo run, from its config snapshot.
+
+    Only this module's whitelist is ever built: PettingZoo on one of MPE2's
+    cooperative tasks with scalar keyword arguments (the problem checks their sizes
+    before it builds the environment), and MLP networks. A ResultsError names the
+    first value that is not that.
+    """
+    where = str(Path(run_dir) / SNAPSHOT)
+    snapshot = read_snapshot(run_dir)
+    if (snapshot.get("problem") or {}).get("_target_") != PROBLEM_TARGET:
+        raise ResultsError(f"{where}: not a problem=pettingzoo run")
+    options = section(snapshot, "problem", PROBLEM_TARGET, where)
+    unknown = sorted(set(options) - {f.name for f in fields(PettingZoo) if f.init})
+    if unknown:
+        raise ResultsError(f"{where}: problem.{unknown[0]} is not a PettingZoo option")
+    env = options.get("env", PettingZoo.env)
+    if env not in COOPERATIVE:
+        raise ResultsError(
+            f"{where}: problem.env {env!r} is not one of MPE2's cooperative tasks "
+            f"({', '.join(sorted(COOPERATIVE))}), the only ones the report plays"
+        )
+    kwargs = plain_scalars(options.get("env_kwargs") or {},
+                           f"{where}: problem.env_kwargs")
+    if kwargs.get("render_mode") is not None:
+        raise ResultsError(f"{where}: problem.env_kwargs.render_mode must be null")
+    policy_options = section(snapshot, "policy", POLICY_TARGET, where)
+    unknown = sorted(set(policy_options) - set(POLICY_OPTIONS))
+    if unknown:
+        raise ResultsError(f"{where}: policy.{unknown[0]} is not an MLP option")
     try:
-        problem, policy, _ = build(cfg)
-    except ConfigError as err:
-        raise ResultsError(f"{path}: {err}") from None
-    return problem, policy, cfg
+        problem = PettingZoo(**{**options, "env_kwargs": kwargs})
+        policy = MLPPolicy.for_problem(problem, **policy_options)
+    except (TypeError, ValueError) as err:
+        raise ResultsError(f"{where}: {err}") from None
+    return problem, policy
 
 
 def _best_params(run_dir: Path) -> dict[int, np.ndarray]:
@@ -108,7 +140,7 @@ def episodes(problem, policy, trials: pd.DataFrame, params: dict) -> pd.DataFram
 def write_pettingzoo(run_dir: Path, out_dir: Path | None = None) -> list[Path]:
     """baselines.csv and episode.csv into ``run_dir``, and the episode figure."""
     run_dir = Path(run_dir)
-    problem, policy, _ = rebuild(run_dir)
+    problem, policy = problem_of_run(run_dir)
     trials = read_finished_trials(run_dir / "trials.csv")
     if "heldout_fitness" not in trials.columns:
         raise ResultsError(f"{run_dir / 'trials.csv'}: no heldout_fitness column "
