@@ -13,11 +13,9 @@ from pso_decpomdp import registry
 from pso_decpomdp.experiment.validate import ConfigError, check_run_options
 from pso_decpomdp.optimizers.base import Optimizer
 from pso_decpomdp.optimizers.restarts import RestartRule, with_restarts
+from pso_decpomdp.plain_data import first_call_key
 from pso_decpomdp.policies.base import TABLES, Policy
 from pso_decpomdp.problems.base import Problem, policy_form
-
-# Keys by which Hydra's instantiate would import, call or build what a value names.
-CALL_KEYS = frozenset({"_target_", "_args_", "_partial_", "_convert_", "_recursive_"})
 
 
 def _build(group: str, node: DictConfig, contract: type, objects: dict | None = None,
@@ -44,20 +42,15 @@ def _build(group: str, node: DictConfig, contract: type, objects: dict | None = 
         ) from None
 
 
-def _refuse_call_keys(value, where: str) -> None:
-    """Values below a group's ``_target_`` are data: no key of Hydra's
-    instantiation syntax anywhere (``problem.env_kwargs.x._target_``)."""
-    if isinstance(value, dict):
-        for key, item in value.items():
-            if key in CALL_KEYS:
-                raise ConfigError(
-                    f"{where}.{key}: values below a config group's _target_ are "
-                    "plain data; nothing they name is imported or called"
-                )
-            _refuse_call_keys(item, f"{where}.{key}")
-    elif isinstance(value, list):
-        for i, item in enumerate(value):
-            _refuse_call_keys(item, f"{where}[{i}]")
+def _refuse_call_keys(options: dict, group: str) -> None:
+    """Values below a group's ``_target_`` are data (``problem.env_kwargs.x._target_``
+    is refused, never instantiated)."""
+    found = first_call_key(options, group)
+    if found:
+        raise ConfigError(
+            f"{found}: values below a config group's _target_ are plain data; "
+            "nothing they name is imported or called"
+        )
 
 
 def build(cfg: DictConfig):

@@ -17,14 +17,11 @@ from typing import Any
 
 import yaml
 
+from pso_decpomdp.plain_data import first_call_key
 from pso_decpomdp.report.loading import ResultsError
 
 SNAPSHOT = Path(".hydra") / "config.yaml"
 GROUPS = ("problem", "policy", "optimizer")  # the config groups that name a class
-# Keys by which Hydra would import, call or construct what a value names.
-HYDRA_CALL_KEYS = frozenset(
-    {"_target_", "_args_", "_partial_", "_convert_", "_recursive_"}
-)
 
 
 def read_snapshot(run_dir: Path, required: bool = True) -> dict[str, Any]:
@@ -98,18 +95,23 @@ def section(snapshot: dict, group: str, target: str, where: str) -> dict[str, An
 
 def _check_plain(value: Any, where: str) -> None:
     # Nested mappings and lists are data too, but none may carry a call key.
+    found = first_call_key(value, where)
+    if found:
+        raise ResultsError(
+            f"{found}: a results directory names nothing to call or construct; its "
+            "values are plain data"
+        )
+    _check_types(value, where)
+
+
+def _check_types(value: Any, where: str) -> None:
     if isinstance(value, dict):
         for key, item in value.items():
             if not isinstance(key, str):
                 raise ResultsError(f"{where}: key {key!r} is not a string")
-            if key in HYDRA_CALL_KEYS:
-                raise ResultsError(
-                    f"{where}.{key}: a results directory names nothing to call or "
-                    "build; its values are plain data"
-                )
-            _check_plain(item, f"{where}.{key}")
+            _check_types(item, f"{where}.{key}")
     elif isinstance(value, list):
         for i, item in enumerate(value):
-            _check_plain(item, f"{where}[{i}]")
+            _check_types(item, f"{where}[{i}]")
     elif not (value is None or isinstance(value, (str, bool, int, float))):
         raise ResultsError(f"{where}: {type(value).__name__} is not plain data")
