@@ -102,6 +102,17 @@ def evaluate(problem, policy, params: np.ndarray, seed: int = 0) -> np.ndarray:
     """Fitness of one parameter vector (n_params,) or a batch (P, n_params)."""
     params = np.asarray(params, dtype=np.float64)
     batch = params.reshape(1, -1) if params.ndim == 1 else params
+    bad = ~np.isfinite(batch)
+    if bad.any():  # a policy of NaN weights has no value: say so, never guess one
+        row, column = (int(i[0]) for i in np.nonzero(bad))
+        raise ValueError(
+            f"params must be finite: row {row}, column {column} is {batch[row, column]}"
+        )
+    if batch.ndim != 2 or batch.shape[1] != policy.n_params:
+        raise ValueError(
+            f"params must be ({policy.n_params},) or (P, {policy.n_params}), got "
+            f"{params.shape}"
+        )
     return problem.evaluate(policy, batch, np.random.default_rng(seed))
 
 

@@ -119,10 +119,10 @@ def main(argv: list[str] | None = None) -> int:
         print(f"make leaderboard: error: {err}", file=sys.stderr)
         return 2
 
-    if args.report_only:
-        return report(args, root, out, timing, default_report)
-    root.mkdir(parents=True, exist_ok=True)
     try:
+        if args.report_only:
+            return report(args, root, out, timing, default_report)
+        root.mkdir(parents=True, exist_ok=True)
         with lifecycle.locked(root, hint="wait for it or choose another --results"):
             claim_root(plan, root)
             write_cells(plan, root)
@@ -131,19 +131,35 @@ def main(argv: list[str] | None = None) -> int:
     except lifecycle.LockError as err:
         print(f"make leaderboard: error: {err} ({root / LOCK})", file=sys.stderr)
         return 2
+    except OSError as err:  # a full disk, a results directory made read-only
+        where = f"{err.filename}: " if err.filename else f"{root}: "
+        print(f"make leaderboard: error: {where}{err.strerror or err}", file=sys.stderr)
+        return 1
 
 
 def run_study(args, plan, root: Path, out: Path, timing,
               default_report: bool) -> int:
     """Every (searcher, budget) multirun, then the report; 130 if stopped."""
     from pso_decpomdp.leaderboard.invocation import Child
-    from pso_decpomdp.leaderboard.plan import multirun_overrides, worker_env
-    from pso_decpomdp.leaderboard.study import searcher_budgets
+    from pso_decpomdp.leaderboard.plan import worker_env
 
     study = plan.study
     env = worker_env()
     launcher = launcher_overrides(args.launcher, study.n_jobs, args.hydra)
     child = Child()
+    try:
+        return _run_multiruns(args, plan, root, out, timing, default_report, env,
+                              launcher, child)
+    finally:
+        child.close()
+
+
+def _run_multiruns(args, plan, root, out, timing, default_report, env, launcher,
+                   child) -> int:
+    from pso_decpomdp.leaderboard.plan import multirun_overrides
+    from pso_decpomdp.leaderboard.study import searcher_budgets
+
+    study = plan.study
     timing.begin()
     failures = []
     for searcher in study.searchers:
@@ -171,7 +187,6 @@ def run_study(args, plan, root: Path, out: Path, timing,
             if status != 0:
                 failures.append(f"{searcher.name} at {budget:,} (exit {status})")
     timing.update()
-    child.close()
     if child.stopped:
         print(
             f"make leaderboard: interrupted (signal {child.stopped}) after "

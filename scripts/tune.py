@@ -103,7 +103,6 @@ def main(argv: list[str] | None = None) -> int:
         load_study,
         parse_size,
         study_path,
-        tuned_path,
     )
 
     try:
@@ -152,8 +151,27 @@ def main(argv: list[str] | None = None) -> int:
     if status != 0:
         print(f"make tune: the tuning multirun failed (exit {status})", file=sys.stderr)
         return status
+    from pso_decpomdp.rundir import signals
 
+    signals.install()  # a stop during the summary is an interruption, not a kill
+    try:
+        return summarize(args, study, searcher, size, printed)
+    except KeyboardInterrupt:
+        print(
+            f"make tune: interrupted during the summary; the finished Optuna trials "
+            f"are in {args.storage}: run the same command again to summarize them",
+            file=sys.stderr,
+        )
+        return 130
+
+
+def summarize(args, study, searcher, size: str, printed: str) -> int:
+    """The best trial against the defaults, printed and written to conf/tuned."""
     import optuna
+
+    from pso_decpomdp.leaderboard.storage import check_storage
+    from pso_decpomdp.leaderboard.study import StudyError, tuned_path
+    from pso_decpomdp.rundir.io import atomic_write_bytes
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     try:
@@ -195,7 +213,7 @@ def main(argv: list[str] | None = None) -> int:
     if not args.no_write:
         path = tuned_path(study.name, searcher.name)
         path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(tuned_yaml(dict(best.params), lines))
+        atomic_write_bytes(path, tuned_yaml(dict(best.params), lines).encode())
         print(f"make tune: wrote {path}")
     return 0
 

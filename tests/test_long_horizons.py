@@ -268,15 +268,24 @@ def test_the_commands_of_the_long_horizons_page_compose_and_build():
         assert policy.nodes >= 1
 
 
-def test_the_memory_estimate_holds_one_infinite_horizon_chain():
+def test_the_memory_estimate_holds_the_krylov_vectors_not_the_chain():
     problem = DPOMDP(instance="Mars", horizon="inf", discount=0.9)
     policy = FSCPolicy.for_problem(problem, nodes=3)
     finite = DPOMDP(instance="Mars", horizon=100, discount=0.9)
-    chain_bytes = problem.controller_evaluator.chain.controller_bytes(3)
-    assert chain_bytes > 1e7
+    krylov = problem.controller_evaluator.krylov_bytes(3)
+    assert krylov == 8.0 * 12 * 256 * 9 * 64  # 12 vectors of 256 x 3^2 rows x BLOCK
     assert problem.memory_estimate(40, policy) == pytest.approx(
-        chain_bytes + finite.memory_estimate(40, policy)
+        krylov + finite.memory_estimate(40, policy)
     )
+
+
+def test_mars_with_16_nodes_and_64_particles_is_estimated_within_a_gigabyte():
+    # Issue 27: the chain's 19.5 GB refused it; the run peaked at 648 MB (RSS).
+    problem = DPOMDP(instance="Mars", horizon="inf", discount=0.9)
+    policy = FSCPolicy.for_problem(problem, nodes=16)
+    estimate = problem.memory_estimate(64, policy)
+    assert 4e8 < estimate < 1e9
+    assert problem.controller_evaluator.chain.controller_bytes(16) > 1e10
 
 
 def test_the_fitness_bound_of_an_infinite_horizon_is_the_geometric_sum():

@@ -6,6 +6,8 @@ problems/base.py) before the policy and the optimizer are built.
 
 from __future__ import annotations
 
+import re
+
 from hydra.utils import get_class
 from omegaconf import DictConfig, OmegaConf
 
@@ -34,12 +36,14 @@ def _build(group: str, node: DictConfig, contract: type, objects: dict | None = 
     try:
         return cls(**options, **extra, **(objects or {}))
     except Exception as err:  # noqa: BLE001 (any constructor error is a refusal)
-        message = str(err)
-        # Library messages start with the offending field: make it a full config key.
-        key = message.split(" ", 1)[0].split("[", 1)[0]
-        raise ConfigError(
-            f"{group}.{message}" if key in node else f"{group}: {message}"
-        ) from None
+        raise ConfigError(_keyed(group, str(err), node)) from None
+
+
+def _keyed(group: str, message: str, node) -> str:
+    """Library messages start with the offending field (``n_envs must ...``,
+    ``env_kwargs.N must ...``, ``heldout_episodes=10 ...``): make it a full key."""
+    key = re.split(r"[ \[.=:]", message, maxsplit=1)[0]
+    return f"{group}.{message}" if key in node else f"{group}: {message}"
 
 
 def _refuse_call_keys(options: dict, group: str) -> None:
@@ -140,11 +144,7 @@ def _build_with(group: str, node, make):
     try:
         return make()
     except ValueError as err:
-        message = str(err)
-        key = message.split(" ", 1)[0].split("[", 1)[0]
-        raise ConfigError(
-            f"{group}.{message}" if key in node else f"{group}: {message}"
-        ) from None
+        raise ConfigError(_keyed(group, str(err), node)) from None
 
 
 def _kind_mismatch(optimizer_class: type, kind: str) -> str:

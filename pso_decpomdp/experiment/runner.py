@@ -23,6 +23,7 @@ from pso_decpomdp import result_files
 from pso_decpomdp.optimizers.base import Optimizer
 from pso_decpomdp.policies.mlp import MLPPolicy
 from pso_decpomdp.problems.base import Problem
+from pso_decpomdp.rundir import signals
 
 log = logging.getLogger("pso_decpomdp")
 
@@ -81,6 +82,9 @@ def run_trial(
             trial, seed, problem, policy, optimizer, evaluations, record_iterations
         )
     except Exception as err:  # noqa: BLE001 (one bad trial must not stop the rest)
+        # A stop inside a numba kernel surfaces as SystemError ("returned a result
+        # with an exception set"): a signal came, so this is an interruption.
+        signals.check()
         return TrialResult(
             trial=trial,
             best_fitness=float("nan"),

@@ -16,14 +16,18 @@ __all__ = ["RESULT_FILES", "write_results"]
 def write_results(
     out_dir: Path, problem, results: list, labels: dict, seed: int
 ) -> None:
-    """Rebuild every result file of ``out_dir`` from the finished trials, atomically."""
+    """Rebuild every result file of ``out_dir`` from the finished trials, atomically,
+    trials.csv last: a reader that finds a trial there finds its iterations, paths
+    and parameters too (report/loading.py keeps the other tables to trials.csv's
+    trials, so it sees the last complete state while a run writes)."""
     if not results:
         return
     frames = results_frames(results, labels, seed)
     bound = problem.fitness_bound  # the report refuses values above
     frames["trials"]["fitness_bound"] = np.nan if bound is None else float(bound)
     for name, frame in frames.items():
-        atomic_write_csv(frame, out_dir / f"{name}.csv")
+        if name != "trials":
+            atomic_write_csv(frame, out_dir / f"{name}.csv")
     layout = problem.layout()  # obstacles and starts, for the path figures
     if layout is not None:
         atomic_write_csv(layout, out_dir / "layout.csv")
@@ -33,3 +37,4 @@ def write_results(
         best_fitness=np.array([r.best_fitness for r in results]),
         params=np.stack([r.best_params for r in results]),
     )
+    atomic_write_csv(frames["trials"], out_dir / "trials.csv")

@@ -301,12 +301,13 @@ class FiniteDecPOMDP(Problem):
         """Rough bytes of one evaluation of ``n_particles``: a history policy's action
         tables and network outputs (its hidden layer too) over every history; a
         controller's copies and its (joint node, state) distributions, at an
-        infinite horizon one controller's product chain; plus Monte-Carlo's episode
-        arrays (exact evaluation of tables works in bounded chunks)."""
+        infinite horizon the BiCGSTAB vectors (the product chain, built only for a
+        value they cannot certify, checks its own size then); plus Monte-Carlo's
+        episode arrays (exact evaluation of tables works in bounded chunks)."""
         total = 0.0
         form = policy_form(self, policy)
         if form == CONTROLLERS and math.isinf(self.horizon):
-            total += self.controller_evaluator.chain.controller_bytes(policy.nodes)
+            total += self.controller_evaluator.krylov_bytes(policy.nodes)
         if form == ACTION_TABLES:
             per_history = 8.0 * (2 + max(self.n_actions) + policy.floats_per_history())
             total += n_particles * sum(self.n_histories) * per_history

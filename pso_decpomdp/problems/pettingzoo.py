@@ -37,6 +37,7 @@ import pandas as pd
 from pso_decpomdp.policies.base import OUTPUTS
 from pso_decpomdp.problems import mpe_spread
 from pso_decpomdp.problems.base import Problem
+from pso_decpomdp.rundir import limits
 
 # MPE2's tasks whose agents share one goal (the team return is their objective).
 COOPERATIVE = {
@@ -56,11 +57,19 @@ ADVERSARIAL = {
     "mpe2.simple_tag_v4",
     "mpe2.simple_world_comm_v3",
 }
+# MPE2 keyword arguments that count entities (agents, landmarks, treasures, ...):
+# their sizes are bounded from the arguments alone, before the world is built.
+MPE_COUNTS = ("N", "num_collectors", "num_deposits", "num_treasures", "num_good",
+              "num_adversaries", "num_obstacles", "num_food", "num_forests",
+              "num_agent_neighbors", "num_landmark_neighbors")
+MPE_ENTITIES = 16  # more entities than any MPE2 task has at its defaults
+MAX_CYCLES = 100_000  # 4,000 x the default 25: longer episodes take hours per batch
 BACKENDS = ("auto", "env", "numpy")
 SEARCH_SEEDS = 2**31  # search episodes use seeds in [0, 2^31) ...
 HELDOUT_SEEDS = 2**32  # ... held-out ones [2^31, 2^32): never the same episode
 HELDOUT_STREAM = 2  # the trial's SeedSequence child after (ask, eval) (runner.py)
-ENV_BYTES = 2.5e6  # one environment copy, for the memory check (MPE: about 2 MB)
+ENV_BYTES = 2.5e6  # one environment copy, for the memory check (MPE: about 2 MB) ...
+SPACE_BYTES = 32  # ... plus this per agent and observation number (measured: 24)
 MAX_SIZE = 100_000  # an observation or action longer than this is not a vector input
 
 
@@ -156,6 +165,31 @@ def _import_env(name: str) -> Any:
     return make
 
 
+def copy_bytes(n_agents: int, obs_size: int) -> float:
+    """Bytes of one environment copy: its pygame surface and, per agent, its
+    observation space and buffers (an MPE world of 1,000 agents: about 150 MB)."""
+    return ENV_BYTES + SPACE_BYTES * n_agents * obs_size
+
+
+def mpe_sizes(kwargs: dict) -> tuple[int, int]:
+    """Upper bounds on (agents, observation numbers per agent) of an MPE2 task with
+    these keyword arguments, from the arguments alone (simple_spread with N agents
+    observes 6N numbers; the bound is 8N + 68)."""
+    counts = 0
+    for key in MPE_COUNTS:
+        if key in kwargs:
+            value = kwargs[key]
+            if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
+                raise ValueError(
+                    f"env_kwargs.{key} must be an integer, got {value!r}"
+                )
+            if value < 0:
+                raise ValueError(f"env_kwargs.{key} must be >= 0, got {value}")
+            counts += int(value)
+    entities = MPE_ENTITIES + 2 * counts
+    return MPE_ENTITIES + counts, 4 + 4 * entities
+
+
 @dataclass(frozen=True)
 class PettingZoo(Problem):
     """A cooperative PettingZoo parallel environment (problem=pettingzoo).
@@ -206,6 +240,7 @@ class PettingZoo(Problem):
         set_(self, "env_kwargs", dict(self.env_kwargs))
         check_env_name(self.env)
         self._check_cooperative()  # before anything is imported or built
+        self._check_sizes()
         make = _import_env(self.env)
         try:
             env = make(**self.env_kwargs)
@@ -225,6 +260,7 @@ class PettingZoo(Problem):
             )
         set_(self, "agents", agents)
         set_(self, "spaces", Spaces(env, agents))
+        self._check_heldout()
         fast = mpe_spread.supports(self.env, self.env_kwargs)
         if self.backend == "numpy" and not fast:
             raise ValueError(
@@ -235,6 +271,47 @@ class PettingZoo(Problem):
         set_(self, "fast", fast and self.backend != "env")
         set_(self, "_pool", [env])  # environment copies, built as needed
         set_(self, "draws_positions", hasattr(env.unwrapped, "world"))  # MPE worlds
+
+    def _check_sizes(self) -> None:
+        """The episode length and, for MPE2's tasks, the world's size, within their
+        limits before the environment is built (an environment outside MPE2 is built
+        once, then checked by its spaces)."""
+        cycles = self.env_kwargs.get("max_cycles")
+        if cycles is not None:
+            if isinstance(cycles, bool) or not isinstance(cycles, (int, np.integer)):
+                raise ValueError(
+                    f"env_kwargs.max_cycles must be an integer, got {cycles!r}"
+                )
+            if not 1 <= cycles <= MAX_CYCLES:
+                raise ValueError(
+                    f"env_kwargs.max_cycles must be in [1, {MAX_CYCLES:,}] (steps per "
+                    f"episode), got {cycles:,}"
+                )
+        if self.env not in COOPERATIVE:
+            return
+        agents, obs = mpe_sizes(self.env_kwargs)
+        counts = {k: v for k, v in self.env_kwargs.items() if k in MPE_COUNTS}
+        if obs > MAX_SIZE:
+            raise ValueError(
+                f"env_kwargs {counts}: {self.env} would observe up to {obs:,} numbers "
+                f"per agent, more than {MAX_SIZE:,}"
+            )
+        limits.check_size(
+            f"env_kwargs {counts}: one copy of {self.env} ({agents:,} agents x "
+            f"{obs:,} observation numbers)",
+            copy_bytes(agents, obs),
+        )
+
+    def _check_heldout(self) -> None:
+        # the held-out episodes of a trial's best policy are played at once
+        width = 1 + 2 * self.n_agents * (
+            self.single_observation_size + self.single_action_size
+        )
+        limits.check_size(
+            f"heldout_episodes={self.heldout_episodes:,} held-out episodes of "
+            f"{self.n_agents} agents (each trial's final score)",
+            8.0 * self.heldout_episodes * width,
+        )
 
     def _check_cooperative(self) -> None:
         if self.env in ADVERSARIAL:
@@ -284,13 +361,14 @@ class PettingZoo(Problem):
     def memory_estimate(self, n_particles: int, policy: Any = None) -> float:
         """Bytes of one evaluation: the parameters repeated per episode (or per
         held-out episode), the observations and outputs of every episode stepped at
-        once, and the environment copies (an MPE env holds a 700 x 700 pygame
-        surface: about 2 MB)."""
+        once, and the environment copies (``copy_bytes``: a 700 x 700 pygame
+        surface, about 2 MB, and every agent's observation space)."""
         rows = max(n_particles * self.n_episodes, self.heldout_episodes)
         width = (policy.n_params if policy is not None else 0) + 2 * self.n_agents * (
             self.single_observation_size + self.single_action_size
         )
-        copies = 0 if self.fast else min(self.n_envs, rows) * ENV_BYTES
+        copies = 0 if self.fast else min(self.n_envs, rows) * copy_bytes(
+            self.n_agents, self.single_observation_size)
         return 8.0 * rows * width + copies
 
     # -- playing episodes ----------------------------------------------------------

@@ -68,7 +68,7 @@ def read_table(path: Path, columns: tuple[str, ...]) -> pd.DataFrame:
     """
     path = Path(path)
     if not path.is_file():
-        raise ResultsError(f"{path}: file not found")
+        raise ResultsError(f"{path}: {_not_a_file(path)}")
     try:
         frame = pd.read_csv(path)
     except pd.errors.EmptyDataError:
@@ -101,6 +101,20 @@ def read_table(path: Path, columns: tuple[str, ...]) -> pd.DataFrame:
     return frame
 
 
+def _not_a_file(path: Path) -> str:
+    """Why ``path`` is no result table, in words (a symlink to /dev/zero is a
+    character device, not a missing file)."""
+    if not path.exists():
+        return "a broken symlink" if path.is_symlink() else "file not found"
+    if path.is_dir():
+        return "a directory, not a file"
+    if path.is_char_device() or path.is_block_device():
+        return "a device, not a file"
+    if path.is_fifo():
+        return "a FIFO, not a file"
+    return "not a regular file"
+
+
 STATUSES = ("ok", "failed")
 
 
@@ -114,6 +128,15 @@ def _check_trials(path: Path, frame: pd.DataFrame) -> None:
             raise ResultsError(
                 f"{path}: status must be ok or failed, got {frame['status'][row]!r} on "
                 f"line {row + 2}"
+            )
+    if "status" in frame.columns and "best_fitness" in frame.columns:
+        value = pd.to_numeric(frame["best_fitness"], errors="coerce")
+        blank = (frame["status"] == "ok") & value.isna()
+        if blank.any():
+            row = int(blank.idxmax())
+            raise ResultsError(
+                f"{path}: trial on line {row + 2} has status ok but no best_fitness "
+                f"({frame['best_fitness'][row]!r}); only a failed trial has none"
             )
     if "fitness_bound" in frame.columns and "best_fitness" in frame.columns:
         bound = pd.to_numeric(frame["fitness_bound"], errors="coerce")
@@ -203,7 +226,9 @@ def job_dirs(directory: Path) -> list[Path]:
     """
     directory = Path(directory)
     if not directory.is_dir():
-        raise ResultsError(f"{directory}: no such results directory")
+        what = ("not a directory (give the run's directory, not one of its files)"
+                if directory.exists() else "no such results directory")
+        raise ResultsError(f"{directory}: {what}")
     if (directory / "trials.csv").exists():
         return [directory]
     jobs = sorted(
@@ -330,12 +355,16 @@ def load_run(directory: Path) -> RunData:
     }
     layout = None
     for job in jobs:
-        tables["trials"].append(read_finished_trials(job / "trials.csv"))
-        tables["iterations"].append(
-            read_table(job / "iterations.csv", ITERATIONS_COLUMNS)
-        )
+        # trials.csv first, the run writes it last: the other tables hold its
+        # trials (and, while the run writes, perhaps newer ones, left out here)
+        trials = read_finished_trials(job / "trials.csv")
+        tables["trials"].append(trials)
+        finished = set(trials["trial"])
+        iterations = read_table(job / "iterations.csv", ITERATIONS_COLUMNS)
+        tables["iterations"].append(_only(iterations, finished))
         if (job / "paths.csv").exists():
-            tables["paths"].append(read_table(job / "paths.csv", PATHS_COLUMNS))
+            paths = read_table(job / "paths.csv", PATHS_COLUMNS)
+            tables["paths"].append(_only(paths, finished))
         else:
             tables["paths"].append(None)
         if layout is None and (job / "layout.csv").exists():
@@ -358,6 +387,11 @@ def load_run(directory: Path) -> RunData:
         paths=merged["paths"],
         layout=layout,
     )
+
+
+def _only(frame: pd.DataFrame, trials: set) -> pd.DataFrame:
+    """The rows of ``trials`` (a table written after trials.csv may hold more)."""
+    return frame[frame["trial"].isin(trials)].reset_index(drop=True)
 
 
 def load_runs(directories: list[Path]) -> RunData:

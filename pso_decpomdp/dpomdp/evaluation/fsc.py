@@ -234,13 +234,21 @@ class FSCEvaluator:
             )
         return values
 
+    def krylov_bytes(self, nodes: int) -> float:
+        """Working memory of ``fsc_krylov``: its (state, joint node) x BLOCK vectors
+        (Mars, 16 nodes: 403 MB; the chain it falls back on checks its own size)."""
+        return 8.0 * KRYLOV_VECTORS * self._krylov_rows(nodes) * BLOCK
+
+    def _krylov_rows(self, nodes: int) -> int:
+        return self.model.n_states * nodes**self.model.n_agents
+
     def _krylov(self, controllers: Controllers) -> tuple[np.ndarray, np.ndarray]:
         """(values, certified) of ``fsc_krylov.krylov_controller_values``."""
         gamma = float(self.discount)
-        rows = self.model.n_states * controllers.nodes**self.model.n_agents
         limits.check_size(
-            f"the BiCGSTAB vectors of {rows:,} (state, joint node) rows",
-            8.0 * KRYLOV_VECTORS * rows * BLOCK,
+            f"the BiCGSTAB vectors of {self._krylov_rows(controllers.nodes):,} "
+            "(state, joint node) rows",
+            self.krylov_bytes(controllers.nodes),
         )
         reward = self._model_arrays[1]
         return krylov_controller_values(

@@ -72,13 +72,59 @@ def read_plan(root: Path) -> dict[str, Any]:
     if not path.is_file():
         raise ResultsError(f"{path}: file not found (run make leaderboard first)")
     try:
-        plan = json.loads(path.read_text())
-    except json.JSONDecodeError as err:
+        plan = json.loads(path.read_bytes().decode("utf-8"),
+                          parse_constant=_no_constant)
+    except UnicodeDecodeError:
+        raise ResultsError(f"{path}: not UTF-8 text") from None
+    except ValueError as err:  # JSONDecodeError, NaN or Infinity
         raise ResultsError(f"{path}: not valid JSON ({err})") from None
+    if not isinstance(plan, dict):
+        raise ResultsError(f"{path}: not a JSON object")
     missing = [k for k in PLAN_KEYS if k not in plan]
-    if not isinstance(plan, dict) or missing:
+    if missing:
         raise ResultsError(f"{path}: missing key(s) {', '.join(missing)}")
+    _check_plan(plan, path)
     return plan
+
+
+def _no_constant(name: str):
+    raise ValueError(f"{name} is not a number a plan holds")
+
+
+def _check_plan(plan: dict, path: Path) -> None:
+    """The cells and jobs the report reads: names, finite optima, job directories
+    inside the results directory, integer budgets and trial counts."""
+    if not isinstance(plan["cells"], list) or not isinstance(plan["jobs"], list):
+        raise ResultsError(f"{path}: cells and jobs must be lists")
+    for cell in plan["cells"]:
+        if not isinstance(cell, dict) or not isinstance(cell.get("name"), str):
+            raise ResultsError(f"{path}: a cell without a name: {cell!r:.60}")
+        optimum = cell.get("optimum")
+        if optimum is not None and (isinstance(optimum, bool)
+                                    or not isinstance(optimum, (int, float))):
+            raise ResultsError(
+                f"{path}: cell {cell['name']}: optimum must be a number or null, got "
+                f"{optimum!r:.40}"
+            )
+    for job in plan["jobs"]:
+        if not isinstance(job, dict):
+            raise ResultsError(f"{path}: a job that is not an object: {job!r:.60}")
+        for key in ("cell", "searcher", "directory"):
+            if not isinstance(job.get(key), str):
+                raise ResultsError(f"{path}: a job's {key} must be a string")
+        for key in ("budget", "trials"):
+            value = job.get(key)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+                raise ResultsError(
+                    f"{path}: job {job['directory']}: {key} must be an integer >= 0, "
+                    f"got {value!r:.40}"
+                )
+        parts = Path(job["directory"]).parts
+        if Path(job["directory"]).is_absolute() or ".." in parts or not parts:
+            raise ResultsError(
+                f"{path}: job directory {job['directory']!r} is not inside the "
+                "results directory"
+            )
 
 
 def gap_columns(values: np.ndarray, optimum: float | None) -> dict[str, np.ndarray]:
