@@ -14,6 +14,8 @@ from pso_decpomdp.experiment.runner import run_trial
 from pso_decpomdp.experiment.write import write_results
 from pso_decpomdp.report.loading import ResultsError
 
+TIGER = {"problem": "tiger", "optimizer": "pso"}  # the label columns
+
 
 def test_a_reader_never_sees_a_half_written_run(tmp_path):
     problem, policy, optimizer = api.build("tiger", n_particles=4)
@@ -22,7 +24,7 @@ def test_a_reader_never_sees_a_half_written_run(tmp_path):
 
     def write():  # a run that stores its trials one at a time
         for n in range(1, len(results) + 1):
-            write_results(tmp_path, problem, results[:n], {"problem": "tiger", "optimizer": "pso"}, 0)
+            write_results(tmp_path, problem, results[:n], TIGER, 0)
         done.set()
 
     writer = threading.Thread(target=write)
@@ -49,7 +51,7 @@ def test_a_reader_never_sees_a_half_written_run(tmp_path):
 def test_rows_of_trials_not_yet_in_trials_csv_are_left_out(tmp_path):
     problem, policy, optimizer = api.build("tiger", n_particles=4)
     results = [run_trial(t, 0, problem, policy, optimizer, 8) for t in range(3)]
-    write_results(tmp_path, problem, results, {"problem": "tiger", "optimizer": "pso"}, 0)
+    write_results(tmp_path, problem, results, TIGER, 0)
     older = pd.read_csv(tmp_path / "trials.csv")
     older[older["trial"] < 2].to_csv(tmp_path / "trials.csv", index=False)
     tables = api.read_results(tmp_path)
@@ -70,6 +72,6 @@ def test_trials_csv_is_the_last_file_a_run_writes(tmp_path, monkeypatch):
         monkeypatch.setattr(write, name, record)
     problem, policy, optimizer = api.build("navigation", n_particles=3)
     result = run_trial(0, 0, problem, policy, optimizer, 6, record_iterations=[0])
-    write_results(tmp_path, problem, [result], {"problem": "navigation", "optimizer": "pso"}, 0)
+    write_results(tmp_path, problem, [result], {**TIGER, "problem": "navigation"}, 0)
     assert order[-1] == "trials.csv" and order.count("trials.csv") == 1
     assert {"iterations.csv", "paths.csv", "best_params.npz"} <= set(order)

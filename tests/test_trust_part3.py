@@ -5,9 +5,9 @@ during make tune's summary, a stop inside a numba kernel."""
 from __future__ import annotations
 
 import errno
-import importlib.util
 import json
 import os
+import runpy
 import signal
 import subprocess
 import sys
@@ -30,18 +30,11 @@ from pso_decpomdp.rundir import signals
 REPO = Path(__file__).resolve().parents[1]
 
 
-def _script(name: str):
-    spec = importlib.util.spec_from_file_location(name, REPO / "scripts" / f"{name}.py")
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
 @pytest.fixture
 def study(tmp_path):
-    root = tmp_path / "results"
-    root.mkdir()
-    return write_study(root, {("c", "pso"): [1.0, 2.0], ("c", "random"): [0.5, 1.0]})
+    (tmp_path / "results").mkdir()
+    values = {("c", "pso"): [1.0], ("c", "random"): [0.5]}
+    return write_study(tmp_path / "results", values)
 
 
 @pytest.mark.parametrize(
@@ -72,15 +65,15 @@ def test_a_damaged_plan_is_one_line(study, change, message):
 def test_a_full_disk_during_the_leaderboard_report_is_one_line(
     study, tmp_path, capsys, monkeypatch
 ):
-    script = _script("make_leaderboard")
+    leaderboard = runpy.run_path(str(REPO / "scripts" / "make_leaderboard.py"))
     from pso_decpomdp.leaderboard import output
 
     def full(*args, **kwargs):
         raise OSError(errno.ENOSPC, "No space left on device", str(tmp_path / "x"))
 
     monkeypatch.setattr(output, "replace_with", full)
-    status = script.main(["size=quick", "--report-only", "--results", str(study),
-                          "--out", str(tmp_path / "report")])
+    status = leaderboard["main"](["size=quick", "--report-only", "--results",
+                                  str(study), "--out", str(tmp_path / "report")])
     err = capsys.readouterr().err.strip()
     assert status == 1 and "\n" not in err and "Traceback" not in err
     assert err == f"make leaderboard: error: {tmp_path / 'x'}: No space left on device"
@@ -89,7 +82,8 @@ def test_a_full_disk_during_the_leaderboard_report_is_one_line(
 def test_an_ok_row_without_best_fitness_is_refused(tmp_path):
     problem, policy, optimizer = api.build("tiger", n_particles=4)
     results = [run_trial(t, 0, problem, policy, optimizer, 8) for t in range(2)]
-    write_results(tmp_path, problem, results, {"problem": "tiger", "optimizer": "pso"}, 0)
+    labels = {"problem": "tiger", "optimizer": "pso"}
+    write_results(tmp_path, problem, results, labels, 0)
     trials = pd.read_csv(tmp_path / "trials.csv")
     trials.loc[1, "best_fitness"] = np.nan
     trials.to_csv(tmp_path / "trials.csv", index=False)
