@@ -67,6 +67,12 @@ def main(argv: list[str] | None = None) -> int:
         help="extra override for every multirun (e.g. hydra.launcher.partition=cpu)",
     )
     ap.add_argument("--report-only", action="store_true", help="report, do not run")
+    from pso_decpomdp.path_options import blank_argument
+
+    blank = blank_argument(sys.argv[1:] if argv is None else argv)
+    if blank:
+        print(f"make leaderboard: error: {blank}", file=sys.stderr)
+        return 2
     args = ap.parse_args(argv)
 
     from pso_decpomdp.leaderboard.invocation import Timing

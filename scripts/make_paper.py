@@ -60,6 +60,12 @@ def main(argv: list[str] | None = None) -> int:
     )
     ap.add_argument("--output-root", type=Path, default=Path("outputs/paper"))
     ap.add_argument("--out", type=Path, default=Path("reports/paper"))
+    from pso_decpomdp.path_options import blank_argument
+
+    blank = blank_argument(sys.argv[1:] if argv is None else argv)
+    if blank:
+        print(f"make paper: error: {blank}", file=sys.stderr)
+        return 2
     args = ap.parse_args(argv)
     os.chdir(REPO)  # relative paths in the report read from the repository root
 

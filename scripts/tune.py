@@ -89,6 +89,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--storage", type=Path,
                     help="default outputs/tune/optuna.db (in the repository)")
     ap.add_argument("--no-write", action="store_true", help="do not write conf/tuned")
+    from pso_decpomdp.path_options import blank_argument
+
+    blank = blank_argument(sys.argv[1:] if argv is None else argv)
+    if blank:
+        print(f"make tune: error: {blank}", file=sys.stderr)
+        return 2
     args = ap.parse_args(argv)
     # A given path is the caller's (from their directory); the default the repository's.
     args.storage = (args.storage.absolute() if args.storage

@@ -17,7 +17,7 @@ from hydra.core.hydra_config import HydraConfig
 from hydra.types import RunMode
 from omegaconf import DictConfig, OmegaConf
 
-from pso_decpomdp import registry
+from pso_decpomdp import path_options, registry
 from pso_decpomdp.experiment import callbacks, help, jobs
 from pso_decpomdp.experiment.build import build
 from pso_decpomdp.experiment.config import register_schemas
@@ -125,6 +125,10 @@ def main() -> None:
     Only the schemas of the options the command line chooses are registered, so only
     their classes are imported (compose-API callers call ``register_schemas()``).
     """
+    blank = path_options.blank_override(sys.argv[1:])
+    if blank:  # before Hydra creates a directory from it
+        print(f"decpomdp-pso: error: {blank}", file=sys.stderr)
+        raise SystemExit(2)
     register_schemas(registry.chosen(sys.argv[1:]))
     launched = jobs.Jobs()
     signals.set_forwarder(launched.forward)

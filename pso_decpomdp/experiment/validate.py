@@ -14,6 +14,7 @@ from omegaconf import DictConfig, OmegaConf
 from pso_decpomdp.experiment import suggest
 from pso_decpomdp.experiment.runner import worker_count
 from pso_decpomdp.optimizers.restarts import searcher_of
+from pso_decpomdp.path_options import is_blank
 from pso_decpomdp.rundir import limits
 
 
@@ -68,6 +69,8 @@ def check_run_options(cfg: DictConfig) -> None:
         limits.memory_limit()  # a bad DECPOMDP_PSO_MAX_MEMORY, before any estimate
     except ValueError as err:
         raise ConfigError(str(err)) from None
+    if is_blank(cfg.output_root) or cfg.output_root is None:
+        raise ConfigError("output_root is blank: give a path")
     for key in ("trials", "iterations", "n_particles"):
         if cfg[key] < 1:
             raise ConfigError(f"{key} must be >= 1, got {cfg[key]}")

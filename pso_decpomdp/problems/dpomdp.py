@@ -32,6 +32,7 @@ import numpy as np
 from pso_decpomdp import benchmarks
 from pso_decpomdp.dpomdp.histories import history_count, history_inputs
 from pso_decpomdp.dpomdp.model import TabularDecPOMDP
+from pso_decpomdp.path_options import is_blank
 from pso_decpomdp.policies.base import ACTION_TABLES, CONTROLLERS
 from pso_decpomdp.problems.base import Problem, policy_form
 from pso_decpomdp.rundir import limits
@@ -445,6 +446,8 @@ class DPOMDP(FiniteDecPOMDP):
         if self.instance is not None:
             path = benchmarks.instance_path(self.instance)
         else:
+            if is_blank(self.file):
+                raise ValueError("file is blank: give a .dpomdp path or an instance")
             path = Path(self.file).expanduser()
             problem = model_file_problem(path)
             if problem is not None:

@@ -16,6 +16,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from pso_decpomdp.path_options import blank_argument
 from pso_decpomdp.report.loading import ResultsError
 
 
@@ -119,6 +120,10 @@ def parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     """Run one subcommand; returns the exit status (2 on a results error)."""
+    blank = blank_argument(sys.argv[1:] if argv is None else argv)
+    if blank:
+        print(f"error: {blank}", file=sys.stderr)
+        return 2
     args = parser().parse_args(argv)
     try:
         return args.func(args)
