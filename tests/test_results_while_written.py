@@ -17,8 +17,12 @@ from pso_decpomdp.report.loading import ResultsError
 TIGER = {"problem": "tiger", "optimizer": "pso"}  # the label columns
 
 
+def _parts(setup):
+    return setup.problem, setup.policy, setup.searcher
+
+
 def test_a_reader_never_sees_a_half_written_run(tmp_path):
-    problem, policy, optimizer = api.build("tiger", n_particles=4)
+    problem, policy, optimizer = _parts(api.build("tiger", n_particles=4))
     results = [run_trial(t, 0, problem, policy, optimizer, 8) for t in range(12)]
     done = threading.Event()
 
@@ -49,7 +53,7 @@ def test_a_reader_never_sees_a_half_written_run(tmp_path):
 
 
 def test_rows_of_trials_not_yet_in_trials_csv_are_left_out(tmp_path):
-    problem, policy, optimizer = api.build("tiger", n_particles=4)
+    problem, policy, optimizer = _parts(api.build("tiger", n_particles=4))
     results = [run_trial(t, 0, problem, policy, optimizer, 8) for t in range(3)]
     write_results(tmp_path, problem, results, TIGER, 0)
     older = pd.read_csv(tmp_path / "trials.csv")
@@ -70,7 +74,7 @@ def test_trials_csv_is_the_last_file_a_run_writes(tmp_path, monkeypatch):
             return real(*args, **kwargs)
 
         monkeypatch.setattr(write, name, record)
-    problem, policy, optimizer = api.build("navigation", n_particles=3)
+    problem, policy, optimizer = _parts(api.build("navigation", n_particles=3))
     result = run_trial(0, 0, problem, policy, optimizer, 6, record_iterations=[0])
     write_results(tmp_path, problem, [result], {**TIGER, "problem": "navigation"}, 0)
     assert order[-1] == "trials.csv" and order.count("trials.csv") == 1

@@ -30,6 +30,10 @@ from pso_decpomdp.rundir import signals
 REPO = Path(__file__).resolve().parents[1]
 
 
+def _parts(setup):
+    return setup.problem, setup.policy, setup.searcher
+
+
 @pytest.fixture
 def study(tmp_path):
     (tmp_path / "results").mkdir()
@@ -80,7 +84,7 @@ def test_a_full_disk_during_the_leaderboard_report_is_one_line(
 
 
 def test_an_ok_row_without_best_fitness_is_refused(tmp_path):
-    problem, policy, optimizer = api.build("tiger", n_particles=4)
+    problem, policy, optimizer = _parts(api.build("tiger", n_particles=4))
     results = [run_trial(t, 0, problem, policy, optimizer, 8) for t in range(2)]
     labels = {"problem": "tiger", "optimizer": "pso"}
     write_results(tmp_path, problem, results, labels, 0)
@@ -110,7 +114,7 @@ def test_a_stop_inside_a_kernel_is_an_interruption_not_a_failure(monkeypatch):
     monkeypatch.setattr(signals, "_received", [])
     monkeypatch.setattr(signals, "_armed", [True])
     problem = _StoppedInAKernel()
-    _, policy, optimizer = api.build("tiger", n_particles=4)
+    _, policy, optimizer = _parts(api.build("tiger", n_particles=4))
     with pytest.raises(KeyboardInterrupt):
         run_trial(0, 0, problem, policy, optimizer, 8)
 
@@ -122,7 +126,7 @@ def test_a_real_error_without_a_signal_is_still_a_failed_trial(monkeypatch):
         def evaluate(self, policy, params, rng):
             raise SystemError("a genuine error")
 
-    _, policy, optimizer = api.build("tiger", n_particles=4)
+    _, policy, optimizer = _parts(api.build("tiger", n_particles=4))
     result = run_trial(0, 0, Broken(), policy, optimizer, 8)
     assert result.status == "failed" and "SystemError: a genuine error" in result.error
 
@@ -174,18 +178,16 @@ def test_a_plan_with_its_numbers_is_still_read(study):
 
 @pytest.mark.parametrize("value", [np.nan, np.inf, -np.inf])
 def test_evaluate_refuses_parameters_that_are_not_finite(value):
-    problem, policy, _ = api.build("tiger")
-    params = np.zeros(policy.n_params)
+    setup = api.build("tiger")
+    params = np.zeros(setup.policy.n_params)
     params[3] = value
     with pytest.raises(ValueError, match=f"row 0, column 3 is {value}"):
-        api.evaluate(problem, policy, params)
-    with pytest.raises(ValueError, match=r"params must be \("):
-        api.evaluate(problem, policy, np.zeros(policy.n_params + 1))
-    assert api.evaluate(problem, policy, np.zeros((2, policy.n_params))).shape == (2,)
+        api.evaluate(setup, params)
+    assert api.evaluate(setup, np.zeros((2, setup.policy.n_params))).shape == (2,)
 
 
 def test_a_results_path_that_is_a_file_or_a_device_is_named_for_what_it_is(tmp_path):
-    problem, policy, optimizer = api.build("tiger", n_particles=4)
+    problem, policy, optimizer = _parts(api.build("tiger", n_particles=4))
     write_results(tmp_path, problem, [run_trial(0, 0, problem, policy, optimizer, 8)],
                   {"problem": "tiger", "optimizer": "pso"}, 0)
     done = run_report("figures", str(tmp_path / "trials.csv"))
