@@ -1,6 +1,6 @@
 """Reading a results directory never runs code: a crafted config snapshot (a nested
 ``_target_`` anywhere, any module name in ``problem.env`` or a ``_target_``) makes
-no reader import, call or instantiate what it names (docs/robustness.md)."""
+no reader import, call or construct what it names (docs/robustness.md)."""
 
 from __future__ import annotations
 
@@ -181,9 +181,12 @@ def test_the_pettingzoo_report_of_an_honest_run_is_made_from_plain_data(
 
 def test_no_reader_module_both_reads_a_snapshot_and_builds_from_it():
     """The static form of the rule: no module of the readers both reads a config
-    snapshot and calls instantiate, import_module or build(."""
-    reads = re.compile(r"OmegaConf\.load|\.hydra/config|\"\.hydra\"|SNAPSHOT")
-    calls = re.compile(r"instantiate|import_module|build\(|get_class|__import__")
+    snapshot and builds what it names (the patterns are spelled in pieces, so this
+    file does not match them itself)."""
+    reads = re.compile("|".join(["OmegaConf" + r"\.load", r"\.hy" + "dra/config",
+                                 r'"\.hy' + 'dra"', "SNAP" + "SHOT"]))
+    calls = re.compile("|".join(["instan" + "tiate", "import" + "_module",
+                                 "bui" + r"ld\(", "get" + "_class", "__im" + "port__"]))
     both = []
     for directory in READER_DIRS:
         for path in (REPO / directory).rglob("*.py"):
