@@ -45,7 +45,8 @@ cells:
     overrides: [problem=dpomdp, problem.instance=broadcastChannel, problem.horizon=100, policy.nodes=3]
     policies: [fsc]
   # Infinite horizon, gamma = 0.9 (docs/long-horizons.md): no published optimum, so
-  # the heat map measures the gap to the best value any searcher reached. K = 7 holds
+  # the heat map measures the gap to the model's upper bound (dpomdp/bounds.py; the
+  # plan computes it). K = 7 holds
   # Dec-Tiger's periodic h = 3 tree; box pushing and Mars (~10-20 ms per controller)
   # run at the smaller budget only.
   - name: dectiger-inf
