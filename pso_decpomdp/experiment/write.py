@@ -26,12 +26,16 @@ def result_frames(problem, results: list, labels: dict, seed: int) -> dict:
 def write_results(
     out_dir: Path, problem, results: list, labels: dict, seed: int
 ) -> None:
-    """Rebuild every result file of ``out_dir`` from the finished trials, atomically."""
+    """Rebuild every result file of ``out_dir`` from the finished trials, atomically,
+    trials.csv last: a reader that finds a trial there finds its iterations, paths
+    and parameters too (report/loading.py keeps the other tables to trials.csv's
+    trials, so it sees the last complete state while a run writes)."""
     if not results:
         return
     frames = result_frames(problem, results, labels, seed)
     for name, frame in frames.items():
-        atomic_write_csv(frame, out_dir / f"{name}.csv")
+        if name != "trials":
+            atomic_write_csv(frame, out_dir / f"{name}.csv")
     layout = problem.layout()  # obstacles and starts, for the path figures
     if layout is not None:
         atomic_write_csv(layout, out_dir / "layout.csv")
@@ -41,3 +45,4 @@ def write_results(
         best_fitness=np.array([r.best_fitness for r in results]),
         params=np.stack([r.best_params for r in results]),
     )
+    atomic_write_csv(frames["trials"], out_dir / "trials.csv")
