@@ -15,11 +15,6 @@ import pytest
 
 PACKAGE = Path(__file__).resolve().parents[1] / "pso_decpomdp"
 BELOW_EXPERIMENT = ("rundir", "report")
-# The one import still running up, being removed by issue 27 (the pettingzoo report
-# makes its problem from the snapshot as plain data): delete the entry with it.
-KNOWN = {"report/pettingzoo.py": ["pso_decpomdp.experiment.cli",
-                                  "pso_decpomdp.experiment.cli.ConfigError",
-                                  "pso_decpomdp.experiment.cli.build"]}
 
 
 def imported_modules(path: Path) -> set[str]:
@@ -55,5 +50,4 @@ def test_no_import_runs_up_into_experiment(floor):
         )
         for path in sorted((PACKAGE / floor).rglob("*.py"))
     }
-    offenders = {k: v for k, v in upward.items() if v}
-    assert all(KNOWN.get(k) == v for k, v in offenders.items()), offenders
+    assert {k: v for k, v in upward.items() if v} == {}
