@@ -8,36 +8,55 @@ budget's after, in one order.
 
 from __future__ import annotations
 
-from hydra.utils import get_class, instantiate
+import re
+
+from hydra.utils import get_class
 from omegaconf import DictConfig, OmegaConf
 
 from pso_decpomdp import registry
 from pso_decpomdp.experiment.validate import ConfigError
 from pso_decpomdp.optimizers.base import Optimizer
 from pso_decpomdp.optimizers.restarts import RestartRule, with_restarts
+from pso_decpomdp.plain_data import first_call_key
 from pso_decpomdp.policies.base import TABLES, Policy
 from pso_decpomdp.problems.base import Problem, policy_form
 
 
-def _build(group: str, node: DictConfig, objects: dict | None = None, **extra):
-    """Instantiate one config group, turning a ValueError into one that names the group.
+def _build(group: str, node: DictConfig, contract: type, objects: dict | None = None,
+           **extra):
+    """One config group's object: the class its ``_target_`` names, checked to
+    inherit ``contract`` before it is called with the group's values as plain data
+    (a nested ``_target_`` is refused, never instantiated). A constructor's
+    ValueError becomes a ConfigError naming the group's key.
 
-    ``objects`` are passed to the constructor as they are (Hydra would try to turn a
-    dataclass such as the model into a config).
+    ``objects`` are passed to the constructor as they are (the model, a dataclass).
     """
+    cls = _class_of(group, node, contract)
+    options = OmegaConf.to_container(node, resolve=True)
+    options.pop("_target_")
+    _refuse_call_keys(options, group)
     try:
-        if objects:
-            return instantiate(node, _convert_="all", _partial_=True, **extra)(
-                **objects
-            )
-        return instantiate(node, _convert_="all", **extra)
-    except Exception as err:  # noqa: BLE001 (Hydra wraps every constructor error)
-        message = str(err.__cause__ or err)
-        # Library messages start with the offending field: make it a full config key.
-        key = message.split(" ", 1)[0].split("[", 1)[0]
+        return cls(**options, **extra, **(objects or {}))
+    except Exception as err:  # noqa: BLE001 (any constructor error is a refusal)
+        raise ConfigError(_keyed(group, str(err), node)) from None
+
+
+def _keyed(group: str, message: str, node) -> str:
+    """Library messages start with the offending field (``n_envs must ...``,
+    ``env_kwargs.N must ...``, ``heldout_episodes=10 ...``): make it a full key."""
+    key = re.split(r"[ \[.=:]", message, maxsplit=1)[0]
+    return f"{group}.{message}" if key in node else f"{group}: {message}"
+
+
+def _refuse_call_keys(options: dict, group: str) -> None:
+    """Values below a group's ``_target_`` are data (``problem.env_kwargs.x._target_``
+    is refused, never instantiated)."""
+    found = first_call_key(options, group)
+    if found:
         raise ConfigError(
-            f"{group}.{message}" if key in node else f"{group}: {message}"
-        ) from None
+            f"{found}: values below a config group's _target_ are plain data; "
+            "nothing they name is imported or called"
+        )
 
 
 def build(cfg: DictConfig):
@@ -47,9 +66,7 @@ def build(cfg: DictConfig):
     The combination is checked from what each side declares (policies/base.py,
     problems/base.py) before the policy and the optimizer are built.
     """
-    problem = _build("problem", cfg.problem)
-    if not isinstance(problem, Problem):
-        raise ConfigError(_not_a("problem", type(problem), Problem))
+    problem = _build("problem", cfg.problem, Problem)
     policy_class = _class_of("policy", cfg.policy, Policy)
     optimizer_class = _class_of("optimizer", cfg.optimizer, Optimizer)
     try:
@@ -62,6 +79,7 @@ def build(cfg: DictConfig):
         raise ConfigError(_kind_mismatch(optimizer_class, kind))
     options = OmegaConf.to_container(cfg.policy, resolve=True)
     options.pop("_target_")
+    _refuse_call_keys(options, "policy")
     policy = _build_with(
         "policy", options, lambda: policy_class.for_problem(problem, **options)
     )
@@ -69,7 +87,7 @@ def build(cfg: DictConfig):
     node = OmegaConf.masked_copy(
         cfg.optimizer, [k for k in cfg.optimizer if k != "restart"]
     )
-    optimizer = _build("optimizer", node, objects, **options)
+    optimizer = _build("optimizer", node, Optimizer, objects, **options)
     restart = cfg.optimizer.get("restart")
     if restart is not None:
         rule = _build_with(
@@ -131,11 +149,7 @@ def _build_with(group: str, node, make):
     try:
         return make()
     except ValueError as err:
-        message = str(err)
-        key = message.split(" ", 1)[0].split("[", 1)[0]
-        raise ConfigError(
-            f"{group}.{message}" if key in node else f"{group}: {message}"
-        ) from None
+        raise ConfigError(_keyed(group, str(err), node)) from None
 
 
 def _kind_mismatch(optimizer_class: type, kind: str) -> str:
