@@ -20,6 +20,7 @@ from pso_decpomdp.policies.base import Policy
 SMALL = {
     "brute_force": ["problem.horizon=2"],
     "dice": ["optimizer.iterations=null", "evaluations=40"],
+    "bounded_dp": ["optimizer.restarts=null", "optimizer.max_trees=2", "evaluations=4"],
 }
 
 

@@ -20,4 +20,5 @@ exact_assignments: 4096   # enumerate an agent's sub-tree choices up to this man
 alternation_starts: 4     # alternating maximization's starts beyond that
 sweeps: 10                # node-by-node best-response sweeps over the kept trees
 periods: 3                # also periodic controllers of the DP over 1..periods steps
-restart: null             # its own restarts (optimizers/restarts.py is the shared rule)
+restart:                  # off: its own restarts (optimizers/restarts.py is the shared rule)
+  stall: null             # (optimizer.restart.stall=N switches it on)
