@@ -22,3 +22,4 @@ sweeps: 10                # node-by-node best-response sweeps over the kept tree
 periods: 3                # also periodic controllers of the DP over 1..periods steps
 restart:                  # off: its own restarts (optimizers/restarts.py is the shared rule)
   stall: null             # (optimizer.restart.stall=N switches it on)
+  converged: false
