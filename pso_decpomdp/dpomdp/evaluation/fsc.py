@@ -21,6 +21,7 @@ import numpy as np
 from pso_decpomdp.dpomdp.evaluation.fsc_chain import ProductChain, subset
 from pso_decpomdp.dpomdp.evaluation.fsc_kernel import BLOCK, controller_values
 from pso_decpomdp.dpomdp.evaluation.fsc_krylov import krylov_controller_values
+from pso_decpomdp.dpomdp.evaluation.fsc_krylov_gradient import krylov_gradients
 from pso_decpomdp.dpomdp.evaluation.fsc_sparse_kernel import sparse_controller_values
 from pso_decpomdp.dpomdp.model import TabularDecPOMDP, strides
 from pso_decpomdp.policies.fsc import Controllers
@@ -30,6 +31,7 @@ SPARSE_OBSERVATIONS = 0.5  # O's nonzero fraction up to which the sparse kernel 
 # h = inf by BiCGSTAB: certified within this fraction of max|R| / (1 - gamma), the
 # largest |value| any controller can have
 INFINITE_RTOL = 1e-13
+GRADIENT_RTOL = 1e-10  # the adjoint's value-to-go error, relative to max|R| / (1-gamma)
 KRYLOV_VECTORS = 12  # (rows, BLOCK) arrays the BiCGSTAB kernel holds at once
 
 
@@ -246,6 +248,23 @@ class FSCEvaluator:
         return krylov_controller_values(
             *self._sparse_arguments(controllers),
             gamma, INFINITE_RTOL * float(np.abs(reward).max()) / (1.0 - gamma),
+        )
+
+    def krylov_gradients(self, controllers: Controllers) -> tuple:
+        """(values, certified, dV/dw (P, Q, JA), dV/deta (rows, P)) at h = inf by
+        ``fsc_krylov_gradient``: the value certified as ``infinite_krylov``'s, the
+        adjoint's value-to-go within ``GRADIENT_RTOL`` max|R| / (1 - gamma)."""
+        self._check(controllers)
+        gamma = float(self.discount)
+        rows = self.model.n_states * controllers.nodes**self.model.n_agents
+        limits.check_size(
+            f"the BiCGSTAB gradient's vectors of {rows:,} (state, joint node) rows",
+            8.0 * (KRYLOV_VECTORS + 3) * rows * BLOCK,
+        )
+        scale = float(np.abs(self._model_arrays[1]).max()) / (1.0 - gamma)
+        return krylov_gradients(
+            *self._sparse_arguments(controllers),
+            gamma, INFINITE_RTOL * scale, GRADIENT_RTOL * scale,
         )
 
     def exact_dense(self, controllers: Controllers) -> np.ndarray:

@@ -30,6 +30,7 @@ from pso_decpomdp.dpomdp.evaluation.fsc_chain import (
     joint_node_moves,
     start_vector,
 )
+from pso_decpomdp.dpomdp.evaluation.fsc import FSCEvaluator
 from pso_decpomdp.dpomdp.model import TabularDecPOMDP
 from pso_decpomdp.policies.fsc import Controllers, FSCPolicy
 from pso_decpomdp.rundir import limits
@@ -121,8 +122,42 @@ def logit_gradient(
     horizon: float,
     discount: float,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """(V (B,), dV/dparams (B, n_params)) of stochastic (softmax) controllers, in
-    chunks of the batch within ``CHUNK_BYTES``."""
+    """(V (B,), dV/dparams (B, n_params)) of stochastic (softmax) controllers: at
+    h = inf by BiCGSTAB without the chain (``fsc_krylov_gradient``; a controller it
+    cannot certify by the dense adjoint), at a finite h by ``dense_logit_gradient``."""
+    if policy.deterministic:
+        raise ValueError(
+            "the gradient needs stochastic controllers (deterministic=false)"
+        )
+    if not math.isinf(horizon):
+        return dense_logit_gradient(model, policy, params, horizon, discount)
+    evaluator = evaluator_of(model, discount)
+    controllers = policy.controllers(params)
+    value, certified, g_w, g_eta = evaluator.krylov_gradients(controllers)
+    grad = _logits(controllers, _split_actions(controllers, g_w, model), g_eta)
+    if not certified.all():
+        rest = np.flatnonzero(~certified)
+        value[rest], grad[rest] = dense_logit_gradient(
+            model, policy, params[rest], horizon, discount
+        )
+    return value, grad
+
+
+@cache
+def evaluator_of(model: TabularDecPOMDP, discount: float) -> FSCEvaluator:
+    """One infinite-horizon FSCEvaluator (its sparse arrays) per (model, gamma)."""
+    return FSCEvaluator(model, math.inf, discount)
+
+
+def dense_logit_gradient(
+    model: TabularDecPOMDP,
+    policy: FSCPolicy,
+    params: np.ndarray,
+    horizon: float,
+    discount: float,
+) -> tuple[np.ndarray, np.ndarray]:
+    """(V (B,), dV/dparams (B, n_params)) by the dense adjoint pass, in chunks of the
+    batch within ``CHUNK_BYTES``: the reference of ``logit_gradient`` at inf."""
     if policy.deterministic:
         raise ValueError(
             "the gradient needs stochastic controllers (deterministic=false)"
@@ -162,14 +197,32 @@ def _logit_gradient(model, policy, params, horizon, discount):
     )
     g_e = np.einsum("bqa,batqr,ato->bqor", w, z, m.O)
     n = model.n_agents
-    g_pi = _split_product(g_w, controllers.actions, (b, *([k] * n), *m.n_actions))
     g_eta = _split_product(
         g_e, controllers.transitions, (b, *([k] * n), *m.n_observations, *([k] * n))
     )
+    return value, _logits(controllers, _split_actions(controllers, g_w, m), g_eta)
+
+
+def _split_actions(controllers: Controllers, g_w: np.ndarray, model) -> list:
+    """dV/dpi_i (B, K, A_i) per agent from dV/dw (B, Q, JA)."""
+    b, k, n = controllers.n_particles, controllers.nodes, model.n_agents
+    return _split_product(g_w, controllers.actions, (b, *([k] * n), *model.n_actions))
+
+
+def _logits(controllers: Controllers, g_pi: list, g_eta) -> np.ndarray:
+    """(B, n_params) dV/dlogits from each agent's dV/dpi_i and dV/deta_i: either a
+    list of (B, K, O_i, K) arrays or the kernels' stacked (rows, B) layout."""
+    b = controllers.n_particles
+    if isinstance(g_eta, np.ndarray):
+        sizes = np.cumsum([t[0].size for t in controllers.transitions])[:-1]
+        g_eta = [
+            part.T.reshape(t.shape)
+            for part, t in zip(np.split(g_eta, sizes), controllers.transitions)
+        ]
     parts = []
     for pi, eta, gp, ge in zip(
         controllers.actions, controllers.transitions, g_pi, g_eta
     ):
         parts.append(softmax_backward(pi, gp).reshape(b, -1))
         parts.append(softmax_backward(eta, ge).reshape(b, -1))
-    return value, np.concatenate(parts, axis=1)
+    return np.concatenate(parts, axis=1)

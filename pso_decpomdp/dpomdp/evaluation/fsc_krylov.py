@@ -32,6 +32,7 @@ from pso_decpomdp.dpomdp.evaluation.fsc_sparse_kernel import (
     block_setup,
     scratch,
     step,
+    step_transposed,
 )
 from pso_decpomdp.jit import JIT, wide_vectors
 
@@ -40,7 +41,7 @@ CYCLES = 4  # BiCGSTAB restarts from the true residual before the chain takes ov
 
 
 @njit(**JIT)
-def _dot(x, y, out, n):
+def dot(x, y, out, n):
     """out[lane] = sum_{s, q} x[s, q, lane] y[s, q, lane]."""
     wide_vectors()
     out[:n] = 0.0
@@ -51,20 +52,29 @@ def _dot(x, y, out, n):
 
 
 @njit(**JIT)
-def _norm1(x, out, n):
-    """out[lane] = sum_{s, q} |x[s, q, lane]|."""
+def _norm(x, out, n, maximum):
+    """out[lane] = sum_{s, q} |x[s, q, lane]|, or max_{s, q} where ``maximum``."""
     wide_vectors()
     out[:n] = 0.0
     for s in range(x.shape[0]):
         for q in range(x.shape[1]):
             for lane in range(n):
-                out[lane] += abs(x[s, q, lane])
+                if maximum:
+                    out[lane] = max(out[lane], abs(x[s, q, lane]))
+                else:
+                    out[lane] += abs(x[s, q, lane])
 
 
 @njit(**JIT)
-def _apply(x, out, tmp, work, w_sum, eta, eta_offset, n_obs, nodes, chain, gamma, n):
-    """out = x (I - gamma M)."""
-    step(x, tmp, work, w_sum, eta, eta_offset, n_obs, nodes, chain, n)
+def _apply(
+    x, out, tmp, work, w_sum, eta, eta_offset, n_obs, nodes, chain, gamma,
+    transposed, n,
+):  # fmt: skip
+    """out = x (I - gamma M), or (I - gamma M) x where ``transposed``."""
+    if transposed:
+        step_transposed(x, tmp, work, w_sum, eta, eta_offset, n_obs, nodes, chain, n)
+    else:
+        step(x, tmp, work, w_sum, eta, eta_offset, n_obs, nodes, chain, n)
     for s in range(x.shape[0]):
         for q in range(x.shape[1]):
             for lane in range(n):
@@ -73,10 +83,11 @@ def _apply(x, out, tmp, work, w_sum, eta, eta_offset, n_obs, nodes, chain, gamma
 
 @njit(**JIT)
 def _residual(d, b0, r, res, tmp, tmp2, args, n):
-    """r = b0 - d (I - gamma M) and res = |r|_1, computed afresh (not recursively)."""
+    """r = b0 - d (I - gamma M) and res = |r|_1 (transposed: r = b0 - (I - gamma M) d
+    and res = |r|_inf), computed afresh (not recursively)."""
     _apply(d, tmp, tmp2, *args)
     r[:, :, :n] = b0[:, :, :n] - tmp[:, :, :n]
-    _norm1(r, res, n)
+    _norm(r, res, n, args[-2])
 
 
 @njit(**JIT)
@@ -94,8 +105,8 @@ def _bicgstab(d, r, active, limit, vectors, args, n):
         np.zeros(BLOCK), np.zeros(BLOCK), np.zeros(BLOCK), np.zeros(BLOCK)
     )  # fmt: skip
     for _ in range(MAX_KRYLOV):
-        _norm1(r, res, n)
-        _dot(r_hat, r, rho_new, n)
+        _norm(r, res, n, args[-2])
+        dot(r_hat, r, rho_new, n)
         any_active = False
         for lane in range(n):
             # done, or a breakdown (the next cycle starts afresh from d)
@@ -114,7 +125,7 @@ def _bicgstab(d, r, active, limit, vectors, args, n):
                             p[s, q, lane] - omega[lane] * v[s, q, lane]
                         )
         _apply(p, v, tmp, *args)
-        _dot(r_hat, v, den, n)
+        dot(r_hat, v, den, n)
         for lane in range(n):
             if active[lane]:
                 alpha[lane] = rho[lane] / den[lane] if den[lane] != 0.0 else 0.0
@@ -123,8 +134,8 @@ def _bicgstab(d, r, active, limit, vectors, args, n):
                         s_[s, q, lane] = r[s, q, lane] - alpha[lane] * v[s, q, lane]
                         d[s, q, lane] += alpha[lane] * p[s, q, lane]
         _apply(s_, t, tmp, *args)
-        _dot(t, s_, num, n)
-        _dot(t, t, den, n)
+        dot(t, s_, num, n)
+        dot(t, t, den, n)
         for lane in range(n):
             if active[lane]:
                 omega[lane] = num[lane] / den[lane] if den[lane] > 0.0 else 0.0
@@ -155,14 +166,23 @@ def _block_infinite(
         np.zeros(shape), np.zeros(shape), np.zeros(shape), np.zeros(shape),
         np.zeros(shape), np.zeros(shape),
     )  # fmt: skip
-    tmp, tmp2 = vectors[4], vectors[5]
     work = scratch(n_states, n_q)
-    args = (work, w_sum, eta, eta_offset, n_obs, nodes, chain, gamma, n)
+    args = (work, w_sum, eta, eta_offset, n_obs, nodes, chain, gamma, False, n)
     # the value's error is at most |res|_1 max|r_eff| / (1 - gamma)
     limit = np.empty(BLOCK)
     for lane in range(n):
         r_max = max(np.abs(r_eff[:, :, lane]).max(), 1e-300)
         limit[lane] = tolerance * (1.0 - gamma) / r_max
+    solve(d, b0, r, limit, certified, vectors, args, n)
+    dot(d, r_eff, value, n)
+
+
+@njit(**JIT)
+def solve(d, b0, r, limit, certified, vectors, args, n):
+    """BiCGSTAB cycles on d (I - gamma M) = b0 (``args``' transposed flag: on
+    (I - gamma M) d = b0) from the start d, until each lane's true residual is
+    within its ``limit`` (``certified``) or ``CYCLES`` restarts are spent."""
+    tmp, tmp2 = vectors[4], vectors[5]
     res = np.zeros(BLOCK)
     active = np.zeros(BLOCK, dtype=np.bool_)
     for cycle in range(CYCLES + 1):
@@ -175,7 +195,6 @@ def _block_infinite(
         if done or cycle == CYCLES:
             break
         _bicgstab(d, r, active, limit, vectors, args, n)
-    _dot(d, r_eff, value, n)
 
 
 @njit(**JIT)

@@ -136,6 +136,87 @@ def step(b, b_new, work, w_sum, eta, eta_offset, n_observations, nodes, chain, n
 
 
 @njit(**JIT)
+def move_agent_back(x, y, eta, row0, o, n_o, k, n_a, n_b, n):
+    """y[a, q, b] = sum_q' eta[row0 + (q n_o + o) k + q'] x[a, q', b]: the transpose
+    of ``_move_agent`` (a column vector pulled back through one agent's move)."""
+    wide_vectors()
+    for r in range(n_a * k * n_b):
+        for lane in range(n):
+            y[r, lane] = 0.0
+    for a in range(n_a):
+        for q in range(k):
+            for q2 in range(k):
+                e = eta[row0 + (q * n_o + o) * k + q2]
+                for bb in range(n_b):
+                    src = (a * k + q2) * n_b + bb
+                    dst = (a * k + q) * n_b + bb
+                    for lane in range(n):
+                        y[dst, lane] += x[src, lane] * e[lane]
+
+
+@njit(**JIT)
+def pull_back(x, y_c, c, x_row, x_tmp, eta, eta_offset, n_observations, nodes, chain, n):
+    """y_c[s', q] = sum_o O_c(o | s') sum_q' e(q' | q, o) x[s', q']: a column vector
+    pulled back through O class ``c``'s observations and the node moves."""
+    obs_ptr, obs_jo, obs_p, o_digits = chain[3], chain[4], chain[5], chain[6]
+    n_states, n_q = x.shape[0], x.shape[1]
+    n_agents = eta_offset.shape[0]
+    y_c[:, :, :n] = 0.0
+    for s2 in range(n_states):
+        row = c * n_states + s2
+        for k in range(obs_ptr[row], obs_ptr[row + 1]):
+            p = obs_p[k]
+            jo = obs_jo[k]
+            for q in range(n_q):
+                for lane in range(n):
+                    x_row[q, lane] = x[s2, q, lane]
+            src, dst = x_row, x_tmp
+            n_a, n_b = 1, n_q // nodes
+            for i in range(n_agents):
+                move_agent_back(
+                    src, dst, eta, eta_offset[i], o_digits[jo, i],
+                    n_observations[i], nodes, n_a, n_b, n,
+                )  # fmt: skip
+                src, dst = dst, src
+                n_a *= nodes
+                n_b //= nodes
+            for q in range(n_q):
+                for lane in range(n):
+                    y_c[s2, q, lane] += p * src[q, lane]
+
+
+@njit(**JIT)
+def step_transposed(
+    x, x_new, work, w_sum, eta, eta_offset, n_observations, nodes, chain, n
+):
+    """x_new = M x: the column-vector product (``step`` is the row-vector one), for
+    the adjoint system (I - gamma M) x = r. Same arguments as ``step``."""
+    wide_vectors()
+    z, x_row, x_tmp = work
+    t_indptr, t_indices, t_data = chain[0], chain[1], chain[2]
+    groups = chain[7]
+    group_t, group_o, group_class = groups[0], groups[1], groups[4]
+    n_states, n_q = x.shape[0], x.shape[1]
+    n_groups = group_t.shape[0]
+    x_new[:, :, :n] = 0.0
+    for g in range(n_groups):
+        if g == 0 or group_o[g] != group_o[g - 1]:  # groups are sorted by O class
+            pull_back(
+                x, z, group_class[g], x_row, x_tmp, eta, eta_offset, n_observations,
+                nodes, chain, n,
+            )  # fmt: skip
+        ja = group_t[g]
+        for s in range(n_states):
+            row = ja * n_states + s
+            for k in range(t_indptr[row], t_indptr[row + 1]):
+                p = t_data[k]
+                s2 = t_indices[k]
+                for q in range(n_q):
+                    for lane in range(n):
+                        x_new[s, q, lane] += p * w_sum[g, q, lane] * z[s2, q, lane]
+
+
+@njit(**JIT)
 def scratch(n_states, n_q):
     """The work arrays ``step`` needs."""
     return (
