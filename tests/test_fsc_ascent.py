@@ -10,13 +10,17 @@ import pytest
 from pso_decpomdp import benchmarks
 from pso_decpomdp.dpomdp.evaluation.fsc import FSCEvaluator
 from pso_decpomdp.dpomdp.evaluation.fsc_gradient import logit_gradient
+from pso_decpomdp.dpomdp.evaluation.fsc_trim import used_nodes
 from pso_decpomdp.dpomdp.parser import load_dpomdp
+from pso_decpomdp.planners import clocks
 from pso_decpomdp.planners.clocks import best_clock, clock_values
 from pso_decpomdp.planners.fsc_ascent import (
     FSCAscent,
     clock_entries,
+    closed,
     nodes_of,
     onehot_params,
+    split,
 )
 from pso_decpomdp.policies.fsc import FSCPolicy
 
@@ -88,8 +92,51 @@ def test_the_planner_finds_the_periodic_dec_tiger_controller_at_gamma_09():
         state = planner.tell(
             state, candidates, evaluator.exact(policy.controllers(candidates))
         )
-    assert state.restarts > 0
     assert 13.4 <= state.best_fitness <= 13.4486 + 1e-6
+
+
+def test_a_split_node_keeps_the_controllers_value():
+    m = model("GridSmall")
+    policy = FSCPolicy(m.n_actions, m.n_observations, nodes=4)
+    rng = np.random.default_rng(2)
+    params = closed(policy, rng.normal(size=(3, policy.n_params)), 2)
+    grown = np.array([split(policy, x, 2, 1e-12, rng) for x in params])
+    controllers = policy.controllers(grown)
+    assert (used_nodes(controllers) == 3).all()
+    for horizon in (5, math.inf):
+        evaluator = FSCEvaluator(m, horizon, 0.9)
+        before = evaluator.exact(policy.controllers(params))
+        assert np.allclose(evaluator.exact(controllers), before, atol=1e-9)
+
+
+def test_climbers_grow_from_one_node_when_they_stall():
+    m = model("dectiger")
+    policy = FSCPolicy(m.n_actions, m.n_observations, nodes=4)
+    planner = FSCAscent(
+        m, math.inf, 0.9, n_particles=4, patience=3, periodic_depth=0, clocks=False
+    )
+    rng = np.random.default_rng(0)
+    state = planner.init(policy.n_params, rng)
+    assert (state.size == 1).all()
+    evaluator = FSCEvaluator(m, math.inf, 0.9)
+    best, largest = [], 1
+    for _ in range(60):
+        candidates, state = planner.ask(state, rng)
+        controllers = policy.controllers(candidates)
+        assert (used_nodes(controllers) <= state.size).all()
+        state = planner.tell(state, candidates, evaluator.exact(controllers))
+        best.append(state.best_fitness)
+        largest = max(largest, int(state.size.max()))
+    assert state.grown > 0 and largest == 4  # grown up to the limit, policy.nodes
+    assert np.all(np.diff(best) >= 0) and best[-1] <= 13.4486 + 1e-6
+
+
+def test_the_clock_search_near_gamma_1_is_bounded():
+    # issue 27: at gamma = 0.999999 the tail rule asked for ~4e7 steps per clock
+    m = model("dectiger")
+    assert clocks.search_horizon(m, math.inf, 0.999999) == clocks.MAX_STEPS
+    assert clocks.search_horizon(m, math.inf, 0.9) < clocks.MAX_STEPS
+    assert clocks.search_horizon(m, 7, 0.999999) == 7
 
 
 def test_a_vector_that_is_no_controller_is_refused():

@@ -29,13 +29,15 @@ Needs policy=fsc with deterministic=false (the gradient is of the softmax policy
 
 from __future__ import annotations
 
+import logging
 import math
 from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from pso_decpomdp.dpomdp.evaluation.fsc_chain import CHUNK_BYTES
-from pso_decpomdp.dpomdp.evaluation.fsc_gradient import gradient_bytes, logit_gradient
+from pso_decpomdp.dpomdp.evaluation.fsc import KRYLOV_VECTORS
+from pso_decpomdp.dpomdp.evaluation.fsc_gradient import logit_gradient
+from pso_decpomdp.dpomdp.evaluation.fsc_kernel import BLOCK
 from pso_decpomdp.dpomdp.histories import history_offsets
 from pso_decpomdp.dpomdp.model import TabularDecPOMDP
 from pso_decpomdp.optimizers.base import check_positive, keep_best
@@ -45,23 +47,34 @@ from pso_decpomdp.planners.dp_jesp import BestResponse
 from pso_decpomdp.policies.base import WEIGHTS
 from pso_decpomdp.policies.fsc import FSCPolicy
 
+log = logging.getLogger("pso_decpomdp")
+
 IMPROVEMENT = 1e-6  # a climber must gain this much to count as progress
+# a climber that gains less than this fraction of |value| (at least of 1) in
+# ``patience`` steps has stalled: it grows a node or restarts
+PROGRESS = 1e-2
 ADAM_BETAS = (0.9, 0.999)
 ADAM_EPS = 1e-8
+# logit of a move into a node not in use: exp underflows to exactly 0, so the node is
+# unreachable and the evaluator scores the controller at its size (fsc_trim)
+CLOSED = -1e4
 
 
 @dataclass(frozen=True)
 class AscentState:
-    """Climbers' logits, Adam moments, values, stall counts, and the best so far."""
+    """Climbers' logits, sizes, Adam moments, values, stall counts, and the best."""
 
     position: np.ndarray  # (B, n_params)
+    size: np.ndarray  # (B,) nodes each climber uses (moves into the others: CLOSED)
+    climber_best: np.ndarray  # (B, n_params) each climber's best since its restart
     first_moment: np.ndarray
     second_moment: np.ndarray
     steps: np.ndarray  # (B,) Adam steps since each climber's (re)start
     value: np.ndarray  # (B,) best value of each climber since its (re)start
     stalled: np.ndarray  # (B,) steps without improvement
-    frozen: np.ndarray  # (B,) bool: a structured start, waiting, not climbing
+    frozen: np.ndarray  # (B,) bool: a structured start, evaluated before it climbs
     restarts: int
+    grown: int  # node splits so far
     best_position: np.ndarray
     best_fitness: float
     iteration: int
@@ -121,12 +134,15 @@ def clock_entries(model: TabularDecPOMDP, sequence: np.ndarray, nodes: int):
 class FSCAscent(Planner):
     """Args: model, horizon, discount (from the CLI: the planner role), n_particles
     (climbers, batched), learning_rate (Adam), init_scale (random logits' sd),
-    patience (stalled steps before a random restart), climber_nodes (nodes a random
-    climber uses; null: as many as keep the chain within ``max_rows``), max_rows,
-    periodic_depth (deepest policy tree tried as a start; 0: none), tree_restarts
-    (random restarts of DP-JESP for each tree depth), clocks (try clock
-    starts), start_scale (the structured starts' logits), max_cells (skip a tree
-    depth whose best response needs more belief entries)."""
+    patience (stalled steps before a climber grows or restarts), climber_nodes
+    (nodes a random climber starts with), max_rows (a climber grows while its
+    chain, |S| c^n (state, joint node) rows, stays within this; and up to
+    ``policy.nodes``), split_noise (sd of the noise that tells a split node from its
+    twin), periodic_depth (deepest policy tree tried as a start; 0: none),
+    tree_restarts (random restarts of DP-JESP for each tree depth), clocks (try
+    clock starts), start_scale (the structured starts' logits), warm_scale (their
+    logits when they start climbing), max_cells (skip a tree depth whose best
+    response needs more belief entries)."""
 
     model: TabularDecPOMDP = field(repr=False)
     horizon: float
@@ -134,13 +150,15 @@ class FSCAscent(Planner):
     n_particles: int = 20
     learning_rate: float = 0.1
     init_scale: float = 1.0
-    patience: int = 100
-    climber_nodes: int | None = None
-    max_rows: int = 400
+    patience: int = 20
+    climber_nodes: int = 1
+    max_rows: int = 5_000
+    split_noise: float = 0.1
     periodic_depth: int = 3
     tree_restarts: int = 50
     clocks: bool = True
     start_scale: float = 30.0
+    warm_scale: float = 3.0
     max_cells: int = 2_000_000
 
     searches = WEIGHTS  # softmax logits of policy=fsc, not tables
@@ -152,11 +170,12 @@ class FSCAscent(Planner):
         check_positive("learning_rate", self.learning_rate)
         check_positive("init_scale", self.init_scale)
         check_positive("patience", self.patience, integer=True)
+        check_positive("climber_nodes", self.climber_nodes, integer=True)
         check_positive("max_rows", self.max_rows, integer=True)
+        check_positive("split_noise", self.split_noise)
         check_positive("start_scale", self.start_scale)
+        check_positive("warm_scale", self.warm_scale)
         check_positive("tree_restarts", self.tree_restarts, integer=True)
-        if self.climber_nodes is not None:
-            check_positive("climber_nodes", self.climber_nodes, integer=True)
         if not isinstance(self.periodic_depth, int) or self.periodic_depth < 0:
             raise ValueError(
                 f"periodic_depth must be an integer >= 0, got {self.periodic_depth!r}"
@@ -166,29 +185,32 @@ class FSCAscent(Planner):
         return self.n_particles  # every climber, every step
 
     def memory_estimate(self, n_params: int) -> float:
-        """Climbers, Adam moments and gradients, plus one gradient chunk (a
-        climber's dense chain and partials, bounded by the chunk size)."""
-        nodes = self.climbing_nodes(self.policy(n_params).nodes)
-        state = 8.0 * self.n_particles * n_params * 6
-        return state + max(CHUNK_BYTES, gradient_bytes(self.model, nodes))
+        """Climbers, their bests, Adam moments and gradients, plus the BiCGSTAB
+        gradient's vectors at the largest size a climber grows to."""
+        nodes = self.largest_size(self.policy(n_params).nodes)
+        rows = self.model.n_states * nodes**self.model.n_agents
+        state = 8.0 * self.n_particles * n_params * 8
+        return state + 8.0 * (KRYLOV_VECTORS + 3) * rows * BLOCK
 
     def policy(self, n_params: int) -> FSCPolicy:
         m = self.model
         return FSCPolicy(m.n_actions, m.n_observations, nodes_of(m, n_params))
 
-    def climbing_nodes(self, nodes: int) -> int:
-        """Nodes of a random climber: ``climber_nodes``, else the most that keep its
-        chain within ``max_rows``."""
-        if self.climber_nodes is not None:
-            return min(self.climber_nodes, nodes)
+    def largest_size(self, nodes: int) -> int:
+        """The most nodes a climber grows to: K (``policy.nodes``), fewer where its
+        chain would pass ``max_rows``."""
         m, c = self.model, 1
         while c < nodes and m.n_states * (c + 1) ** m.n_agents <= self.max_rows:
             c += 1
         return c
 
+    def initial_size(self, nodes: int) -> int:
+        return min(self.climber_nodes, self.largest_size(nodes))
+
     # -- starts ------------------------------------------------------------------
     def structured_starts(self, policy: FSCPolicy, rng: np.random.Generator) -> list:
-        """Logit vectors of the periodic trees, then the clocks (best first)."""
+        """(logits, nodes used) of the periodic trees, then the clocks (best
+        first); one log line per stage, as the clock search can take minutes."""
         m, k = self.model, policy.nodes
         starts = []
         for depth in range(1, self.periodic_depth + 1):
@@ -203,127 +225,170 @@ class FSCAscent(Planner):
             ]
             if max(r.cells() for r in responses) > self.max_cells:
                 break
+            log.info("fsc_ascent: the best depth-%d policy trees", depth)
             tables = best_tables(m, responses, horizon, self.tree_restarts, rng)
-            starts.append(
-                onehot_params(policy, *periodic_entries(m, tables, horizon, k))
-            )
+            x = onehot_params(policy, *periodic_entries(m, tables, horizon, k))
+            starts.append((x, max(sizes)))
         if self.clocks:
-            found = [
-                best_clock(m, period, self.horizon, self.discount)
-                for period in range(1, k + 1)
-            ]
+            found = []
+            for period in range(1, k + 1):
+                log.info("fsc_ascent: the best clock of period %d (of %d)", period, k)
+                found.append(best_clock(m, period, self.horizon, self.discount))
             for sequence, _ in sorted(found, key=lambda x: -x[1]):
-                starts.append(onehot_params(policy, *clock_entries(m, sequence, k)))
-        return [self.start_scale * x for x in starts]
+                x = onehot_params(policy, *clock_entries(m, sequence, k))
+                starts.append((x, len(sequence)))
+        return [
+            (closed(policy, self.start_scale * x, size), size) for x, size in starts
+        ]
 
-    def _random(self, count: int, policy: FSCPolicy, rng: np.random.Generator):
-        """(count, n_params) random climbers on their first ``climbing_nodes`` nodes."""
-        c = self.climbing_nodes(policy.nodes)
+    def _random(self, count: int, size: int, policy: FSCPolicy, rng):
+        """(count, n_params) random climbers on their first ``size`` nodes."""
         x = rng.normal(scale=self.init_scale, size=(count, policy.n_params))
-        _, transitions = policy.logits(x)  # views into x
-        for eta in transitions:
-            eta[:, :, :, c:] = -self.start_scale
-        return x
+        return closed(policy, x, size)
 
     def init(self, n_params: int, rng: np.random.Generator) -> AscentState:
         policy = self.policy(n_params)
         b = self.n_particles
-        position = self._random(b, policy, rng)
+        size = np.full(b, self.initial_size(policy.nodes))
+        position = self._random(b, int(size[0]), policy, rng)
         starts = self.structured_starts(policy, rng)[: max(1, b // 2)]
         frozen = np.zeros(b, dtype=bool)
-        for row, start in enumerate(starts):
-            position[row], frozen[row] = start, True
+        for row, (start, used) in enumerate(starts):
+            position[row], size[row], frozen[row] = start, used, True
         zeros = np.zeros_like(position)
         return AscentState(
-            position,
-            zeros,
-            zeros.copy(),
-            np.zeros(b, dtype=np.int64),
-            np.full(b, -np.inf),
-            np.zeros(b, dtype=np.int64),
-            frozen,
-            0,
-            position[0].copy(),
-            -np.inf,
-            0,
-        )
+            position, size, position.copy(), zeros, zeros.copy(),
+            np.zeros(b, dtype=np.int64), np.full(b, -np.inf),
+            np.zeros(b, dtype=np.int64), frozen, 0, 0, position[0].copy(), -np.inf, 0,
+        )  # fmt: skip
 
     # -- ask / tell ----------------------------------------------------------------
     def ask(self, state: AscentState, rng: np.random.Generator):
-        """Every climber's next point: one Adam step up the exact gradient."""
+        """Every climber's next point: one Adam step up the exact gradient; a
+        stalled climber grows a node (split from its best) or restarts."""
         if state.iteration == 0:
             return state.position.copy(), state
         policy = self.policy(state.position.shape[1])
-        climbing = ~state.frozen
-        value = np.full(len(climbing), -np.inf)
-        grad = np.zeros_like(state.position)
-        if climbing.any():
-            value[climbing], grad[climbing] = self._gradient(
-                policy, state.position[climbing]
-            )
-        improved = climbing & (value > state.value + IMPROVEMENT)
-        stalled = np.where(improved, 0, state.stalled + 1)
-        best = np.where(improved, value, state.value)
-        steps = state.steps + climbing
+        position = state.position.copy()
+        # the structured starts have been scored: from here they climb, softened
+        warm = state.frozen
+        position[warm] = np.where(
+            position[warm] > CLOSED / 2,
+            position[warm] * (self.warm_scale / self.start_scale),
+            CLOSED,
+        )
+        value, grad = self._gradient(policy, position, state.size)
+        improved = value > state.value + IMPROVEMENT
+        progress = value > state.value + PROGRESS * np.maximum(1.0, np.abs(value))
+        climber_best = np.where(improved[:, None], position, state.climber_best)
+        stalled = np.where(progress, 0, state.stalled + 1)
+        best = np.where(progress, value, state.value)
+        steps = state.steps + 1
         b1, b2 = ADAM_BETAS
         m1 = b1 * state.first_moment + (1 - b1) * grad
         m2 = b2 * state.second_moment + (1 - b2) * grad**2
-        hat1 = m1 / (1 - b1 ** np.maximum(steps, 1))[:, None]
-        hat2 = m2 / (1 - b2 ** np.maximum(steps, 1))[:, None]
-        step = self.learning_rate * hat1 / (np.sqrt(hat2) + ADAM_EPS)
-        position = state.position + np.where(climbing[:, None], step, 0.0)
-        restart = stalled >= self.patience
-        frozen = state.frozen & ~restart
+        hat1 = m1 / (1 - b1**steps)[:, None]
+        hat2 = m2 / (1 - b2**steps)[:, None]
+        position += self.learning_rate * hat1 / (np.sqrt(hat2) + ADAM_EPS)
+        size = state.size.copy()
+        stuck = stalled >= self.patience
+        grow = stuck & (size < self.largest_size(policy.nodes))
+        restart = stuck & ~grow
+        for row in np.flatnonzero(grow):
+            position[row] = split(policy, climber_best[row], int(size[row]),
+                                  self.split_noise, rng)  # fmt: skip
+            size[row] += 1
         if restart.any():
-            position[restart] = self._random(int(restart.sum()), policy, rng)
-            m1[restart] = m2[restart] = 0.0
-            steps[restart] = 0
-            best[restart] = -np.inf
-            stalled[restart] = 0
+            size[restart] = self.initial_size(policy.nodes)
+            position[restart] = self._random(
+                int(restart.sum()), int(size[restart][0]), policy, rng
+            )
+        fresh = stuck
+        m1[fresh] = m2[fresh] = 0.0
+        steps[fresh] = 0
+        best[restart] = -np.inf  # a grown climber keeps its value to beat
+        stalled[fresh] = 0
+        climber_best[fresh] = position[fresh]
         state = replace(
-            state,
-            position=position,
-            first_moment=m1,
-            second_moment=m2,
-            steps=steps,
-            value=best,
-            stalled=stalled,
-            frozen=frozen,
+            state, position=position, size=size, climber_best=climber_best,
+            first_moment=m1, second_moment=m2, steps=steps, value=best,
+            stalled=stalled, frozen=np.zeros_like(state.frozen),
             restarts=state.restarts + int(restart.sum()),
-        )
+            grown=state.grown + int(grow.sum()),
+        )  # fmt: skip
         return position.copy(), state
 
-    def _gradient(self, policy: FSCPolicy, params: np.ndarray):
-        """(values, gradients) of climbers through their first ``climbing_nodes``
-        nodes: the chain of the small controller (the others are unreachable up to
-        exp(-start_scale)); the gradient of the other logits is 0."""
-        c = self.climbing_nodes(policy.nodes)
-        small = replace(policy, nodes=c)
-        actions, transitions = policy.logits(params)
-        parts = []
-        for pi, eta in zip(actions, transitions):
-            parts += [
-                pi[:, :c].reshape(len(params), -1),
-                eta[:, :c, :, :c].reshape(len(params), -1),
-            ]
-        value, grad_small = logit_gradient(
-            self.model,
-            small,
-            np.concatenate(parts, axis=1),
-            self.horizon,
-            self.discount,
-        )
+    def _gradient(self, policy: FSCPolicy, params: np.ndarray, size: np.ndarray):
+        """(values, gradients) of climbers on the nodes each uses, one batch per
+        size (the other nodes are unreachable; their logits' gradient is 0)."""
+        value = np.empty(len(params))
         grad = np.zeros_like(params)
-        g_actions, g_transitions = policy.logits(grad)  # views into grad
-        s_actions, s_transitions = small.logits(grad_small)
-        for ga, gt, sa, st in zip(g_actions, g_transitions, s_actions, s_transitions):
-            ga[:, :c] = sa
-            gt[:, :c, :, :c] = st
+        for c in np.unique(size):
+            rows = np.flatnonzero(size == c)
+            small = replace(policy, nodes=int(c))
+            value[rows], grad_small = logit_gradient(
+                self.model, small, sub_params(policy, params[rows], int(c)),
+                self.horizon, self.discount,
+            )  # fmt: skip
+            part = grad[rows]
+            g_actions, g_transitions = policy.logits(part)  # views into part
+            s_actions, s_transitions = small.logits(grad_small)
+            for ga, gt, sa, st in zip(
+                g_actions, g_transitions, s_actions, s_transitions
+            ):
+                ga[:, :c] = sa
+                gt[:, :c, :, :c] = st
+            grad[rows] = part
         return value, grad
 
     def tell(self, state: AscentState, candidates: np.ndarray, fitness: np.ndarray):
         state = keep_best(state, candidates, fitness)
         return replace(state, iteration=state.iteration + 1)
+
+
+def closed(policy: FSCPolicy, params: np.ndarray, size: int) -> np.ndarray:
+    """``params`` (copied) with every move into a node >= ``size`` at CLOSED logits:
+    probability exactly 0, so the controller uses its first ``size`` nodes."""
+    x = np.array(params, dtype=np.float64)
+    _, transitions = policy.logits(x.reshape(-1, policy.n_params))  # views
+    for eta in transitions:
+        eta[..., size:] = CLOSED
+    return x
+
+
+def sub_params(policy: FSCPolicy, params: np.ndarray, c: int) -> np.ndarray:
+    """(B, n_params of c nodes): the logits of the first c nodes' sub-controller."""
+    actions, transitions = policy.logits(params)
+    parts = []
+    for pi, eta in zip(actions, transitions):
+        parts += [
+            pi[:, :c].reshape(len(params), -1),
+            eta[:, :c, :, :c].reshape(len(params), -1),
+        ]
+    return np.concatenate(parts, axis=1)
+
+
+def split(
+    policy: FSCPolicy, params: np.ndarray, size: int, noise: float, rng
+) -> np.ndarray:
+    """A controller of ``size`` + 1 nodes worth the same: in every agent, a random
+    node j gets a twin (node ``size``: j's action and move logits, and every move
+    into j shared with it equally), then noise of sd ``noise`` on the twin's own
+    logits so that the gradient can tell the two apart."""
+    x = np.array(params, dtype=np.float64)[None]
+    actions, transitions = policy.logits(x)  # views into x
+    new = size
+    for pi, eta in zip(actions, transitions):
+        j = int(rng.integers(size))
+        pi[0, new] = pi[0, j] + rng.normal(scale=noise, size=pi.shape[2])
+        eta[0, new] = eta[0, j]
+        # a move into j splits in two halves: both logits ln 2 lower, the rest as is
+        eta[0, : new + 1, :, j] -= math.log(2.0)
+        eta[0, : new + 1, :, new] = eta[0, : new + 1, :, j]
+        eta[0, new, :, : new + 1] += rng.normal(
+            scale=noise, size=(eta.shape[2], new + 1)
+        )
+    return x[0]
 
 
 def onehot_params(policy: FSCPolicy, actions: list, moves: list) -> np.ndarray:

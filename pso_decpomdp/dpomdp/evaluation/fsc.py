@@ -23,6 +23,7 @@ from pso_decpomdp.dpomdp.evaluation.fsc_kernel import BLOCK, controller_values
 from pso_decpomdp.dpomdp.evaluation.fsc_krylov import krylov_controller_values
 from pso_decpomdp.dpomdp.evaluation.fsc_krylov_gradient import krylov_gradients
 from pso_decpomdp.dpomdp.evaluation.fsc_sparse_kernel import sparse_controller_values
+from pso_decpomdp.dpomdp.evaluation.fsc_trim import by_used_nodes
 from pso_decpomdp.dpomdp.model import TabularDecPOMDP, strides
 from pso_decpomdp.policies.fsc import Controllers
 from pso_decpomdp.rundir import limits
@@ -193,12 +194,17 @@ class FSCEvaluator:
     def exact(self, controllers: Controllers) -> np.ndarray:
         """Exact expected return sum_t gamma^t E[R(s_t, a_t)] of each joint controller:
         the sparse kernel where O is sparse, ``exact_dense`` where it is not (about
-        30% faster there: Dec-Tiger, broadcast); at inf ``infinite_krylov``.
+        30% faster there: Dec-Tiger, broadcast); at inf ``infinite_krylov``. Each
+        controller is scored on the nodes it can reach (``fsc_trim``: the same value).
 
         Returns:
             (P,) float64.
         """
         self._check(controllers)
+        return by_used_nodes(controllers, self._exact)
+
+    def _exact(self, controllers: Controllers) -> np.ndarray:
+        """``exact`` of controllers whose every node may be reached."""
         if math.isinf(self.horizon):
             return self.infinite_krylov(controllers)
         if not self.sparse_observations:
