@@ -1,12 +1,15 @@
-"""Finite-state controllers from the model: structured starts, then gradient ascent.
+"""Finite-state controllers from the model: structured starts, then gradient ascent
+on controllers grown node by node.
 
 A planner (it gets the model) with ``n_particles`` climbers batched. Every ask is one
 step of every climber and the runner evaluates the proposals, so the budget counts
-climber steps; the best controller any climber reached is the result.
+climber steps; the best controller any climber reached is the result. ``policy.nodes``
+(K) is the limit a controller grows to (docs/long-horizons.md).
 
 Starts. Black-box and gradient search from random logits rarely find controllers
 whose memory counts steps, so up to half the climbers start from structured
-deterministic controllers, embedded in the K nodes (unused nodes copy the root):
+deterministic controllers, on their own nodes of the K (moves into the others
+CLOSED):
 
 - *periodic trees*: the best depth-d policy trees (DP-JESP's exact best responses,
   a few random restarts, at the run's discount) with their leaves returning to the
@@ -16,13 +19,14 @@ deterministic controllers, embedded in the K nodes (unused nodes copy the root):
   ascent with the model; the broadcast channel's sender pausing every N-th step.
 
 Their logits are ``start_scale`` times the one-hot choice, so the softmax policy is
-within exp(-scale) of the deterministic one. The other climbers start from
-N(0, init_scale^2) logits on their first ``climber_nodes`` nodes (transitions into
-the others at -``start_scale``) and climb by Adam with the exact gradient of the
-exact value (``fsc_gradient``: an adjoint pass through the product chain, finite h
-or inf). A climber whose value has not improved by ``IMPROVEMENT`` in ``patience``
-steps restarts from random logits (a start only waits ``patience`` steps); the best
-so far is kept.
+within exp(-scale) of the deterministic one; once scored, they climb from logits
+softened to ``warm_scale``. The other climbers start from N(0, init_scale^2)
+logits on ``climber_nodes`` nodes. All climb by Adam with the exact gradient of the
+exact value (``fsc_gradient``; at inf BiCGSTAB on the adjoint, no chain built). A
+climber that gains less than ``PROGRESS`` of its value in ``patience`` steps grows:
+a node of its best controller is split in two equal halves (the same value) and it
+climbs on with one node more, up to K or ``max_rows`` chain rows; at the limit it
+restarts from random logits. The best so far is kept.
 
 Needs policy=fsc with deterministic=false (the gradient is of the softmax policy).
 """

@@ -23,6 +23,7 @@ from string import ascii_letters
 import numpy as np
 
 from pso_decpomdp.blas import one_thread
+from pso_decpomdp.dpomdp.evaluation.fsc import FSCEvaluator
 from pso_decpomdp.dpomdp.evaluation.fsc_chain import (
     CHUNK_BYTES,
     ProductChain,
@@ -30,7 +31,6 @@ from pso_decpomdp.dpomdp.evaluation.fsc_chain import (
     joint_node_moves,
     start_vector,
 )
-from pso_decpomdp.dpomdp.evaluation.fsc import FSCEvaluator
 from pso_decpomdp.dpomdp.model import TabularDecPOMDP
 from pso_decpomdp.policies.fsc import Controllers, FSCPolicy
 from pso_decpomdp.rundir import limits

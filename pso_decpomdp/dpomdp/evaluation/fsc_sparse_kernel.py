@@ -155,7 +155,9 @@ def move_agent_back(x, y, eta, row0, o, n_o, k, n_a, n_b, n):
 
 
 @njit(**JIT)
-def pull_back(x, y_c, c, x_row, x_tmp, eta, eta_offset, n_observations, nodes, chain, n):
+def pull_back(
+    x, y_c, c, x_row, x_tmp, eta, eta_offset, n_observations, nodes, chain, n
+):
     """y_c[s', q] = sum_o O_c(o | s') sum_q' e(q' | q, o) x[s', q']: a column vector
     pulled back through O class ``c``'s observations and the node moves."""
     obs_ptr, obs_jo, obs_p, o_digits = chain[3], chain[4], chain[5], chain[6]

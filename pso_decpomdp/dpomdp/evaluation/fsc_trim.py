@@ -31,7 +31,7 @@ def used_nodes(controllers: Controllers) -> np.ndarray:
 
 
 def trimmed(controllers: Controllers, c: int) -> Controllers:
-    """The sub-controllers on nodes 0..c-1 (rows still sum to 1 where they are closed)."""
+    """The sub-controllers on nodes 0..c-1 (their rows sum to 1 where closed)."""
     return Controllers(
         [a[:, :c] for a in controllers.actions],
         [t[:, :c, :, :c] for t in controllers.transitions],
