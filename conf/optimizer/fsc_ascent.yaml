@@ -1,8 +1,8 @@
-# Structured starts (periodic policy trees, clocks) and exact-gradient ascent on
-# finite-state controllers grown node by node: a planner (it uses the model),
-# n_particles climbers batched, Adam on the softmax logits. Selects policy=fsc, whose
-# nodes are the limit a climber grows to (docs/long-horizons.md). The budget counts
-# proposed controllers; each step's gradient is extra work.
+# Exact-gradient ascent on finite-state controllers it grows (a planner, policy=fsc).
+# Structured starts (periodic policy trees, clocks), then n_particles climbers
+# batched, Adam on the softmax logits; policy.nodes is the limit a climber grows
+# to (docs/long-horizons.md).
+# The budget counts proposed controllers; each step's gradient is extra work.
 # test: periodic_depth=0 clocks=false evaluations=23
 # leaderboard: policy=fsc population=20 budgets=[1000] trials=5
 defaults:
