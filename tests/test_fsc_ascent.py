@@ -36,6 +36,7 @@ def model(name):
         ("dectiger", 4, 2),
         ("broadcastChannel", 6, 3),
         ("recycling", math.inf, 2),
+        ("Mars", math.inf, 3),  # the BiCGSTAB adjoint, no dense chain beside it
     ],
 )
 def test_the_gradient_equals_central_finite_differences(name, horizon, nodes):

@@ -53,24 +53,6 @@ def test_the_krylov_gradient_equals_the_dense_adjoint(name, nodes, discount):
     assert np.allclose(grad, grad_reference, rtol=0, atol=1e-8 * scale)
 
 
-def test_the_krylov_gradient_equals_central_finite_differences_on_mars():
-    m = model("Mars")  # 256 states: no dense chain beside it at 3 nodes
-    policy = FSCPolicy(m.n_actions, m.n_observations, nodes=3)
-    params = np.random.default_rng(5).normal(size=(2, policy.n_params))
-    value, grad = logit_gradient(m, policy, params, math.inf, 0.9)
-    evaluator = FSCEvaluator(m, math.inf, 0.9)
-    assert np.allclose(value, evaluator.exact(policy.controllers(params)), atol=1e-9)
-    eps = 1e-5
-    for j in np.random.default_rng(6).choice(policy.n_params, 6, replace=False):
-        step = np.zeros_like(params)
-        step[:, j] = eps
-        numeric = (
-            evaluator.exact(policy.controllers(params + step))
-            - evaluator.exact(policy.controllers(params - step))
-        ) / (2 * eps)
-        assert np.allclose(grad[:, j], numeric, atol=1e-5 * max(1, abs(numeric).max()))
-
-
 def test_a_controller_is_scored_on_the_nodes_it_uses():
     m = model("GridSmall")
     big = FSCPolicy(m.n_actions, m.n_observations, nodes=5)

@@ -125,10 +125,7 @@ def logit_gradient(
     """(V (B,), dV/dparams (B, n_params)) of stochastic (softmax) controllers: at
     h = inf by BiCGSTAB without the chain (``fsc_krylov_gradient``; a controller it
     cannot certify by the dense adjoint), at a finite h by ``dense_logit_gradient``."""
-    if policy.deterministic:
-        raise ValueError(
-            "the gradient needs stochastic controllers (deterministic=false)"
-        )
+    check_stochastic(policy)
     if not math.isinf(horizon):
         return dense_logit_gradient(model, policy, params, horizon, discount)
     evaluator = evaluator_of(model, discount)
@@ -141,6 +138,13 @@ def logit_gradient(
             model, policy, params[rest], horizon, discount
         )
     return value, grad
+
+
+def check_stochastic(policy: FSCPolicy) -> None:
+    if policy.deterministic:
+        raise ValueError(
+            "the gradient needs stochastic controllers (deterministic=false)"
+        )
 
 
 @cache
@@ -158,10 +162,7 @@ def dense_logit_gradient(
 ) -> tuple[np.ndarray, np.ndarray]:
     """(V (B,), dV/dparams (B, n_params)) by the dense adjoint pass, in chunks of the
     batch within ``CHUNK_BYTES``: the reference of ``logit_gradient`` at inf."""
-    if policy.deterministic:
-        raise ValueError(
-            "the gradient needs stochastic controllers (deterministic=false)"
-        )
+    check_stochastic(policy)
     per = gradient_bytes(model, policy.nodes)
     limits.check_size(
         "the gradient of one controller "

@@ -152,6 +152,21 @@ def _block_infinite(
 ):  # fmt: skip
     """Values of one block of n controllers into ``value``; ``certified`` says which
     lanes are within ``tolerance``."""
+    d, r_eff, _, _, _, _ = occupancy(
+        pi, eta, pi_offset, eta_offset, n_actions, n_obs, nodes, start, reward,
+        chain, q_digits, a_digits, gamma, tolerance, certified, n,
+    )  # fmt: skip
+    dot(d, r_eff, value, n)
+
+
+@njit(**JIT)
+def occupancy(
+    pi, eta, pi_offset, eta_offset, n_actions, n_obs, nodes, start, reward,
+    chain, q_digits, a_digits, gamma, tolerance, certified, n,
+):  # fmt: skip
+    """(d, r_eff, w_sum, r, vectors, work) of one block of n controllers: the
+    discounted occupancy d, each lane's value d . r_eff within ``tolerance`` where
+    ``certified``, and the work arrays for further solves."""
     wide_vectors()
     n_states, n_q = start.shape[0], q_digits.shape[0]
     w_sum, r_eff = block_setup(
@@ -174,7 +189,7 @@ def _block_infinite(
         r_max = max(np.abs(r_eff[:, :, lane]).max(), 1e-300)
         limit[lane] = tolerance * (1.0 - gamma) / r_max
     solve(d, b0, r, limit, certified, vectors, args, n)
-    dot(d, r_eff, value, n)
+    return d, r_eff, w_sum, r, vectors, work
 
 
 @njit(**JIT)

@@ -28,11 +28,10 @@ import numpy as np
 from numba import njit
 
 from pso_decpomdp.dpomdp.evaluation.fsc_kernel import BLOCK
-from pso_decpomdp.dpomdp.evaluation.fsc_krylov import dot, solve
+from pso_decpomdp.dpomdp.evaluation.fsc_krylov import dot, occupancy, solve
 from pso_decpomdp.dpomdp.evaluation.fsc_sparse_kernel import (
-    _move_agent,
-    block_setup,
-    move_agent_back,
+    advance,
+    move_agent,
     pull_back,
     scratch,
 )
@@ -81,7 +80,6 @@ def _grad_actions(d, x, reward, w_sum, eta, eta_offset, n_obs, nodes, chain, gam
 def _grad_moves(d, x, w_sum, eta, eta_offset, n_obs, nodes, chain, gamma, g_eta, n):
     """g_eta[row] = dV/deta_i at each row of ``eta``'s layout, for n lanes."""
     wide_vectors()
-    t_indptr, t_indices, t_data = chain[0], chain[1], chain[2]
     obs_ptr, obs_jo, obs_p, o_digits = chain[3], chain[4], chain[5], chain[6]
     group_t, group_o, group_class = chain[7][0], chain[7][1], chain[7][4]
     n_states, n_q = d.shape[0], d.shape[1]
@@ -94,13 +92,7 @@ def _grad_moves(d, x, w_sum, eta, eta_offset, n_obs, nodes, chain, gamma, g_eta,
     for g in range(n_groups):
         if g == 0 or group_o[g] != group_o[g - 1]:
             z[:, :, :n] = 0.0
-        for s in range(n_states):  # z(s', q) += w_g(q) (T_g^T d)(s', q)
-            row = group_t[g] * n_states + s
-            for k in range(t_indptr[row], t_indptr[row + 1]):
-                p, s2 = t_data[k], t_indices[k]
-                for q in range(n_q):
-                    for lane in range(n):
-                        z[s2, q, lane] += p * d[s, q, lane] * w_sum[g, q, lane]
+        advance(d, z, w_sum, g, group_t[g], chain, n)  # z += w_g (T_g^T d)
         if g < n_groups - 1 and group_o[g + 1] == group_o[g]:
             continue
         c = group_class[g]
@@ -116,18 +108,18 @@ def _grad_moves(d, x, w_sum, eta, eta_offset, n_obs, nodes, chain, gamma, g_eta,
                             v[q, lane] = x[s2, q, lane]
                     src, dst = u, u2
                     for j in range(i):
-                        _move_agent(
+                        move_agent(
                             src, dst, eta, eta_offset[j], o_digits[jo, j], n_obs[j],
-                            nodes, nodes**j, nodes ** (n_agents - 1 - j), n,
+                            nodes, nodes**j, nodes ** (n_agents - 1 - j), False, n,
                         )  # fmt: skip
                         src, dst = dst, src
                     fwd = src
                     # v: x(s', .) pulled back through the agents after i
                     src, dst = v, v2
                     for j in range(i + 1, n_agents):
-                        move_agent_back(
+                        move_agent(
                             src, dst, eta, eta_offset[j], o_digits[jo, j], n_obs[j],
-                            nodes, nodes**j, nodes ** (n_agents - 1 - j), n,
+                            nodes, nodes**j, nodes ** (n_agents - 1 - j), True, n,
                         )  # fmt: skip
                         src, dst = dst, src
                     back = src
@@ -153,29 +145,11 @@ def _block_gradient(
     g_w, g_eta, n,
 ):  # fmt: skip
     """Values, certification and partials (g_w, g_eta) of one block of n lanes."""
-    wide_vectors()
-    n_states, n_q = start.shape[0], q_digits.shape[0]
-    w_sum, r_eff = block_setup(
-        pi, pi_offset, n_actions, q_digits, a_digits, chain[7], reward, n
-    )
-    shape = (n_states, n_q, BLOCK)
-    b0 = np.zeros(shape)
-    for s in range(n_states):
-        b0[s, 0, :n] = start[s]  # every agent starts in node 0
-    vectors = (
-        np.zeros(shape), np.zeros(shape), np.zeros(shape), np.zeros(shape),
-        np.zeros(shape), np.zeros(shape),
+    d, r_eff, w_sum, r, vectors, work = occupancy(
+        pi, eta, pi_offset, eta_offset, n_actions, n_obs, nodes, start, reward,
+        chain, q_digits, a_digits, gamma, tolerance, certified, n,
     )  # fmt: skip
-    work = scratch(n_states, n_q)
-    r = np.zeros(shape)
     limit = np.empty(BLOCK)
-    for lane in range(n):
-        r_max = max(np.abs(r_eff[:, :, lane]).max(), 1e-300)
-        limit[lane] = tolerance * (1.0 - gamma) / r_max
-    d = b0.copy()
-    solve(d, b0, r, limit, certified, vectors, (
-        work, w_sum, eta, eta_offset, n_obs, nodes, chain, gamma, False, n
-    ), n)  # fmt: skip
     x_certified = np.zeros(BLOCK, dtype=np.bool_)
     limit[:n] = x_tolerance * (1.0 - gamma)
     x = r_eff.copy()

@@ -26,8 +26,10 @@ from pso_decpomdp.jit import JIT, wide_vectors
 
 
 @njit(**JIT)
-def _move_agent(x, y, eta, row0, o, n_o, k, n_a, n_b, n):
-    """y[a, q', b] = sum_q x[a, q, b] eta[row0 + (q n_o + o) k + q'] (lanes last)."""
+def move_agent(x, y, eta, row0, o, n_o, k, n_a, n_b, back, n):
+    """y[a, q', b] = sum_q x[a, q, b] eta[row0 + (q n_o + o) k + q'] (lanes last);
+    ``back``: the transpose, y[a, q, b] = sum_q' eta[...] x[a, q', b] (a column
+    vector pulled back through the agent's move)."""
     wide_vectors()
     for r in range(n_a * k * n_b):
         for lane in range(n):
@@ -36,9 +38,10 @@ def _move_agent(x, y, eta, row0, o, n_o, k, n_a, n_b, n):
         for q in range(k):
             for q2 in range(k):
                 e = eta[row0 + (q * n_o + o) * k + q2]
+                src_q, dst_q = (q2, q) if back else (q, q2)
                 for bb in range(n_b):
-                    src = (a * k + q) * n_b + bb
-                    dst = (a * k + q2) * n_b + bb
+                    src = (a * k + src_q) * n_b + bb
+                    dst = (a * k + dst_q) * n_b + bb
                     for lane in range(n):
                         y[dst, lane] += x[src, lane] * e[lane]
 
@@ -74,6 +77,22 @@ def block_setup(pi, pi_offset, n_actions, q_digits, a_digits, groups, reward, n)
 
 
 @njit(**JIT)
+def advance(b, z, w_sum, g, ja, chain, n):
+    """z(s', q) += w_g(q) sum_s b(s, q) T(s' | s, ja): T group g's share of a step."""
+    wide_vectors()
+    t_indptr, t_indices, t_data = chain[0], chain[1], chain[2]
+    n_states, n_q = b.shape[0], b.shape[1]
+    for s in range(n_states):
+        row = ja * n_states + s
+        for k in range(t_indptr[row], t_indptr[row + 1]):
+            p = t_data[k]
+            s2 = t_indices[k]
+            for q in range(n_q):
+                for lane in range(n):
+                    z[s2, q, lane] += p * b[s, q, lane] * w_sum[g, q, lane]
+
+
+@njit(**JIT)
 def step(b, b_new, work, w_sum, eta, eta_offset, n_observations, nodes, chain, n):
     """b_new = b M: one step of the (state, joint node) distribution of n lanes.
 
@@ -83,7 +102,8 @@ def step(b, b_new, work, w_sum, eta, eta_offset, n_observations, nodes, chain, n
     """
     wide_vectors()
     z, x, x2 = work
-    t_indptr, t_indices, t_data, obs_ptr, obs_jo, obs_p, o_digits, groups = chain
+    obs_ptr, obs_jo, obs_p, o_digits = chain[3], chain[4], chain[5], chain[6]
+    groups = chain[7]
     group_t, group_o, group_class = groups[0], groups[1], groups[4]
     n_states, n_q = b.shape[0], b.shape[1]
     n_agents = eta_offset.shape[0]
@@ -92,15 +112,7 @@ def step(b, b_new, work, w_sum, eta, eta_offset, n_observations, nodes, chain, n
     for g in range(n_groups):
         if g == 0 or group_o[g] != group_o[g - 1]:
             z[:, :, :n] = 0.0  # groups are sorted by O class
-        ja = group_t[g]
-        for s in range(n_states):
-            row = ja * n_states + s
-            for k in range(t_indptr[row], t_indptr[row + 1]):
-                p = t_data[k]
-                s2 = t_indices[k]
-                for q in range(n_q):
-                    for lane in range(n):
-                        z[s2, q, lane] += p * b[s, q, lane] * w_sum[g, q, lane]
+        advance(b, z, w_sum, g, group_t[g], chain, n)
         if g < n_groups - 1 and group_o[g + 1] == group_o[g]:
             continue
         c = group_class[g]
@@ -115,43 +127,16 @@ def step(b, b_new, work, w_sum, eta, eta_offset, n_observations, nodes, chain, n
                 src, dst = x, x2
                 n_a, n_b = 1, n_q // nodes
                 for i in range(n_agents):
-                    _move_agent(
-                        src,
-                        dst,
-                        eta,
-                        eta_offset[i],
-                        o_digits[jo, i],
-                        n_observations[i],
-                        nodes,
-                        n_a,
-                        n_b,
-                        n,
-                    )
+                    move_agent(
+                        src, dst, eta, eta_offset[i], o_digits[jo, i],
+                        n_observations[i], nodes, n_a, n_b, False, n,
+                    )  # fmt: skip
                     src, dst = dst, src
                     n_a *= nodes
                     n_b //= nodes
                 for q in range(n_q):
                     for lane in range(n):
                         b_new[s2, q, lane] += src[q, lane]
-
-
-@njit(**JIT)
-def move_agent_back(x, y, eta, row0, o, n_o, k, n_a, n_b, n):
-    """y[a, q, b] = sum_q' eta[row0 + (q n_o + o) k + q'] x[a, q', b]: the transpose
-    of ``_move_agent`` (a column vector pulled back through one agent's move)."""
-    wide_vectors()
-    for r in range(n_a * k * n_b):
-        for lane in range(n):
-            y[r, lane] = 0.0
-    for a in range(n_a):
-        for q in range(k):
-            for q2 in range(k):
-                e = eta[row0 + (q * n_o + o) * k + q2]
-                for bb in range(n_b):
-                    src = (a * k + q2) * n_b + bb
-                    dst = (a * k + q) * n_b + bb
-                    for lane in range(n):
-                        y[dst, lane] += x[src, lane] * e[lane]
 
 
 @njit(**JIT)
@@ -175,9 +160,9 @@ def pull_back(
             src, dst = x_row, x_tmp
             n_a, n_b = 1, n_q // nodes
             for i in range(n_agents):
-                move_agent_back(
+                move_agent(
                     src, dst, eta, eta_offset[i], o_digits[jo, i],
-                    n_observations[i], nodes, n_a, n_b, n,
+                    n_observations[i], nodes, n_a, n_b, True, n,
                 )  # fmt: skip
                 src, dst = dst, src
                 n_a *= nodes
