@@ -274,14 +274,23 @@ class FSCAscent(Planner):
             return state.position.copy(), state
         policy = self.policy(state.position.shape[1])
         position = state.position.copy()
-        # the structured starts have been scored: from here they climb, softened
-        warm = state.frozen
+        size = state.size.copy()
+        # the structured starts have been scored: from here they climb, softened,
+        # those within the climbers' largest size; the others restart
+        largest = self.largest_size(policy.nodes)
+        warm = state.frozen & (size <= largest)
         position[warm] = np.where(
             position[warm] > CLOSED / 2,
             position[warm] * (self.warm_scale / self.start_scale),
             CLOSED,
         )
-        value, grad = self._gradient(policy, position, state.size)
+        too_big = state.frozen & (size > largest)
+        if too_big.any():
+            size[too_big] = self.initial_size(policy.nodes)
+            position[too_big] = self._random(
+                int(too_big.sum()), int(size[too_big][0]), policy, rng
+            )
+        value, grad = self._gradient(policy, position, size)
         improved = value > state.value + IMPROVEMENT
         progress = value > state.value + PROGRESS * np.maximum(1.0, np.abs(value))
         climber_best = np.where(improved[:, None], position, state.climber_best)
@@ -294,9 +303,8 @@ class FSCAscent(Planner):
         hat1 = m1 / (1 - b1**steps)[:, None]
         hat2 = m2 / (1 - b2**steps)[:, None]
         position += self.learning_rate * hat1 / (np.sqrt(hat2) + ADAM_EPS)
-        size = state.size.copy()
         stuck = stalled >= self.patience
-        grow = stuck & (size < self.largest_size(policy.nodes))
+        grow = stuck & (size < largest)
         restart = stuck & ~grow
         for row in np.flatnonzero(grow):
             position[row] = split(policy, climber_best[row], int(size[row]),
