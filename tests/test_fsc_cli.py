@@ -93,3 +93,21 @@ def test_a_refusal_is_one_line_and_exit_status_2(tmp_path):
     assert result.returncode == 2
     assert result.stderr.strip().count("\n") == 0
     assert result.stderr.startswith("decpomdp-pso: error: policy: FSCPolicy needs")
+
+
+@pytest.mark.timeout(120)
+def test_the_plain_fsc_ascent_command_near_gamma_1_is_bounded(tmp_path):
+    # issue 27: at gamma = 0.999999 the clock search simulated ~4e7 steps per period
+    # in a Python loop before the first of 8 evaluations (silent past 120 s)
+    result = run_cli(
+        "problem=dpomdp", "problem.instance=dectiger", "problem.horizon=inf",
+        "problem.discount=0.999999", "optimizer=fsc_ascent", "policy.nodes=3",
+        "n_particles=4", "trials=1", "evaluations=8",
+        cwd=tmp_path,
+    )  # fmt: skip
+    assert result.returncode == 0, result.stderr
+    (log,) = tmp_path.rglob("cli.log")  # the preparation's progress lines
+    assert "the best clock of period 3 (of 3)" in log.read_text()
+    (trials_csv,) = tmp_path.rglob("trials.csv")
+    trials = pd.read_csv(trials_csv)
+    assert (trials.status == "ok").all() and (trials.n_evaluations == 8).all()
