@@ -9,10 +9,10 @@ pauses every N-th step so the other can send), and small controllers cannot expr
 it. ``best_clock`` climbs from the best constant joint action by best-improvement
 changes of one node's joint action, evaluating all N |A| changes at once.
 
-At an infinite horizon the planner's search truncates the sum at the step where
-gamma^t max|R| / (1 - gamma) < ``TAIL``, and at ``MAX_STEPS`` steps (near gamma = 1
-the tail rule asks for 10^7 and more; the first 1,000 steps rank cycles by their
-reward per step); the runner evaluates the result exactly.
+At an infinite horizon the search ranks clocks by the sum up to the step where
+gamma^t < ``TAIL`` (an error of at most TAIL max|R| / (1 - gamma): 88 steps at
+gamma = 0.9), and at most ``MAX_STEPS`` steps (near gamma = 1 the first 1,000 steps
+rank cycles by their reward per step); the runner evaluates the result exactly.
 """
 
 from __future__ import annotations
@@ -24,19 +24,17 @@ import numpy as np
 from pso_decpomdp.dpomdp.model import TabularDecPOMDP
 from pso_decpomdp.rundir import limits
 
-TAIL = 1e-9  # truncation error of the search's infinite-horizon value
-MAX_STEPS = 1000  # about 300 steps meet TAIL at gamma = 0.9 on the bundled models
+TAIL = 1e-4  # the search's infinite-horizon truncation, relative to max|R| / (1-gamma)
+MAX_STEPS = 1000
 IMPROVEMENT = 1e-9
 CHUNK = 512  # clocks per batched evaluation
 
 
 def search_horizon(model: TabularDecPOMDP, horizon: float, discount: float) -> int:
-    """Steps the search simulates: h, or where the discounted tail drops below TAIL,
-    at most MAX_STEPS."""
+    """Steps the search simulates: h, or until gamma^t < TAIL, at most MAX_STEPS."""
     if math.isfinite(horizon):
         return int(horizon)
-    scale = max(float(np.abs(model.R).max()), 1e-300) / (1.0 - discount)
-    steps = math.ceil(math.log(TAIL / scale) / math.log(discount))
+    steps = math.ceil(math.log(TAIL) / math.log(discount))
     return max(1, min(steps, MAX_STEPS))
 
 
