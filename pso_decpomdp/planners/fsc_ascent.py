@@ -84,18 +84,6 @@ class AscentState:
     iteration: int
 
 
-def nodes_of(model: TabularDecPOMDP, n_params: int) -> int:
-    """K of an FSC parameter vector of ``model`` (sum_i K A_i + K^2 O_i = n_params)."""
-    a, o = sum(model.n_actions), sum(model.n_observations)
-    k = round((-a + math.sqrt(a * a + 4 * o * n_params)) / (2 * o))
-    if k < 1 or k * a + k * k * o != n_params:
-        raise ValueError(
-            f"fsc_ascent searches finite-state controllers (policy=fsc); {n_params} "
-            "parameters are no controller of this model"
-        )
-    return k
-
-
 def periodic_entries(
     model: TabularDecPOMDP, tables: list[np.ndarray], depth: int, nodes: int
 ) -> tuple[list[np.ndarray], list[np.ndarray]]:
@@ -136,7 +124,8 @@ def clock_entries(model: TabularDecPOMDP, sequence: np.ndarray, nodes: int):
 
 @dataclass(frozen=True)
 class FSCAscent(Planner):
-    """Args: model, horizon, discount (from the CLI: the planner role), n_particles
+    """Args: model, horizon, discount, policy (from the CLI: the planner role; the
+    policy's nodes are the limit a controller grows to), n_particles
     (climbers, batched), learning_rate (Adam), init_scale (random logits' sd),
     patience (stalled steps before a climber grows or restarts), climber_nodes
     (nodes a random climber starts with), max_rows (a climber grows while its
@@ -151,6 +140,7 @@ class FSCAscent(Planner):
     model: TabularDecPOMDP = field(repr=False)
     horizon: float
     discount: float = 1.0
+    policy: FSCPolicy | None = field(default=None, repr=False)  # the run's (CLI)
     n_particles: int = 20
     learning_rate: float = 0.1
     init_scale: float = 1.0
@@ -167,9 +157,15 @@ class FSCAscent(Planner):
 
     searches = WEIGHTS  # softmax logits of policy=fsc, not tables
     takes_n_particles = True  # the climbers: the run's n_particles
+    takes_policy = True  # the node limit, from the run's policy
     display_name = "FSC ascent"
 
     def __post_init__(self) -> None:
+        if not isinstance(self.policy, FSCPolicy):
+            raise TypeError(
+                "policy: fsc_ascent searches finite-state controllers (policy=fsc), "
+                f"got {type(self.policy).__name__}"
+            )
         check_positive("n_particles", self.n_particles, integer=True)
         check_positive("learning_rate", self.learning_rate)
         check_positive("init_scale", self.init_scale)
@@ -191,14 +187,19 @@ class FSCAscent(Planner):
     def memory_estimate(self, n_params: int) -> float:
         """Climbers, their bests, Adam moments and gradients, plus the BiCGSTAB
         gradient's vectors at the largest size a climber grows to."""
-        nodes = self.largest_size(self.policy(n_params).nodes)
+        nodes = self.largest_size(self.controllers(n_params).nodes)
         rows = self.model.n_states * nodes**self.model.n_agents
         state = 8.0 * self.n_particles * n_params * 8
         return state + 8.0 * (KRYLOV_VECTORS + 3) * rows * BLOCK
 
-    def policy(self, n_params: int) -> FSCPolicy:
-        m = self.model
-        return FSCPolicy(m.n_actions, m.n_observations, nodes_of(m, n_params))
+    def controllers(self, n_params: int) -> FSCPolicy:
+        """The run's policy, checked against the searched vectors' length."""
+        if n_params != self.policy.n_params:
+            raise ValueError(
+                f"n_params {n_params} is not the {self.policy.n_params} parameters "
+                f"of {self.policy.nodes}-node controllers"
+            )
+        return self.policy
 
     def largest_size(self, nodes: int) -> int:
         """The most nodes a climber grows to: K (``policy.nodes``), fewer where its
@@ -251,7 +252,7 @@ class FSCAscent(Planner):
         return closed(policy, x, size)
 
     def init(self, n_params: int, rng: np.random.Generator) -> AscentState:
-        policy = self.policy(n_params)
+        policy = self.controllers(n_params)
         b = self.n_particles
         size = np.full(b, self.initial_size(policy.nodes))
         position = self._random(b, int(size[0]), policy, rng)
@@ -272,7 +273,7 @@ class FSCAscent(Planner):
         stalled climber grows a node (split from its best) or restarts."""
         if state.iteration == 0:
             return state.position.copy(), state
-        policy = self.policy(state.position.shape[1])
+        policy = self.controllers(state.position.shape[1])
         position = state.position.copy()
         size = state.size.copy()
         # the structured starts have been scored: from here they climb, softened,
