@@ -23,4 +23,6 @@ clocks: true           # also start from open-loop cycles of 1..K nodes
 start_scale: 30.0      # structured starts' logits: this times the one-hot choice
 warm_scale: 3.0        # their logits when they start climbing
 max_cells: 2000000     # skip a tree depth whose best response needs more cells
-restart: null          # a rule restarts it when stalled (optimizers/restarts.py)
+restart:               # off: a rule restarts it when stalled (optimizers/restarts.py)
+  stall: null          # (optimizer.restart.stall=N switches it on)
+  converged: false
