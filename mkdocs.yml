@@ -15,6 +15,8 @@ exclude_docs: |
 hooks:
   - docs/hooks/repo_files.py
   - docs/hooks/unlisted_pages.py
+  - docs/hooks/math_script.py     # MathJax's script, shipped inside the site
+  - docs/hooks/section_links.py   # "design.md §n" as links to the section
 
 theme:
   name: material
@@ -35,9 +37,20 @@ markdown_extensions:
   - attr_list
   - pymdownx.highlight
   - pymdownx.superfences
+  # $...$ and $$...$$ as math, typeset by MathJax from the site itself (offline).
+  - pymdownx.arithmatex:
+      generic: true
+
+extra_javascript:
+  - javascripts/mathjax-config.js
+  - javascripts/mathjax/tex-svg.js
+extra_css:
+  - stylesheets/extra.css
 
 plugins:
-  - search
+  # "." splits words too (not "=" or "_"), so horizon=inf finds problem.horizon=inf.
+  - search:
+      separator: '[\s\-,:!?\[\]()"`/]+|\.(?!\d)'
   - mkdocstrings:
       handlers:
         python:

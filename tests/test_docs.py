@@ -8,6 +8,7 @@ few seconds, so it runs with the fast tests.
 
 from __future__ import annotations
 
+import json
 import re
 from pathlib import Path
 
@@ -18,13 +19,20 @@ from pso_decpomdp.report.markers import BLOCKS
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def test_the_site_builds_in_strict_mode(tmp_path, monkeypatch):
+@pytest.fixture(scope="module")
+def site(tmp_path_factory) -> Path:
+    """The site, built once in strict mode for the tests that read it."""
     from mkdocs.commands.build import build
     from mkdocs.config import load_config
 
-    monkeypatch.setenv("NO_MKDOCS_2_WARNING", "1")
-    site = tmp_path / "site"
-    build(load_config(str(ROOT / "mkdocs.yml"), strict=True, site_dir=str(site)))
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setenv("NO_MKDOCS_2_WARNING", "1")
+        site = tmp_path_factory.mktemp("docs") / "site"
+        build(load_config(str(ROOT / "mkdocs.yml"), strict=True, site_dir=str(site)))
+    return site
+
+
+def test_the_site_builds_in_strict_mode(site):
     # The API pages hold the contracts' docstrings, not just their headings.
     problems = (site / "api" / "problems.html").read_text(encoding="utf-8")
     assert "check_form" in problems
@@ -86,3 +94,22 @@ def test_links_to_repository_files_point_into_the_published_copy():
     assert hook._site_uri("paper.md", "../no/such/file.png") is None
     assert hook._site_uri("paper.md", "https://example.org/x.png") is None
     assert hook._site_uri("paper.md", "../../outside.md") is None
+
+
+def test_the_built_pages_render_math_offline_and_link_the_design_sections(site):
+    page = (site / "leaderboard.html").read_text(encoding="utf-8")
+    assert page.count('class="arithmatex"') >= 10  # 10^4, |S|^2 JO (...), ...
+    assert r"\(10^4\)" in page
+    assert '<script src="javascripts/mathjax/tex-svg.js"' in page
+    script = site / "javascripts" / "mathjax" / "tex-svg.js"
+    assert script.stat().st_size > 1_000_000
+    assert b"MathJax" in script.read_bytes()
+    api = (site / "api.html").read_text(encoding="utf-8")
+    assert '<a href="design.html#8-budget-and-seeding">docs/design.md §8</a>' in api
+    design = (site / "design.html").read_text(encoding="utf-8")
+    assert '<a href="design.html#1-the-model">§1</a>' in design
+    # "." separates words in the search index, "=" does not: horizon=inf is a word.
+    index = json.loads((site / "search" / "search_index.json").read_text())
+    separator = re.compile(index["config"]["separator"])
+    assert "horizon=inf" in separator.split("problem.horizon=inf")
+    assert any("horizon=inf" in doc["text"] for doc in index["docs"])
