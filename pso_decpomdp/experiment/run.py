@@ -12,6 +12,11 @@ from omegaconf import DictConfig, OmegaConf
 
 from pso_decpomdp.benchmarks import exceeds_optimum
 from pso_decpomdp.experiment.build import build
+from pso_decpomdp.experiment.heldout import (
+    baseline_returns,
+    heldout_lines,
+    heldout_returns,
+)
 from pso_decpomdp.experiment.runner import run_trials
 from pso_decpomdp.experiment.summary import run_summary
 from pso_decpomdp.experiment.validate import (
@@ -189,8 +194,12 @@ def _run_trials(
             len(best), best.mean(), best.std(ddof=1) if best.size > 1 else 0.0,
             best.max(),
         )
+    heldout = heldout_returns(kept)
+    leading = heldout_lines(
+        heldout, baseline_returns(problem, kept, cfg.seed), problem.heldout_episodes
+    ) if heldout.size else None
     print(run_summary(best, n_trials=len(results), out_dir=out_dir,
-                      optimum=problem.known_optimum), flush=True)
+                      optimum=problem.known_optimum, leading=leading), flush=True)
     if failed:
         raise TrialsFailed(
             f"{len(failed)} of {len(kept)} trials failed (first: trial "

@@ -37,14 +37,20 @@ def run_summary(
     n_trials: int,
     optimum: float | None,
     out_dir: Path,
+    leading: list[str] | None = None,
 ) -> str:
     """Final fitness of the finished trials, the known optimum, the files, the figures.
 
     ``best`` holds the best fitness of every trial that finished (failed ones are
     left out and counted); ``optimum`` is the published or proven optimum, if known.
+    ``leading`` (a problem's held-out returns, experiment/heldout.py) comes first;
+    the search's own fitness is then labelled as the biased estimate it is.
     """
     best = np.asarray(best, dtype=np.float64)
-    lines = [f"final fitness of {best.size} of {n_trials} trials:"]
+    lines = list(leading or [])
+    what = ("the search's own estimate (best of many noisy estimates, biased "
+            "upwards)" if leading else "final fitness")
+    lines.append(f"{what} of {best.size} of {n_trials} trials:")
     if best.size:
         lines += _distribution(best)
     if optimum is not None and np.isfinite(optimum):

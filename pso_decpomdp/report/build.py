@@ -19,12 +19,15 @@ from pso_decpomdp.report.loading import (
     RunData,
     job_dirs,
     load_runs,
+    read_table,
 )
 from pso_decpomdp.report.stats import compare, markdown_table, summarize
 from pso_decpomdp.report.sweep import collect_sweep, swept_columns
 from pso_decpomdp.rundir.io import atomic_write_csv
 
 log = logging.getLogger("pso_decpomdp.report")
+# `decpomdp-pso-report pettingzoo RUN` writes them (report/pettingzoo.py).
+BASELINES_COLUMNS = ("trial", "seed", "baseline", "heldout_fitness")
 
 
 def figure_stem(problem: str, name: str) -> str:
@@ -72,14 +75,50 @@ def summary_tables(run: RunData) -> tuple[pd.DataFrame, pd.DataFrame]:
     return summarize(run.trials), compare(run.trials)
 
 
-def summary_markdown(summary: pd.DataFrame, tests: pd.DataFrame) -> str:
-    """The two tables as Markdown, with a note on what the columns mean."""
-    text = "### Final best fitness per optimizer\n\n" + markdown_table(summary)
-    text += (
-        "\nstd is the sample standard deviation (ddof = 1). For Tiger, share_144 is "
-        "the fraction of trials that reached the optimum 144 and share_ge_100 the "
-        "fraction at 100 or more.\n"
+def _heldout_markdown(summary: pd.DataFrame, baselines: pd.DataFrame | None) -> str:
+    """The held-out table that leads summary.md (problem=pettingzoo), baselines
+    beside the searchers on the same seeds."""
+    rows = summary[["problem", "label", "n_trials", "heldout_mean", "heldout_std"]]
+    rows = rows.dropna(subset=["heldout_mean"]).rename(columns={"label": "policy"})
+    if baselines is not None:
+        searchers = set(rows["policy"])
+        extra = (baselines[~baselines["baseline"].isin(searchers)]
+                 .groupby("baseline", sort=False)["heldout_fitness"]
+                 .agg(["size", "mean", "std"]).reset_index())
+        extra = pd.DataFrame({"problem": rows["problem"].iloc[0],
+                              "policy": extra["baseline"], "n_trials": extra["size"],
+                              "heldout_mean": extra["mean"],
+                              "heldout_std": extra["std"]})
+        rows = pd.concat([rows, extra], ignore_index=True)
+    return (
+        "### Held-out return per policy (the unbiased number)\n\n"
+        + markdown_table(rows)
+        + "\nEach trial's best policy scored on fresh held-out episodes"
+        + (", the baselines (baselines.csv) on the very same seeds" if baselines
+           is not None else "; `decpomdp-pso-report pettingzoo RUN` adds random "
+           "actions and the heuristic on the same seeds")
+        + ". The table below is the search's own estimate, the best of many noisy "
+        "estimates, biased upwards.\n\n"
     )
+
+
+def summary_markdown(summary: pd.DataFrame, tests: pd.DataFrame,
+                     baselines: pd.DataFrame | None = None) -> str:
+    """The tables as Markdown, with a note on what the columns mean; a held-out
+    table first where the trials have one."""
+    text = ""
+    if "heldout_mean" in summary and summary["heldout_mean"].notna().any():
+        text += _heldout_markdown(summary, baselines)
+        summary = summary.drop(columns=["heldout_mean", "heldout_std"])
+        text += "### The search's own best fitness per optimizer (biased upwards)\n\n"
+    else:
+        text += "### Final best fitness per optimizer\n\n"
+    text += markdown_table(summary)
+    text += "\nstd is the sample standard deviation (ddof = 1)."
+    if "share_144" in summary:
+        text += (" For Tiger, share_144 is the fraction of trials that reached the "
+                 "optimum 144 and share_ge_100 the fraction at 100 or more.")
+    text += "\n"
     if not tests.empty:
         text += "\n### PSO against random search (two-sided Mann-Whitney U)\n\n"
         text += markdown_table(tests)
@@ -92,14 +131,16 @@ def summary_markdown(summary: pd.DataFrame, tests: pd.DataFrame) -> str:
     return text
 
 
-def write_summary(run: RunData, out_dir: Path) -> list[Path]:
-    """Write summary.csv, mannwhitney.csv and summary.md into ``out_dir``."""
+def write_summary(run: RunData, out_dir: Path,
+                  baselines: pd.DataFrame | None = None) -> list[Path]:
+    """Write summary.csv, mannwhitney.csv and summary.md into ``out_dir``
+    (``baselines``: a pettingzoo run's baselines.csv, shown beside it)."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     summary, tests = summary_tables(run)
     atomic_write_csv(summary, out_dir / "summary.csv")
     atomic_write_csv(tests, out_dir / "mannwhitney.csv")
-    (out_dir / "summary.md").write_text(summary_markdown(summary, tests))
+    (out_dir / "summary.md").write_text(summary_markdown(summary, tests, baselines))
     return [
         out_dir / "summary.csv",
         out_dir / "mannwhitney.csv",
@@ -132,7 +173,10 @@ def write_report(
     sweeps = [collect_sweep(d) for d in run_dirs if len(job_dirs(d)) > 1]
     sweep = pd.concat(sweeps, ignore_index=True) if sweeps else None
     written = write_figures(run, Path(out_dir), sweep)
-    written += write_summary(run, Path(out_dir))
+    found = [d / "baselines.csv" for d in run_dirs if (d / "baselines.csv").is_file()]
+    baselines = (read_table(found[0], BASELINES_COLUMNS) if len(found) == 1
+                 else None)
+    written += write_summary(run, Path(out_dir), baselines)
     for run_dir in run_dirs:  # problem=pettingzoo: `report pettingzoo` wrote it
         if (run_dir / "episode.csv").is_file():
             from pso_decpomdp.report.pettingzoo import plot_episode, read_episode

@@ -20,6 +20,7 @@ from scipy.stats import mannwhitneyu
 from pso_decpomdp.report.known import known
 
 TIGER = known("tiger")
+HELDOUT = "heldout_fitness"  # problem=pettingzoo: the best policy on fresh episodes
 # Extra columns of the summary for a problem: name -> predicate on the final fitness.
 SHARES: dict[str, dict[str, Callable[[np.ndarray], np.ndarray]]] = {
     "tiger": {
@@ -71,8 +72,9 @@ def summarize(trials: pd.DataFrame, group: str = "label") -> pd.DataFrame:
 
     Columns: problem, ``group``, n_trials, mean, std (sample, ddof=1; NaN for one
     trial or when a trial is -inf, the runner's value for a non-finite fitness),
-    median, min, max, and for Tiger share_144 and share_ge_100 (fractions of trials
-    at the optimum 144 and at 100 or more).
+    median, min, max, for Tiger share_144 and share_ge_100 (fractions of trials
+    at the optimum 144 and at 100 or more), and where trials were scored on held-out
+    episodes (problem=pettingzoo) heldout_mean and heldout_std.
     """
     rows = []
     for (problem, name), part in trials.groupby(["problem", group], sort=False):
@@ -91,6 +93,10 @@ def summarize(trials: pd.DataFrame, group: str = "label") -> pd.DataFrame:
         }
         for column, predicate in SHARES.get(str(problem), {}).items():
             row[column] = float(predicate(values).mean())
+        if HELDOUT in part and part[HELDOUT].notna().any():
+            heldout = part[HELDOUT].dropna().to_numpy(dtype=np.float64)
+            row["heldout_mean"] = heldout.mean()
+            row["heldout_std"] = heldout.std(ddof=1) if heldout.size > 1 else np.nan
         rows.append(row)
     return pd.DataFrame(rows)
 
