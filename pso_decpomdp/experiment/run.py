@@ -148,10 +148,16 @@ def _run_trials(
     trial_ids = list(range(cfg.trial_offset, cfg.trial_offset + cfg.trials))
     results = dict(stored)  # every stored trial stays visible, requested or not
     todo = [t for t in trial_ids if t not in results or results[t].status != "ok"]
+    # "boxPushingUAI07 h=3 (problem=dpomdp) with cmaes", as the problem's own line
+    # ("boxPushingUAI07 h=3: encoding ...") names it.
+    named = labels["problem"]
+    if "instance" in problem.labels and "horizon" in problem.labels:
+        named = (f"{problem.labels['instance']} h={problem.labels['horizon']:g} "
+                 f"(problem={named})")
     log.info(
-        "%s with %s: trials %d..%d x %d evaluated policies, %d parameters, into %s",
-        labels["problem"], labels["optimizer"], trial_ids[0], trial_ids[-1],
-        evaluations, policy.n_params, out_dir,
+        "%s with %s: trials %d..%d x %d %s, %d parameters, into %s",
+        named, labels["optimizer"], trial_ids[0], trial_ids[-1], evaluations,
+        type(optimizer).budget_unit, policy.n_params, out_dir,
     )
     done = len(trial_ids) - len(todo)
     if done:
@@ -189,11 +195,9 @@ def _run_trials(
     failed = [r for r in kept if r.status != "ok"]
     best = np.array([r.best_fitness for r in kept if r.status == "ok"])
     if best.size:
-        log.info(
-            "best fitness over %d trials: mean %.4g, std %.4g (ddof 1), max %.4g",
-            len(best), best.mean(), best.std(ddof=1) if best.size > 1 else 0.0,
-            best.max(),
-        )
+        spread = f", std {best.std(ddof=1):.4g} (ddof 1)" if best.size > 1 else ""
+        log.info("best fitness over %d trials: mean %.4g%s, max %.4g",
+                 len(best), best.mean(), spread, best.max())
     heldout = heldout_returns(kept)
     leading = heldout_lines(
         heldout, baseline_returns(problem, kept, cfg.seed), problem.heldout_episodes

@@ -42,6 +42,8 @@ class Optimizer:
         budget_hint: how to change that budget, appended to the refusal of
             ``evaluations=`` beside it.
         display_name: its name in tables and figures ("": the config option's).
+        budget_unit: what one evaluated policy of its budget is, for the log
+            (DP-JESP: one best response).
         population_keys: the constructor fields that are its population, which a
             restart may grow (optimizers/restarts.py); () for none.
         converged(state, tolerance): whether its run has converged, so a restart
@@ -61,6 +63,7 @@ class Optimizer:
     consumes_state: ClassVar[bool] = False
     budget_hint: ClassVar[str] = ""
     display_name: ClassVar[str] = ""
+    budget_unit: ClassVar[str] = "evaluated policies"
     population_keys: ClassVar[tuple[str, ...]] = ()
 
     @property

@@ -200,6 +200,7 @@ class DPJESP(Planner):
     table_shapes (from the CLI)."""
 
     display_name = "DP-JESP"
+    budget_unit = "best responses (one evaluated policy each)"
 
     model: TabularDecPOMDP = field(repr=False)
     horizon: int

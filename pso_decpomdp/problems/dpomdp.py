@@ -155,8 +155,7 @@ class FiniteDecPOMDP(Problem):
         object.__setattr__(self, "resolved_encoding", encoding)
         known = self.optimum
         log.info(
-            "%s: horizon %g, encoding %s, evaluation %s, gamma %g, published optimum "
-            "%s",
+            "%s h=%g: encoding %s, evaluation %s, gamma %g, published optimum %s",
             self.name,
             self.horizon,
             encoding,
