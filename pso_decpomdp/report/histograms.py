@@ -1,7 +1,8 @@
 """Fig. 1 of the paper: final fitness over trials, one panel per optimizer.
 
 Panels share both axes; a discrete fitness (Tiger) gets one labelled bar per value
-(``discrete_values``), a continuous one 20 common bins.
+(``discrete_values``) at its value on a numeric axis, a continuous one 20 common
+bins.
 """
 
 from __future__ import annotations
@@ -108,7 +109,7 @@ def plot_histograms(trials: pd.DataFrame, problem: str) -> Figure:
     axes[0].set_ylim(0, peak * 1.15 + 0.5)  # room for the counts above the bars
     _label_values_axis(axes[-1], bars)
     fig.suptitle(
-        f"{style.problem_name(problem)}: final fitness over trials (mean ± std)",
+        f"{style.problem_name(problem)}: trials per final best fitness (counts)",
         x=0.02,
         ha="left",
         fontweight="bold",
@@ -131,11 +132,11 @@ def _draw_counts(ax, kept: np.ndarray, bars, edges, colour) -> np.ndarray:
             linewidth=0.5,
         )
         return counts
-    # One bar per value, evenly spaced (a category axis): the values are plateaus,
-    # and far outliers would otherwise squeeze the rest.
-    positions = np.arange(bars.size)
+    # One bar per value, at the value (a numeric axis: -240 sits far from 34, as
+    # it is), each as wide as most of the grid step.
+    positions = bars
     counts = np.array([np.isclose(kept, b).sum() for b in bars])
-    ax.bar(positions, counts, width=0.8, color=colour)
+    ax.bar(positions, counts, width=0.8 * _step(bars), color=colour)
     for x, c in zip(positions, counts):
         if c:
             ax.annotate(
@@ -163,12 +164,18 @@ def _panel_notes(sample: np.ndarray, kept: np.ndarray, problem: str) -> str:
     return " · ".join(notes)
 
 
+def _step(bars: np.ndarray) -> float:
+    """The smallest gap between bars (1 for a single bar)."""
+    return float(np.diff(bars).min()) if bars.size > 1 else 1.0
+
+
 def _label_values_axis(ax, bars) -> None:
     if bars is None:
         ax.set_xlabel("final best fitness")
         return
-    # One tick per bar, labelled with its value (Tiger: ..., 100, 122, 144).
-    ax.set_xticks(np.arange(bars.size))
+    # One tick per bar, labelled with its value (Tiger: -240, ..., 100, 122, 144),
+    # on a numeric axis.
+    ax.set_xticks(bars)
     rotate = 45 if bars.size > 12 else 0
     ax.set_xticklabels(
         [f"{b:g}".replace("-", "\N{MINUS SIGN}") for b in bars],
@@ -176,5 +183,6 @@ def _label_values_axis(ax, bars) -> None:
         ha="right" if rotate else "center",
         rotation_mode="anchor",
     )
-    ax.set_xlim(-0.6, bars.size - 0.4)
+    step = _step(bars)
+    ax.set_xlim(bars.min() - 0.6 * step, bars.max() + 0.6 * step)
     ax.set_xlabel("final best fitness (one bar per value reached)")

@@ -116,6 +116,12 @@ def plot_paths(
         ax.set_aspect("equal")
         ax.grid(False)
         ax.tick_params(labelsize=9)
+    # Positions are in the world's own length unit (docs/design.md §6: [0, 10]^2,
+    # steps of 0.1 and 0.12); the fitness is a distance in the same unit.
+    for ax in axes[-1, :]:
+        ax.set_xlabel("x (world units)", fontsize=9)
+    for ax in axes[:, 0]:
+        ax.set_ylabel("y (world units)", fontsize=9)
     for ax in list(axes.flat)[len(recorded) :]:
         ax.set_visible(False)
     handles = _legend_handles(agents, layout)
@@ -131,7 +137,7 @@ def plot_paths(
     )
     fig.suptitle(
         f"{style.problem_name(problem)}: paths of the best {style.display_name(label)} "
-        f"trial (#{trial})",
+        f"trial (#{trial}); fitness: distance gained",
         x=0.02,
         ha="left",
         fontweight="bold",
