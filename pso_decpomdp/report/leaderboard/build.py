@@ -348,8 +348,11 @@ def write_leaderboard(
         atomic_write_csv(frame, out / f"{name}.csv")
         written.append(out / f"{name}.csv")
     with plt.rc_context(style.RC):  # savefig.bbox = tight: nothing is cut off
-        written += style.save(figures.plot_heatmap(board, result["summary"]), out,
-                              HEATMAP)
+        # One heat map per budget (the largest is the README's HEATMAP).
+        for budget in board.budgets:
+            stem = HEATMAP if budget == max(board.budgets) else f"{HEATMAP}_{budget}"
+            written += style.save(
+                figures.plot_heatmap(board, result["summary"], budget), out, stem)
         written += style.save(figures.plot_profile(board, result["summary"]), out,
                               "leaderboard_profile")
         for budget in board.budgets:
@@ -368,7 +371,9 @@ def write_leaderboard(
         parts.append(f"Command: `{command}`\n")
     parts += ["## Settings\n", settings_markdown(board), "## Headline\n",
               summary_markdown(board, result)]
-    parts.append(f"![Normalized score per cell and searcher]({HEATMAP}.png)\n")
+    parts.append(f"![Gap of the mean to the optimum per cell and searcher at the "
+                 f"largest budget (colour, log scale); each square: the gap and the "
+                 f"normalized score]({HEATMAP}.png)\n")
     n_goal = len(goal_cells(board))
     parts += ["## The goal: the optimum on every finite cell\n",
               goal_markdown(result["goal"], result["goal_counts"], n_goal),

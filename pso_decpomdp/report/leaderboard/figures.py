@@ -56,19 +56,25 @@ def gap_text(rel_gap: float) -> str:
     return f"gap {percent:.2g}%" if percent < 10 else f"gap {percent:.0f}%"
 
 
-def plot_heatmap(board: Leaderboard, summary: pd.DataFrame) -> plt.Figure:
-    """Cells x searchers, one panel per budget: the colour is the relative gap of the
-    mean final value to the cell's reference (log scale: yellow = reached, dark = a
-    gap of 100% or more), so a large gap never looks small; each square prints the
-    gap and the normalized score (0 = random search's mean, 1 = the optimum; "opt"
-    where random search is at the optimum too, "–" where the score is undefined).
-    The reference is the optimum (or upper bound) where one is known, else the best
-    value any searcher reached there (cells marked "*"). A blank is left where the
-    searcher did not run; tuning cells are marked with a dagger.
+def plot_heatmap(board: Leaderboard, summary: pd.DataFrame,
+                 budget: int | None = None) -> plt.Figure:
+    """Cells x searchers at one budget (default the largest; one figure per budget
+    keeps it readable at page width): the colour is the relative gap of the mean
+    final value to the cell's reference (log scale: yellow = reached, dark = a gap
+    of 100% or more), so a large gap never looks small; each square prints the gap
+    and the normalized score ("score 0.85": 0 = random search's mean, 1 = the
+    optimum; "opt" where random search is at the optimum too, "–" where the score
+    is undefined). The reference is the optimum (or upper bound) where one is known,
+    else the best value any searcher reached there (cells marked "*"). Only the
+    searchers that ran at that budget are columns; a blank is left where one did not
+    run on a cell; tuning cells are marked with a dagger.
     """
     gaps = reference_gaps(summary).set_index(["cell", "budget", "searcher"])
     scores = summary
-    cells, searchers, budgets = board.cells, board.searchers, board.budgets
+    budget = max(board.budgets) if budget is None else budget
+    cells, budgets = board.cells, [budget]
+    at_budget = set(board.trials.loc[board.trials["budget"] == budget, "searcher"])
+    searchers = [s for s in board.searchers if s in at_budget]
     tuning = set(board.plan.get("tuning_cells", []))
     ran = board.trials.groupby(["cell", "budget", "searcher"]).size()
     best_known = {
@@ -77,8 +83,8 @@ def plot_heatmap(board: Leaderboard, summary: pd.DataFrame) -> plt.Figure:
     }
     with plt.rc_context(style.RC):
         fig, axes = plt.subplots(
-            1, len(budgets), figsize=(1.2 + 0.85 * len(searchers) * len(budgets) + 2.2,
-                                      0.8 + 0.4 * len(cells)),
+            1, len(budgets), figsize=(1.2 + 0.95 * len(searchers) + 2.6,
+                                      1.0 + 0.4 * len(cells)),
             sharey=True, squeeze=False,
         )
         cmap = plt.get_cmap("viridis").with_extremes(bad="#eeeeee")
@@ -105,9 +111,9 @@ def plot_heatmap(board: Leaderboard, summary: pd.DataFrame) -> plt.Figure:
                         continue
                     value = grid[i, j]
                     if np.isnan(value):
-                        text = "opt" if at_optimum[i, j] else "–"
+                        text = "score opt" if at_optimum[i, j] else "score –"
                     else:
-                        text = f"{value:.2f}"
+                        text = f"score {value:.2f}"
                     text = f"{gap_text(gap[i, j])}\n{text}".strip()
                     dark = np.isnan(shown[i, j]) or shown[i, j] > 0.6
                     ax.text(j, i, text, ha="center", va="center", fontsize=6.5,
@@ -115,7 +121,9 @@ def plot_heatmap(board: Leaderboard, summary: pd.DataFrame) -> plt.Figure:
             ax.set_xticks(range(len(searchers)),
                           [searcher_name(s) for s in searchers], rotation=35,
                           ha="right")
-            ax.set_title(f"{budget_name(budget)} evaluations per trial")
+            ax.set_title(f"{budget_name(budget)} evaluations per trial: colour = gap "
+                         "of the mean to the optimum; score 0 = random search's "
+                         "mean, 1 = the optimum", fontsize=9, loc="left")
             ax.grid(False)
             ax.tick_params(length=0)
         axes[0][0].set_yticks(
@@ -155,7 +163,9 @@ def plot_profile(board: Leaderboard, summary: pd.DataFrame) -> plt.Figure:
             ax.set_xlim(PROFILE_TAUS[0], PROFILE_TAUS[-1])
             ax.set_ylim(-0.02, 1.02)
             ax.set_xlabel("relative gap to the optimum, τ (1e-6 = reached)")
-            ax.set_title(f"{budget_name(budget)} evaluations per trial")
+            ax.set_title(f"{budget_name(budget)} evaluations per trial: colour = gap "
+                         "of the mean to the optimum; score 0 = random search's "
+                         "mean, 1 = the optimum", fontsize=9, loc="left")
             ax.legend(loc="lower right", fontsize=8)
         axes[0][0].set_ylabel("share of cells with median gap ≤ τ")
         fig.suptitle("Performance profile: higher and further left is better", y=1.02)
