@@ -109,6 +109,10 @@ class Restarting(Optimizer):
     def display_name(self) -> str:  # type: ignore[override]
         return self.searcher.display_name
 
+    @property
+    def budget_unit(self) -> str:  # type: ignore[override]
+        return self.searcher.budget_unit
+
     def restart_count(self, state: RestartState) -> int:
         return state.restarts
 
