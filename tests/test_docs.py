@@ -104,8 +104,6 @@ def test_the_built_pages_render_math_offline_and_link_the_design_sections(site):
     script = site / "javascripts" / "mathjax" / "tex-svg.js"
     assert script.stat().st_size > 1_000_000
     assert b"MathJax" in script.read_bytes()
-    api = (site / "api.html").read_text(encoding="utf-8")
-    assert '<a href="design.html#8-budget-and-seeding">docs/design.md §8</a>' in api
     design = (site / "design.html").read_text(encoding="utf-8")
     assert '<a href="design.html#1-the-model">§1</a>' in design
     # "." separates words in the search index, "=" does not: horizon=inf is a word.
@@ -145,3 +143,18 @@ def test_the_layout_names_every_module():
                if p.name != "__init__.py" and "conf" not in p.parts}
     missing = sorted(m for m in modules if m not in text and m[:-3] not in text)
     assert not missing
+
+
+def test_a_design_citation_becomes_a_link_outside_code_and_links():
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location(
+        "section_links", ROOT / "docs" / "hooks" / "section_links.py")
+    hook = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(hook)
+    html = ("<p>seeded (docs/design.md §8), <code>docs/design.md §8</code>, "
+            '<a href="x">design.md §8</a>, design.md §99, §8</p>')
+    assert hook.link(html, "api/runner.html", on_design_page=False) == (
+        '<p>seeded (<a href="../design.html#8-budget-and-seeding">docs/design.md '
+        '§8</a>), <code>docs/design.md §8</code>, <a href="x">design.md §8</a>, '
+        "design.md §99, §8</p>")
