@@ -10,7 +10,7 @@ from collections import defaultdict
 import pandas as pd
 
 from pso_decpomdp.benchmarks import instances, optima
-from pso_decpomdp.dpomdp.parser import load_dpomdp
+from pso_decpomdp.dpomdp.parser import read_header
 
 # Optima up to this horizon are listed one by one; longer ones are summarized.
 LISTED_HORIZONS = 10
@@ -39,15 +39,16 @@ def benchmark_table() -> pd.DataFrame:
             published[instance][horizon] = known.value
     rows = []
     for name, path in instances().items():
-        model = load_dpomdp(path)
+        header = read_header(path)  # the sizes only: no T, O or R is parsed
         rows.append(
             {
                 "instance": name,
-                "agents": model.n_agents,
-                "states": model.n_states,
-                "actions": ",".join(map(str, model.n_actions)),
-                "observations": ",".join(map(str, model.n_observations)),
-                "discount": model.discount,
+                "agents": len(header.agent_names),
+                "states": len(header.state_names),
+                "actions": ",".join(str(len(a)) for a in header.action_names),
+                "observations": ",".join(
+                    str(len(o)) for o in header.observation_names),
+                "discount": header.discount,
                 "published optima (γ = 1)": _optima_text(published[name]),
             }
         )

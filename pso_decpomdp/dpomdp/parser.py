@@ -19,6 +19,7 @@ any table is allocated.
 from __future__ import annotations
 
 import re
+from dataclasses import dataclass
 from itertools import product
 from pathlib import Path
 
@@ -301,16 +302,21 @@ def _check_distribution(lines, line, token, p: np.ndarray, what: str) -> None:
         raise lines.error(line, token, f"{what} sums to {total:.9g}, not 1")
 
 
-def parse_dpomdp(
-    text: str, source: str = "<string>", check_probabilities: bool = True
-) -> TabularDecPOMDP:
-    """Parse the text of a ``.dpomdp`` file; raises DpomdpError naming line and token.
+@dataclass(frozen=True)
+class DpomdpHeader:
+    """A ``.dpomdp`` file's preamble: names, discount, start (no T, O or R)."""
 
-    ``check_probabilities=False`` skips the sums-to-one checks of start, T and O (for
-    syntax tests on example.dpomdp, which is not a valid model).
-    """
-    lines = _Lines(text, source)
-    lines.check = check_probabilities
+    agent_names: tuple[str, ...]
+    discount: float
+    values: str
+    state_names: tuple[str, ...]
+    start: np.ndarray
+    action_names: tuple[tuple[str, ...], ...]
+    observation_names: tuple[tuple[str, ...], ...]
+
+
+def _parse_header(lines: _Lines) -> DpomdpHeader:
+    """The preamble, read up to the first T, O or R entry."""
     line, rest, _ = _preamble_entry(lines, "agents")
     count, agent_names = _elements(lines, line, rest, "agents")
     if not agent_names or count == 0:
@@ -332,6 +338,23 @@ def parse_dpomdp(
     action_names = _per_agent_lines(lines, "actions", n_agents)
     observation_names = _per_agent_lines(lines, "observations", n_agents)
     _check_table_sizes(lines, len(state_names), action_names, observation_names)
+    return DpomdpHeader(tuple(agent_names), discount, values, tuple(state_names), start,
+                        tuple(action_names), tuple(observation_names))
+
+
+def parse_dpomdp(
+    text: str, source: str = "<string>", check_probabilities: bool = True
+) -> TabularDecPOMDP:
+    """Parse the text of a ``.dpomdp`` file; raises DpomdpError naming line and token.
+
+    ``check_probabilities=False`` skips the sums-to-one checks of start, T and O (for
+    syntax tests on example.dpomdp, which is not a valid model).
+    """
+    lines = _Lines(text, source)
+    lines.check = check_probabilities
+    header = _parse_header(lines)
+    states = _Index("state", header.state_names, lines)
+    action_names, observation_names = header.action_names, header.observation_names
     joint_actions = _Joint(
         "action",
         [_Index(f"action of agent {i}", n, lines) for i, n in enumerate(action_names)],
@@ -349,16 +372,16 @@ def parse_dpomdp(
     body.parse()
     T, O, R = body.finish()
     return TabularDecPOMDP(
-        agent_names=agent_names,
-        state_names=state_names,
-        action_names=tuple(action_names),
-        observation_names=tuple(observation_names),
-        discount=discount,
-        start=start,
+        agent_names=header.agent_names,
+        state_names=header.state_names,
+        action_names=action_names,
+        observation_names=observation_names,
+        discount=header.discount,
+        start=header.start,
         T=T,
         O=O,
         R=R,
-        values=values,
+        values=header.values,
     )
 
 
@@ -658,6 +681,14 @@ def decode_text(data: bytes, source: str) -> str:
         raise DpomdpError(
             source, line, None, f"not UTF-8 text (byte {bad!r} at offset {err.start})"
         ) from None
+
+
+def read_header(path: str | Path) -> DpomdpHeader:
+    """A ``.dpomdp`` file's preamble only (sizes, discount), without its tables:
+    what ``decpomdp-pso-report benchmarks`` lists, at a fraction of a full load."""
+    path = Path(path)
+    lines = _Lines(decode_text(path.read_bytes(), str(path)), str(path))
+    return _parse_header(lines)
 
 
 def load_dpomdp(path: str | Path) -> TabularDecPOMDP:

@@ -11,7 +11,7 @@ import logging
 import os
 import sys
 import time
-from collections.abc import Iterable, Iterator, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass, field, replace
 from functools import partial
 from typing import Any
@@ -73,13 +73,13 @@ def run_trial(
     optimizer: Optimizer,
     evaluations: int,
     record_iterations: Sequence[int] = (),
+    progress: Callable[[int, float], None] | None = None,
 ) -> TrialResult:
     """``optimize`` one trial; an exception becomes a failed result, not a crash."""
     start = time.perf_counter()
     try:
-        result = optimize(
-            trial, seed, problem, policy, optimizer, evaluations, record_iterations
-        )
+        result = optimize(trial, seed, problem, policy, optimizer, evaluations,
+                          record_iterations, progress)
     except Exception as err:  # noqa: BLE001 (one bad trial must not stop the rest)
         return TrialResult(
             trial=trial,
@@ -112,6 +112,7 @@ def optimize(
     optimizer: Optimizer,
     evaluations: int,
     record_iterations: Sequence[int] = (),
+    progress: Callable[[int, float], None] | None = None,
 ) -> TrialResult:
     """Run one optimizer until ``evaluations`` policies have been evaluated.
 
@@ -120,6 +121,7 @@ def optimize(
     last (see ``Optimizer``), so every optimizer spends exactly ``evaluations``.
     Paths of the best joint policy so far are recorded after the iterations listed in
     ``record_iterations`` (0 = after the initial swarm), for problems that draw paths.
+    ``progress(batch size, best so far)`` is called after every batch.
     """
     start = time.perf_counter()
     rng_ask, rng_eval = trial_streams(seed, trial)
@@ -140,6 +142,8 @@ def optimize(
         mean = float(finite.mean()) if finite.size else -np.inf
         rows.append((iteration, n_evaluations, float(fitness.max()), mean,
                      state.best_fitness, optimizer.restart_count(state)))
+        if progress is not None:
+            progress(len(fitness), float(state.best_fitness))
         if iteration in record:
             frame = problem.paths(policy, state.best_position[None, :])
             paths.append(frame.assign(iteration=iteration))
@@ -174,7 +178,9 @@ def run_trials(
 ) -> Iterator[TrialResult]:
     """Yield finished trials in order, in ``n_jobs`` processes (joblib), with progress.
 
-    The tqdm bar is hidden when ``quiet`` or when stderr is not a terminal.
+    The tqdm bar is hidden when ``quiet`` or when stderr is not a terminal. Trials
+    run in this process (n_jobs resolves to 1, e.g. ``trials=1``) get a bar per
+    evaluated policy with the best so far; parallel ones a bar per trial.
     """
     from tqdm.auto import tqdm  # here, with joblib: not on the command's start-up path
 
@@ -185,7 +191,8 @@ def run_trials(
         evaluations=evaluations, record_iterations=tuple(record_iterations),
     )
     if n_jobs == 1:
-        results: Iterable[TrialResult] = map(one_trial, trial_ids)
+        yield from _serial_with_progress(one_trial, trial_ids, evaluations, quiet)
+        return
     else:
         from joblib import Parallel, delayed
 
@@ -200,6 +207,29 @@ def run_trials(
     finally:
         if n_jobs != 1:
             stop_workers()
+
+
+def _serial_with_progress(one_trial, trial_ids: list[int], evaluations: int,
+                          quiet: bool) -> Iterator[TrialResult]:
+    """Trials one after the other under one bar of evaluated policies, whose
+    postfix is the trial and its best so far (``trials=1`` moves too)."""
+    from tqdm.auto import tqdm
+
+    bar = tqdm(total=len(trial_ids) * evaluations, desc="policies", unit="policy",
+               unit_scale=True, disable=True if quiet else None)
+    try:
+        for done, trial in enumerate(trial_ids):
+            def progress(size: int, best: float, trial=trial, done=done) -> None:
+                bar.update(size)
+                bar.set_postfix_str(f"trial {done + 1}/{len(trial_ids)}, "
+                                    f"best so far {best:.6g}", refresh=False)
+
+            result = one_trial(trial, progress=progress)
+            # A budget the searcher stopped short of (or a failed trial): catch up.
+            bar.update((done + 1) * evaluations - bar.n)
+            yield result
+    finally:
+        bar.close()
 
 
 def worker_count(n_jobs: int, n_tasks: int, warn: bool = True) -> int:
