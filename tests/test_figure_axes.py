@@ -31,3 +31,16 @@ def test_the_paths_have_axis_labels_in_world_units(tmp_path):
     assert {ax.get_xlabel() for ax in shown[-2:]} == {"x (world units)"}
     assert shown[0].get_ylabel() == "y (world units)"
     assert "fitness: distance gained" in fig._suptitle.get_text()
+
+
+def test_learning_curves_count_evaluated_policies_as_the_budget_does():
+    from pso_decpomdp.report.figures import plot_learning_curves
+
+    iterations = pd.DataFrame({
+        "label": "pso", "trial": [0, 0, 1, 1], "iteration": [0, 1, 0, 1],
+        "n_evaluations": [40, 80, 40, 80], "best_so_far": [1.0, 2.0, 1.5, 3.0]})
+    ax = plot_learning_curves(iterations, "tiger").axes[0]
+    assert ax.get_xlabel() == "evaluated policies"
+    median = ax.get_lines()[0]
+    assert list(median.get_xdata()) == [40, 80]
+    assert list(median.get_ydata()) == [1.25, 2.5]

@@ -1,6 +1,7 @@
 """Fig. 2 of the paper and the sweep figure, from result tables (docs/design.md §7).
 
-- ``plot_learning_curves``: best so far against iteration, median and interquartile
+- ``plot_learning_curves``: best so far against evaluated policies (the budget's
+  unit), median and interquartile
   band over trials, the best single trial highlighted.
 - ``plot_sweep``: final fitness against the swept parameter(s) of a multirun.
 
@@ -21,15 +22,17 @@ from pso_decpomdp.report.style import plt
 
 
 def _curves(iterations: pd.DataFrame, label: str) -> pd.DataFrame:
-    # (iteration x trial) table of best so far.
+    # (evaluated policies x trial) table of best so far; where trials' batches do
+    # not line up (restarts that grow the population), each keeps its last value.
     part = iterations[iterations["label"] == label]
     return part.pivot_table(
-        index="iteration", columns="trial", values="best_so_far", aggfunc="last"
-    ).sort_index()
+        index="n_evaluations", columns="trial", values="best_so_far", aggfunc="last"
+    ).sort_index().ffill()
 
 
 def plot_learning_curves(iterations: pd.DataFrame, problem: str) -> Figure:
-    """Fig. 2: best so far against iteration; median, interquartile band, best trial.
+    """Fig. 2: best so far against evaluated policies (the unit of the budget, the
+    same for every searcher); median, interquartile band, best trial.
 
     All optimizers share one axes. The best trial is the one with the highest final
     best so far (the earliest to reach it on ties).
@@ -50,7 +53,7 @@ def plot_learning_curves(iterations: pd.DataFrame, problem: str) -> Figure:
         ax.fill_between(x, q25, q75, color=colour, alpha=0.2, linewidth=0)
         (median,) = ax.plot(x, q50, color=colour, linewidth=2.2)
         final = finite.iloc[-1]
-        reached = (finite >= final.max()).idxmax()  # first iteration at the max
+        reached = (finite >= final.max()).idxmax()  # first evaluation at the max
         best = reached[final == final.max()].idxmin()
         (single,) = ax.plot(
             x,
@@ -68,7 +71,7 @@ def plot_learning_curves(iterations: pd.DataFrame, problem: str) -> Figure:
     if optimum is not None:
         line = ax.axhline(optimum, color="0.4", linewidth=1, linestyle=":")
         handles.append((line, f"optimum {optimum:g}"))
-    ax.set_xlabel("iteration")
+    ax.set_xlabel("evaluated policies")
     ax.set_ylabel("best fitness so far")
     ax.set_title(
         f"{style.problem_name(problem)}: learning curves", loc="left", fontweight="bold"
