@@ -172,7 +172,8 @@ def _run_trials(setup: Setup, out_dir: Path, store: TrialStore, stored: dict) ->
         heldout, baseline_returns(problem, kept, setup.seed), problem.heldout_episodes
     ) if heldout.size else None
     print(run_summary(best, n_trials=len(results), out_dir=out_dir,
-                      optimum=problem.known_optimum, leading=leading), flush=True)
+                      optimum=problem.known_optimum,
+                      upper_bound=problem.upper_bound, leading=leading), flush=True)
     if failed:
         raise TrialsFailed(
             f"{len(failed)} of {len(kept)} trials failed (first: trial "
