@@ -226,6 +226,13 @@ def evaluate(run: Result | Setup, params: np.ndarray | None = None,
         params = run.best_params
     params = np.asarray(params, dtype=np.float64)
     batch = params.reshape(1, -1) if params.ndim == 1 else params
+    bad = ~np.isfinite(batch)
+    if bad.any():  # a policy of NaN weights has no value: say so, never guess one
+        row, column = (int(i[0]) for i in np.nonzero(bad.reshape(len(batch), -1)))
+        raise ValueError(
+            f"params must be finite: row {row}, column {column} is "
+            f"{batch.reshape(len(batch), -1)[row, column]}"
+        )
     if batch.ndim != 2 or batch.shape[1] != setup.space.n_params:
         raise ValueError(f"params of shape {params.shape}: the policy has "
                          f"{setup.space.n_params} parameters")
