@@ -11,6 +11,11 @@ from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig
 
 from pso_decpomdp.benchmarks import exceeds_optimum
+from pso_decpomdp.experiment.heldout import (
+    baseline_returns,
+    heldout_lines,
+    heldout_returns,
+)
 from pso_decpomdp.experiment.setup import Setup, make_setup
 from pso_decpomdp.experiment.summary import run_summary
 from pso_decpomdp.experiment.validate import ConfigError
@@ -117,10 +122,16 @@ def _run_trials(setup: Setup, out_dir: Path, store: TrialStore, stored: dict) ->
     labels, problem, trial_ids = setup.labels, setup.problem, list(setup.trial_ids)
     results = dict(stored)  # every stored trial stays visible, requested or not
     todo = [t for t in trial_ids if t not in results or results[t].status != "ok"]
+    # "boxPushingUAI07 h=3 (problem=dpomdp) with cmaes", as the problem's own line
+    # ("boxPushingUAI07 h=3: encoding ...") names it.
+    named = labels["problem"]
+    if "instance" in problem.labels and "horizon" in problem.labels:
+        named = (f"{problem.labels['instance']} h={problem.labels['horizon']:g} "
+                 f"(problem={named})")
     log.info(
-        "%s with %s: trials %d..%d x %d evaluated policies, %d parameters, into %s",
-        labels["problem"], labels["optimizer"], trial_ids[0], trial_ids[-1],
-        setup.evaluations, setup.space.n_params, out_dir,
+        "%s with %s: trials %d..%d x %d %s, %d parameters, into %s",
+        named, labels["optimizer"], trial_ids[0], trial_ids[-1], setup.evaluations,
+        setup.searcher.budget_unit, setup.space.n_params, out_dir,
     )
     done = len(trial_ids) - len(todo)
     if done:
@@ -153,14 +164,16 @@ def _run_trials(setup: Setup, out_dir: Path, store: TrialStore, stored: dict) ->
     failed = [r for r in kept if r.status != "ok"]
     best = np.array([r.best_fitness for r in kept if r.status == "ok"])
     if best.size:
-        log.info(
-            "best fitness over %d trials: mean %.4g, std %.4g (ddof 1), max %.4g",
-            len(best), best.mean(), best.std(ddof=1) if best.size > 1 else 0.0,
-            best.max(),
-        )
+        spread = f", std {best.std(ddof=1):.4g} (ddof 1)" if best.size > 1 else ""
+        log.info("best fitness over %d trials: mean %.4g%s, max %.4g",
+                 len(best), best.mean(), spread, best.max())
+    heldout = heldout_returns(kept)
+    leading = heldout_lines(
+        heldout, baseline_returns(problem, kept, setup.seed), problem.heldout_episodes
+    ) if heldout.size else None
     print(run_summary(best, n_trials=len(results), out_dir=out_dir,
                       optimum=problem.known_optimum,
-                      upper_bound=problem.upper_bound), flush=True)
+                      upper_bound=problem.upper_bound, leading=leading), flush=True)
     if failed:
         raise TrialsFailed(
             f"{len(failed)} of {len(kept)} trials failed (first: trial "
