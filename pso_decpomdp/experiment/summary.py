@@ -46,6 +46,7 @@ def run_summary(
     optimum: float | None,
     out_dir: Path,
     upper_bound: float | None = None,
+    leading: list[str] | None = None,
 ) -> str:
     """Final fitness of the finished trials, the known optimum and the upper bound
     with the gaps to them, the files, the figures.
@@ -53,9 +54,14 @@ def run_summary(
     ``best`` holds the best fitness of every trial that finished (failed ones are
     left out and counted); ``optimum`` is the published or proven optimum, if known;
     ``upper_bound`` one computed from the model (no policy scores more).
+    ``leading`` (a problem's held-out returns, experiment/heldout.py) comes first;
+    the search's own fitness is then labelled as the biased estimate it is.
     """
     best = np.asarray(best, dtype=np.float64)
-    lines = [f"final fitness of {best.size} of {n_trials} trials:"]
+    lines = list(leading or [])
+    what = ("the search's own estimate (best of many noisy estimates, biased "
+            "upwards)" if leading else "final fitness")
+    lines.append(f"{what} of {best.size} of {n_trials} trials:")
     if best.size:
         lines += _distribution(best)
     if optimum is not None and np.isfinite(optimum):

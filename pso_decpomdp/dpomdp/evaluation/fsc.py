@@ -21,7 +21,9 @@ import numpy as np
 from pso_decpomdp.dpomdp.evaluation.fsc_chain import ProductChain, subset
 from pso_decpomdp.dpomdp.evaluation.fsc_kernel import BLOCK, controller_values
 from pso_decpomdp.dpomdp.evaluation.fsc_krylov import krylov_controller_values
+from pso_decpomdp.dpomdp.evaluation.fsc_krylov_gradient import krylov_gradients
 from pso_decpomdp.dpomdp.evaluation.fsc_sparse_kernel import sparse_controller_values
+from pso_decpomdp.dpomdp.evaluation.fsc_trim import by_used_nodes
 from pso_decpomdp.dpomdp.model import TabularDecPOMDP, strides
 from pso_decpomdp.policies.fsc import Controllers
 from pso_decpomdp.rundir import limits
@@ -30,6 +32,7 @@ SPARSE_OBSERVATIONS = 0.5  # O's nonzero fraction up to which the sparse kernel 
 # h = inf by BiCGSTAB: certified within this fraction of max|R| / (1 - gamma), the
 # largest |value| any controller can have
 INFINITE_RTOL = 1e-13
+GRADIENT_RTOL = 1e-10  # the adjoint's value-to-go error, relative to max|R| / (1-gamma)
 KRYLOV_VECTORS = 12  # (rows, BLOCK) arrays the BiCGSTAB kernel holds at once
 
 
@@ -191,12 +194,17 @@ class FSCEvaluator:
     def exact(self, controllers: Controllers) -> np.ndarray:
         """Exact expected return sum_t gamma^t E[R(s_t, a_t)] of each joint controller:
         the sparse kernel where O is sparse, ``exact_dense`` where it is not (about
-        30% faster there: Dec-Tiger, broadcast); at inf ``infinite_krylov``.
+        30% faster there: Dec-Tiger, broadcast); at inf ``infinite_krylov``. Each
+        controller is scored on the nodes it can reach (``fsc_trim``: the same value).
 
         Returns:
             (P,) float64.
         """
         self._check(controllers)
+        return by_used_nodes(controllers, self._exact)
+
+    def _exact(self, controllers: Controllers) -> np.ndarray:
+        """``exact`` of controllers whose every node may be reached."""
         if math.isinf(self.horizon):
             return self.infinite_krylov(controllers)
         if not self.sparse_observations:
@@ -254,6 +262,23 @@ class FSCEvaluator:
         return krylov_controller_values(
             *self._sparse_arguments(controllers),
             gamma, INFINITE_RTOL * float(np.abs(reward).max()) / (1.0 - gamma),
+        )
+
+    def krylov_gradients(self, controllers: Controllers) -> tuple:
+        """(values, certified, dV/dw (P, Q, JA), dV/deta (rows, P)) at h = inf by
+        ``fsc_krylov_gradient``: the value certified as ``infinite_krylov``'s, the
+        adjoint's value-to-go within ``GRADIENT_RTOL`` max|R| / (1 - gamma)."""
+        self._check(controllers)
+        gamma = float(self.discount)
+        rows = self.model.n_states * controllers.nodes**self.model.n_agents
+        limits.check_size(
+            f"the BiCGSTAB gradient's vectors of {rows:,} (state, joint node) rows",
+            8.0 * (KRYLOV_VECTORS + 3) * rows * BLOCK,
+        )
+        scale = float(np.abs(self._model_arrays[1]).max()) / (1.0 - gamma)
+        return krylov_gradients(
+            *self._sparse_arguments(controllers),
+            gamma, INFINITE_RTOL * scale, GRADIENT_RTOL * scale,
         )
 
     def exact_dense(self, controllers: Controllers) -> np.ndarray:
