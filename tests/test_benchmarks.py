@@ -60,7 +60,6 @@ def test_unknown_instance_lists_the_known_ones():
         ("broadcastChannel", 100, 1.0, 90.760423),
         ("recycling", 50, 1.0, 154.940828),
         ("fireFighting_2_3_3", 1000, 1.0, -7.175591),
-        ("GridSmall", 8, 1.0, 5.2319),
         ("dectiger", 4, 0.9, 2.455208),
         ("prisoners", 2, 1.0, 0.0),
     ],

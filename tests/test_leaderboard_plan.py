@@ -279,7 +279,9 @@ def test_long_study_measures_every_cell_against_an_optimum_or_the_upper_bound():
     cells = {c.name: c for c in plan.cells}
     assert len(cells) == 18
     bounded = {n for n, c in cells.items() if c.optimum_kind == "upper_bound"}
-    assert bounded == {"boxPushingUAI07-h10", "Mars-inf", "boxPushingUAI07-inf",
+    # GridSmall h = 8: its listed value is left out (tests/test_listed_optima.py)
+    assert bounded == {"boxPushingUAI07-h10", "GridSmall-h8", "Mars-inf",
+                       "boxPushingUAI07-inf",
                        "recycling-inf", "GridSmall-inf", "broadcastChannel-inf",
                        "dectiger-inf"}
     for name, cell in cells.items():

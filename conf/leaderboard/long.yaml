@@ -20,43 +20,42 @@ finite:               # no rule cells: every cell is named below
 
 cells:
   # Finite long horizons, gamma = 1 (published optima: pso_decpomdp/benchmarks).
-  - {name: dectiger-h6, policies: [fsc], overrides: [problem=dpomdp, problem.instance=dectiger, problem.horizon=6]}
-  - {name: dectiger-h8, policies: [fsc], overrides: [problem=dpomdp, problem.instance=dectiger, problem.horizon=8]}
-  - {name: dectiger-h10, policies: [fsc], overrides: [problem=dpomdp, problem.instance=dectiger, problem.horizon=10]}
-  - {name: GridSmall-h6, policies: [fsc], overrides: [problem=dpomdp, problem.instance=GridSmall, problem.horizon=6]}
-  - {name: GridSmall-h8, policies: [fsc], overrides: [problem=dpomdp, problem.instance=GridSmall, problem.horizon=8]}
-  - {name: broadcastChannel-h10, policies: [fsc], overrides: [problem=dpomdp, problem.instance=broadcastChannel, problem.horizon=10]}
-  - {name: broadcastChannel-h30, policies: [fsc], overrides: [problem=dpomdp, problem.instance=broadcastChannel, problem.horizon=30]}
-  - {name: recycling-h10, policies: [fsc], overrides: [problem=dpomdp, problem.instance=recycling, problem.horizon=10]}
-  - {name: recycling-h30, policies: [fsc], overrides: [problem=dpomdp, problem.instance=recycling, problem.horizon=30]}
-  - {name: Mars-h4, policies: [fsc], overrides: [problem=dpomdp, problem.instance=Mars, problem.horizon=4]}
-  - {name: boxPushingUAI07-h4, policies: [fsc], overrides: [problem=dpomdp, problem.instance=boxPushingUAI07, problem.horizon=4]}
+  - {name: dectiger-h6, policies: [fsc, layered], overrides: [problem=dpomdp, problem.instance=dectiger, problem.horizon=6]}
+  - {name: dectiger-h8, policies: [fsc, layered], overrides: [problem=dpomdp, problem.instance=dectiger, problem.horizon=8]}
+  - {name: dectiger-h10, policies: [fsc, layered], overrides: [problem=dpomdp, problem.instance=dectiger, problem.horizon=10]}
+  - {name: GridSmall-h6, policies: [fsc, layered], overrides: [problem=dpomdp, problem.instance=GridSmall, problem.horizon=6]}
+  - {name: GridSmall-h8, policies: [fsc, layered], overrides: [problem=dpomdp, problem.instance=GridSmall, problem.horizon=8]}
+  - {name: broadcastChannel-h10, policies: [fsc, layered], overrides: [problem=dpomdp, problem.instance=broadcastChannel, problem.horizon=10]}
+  - {name: broadcastChannel-h30, policies: [fsc, layered], overrides: [problem=dpomdp, problem.instance=broadcastChannel, problem.horizon=30]}
+  - {name: recycling-h10, policies: [fsc, layered], overrides: [problem=dpomdp, problem.instance=recycling, problem.horizon=10]}
+  - {name: recycling-h30, policies: [fsc, layered], overrides: [problem=dpomdp, problem.instance=recycling, problem.horizon=30]}
+  - {name: Mars-h4, policies: [fsc, layered], overrides: [problem=dpomdp, problem.instance=Mars, problem.horizon=4]}
+  - {name: boxPushingUAI07-h4, policies: [fsc, layered], overrides: [problem=dpomdp, problem.instance=boxPushingUAI07, problem.horizon=4]}
   # no published optimum: the gap is to the upper bound
-  - {name: boxPushingUAI07-h10, policies: [fsc], overrides: [problem=dpomdp, problem.instance=boxPushingUAI07, problem.horizon=10]}
+  - {name: boxPushingUAI07-h10, policies: [fsc, layered], overrides: [problem=dpomdp, problem.instance=boxPushingUAI07, problem.horizon=10]}
   # Infinite horizon, gamma = 0.9: the gap is to the upper bound.
-  - {name: Mars-inf, policies: [fsc], overrides: [problem=dpomdp, problem.instance=Mars, problem.discount=0.9, problem.horizon=inf]}
-  - {name: boxPushingUAI07-inf, policies: [fsc], overrides: [problem=dpomdp, problem.instance=boxPushingUAI07, problem.discount=0.9, problem.horizon=inf]}
-  - {name: recycling-inf, policies: [fsc], overrides: [problem=dpomdp, problem.instance=recycling, problem.discount=0.9, problem.horizon=inf]}
-  - {name: GridSmall-inf, policies: [fsc], overrides: [problem=dpomdp, problem.instance=GridSmall, problem.discount=0.9, problem.horizon=inf]}
-  - {name: broadcastChannel-inf, policies: [fsc], overrides: [problem=dpomdp, problem.instance=broadcastChannel, problem.discount=0.9, problem.horizon=inf]}
-  - {name: dectiger-inf, policies: [fsc], overrides: [problem=dpomdp, problem.instance=dectiger, problem.discount=0.9, problem.horizon=inf]}
+  - {name: Mars-inf, policies: [fsc, layered], overrides: [problem=dpomdp, problem.instance=Mars, problem.discount=0.9, problem.horizon=inf]}
+  - {name: boxPushingUAI07-inf, policies: [fsc, layered], overrides: [problem=dpomdp, problem.instance=boxPushingUAI07, problem.discount=0.9, problem.horizon=inf]}
+  - {name: recycling-inf, policies: [fsc, layered], overrides: [problem=dpomdp, problem.instance=recycling, problem.discount=0.9, problem.horizon=inf]}
+  - {name: GridSmall-inf, policies: [fsc, layered], overrides: [problem=dpomdp, problem.instance=GridSmall, problem.discount=0.9, problem.horizon=inf]}
+  - {name: broadcastChannel-inf, policies: [fsc, layered], overrides: [problem=dpomdp, problem.instance=broadcastChannel, problem.discount=0.9, problem.horizon=inf]}
+  - {name: dectiger-inf, policies: [fsc, layered], overrides: [problem=dpomdp, problem.instance=dectiger, problem.discount=0.9, problem.horizon=inf]}
 
 # The planners, at their own budgets (counted in their own unit), with no
-# policy.nodes: the node count is theirs to choose. bounded_dp joins once it is
-# registered (conf/optimizer/bounded_dp.yaml); until then the study says it is
-# skipped, in one line.
+# policy.nodes: the node count is theirs to choose (fsc_ascent grows up to its cap,
+# bounded_dp's layered controller follows its max_trees and the horizon).
 searchers:
+  - name: bounded_dp
+    optimizer: bounded_dp
+    policy: layered
+    population: 1
+    budgets: [3]          # DP runs per trial (its plain command's restarts: 3)
+    overrides: [optimizer.restarts=null]   # the study's budget counts them instead
   - name: fsc_ascent
     optimizer: fsc_ascent
     policy: fsc
     population: 20        # climbers batched per step
     budgets: [1000]       # proposed controllers per trial
-  - name: bounded_dp
-    optimizer: bounded_dp
-    policy: fsc
-    population: 1
-    budgets: [1000]
-    optional: true
   # The weight searcher of the default study on controllers, at the plain
   # command's node count, for a black-box reference (and the normalized score's
   # baseline, random search over the same controllers).
