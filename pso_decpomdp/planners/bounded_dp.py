@@ -53,6 +53,7 @@ import numpy as np
 from pso_decpomdp.dpomdp.evaluation.layered import LayeredEvaluator
 from pso_decpomdp.dpomdp.model import TabularDecPOMDP
 from pso_decpomdp.optimizers.base import FLOAT, check_positive, keep_best
+from pso_decpomdp.planners.assignment_kernel import assignment_compiled
 from pso_decpomdp.planners.base import Planner
 from pso_decpomdp.planners.node_sweeps import layer_values, sweep
 from pso_decpomdp.policies.base import WEIGHTS
@@ -86,7 +87,8 @@ class Layer:
 
 
 def assignment_exact(w: np.ndarray, limit: int) -> tuple[np.ndarray, list[np.ndarray]]:
-    """Best (value (A,), [delta_1 (A, O_1), delta_2 (A, O_2)]) of w (A, O1, O2, M1, M2)
+    """The vectorised reference of the planner's compiled assignment
+    (assignment_kernel.py; tests check the two agree). Best (value (A,), [delta_1 (A, O_1), delta_2 (A, O_2)]) of w (A, O1, O2, M1, M2)
     by enumerating the agent with fewer choices (at most ``limit``) and the other's
     best reply per observation; None where that agent has more than ``limit``."""
     n_a, o1, o2, m1, m2 = w.shape
@@ -355,7 +357,7 @@ class BoundedDP(Planner):
         by default)."""
         gamma = (ev or self.evaluator).discount
         r, w = self.value_tables(belief, v_next)
-        found = assignment_exact(w, self.exact_assignments)
+        found = assignment_compiled(w, self.exact_assignments)
         if found is None:
             found = assignment_alternating(w, self.alternation_starts, rng)
         value, deltas = found
