@@ -100,6 +100,8 @@ def test_schema_fields_are_the_constructor_arguments(group, option):
         passed |= {"model", "horizon", "discount"}
     if group == "optimizer" and target.takes_policy:
         passed.add("policy")
+    if group == "optimizer" and target.takes_quiet:
+        passed.add("quiet")
     arguments = set(inspect.signature(target).parameters) - passed
     if group == "optimizer":  # the CLI's restart wrapper (optimizers/restarts.py)
         arguments.add("restart")

@@ -173,6 +173,8 @@ def yaml_cases(path: Path) -> list[Case]:
         filled["n_particles"] = 8
     if cls.takes_policy:
         filled["policy"] = problem.policy
+    if cls.takes_quiet:
+        filled["quiet"] = True
     lines = registry.entry("optimizer", path.stem).annotations("test") or [{}]
     cases = []
     for i, words in enumerate(lines):

@@ -103,7 +103,8 @@ def _optimizer_options(cfg: DictConfig, cls: type, kind: str, problem, policy):
     """(options, objects) the optimizer class declares it needs: the swarm size
     (``takes_n_particles``), table shapes (it searches tables) and, as objects, the
     policy (``takes_policy``) and the model (``needs_model``: planners, see
-    pso_decpomdp/planners). The command hands optimizers sizes, the policy and
+    pso_decpomdp/planners), and ``quiet`` to one with a progress line of its own
+    (``takes_quiet``). The command hands optimizers sizes, the policy and
     models, never the problem."""
     options, objects = {}, {}
     if kind == TABLES:
@@ -124,6 +125,8 @@ def _optimizer_options(cfg: DictConfig, cls: type, kind: str, problem, policy):
         }
     if cls.takes_policy:
         objects["policy"] = policy
+    if cls.takes_quiet:
+        options["quiet"] = bool(cfg.quiet)
     return options, objects
 
 

@@ -46,6 +46,8 @@ def filled_in(group: str, cls: type) -> set[str]:
         out |= {"model", "horizon", "discount"}
     if cls.takes_policy:
         out.add("policy")
+    if cls.takes_quiet:
+        out.add("quiet")
     return out
 
 

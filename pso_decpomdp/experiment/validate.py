@@ -119,12 +119,16 @@ def check_budget(cfg: DictConfig, problem, policy, optimizer, evaluations: int) 
     parameters = f"{n_params:,} parameters" + (
         f" ({', '.join(sizes)})" if sizes else ""
     )
+    # A planner whose size is one option's (bounded_dp's width) names that option.
+    key = getattr(searcher_of(optimizer), "memory_key", "")
+    what = (
+        f"optimizer.{key}={cfg.optimizer[key]} ({parameters}) x {workers} "
+        "worker(s), with one ask and its evaluation each"
+        if key else f"{population}={asked:,} candidates x {parameters} x "
+        f"{workers} worker(s), with one evaluation of them each"
+    )
     try:
-        limits.check_size(
-            f"{population}={asked:,} candidates x {parameters} x "
-            f"{workers} worker(s), with one evaluation of them each",
-            workers * per_worker,
-        )
+        limits.check_size(what, workers * per_worker)
         limits.check_size(
             f"trials={cfg.trials} x {rows:,} iterations of {batch:,} candidates "
             f"(evaluations={evaluations:,}: the result tables)",

@@ -39,6 +39,8 @@ class Optimizer:
         needs_model: it plans with the finite model (planners/base.py).
         takes_policy: its constructor takes the run's policy object (``policy``),
             e.g. to read a controller's node count instead of re-deriving it.
+        takes_quiet: its constructor takes the run's ``quiet``, for a progress
+            line of its own inside one ask (a planner's long steps).
         consumes_state: the exception above.
         evaluation_budget: a budget it fixes itself (policies per trial), or None.
         budget_hint: how to change that budget, appended to the refusal of
@@ -61,7 +63,7 @@ class Optimizer:
 
     # The names above, read by wrappers that forward them (optimizers/restarts.py).
     CAPABILITIES: ClassVar[tuple[str, ...]] = (
-        "searches", "takes_n_particles", "needs_model", "takes_policy",
+        "searches", "takes_n_particles", "needs_model", "takes_policy", "takes_quiet",
         "consumes_state", "evaluation_budget", "budget_hint", "display_name",
         "budget_unit", "population_keys",
     )
@@ -69,6 +71,7 @@ class Optimizer:
     takes_n_particles: ClassVar[bool] = False
     needs_model: ClassVar[bool] = False
     takes_policy: ClassVar[bool] = False
+    takes_quiet: ClassVar[bool] = False
     consumes_state: ClassVar[bool] = False
     budget_hint: ClassVar[str] = ""
     display_name: ClassVar[str] = ""

@@ -159,7 +159,7 @@ class BoundedDP(Planner):
     alternation_starts (starts of the alternating maximization otherwise), sweeps
     (node-by-node best-response sweeps over the kept trees, node_sweeps.py; 0:
     none), periods (also the DP over 1..periods steps, repeated: a periodic
-    controller; 0: none)."""
+    controller; 0: none), quiet (from the command: no progress line)."""
 
     model: TabularDecPOMDP = field(repr=False)
     horizon: float
@@ -173,9 +173,12 @@ class BoundedDP(Planner):
     alternation_starts: int = 4
     sweeps: int = 10
     periods: int = 3
+    quiet: bool = False
 
     searches = WEIGHTS  # the layered controller's entries (policy=layered)
     display_name = "bounded DP"
+    takes_quiet = True  # a progress line over the DP steps of each run
+    memory_key = "max_trees"  # what its memory grows with (the size refusal names it)
     budget_hint = (
         ": optimizer.restarts DP runs (optimizer.restarts=null gives the run's "
         "evaluations instead)"
@@ -236,7 +239,9 @@ class BoundedDP(Planner):
 
     def memory_estimate(self, n_params: int) -> float:
         """One layer's point backup (w tables of every belief point, the exact
-        enumeration's chunk), the layers' values and the rollouts' beliefs."""
+        enumeration's chunk), the layers' values, the rollouts' beliefs and the
+        exact values of one run's candidate controllers (the evaluator's gather of
+        the next layer's values, (P, M^2, JO, S), and its products)."""
         m, width = self.model, self.max_trees
         layers = self.policy.layers
         points = width * self.points_per_tree
@@ -244,7 +249,9 @@ class BoundedDP(Planner):
         backup = points * a * (s * jo + jo * width**2) + 4 * CHUNK
         kept = layers * width**2 * s + width**2 * s * (jo + 2)
         beliefs = len(self.heuristics) * points * layers * s
-        return FLOAT * (backup + kept + beliefs + 4 * n_params)
+        candidates = 1 + min(self.periods, max(layers - 1, 0)) * 2
+        values = candidates * width**2 * s * (jo + 3)
+        return FLOAT * (backup + kept + beliefs + values + 4 * n_params)
 
     # -- ask / tell ------------------------------------------------------------------
     def init(self, n_params: int, rng: np.random.Generator) -> BoundedDPState:
@@ -257,20 +264,39 @@ class BoundedDP(Planner):
         controller is worth most, then improved by the node sweeps."""
         incumbent = None if state.iteration == 0 else state.best_position
         n_layers = self.policy.layers
-        found = [self.controller(rng, incumbent, n_layers, self.evaluator)]
-        for period in range(1, min(self.periods, n_layers - 1) + 1):
-            for ev in self.period_evaluators:
-                found.append(self.controller(rng, incumbent, period, ev))
-        params = np.stack([self.policy.encode(*c) for c in found])
-        ev = self.evaluator
-        actions, moves = found[int(np.argmax(ev.values(*self.policy.decode(params))))]
-        for _ in range(self.sweeps):
-            if not sweep(ev, actions, moves):
-                break
+        periods = range(1, min(self.periods, n_layers - 1) + 1)
+        bar = self.progress_bar(state, n_layers + sum(periods) * len(
+            self.period_evaluators))
+        with bar:
+            found = [self.controller(rng, incumbent, n_layers, self.evaluator, bar)]
+            for period in periods:
+                for ev in self.period_evaluators:
+                    found.append(self.controller(rng, incumbent, period, ev, bar))
+            params = np.stack([self.policy.encode(*c) for c in found])
+            ev = self.evaluator
+            actions, moves = found[int(np.argmax(ev.values(
+                *self.policy.decode(params))))]
+            bar.set_postfix_str(f"sweeps, best so far {state.best_fitness:.6g}",
+                                refresh=False)
+            for _ in range(self.sweeps):
+                if not sweep(ev, actions, moves):
+                    break
         planned = float(layer_values(ev, actions, moves)[0][0] @ self.model.start)
         return self.policy.encode(actions, moves)[None], replace(
             state, planned_value=planned
         )
+
+    def progress_bar(self, state: BoundedDPState, total: int):
+        """tqdm over one run's DP steps (hidden when ``quiet`` or off a terminal),
+        the run and the best value so far in its line."""
+        from tqdm.auto import tqdm  # here: not on the command's start-up path
+
+        runs = f"/{self.restarts}" if self.restarts is not None else ""
+        bar = tqdm(total=total, desc=f"DP run {state.iteration + 1}{runs}",
+                   unit="step", leave=False, disable=True if self.quiet else None)
+        if np.isfinite(state.best_fitness):
+            bar.set_postfix_str(f"best so far {state.best_fitness:.6g}", refresh=False)
+        return bar
 
     @cached_property
     def period_evaluators(self) -> list[LayeredEvaluator]:
@@ -284,11 +310,11 @@ class BoundedDP(Planner):
         return out
 
     def controller(self, rng: np.random.Generator, incumbent, period: int,
-                   ev: LayeredEvaluator):
+                   ev: LayeredEvaluator, bar=None):
         """(actions, moves) of the L layers: the kept trees of a DP over ``period``
         steps with ``ev``'s backups, repeated when shorter than L (a leaf's moves go
         to the root)."""
-        layers = self.plan(rng, incumbent, period, ev)
+        layers = self.plan(rng, incumbent, period, ev, bar)
         repeat = np.arange(self.policy.layers) % period
         actions = [np.stack([x.actions[i] for x in layers])[repeat] for i in range(2)]
         moves = [np.stack([x.moves[i] for x in layers])[repeat] for i in range(2)]
@@ -300,8 +326,9 @@ class BoundedDP(Planner):
 
     # -- the DP ----------------------------------------------------------------------
     def plan(self, rng: np.random.Generator, incumbent, n_layers: int,
-             ev: LayeredEvaluator) -> list[Layer]:
-        """The kept trees of ``n_layers`` steps, the last step's first built."""
+             ev: LayeredEvaluator, bar=None) -> list[Layer]:
+        """The kept trees of ``n_layers`` steps, the last step's first built (a
+        step of ``bar`` per layer)."""
         width = self.max_trees
         beliefs = self.belief_points(rng, incumbent, n_layers)  # per step (B, S)
         v = np.zeros((width**2, self.model.n_states))
@@ -311,6 +338,8 @@ class BoundedDP(Planner):
             layer = self.backup_layer(ev, points, v, rng)
             layers.append(layer)
             v = layer.values
+            if bar is not None:
+                bar.update()
         return layers[::-1]
 
     def backup_layer(self, ev: LayeredEvaluator, points: np.ndarray, v_next,
