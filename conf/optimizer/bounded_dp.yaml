@@ -19,6 +19,7 @@ tolerance: 0.1            # h = inf: layers H with gamma^H max|R| / (1 - gamma) 
 exact_assignments: 4096   # enumerate an agent's sub-tree choices up to this many
 alternation_starts: 4     # alternating maximization's starts beyond that
 sweeps: 10                # node-by-node best-response sweeps over the kept trees
+pair_sweeps: 10           # then sweeps of joint node pairs (both agents at once)
 periods: 3                # also periodic controllers of the DP over 1..periods steps
 restart:                  # off: its own restarts (optimizers/restarts.py is the shared rule)
   stall: null             # (optimizer.restart.stall=N switches it on)

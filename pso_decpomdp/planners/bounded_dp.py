@@ -56,6 +56,7 @@ from pso_decpomdp.optimizers.base import FLOAT, check_positive, keep_best
 from pso_decpomdp.planners.assignment_kernel import assignment_compiled
 from pso_decpomdp.planners.base import Planner
 from pso_decpomdp.planners.node_sweeps import layer_values, sweep
+from pso_decpomdp.planners.pair_sweeps import pair_sweep
 from pso_decpomdp.policies.base import WEIGHTS
 from pso_decpomdp.policies.layered import LayeredPolicy, layers_for
 
@@ -158,7 +159,8 @@ class BoundedDP(Planner):
     exact_assignments (enumerate an agent's sub-tree choices up to this many),
     alternation_starts (starts of the alternating maximization otherwise), sweeps
     (node-by-node best-response sweeps over the kept trees, node_sweeps.py; 0:
-    none), periods (also the DP over 1..periods steps, repeated: a periodic
+    none), pair_sweeps (then sweeps of joint node pairs, pair_sweeps.py; 0: none),
+    periods (also the DP over 1..periods steps, repeated: a periodic
     controller; 0: none), quiet (from the command: no progress line)."""
 
     model: TabularDecPOMDP = field(repr=False)
@@ -172,6 +174,7 @@ class BoundedDP(Planner):
     exact_assignments: int = 4096
     alternation_starts: int = 4
     sweeps: int = 10
+    pair_sweeps: int = 10
     periods: int = 3
     quiet: bool = False
 
@@ -192,7 +195,7 @@ class BoundedDP(Planner):
         for name in ("max_trees", "points_per_tree", "exact_assignments",
                      "alternation_starts"):
             check_positive(name, getattr(self, name), integer=True)
-        for name in ("sweeps", "periods"):
+        for name in ("sweeps", "pair_sweeps", "periods"):
             value = getattr(self, name)
             if not isinstance(value, int) or value < 0:
                 raise ValueError(f"{name} must be an integer >= 0, got {value!r}")
@@ -280,6 +283,9 @@ class BoundedDP(Planner):
                                 refresh=False)
             for _ in range(self.sweeps):
                 if not sweep(ev, actions, moves):
+                    break
+            for _ in range(self.pair_sweeps):
+                if not pair_sweep(ev, actions, moves, lambda w: self.assign(w, rng)):
                     break
         planned = float(layer_values(ev, actions, moves)[0][0] @ self.model.start)
         return self.policy.encode(actions, moves)[None], replace(
@@ -386,13 +392,18 @@ class BoundedDP(Planner):
         by default)."""
         gamma = (ev or self.evaluator).discount
         r, w = self.value_tables(belief, v_next)
-        found = assignment_compiled(w, self.exact_assignments)
-        if found is None:
-            found = assignment_alternating(w, self.alternation_starts, rng)
-        value, deltas = found
+        value, deltas = self.assign(w, rng)
         ja = int(np.argmax(r + gamma * value))
         acts = self.model.joint_action_components[ja]
         return (int(acts[0]), int(acts[1])), [d[ja] for d in deltas]
+
+    def assign(self, w: np.ndarray, rng: np.random.Generator):
+        """(value (A,), [delta_1, delta_2]) of the assignment over w (A, O1, O2,
+        M1, M2): exact up to ``exact_assignments`` choices, else alternating."""
+        found = assignment_compiled(w, self.exact_assignments)
+        if found is None:
+            found = assignment_alternating(w, self.alternation_starts, rng)
+        return found
 
     # -- belief points ---------------------------------------------------------------
     def mdp_q(self, n_layers: int) -> np.ndarray:

@@ -56,10 +56,13 @@ def forward(ev: LayeredEvaluator, actions: list, moves: list, t: int, rho):
     return out
 
 
-def respond(ev: LayeredEvaluator, actions, moves, t: int, agent: int, rho, v_next):
-    """Agent ``agent``'s best choice at every reached node of layer t; returns the
-    number of nodes changed (actions and moves are updated in place)."""
-    m, gamma = ev.model, ev.discount
+def choice_tables(ev: LayeredEvaluator, actions, moves, t: int, agent: int, rho,
+                  v_next):
+    """(reward (A_i, M_i), u (A_i, M_i, O_i, M_i')) of agent ``agent``'s nodes of
+    layer t with the other agent's choices fixed: a node taking action a and moving
+    to q' on o_i adds reward[a, q] + gamma sum_o_i u[a, q, o_i, q'] to the value at
+    the occupancy ``rho`` (S, Q) (every co-occurring node of the other agent)."""
+    m = ev.model
     width = actions[0].shape[1]
     other = 1 - agent
     n_obs = m.n_observations[agent]
@@ -71,27 +74,43 @@ def respond(ev: LayeredEvaluator, actions, moves, t: int, agent: int, rho, v_nex
         occupancy = occupancy.transpose(0, 2, 1)
         values = values.transpose(1, 0, 2)
         observation = observation.transpose(0, 1, 3, 2)
-    reached = occupancy.sum(axis=(0, 2)) > 0  # (M_i,)
-    if not reached.any():
-        return 0
     their_action = actions[other][t]  # (M_j,)
     # V'(s', q_i', next_j(q_j, o_j)): (M_j, S', O_j, M_i')
     ahead = values[:, moves[other][t], :].transpose(1, 3, 2, 0)
+    n_act = m.n_actions[agent]
+    rewards = np.empty((n_act, width))
+    tables = np.empty((n_act, width, n_obs, width))
+    # z[j, s', o_i, q_i'] = sum_o_j O(o | a, s') V'(s', q_i', next_j(q_j, o_j))
+    for a in range(n_act):
+        ja = a * m.n_actions[1] + their_action if agent == 0 else (
+            their_action * m.n_actions[1] + a)
+        rewards[a] = np.einsum("sij,sj->i", occupancy, m.R[:, ja])
+        after = np.stack([ev.after_action(occupancy[:, :, j].T, ja[j])
+                          for j in range(width)], axis=1)  # (M_i, M_j, S')
+        z = observation[ja] @ ahead  # (M_j, S', O_i, M_i')
+        tables[a] = (after.reshape(width, -1) @ z.reshape(-1, n_obs * width)).reshape(
+            width, n_obs, width)  # (M_i, O_i, M_i')
+    return rewards, tables
+
+
+def respond(ev: LayeredEvaluator, actions, moves, t: int, agent: int, rho, v_next):
+    """Agent ``agent``'s best choice at every reached node of layer t; returns the
+    number of nodes changed (actions and moves are updated in place)."""
+    m, gamma = ev.model, ev.discount
+    width = actions[0].shape[1]
+    n_obs = m.n_observations[agent]
+    occupancy = rho.reshape(-1, width, width)
+    reached = occupancy.sum(axis=(0, 2 - agent)) > 0  # (M_i,)
+    if not reached.any():
+        return 0
+    rewards, tables = choice_tables(ev, actions, moves, t, agent, rho, v_next)
     n_act = m.n_actions[agent]
     scores = np.empty((n_act, width))
     choices = np.empty((n_act, width, n_obs), dtype=np.int64)
     current = np.zeros(width)
     mine, delta = actions[agent][t], moves[agent][t]
-    # z[j, s', o_i, q_i'] = sum_o_j O(o | a, s') V'(s', q_i', next_j(q_j, o_j))
     for a in range(n_act):
-        ja = a * m.n_actions[1] + their_action if agent == 0 else (
-            their_action * m.n_actions[1] + a)
-        reward = np.einsum("sij,sj->i", occupancy, m.R[:, ja])
-        after = np.stack([ev.after_action(occupancy[:, :, j].T, ja[j])
-                          for j in range(width)], axis=1)  # (M_i, M_j, S')
-        z = observation[ja] @ ahead  # (M_j, S', O_i, M_i')
-        u = (after.reshape(width, -1) @ z.reshape(-1, n_obs * width)).reshape(
-            width, n_obs, width)  # (M_i, O_i, M_i')
+        reward, u = rewards[a], tables[a]
         choices[a] = u.argmax(axis=2)
         scores[a] = reward + gamma * u.max(axis=2).sum(axis=1)
         now = mine == a  # the nodes whose current action is a: their current score
