@@ -284,6 +284,8 @@ class BoundedDP(Planner):
             for _ in range(self.sweeps):
                 if not sweep(ev, actions, moves):
                     break
+            bar.set_postfix_str(f"pair sweeps, best so far {state.best_fitness:.6g}",
+                                refresh=False)
             for _ in range(self.pair_sweeps):
                 if not pair_sweep(ev, actions, moves, lambda w: self.assign(w, rng)):
                     break

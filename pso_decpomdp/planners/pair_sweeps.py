@@ -33,8 +33,12 @@ def pair_table(ev: LayeredEvaluator, belief: np.ndarray, v_next: np.ndarray):
     m = ev.model
     o1, o2 = m.n_observations
     width = int(round(np.sqrt(v_next.shape[0])))
-    reached = np.concatenate([ev.after_action(belief[None], a)
-                              for a in range(m.n_joint_actions)])  # (JA, S')
+    dense = ev.dense_transitions
+    if dense is not None:
+        reached = belief @ dense  # (JA, S')
+    else:
+        reached = np.concatenate([ev.after_action(belief[None], a)
+                                  for a in range(m.n_joint_actions)])
     weighted = (reached[:, :, None] * m.O).transpose(0, 2, 1)  # (JA, JO, S')
     w = weighted @ v_next.T  # (JA, JO, Q')
     return belief @ m.R, w.reshape(m.n_joint_actions, o1, o2, width, width)
