@@ -17,6 +17,9 @@ observation of one agent), so they fold into w and the same exact assignment
 (or alternating maximization) maximizes over both nodes' choices at once: a
 neighbourhood that contains both single-node steps. A pair changes only when it
 gains more than node_sweeps.GAIN; values are the layers' finite ones, as there.
+Pairs whose discounted occupancy gamma^t rho(x, y) is below ``PAIR_MASS`` are left
+to the node sweeps: their change moves the value by that weight times a node's
+range of values, and there are M^2 pairs per layer (Mars: a sweep's time).
 """
 
 from __future__ import annotations
@@ -25,6 +28,8 @@ import numpy as np
 
 from pso_decpomdp.dpomdp.evaluation.layered import LayeredEvaluator
 from pso_decpomdp.planners.node_sweeps import GAIN, choice_tables, forward, layer_values
+
+PAIR_MASS = 1e-3  # pairs reached with less discounted probability are skipped
 
 
 def pair_table(ev: LayeredEvaluator, belief: np.ndarray, v_next: np.ndarray):
@@ -82,8 +87,9 @@ def improve_pair(ev: LayeredEvaluator, actions, moves, t: int, x: int, y: int, r
 
 
 def pair_sweep(ev: LayeredEvaluator, actions: list, moves: list, assign) -> int:
-    """One sweep down the layers trying every co-occurring node pair of each layer
-    (the most occupied first); pairs changed."""
+    """One sweep down the layers trying every node pair of each layer reached
+    with discounted probability ``PAIR_MASS`` or more (the most occupied first);
+    pairs changed."""
     m = ev.model
     n_layers, width = actions[0].shape[0], actions[0].shape[1]
     values = layer_values(ev, actions, moves)
@@ -96,7 +102,7 @@ def pair_sweep(ev: LayeredEvaluator, actions: list, moves: list, assign) -> int:
         mass = rho.sum(axis=0)
         tables = None
         for q in np.argsort(-mass, kind="stable"):
-            if mass[q] <= 0:
+            if mass[q] <= 0 or ev.discount**t * mass[q] < PAIR_MASS:
                 break
             if tables is None:
                 tables = [choice_tables(ev, actions, moves, t, i, rho, v_next)
