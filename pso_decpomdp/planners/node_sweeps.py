@@ -125,19 +125,26 @@ def respond(ev: LayeredEvaluator, actions, moves, t: int, agent: int, rho, v_nex
     return int(change.sum())
 
 
-def sweep(ev: LayeredEvaluator, actions: list, moves: list) -> int:
-    """One sweep down the layers (both agents per layer); nodes changed."""
+def down_layers(ev: LayeredEvaluator, actions: list, moves: list):
+    """(t, rho_t (S, Q), V_{t+1} (Q, S)) of a sweep, layer after layer: the values of
+    the layers below as they were before it, the occupancy from the layers above as
+    the caller has changed them since."""
     m = ev.model
     n_layers, width = actions[0].shape[0], actions[0].shape[1]
     values = layer_values(ev, actions, moves)
     rho = np.zeros((m.n_states, width**2))
     rho[:, 0] = m.start
     zero = np.zeros_like(values[0])
-    changed = 0
     for t in range(n_layers):
-        v_next = values[t + 1] if t + 1 < n_layers else zero
-        for agent in (0, 1):
-            changed += respond(ev, actions, moves, t, agent, rho, v_next)
+        yield t, rho, values[t + 1] if t + 1 < n_layers else zero
         if t + 1 < n_layers:
             rho = forward(ev, actions, moves, t, rho)
+
+
+def sweep(ev: LayeredEvaluator, actions: list, moves: list) -> int:
+    """One sweep down the layers (both agents per layer); nodes changed."""
+    changed = 0
+    for t, rho, v_next in down_layers(ev, actions, moves):
+        for agent in (0, 1):
+            changed += respond(ev, actions, moves, t, agent, rho, v_next)
     return changed

@@ -27,7 +27,7 @@ from __future__ import annotations
 import numpy as np
 
 from pso_decpomdp.dpomdp.evaluation.layered import LayeredEvaluator
-from pso_decpomdp.planners.node_sweeps import GAIN, choice_tables, forward, layer_values
+from pso_decpomdp.planners.node_sweeps import GAIN, choice_tables, down_layers
 
 PAIR_MASS = 1e-3  # pairs reached with less discounted probability are skipped
 
@@ -90,15 +90,9 @@ def pair_sweep(ev: LayeredEvaluator, actions: list, moves: list, assign) -> int:
     """One sweep down the layers trying every node pair of each layer reached
     with discounted probability ``PAIR_MASS`` or more (the most occupied first);
     pairs changed."""
-    m = ev.model
-    n_layers, width = actions[0].shape[0], actions[0].shape[1]
-    values = layer_values(ev, actions, moves)
-    rho = np.zeros((m.n_states, width**2))
-    rho[:, 0] = m.start
-    zero = np.zeros_like(values[0])
+    width = actions[0].shape[1]
     changed = 0
-    for t in range(n_layers):
-        v_next = values[t + 1] if t + 1 < n_layers else zero
+    for t, rho, v_next in down_layers(ev, actions, moves):
         mass = rho.sum(axis=0)
         tables = None
         for q in np.argsort(-mass, kind="stable"):
@@ -111,6 +105,4 @@ def pair_sweep(ev: LayeredEvaluator, actions: list, moves: list, assign) -> int:
             if improve_pair(ev, actions, moves, t, x, y, rho, v_next, tables, assign):
                 changed += 1
                 tables = None
-        if t + 1 < n_layers:
-            rho = forward(ev, actions, moves, t, rho)
     return changed
