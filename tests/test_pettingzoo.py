@@ -158,7 +158,7 @@ def test_agents_of_different_sizes_share_padded_networks():
     problem = PettingZoo(env="mpe2.simple_speaker_listener_v4", n_episodes=1)
     assert problem.spaces.obs_sizes == [3, 11] and problem.spaces.act_sizes == [3, 5]
     assert (problem.single_observation_size, problem.single_action_size) == (11, 5)
-    assert not problem.fast
+    assert problem.fast  # the numpy arrays (mpe_speaker_listener.py)
     policy = MLPPolicy.for_problem(problem)
     outputs = np.zeros((1, 2, 5))
     outputs[0, 0, 4] = outputs[0, 1, 4] = 9.0  # the speaker has only 3 actions

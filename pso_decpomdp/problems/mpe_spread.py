@@ -7,7 +7,8 @@ rewards bit for bit (tests/test_pettingzoo.py compares it with the real environm
 which stays the reference). Only the settings that change nothing but the numbers
 handled here are supported: ``N``, ``local_ratio``, ``max_cycles``,
 ``continuous_actions`` and the drawing options; curriculum, early termination and
-partial observability go through the real environment (``SUPPORTED_KWARGS``).
+partial observability go through the real environment (``SUPPORTED_KWARGS``; the
+registry of fast tasks is mpe_fast.py).
 """
 
 from __future__ import annotations
@@ -16,6 +17,8 @@ from itertools import combinations
 from typing import Any
 
 import numpy as np
+
+from pso_decpomdp.problems import mpe_world
 
 ENV = "mpe2.simple_spread_v4"
 # Keyword arguments of simple_spread_v4 the arrays reproduce, with the values
@@ -37,27 +40,8 @@ SUPPORTED_KWARGS: dict[str, Any] = {
 }
 DEFAULTS = {"N": 3, "local_ratio": 0.5, "max_cycles": 25, "continuous_actions": False}
 
-# The world's constants (mpe2/_mpe_utils/core.py and simple_spread.py).
-DT = 0.1
-DAMPING = 0.25
-CONTACT_FORCE = 1e2
-CONTACT_MARGIN = 1e-3
-AGENT_SIZE = 0.15
-SENSITIVITY = 5.0
+AGENT_SIZE = 0.15  # simple_spread.py; the world's physics: mpe_world.py
 DIM_C = 2
-
-
-def supports(env: str, env_kwargs: dict[str, Any]) -> bool:
-    """Whether ``SimpleSpreadBatch`` reproduces ``env`` built with ``env_kwargs``."""
-    if env != ENV:
-        return False
-    for key, value in env_kwargs.items():
-        if key not in SUPPORTED_KWARGS:
-            return False
-        allowed = SUPPORTED_KWARGS[key]
-        if allowed is not None and value not in allowed:
-            return False
-    return True
 
 
 class SimpleSpreadBatch:
@@ -115,37 +99,16 @@ class SimpleSpreadBatch:
 
     def controls(self, actions: np.ndarray) -> np.ndarray:
         """(K, N, 2) forces from (K, N) discrete or (K, N, 5) continuous actions."""
-        k, n = self.pos.shape[:2]
-        u = np.zeros((k, n, 2))
-        if self.continuous_actions:
-            a = np.clip(np.asarray(actions, dtype=np.float32), 0, 1)
-            # float32 differences added to float64 zeros, as _set_action does
-            u[..., 0] += a[..., 2] - a[..., 1]
-            u[..., 1] += a[..., 4] - a[..., 3]
-        else:
-            a = np.asarray(actions)
-            u[..., 0] = np.where(a == 1, -1.0, np.where(a == 2, 1.0, 0.0))
-            u[..., 1] = np.where(a == 3, -1.0, np.where(a == 4, 1.0, 0.0))
-        return u * SENSITIVITY
+        return mpe_world.movement_force(actions, self.continuous_actions)
 
-    def step(
-        self, actions: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray, bool]:
-        """Advance every episode; returns (observations, (K, N) rewards, done)."""
-        force = self.controls(actions) + 0.0  # no motor noise
-        for a, b in self.pairs:  # the world's pair order: the sums round the same
-            delta = self.pos[:, a] - self.pos[:, b]
-            dist = np.sqrt(np.sum(np.square(delta), axis=1))
-            penetration = (
-                np.logaddexp(0, -(dist - 2 * AGENT_SIZE) / CONTACT_MARGIN)
-                * CONTACT_MARGIN
-            )
-            f = CONTACT_FORCE * delta / dist[:, None] * penetration[:, None]
-            force[:, a] = f + force[:, a]
-            force[:, b] = -f + force[:, b]
-        self.pos = self.pos + self.vel * DT
-        self.vel = self.vel * (1 - DAMPING)
-        self.vel = self.vel + (force / 1.0) * DT  # mass 1
+    def step(self, actions) -> tuple[np.ndarray, np.ndarray, bool]:
+        """Advance every episode; returns (observations, (K, N) rewards, done).
+
+        ``actions``: (K, N) or (K, N, 5), or one such array per agent."""
+        joint = np.stack(mpe_world.agent_actions(actions), axis=1)
+        force = self.controls(joint) + 0.0  # no motor noise
+        force = mpe_world.add_contact_forces(self.pos, force, AGENT_SIZE, self.pairs)
+        self.pos, self.vel = mpe_world.integrate(self.pos, self.vel, force)
         self.steps += 1
         return self.observe(), self.rewards(), self.steps >= self.max_cycles
 

@@ -16,8 +16,9 @@ agents that appear or vanish; observation spaces that are not vectors and action
 spaces that are neither Discrete nor bounded Box.
 
 Every batch steps ``n_envs`` environment copies in lockstep, with one forward pass of
-the networks per step for all of them. ``backend=auto`` plays simple_spread in numpy
-arrays (problems/mpe_spread.py, the same numbers as the environment bit for bit);
+the networks per step for all of them. ``backend=auto`` plays simple_spread,
+simple_reference, simple_speaker_listener and simple_line in numpy arrays
+(problems/mpe_fast.py, the same numbers as the environment bit for bit);
 ``backend=env`` always steps the real environment, the reference.
 See docs/pettingzoo.md.
 """
@@ -35,7 +36,7 @@ import numpy as np
 import pandas as pd
 
 from pso_decpomdp.policies.base import OUTPUTS
-from pso_decpomdp.problems import mpe_spread
+from pso_decpomdp.problems import mpe_fast
 from pso_decpomdp.problems.base import Problem
 from pso_decpomdp.rundir import limits
 
@@ -202,7 +203,7 @@ class PettingZoo(Problem):
             at the end (``heldout_fitness`` in trials.csv); 0 = none.
         cooperative: true declares an environment outside MPE2's lists
             cooperative; MPE2's tasks are classified by the lists above.
-        backend: ``auto`` (numpy arrays where mpe_spread reproduces the env, else
+        backend: ``auto`` (numpy arrays where mpe_fast reproduces the env, else
             the env), ``env`` (always the real env) or ``numpy`` (refused where
             unavailable).
         n_envs: environment copies stepped in lockstep by the ``env`` backend.
@@ -261,12 +262,12 @@ class PettingZoo(Problem):
         set_(self, "agents", agents)
         set_(self, "spaces", Spaces(env, agents))
         self._check_heldout()
-        fast = mpe_spread.supports(self.env, self.env_kwargs)
+        fast = mpe_fast.supports(self.env, self.env_kwargs)
         if self.backend == "numpy" and not fast:
             raise ValueError(
-                f"backend numpy reproduces {mpe_spread.ENV} without partial "
-                f"observability, curriculum or early termination; {self.env} with "
-                f"{self.env_kwargs} needs backend=env or auto"
+                f"backend numpy reproduces {', '.join(sorted(mpe_fast.TASKS))} "
+                "without partial observability, curriculum or early termination; "
+                f"{self.env} with {self.env_kwargs} needs backend=env or auto"
             )
         set_(self, "fast", fast and self.backend != "env")
         set_(self, "_pool", [env])  # environment copies, built as needed
@@ -449,22 +450,16 @@ class PettingZoo(Problem):
                 rows_out.append((row, 1, i, t, *mark.state.p_pos))
 
     def play_numpy(self, act, seeds: np.ndarray) -> np.ndarray:
-        """``play`` for simple_spread in numpy arrays: every episode at once."""
+        """``play`` in numpy arrays (mpe_fast's tasks): every episode at once."""
         seeds = np.asarray(seeds, dtype=np.int64)
-        kwargs = {**mpe_spread.DEFAULTS, **self.env_kwargs}
-        batch = mpe_spread.SimpleSpreadBatch(**kwargs)
+        batch = mpe_fast.make_batch(self.env, self.env_kwargs)
         obs = batch.reset(seeds)
         rows = np.arange(len(seeds))
         totals = np.zeros(len(seeds))
         done = False
         while not done:
             outputs = act(rows, obs.astype(np.float64))
-            actions = self.spaces.decode(outputs)
-            if batch.continuous_actions:
-                joint = np.stack(actions, axis=1)  # (K, N, 5) float32
-            else:
-                joint = np.stack(actions, axis=1)  # (K, N) int64
-            obs, rewards, done = batch.step(joint)
+            obs, rewards, done = batch.step(self.spaces.decode(outputs))
             step_total = np.zeros(len(seeds))
             for i in range(batch.n_agents):
                 step_total = step_total + rewards[:, i]
