@@ -11,7 +11,7 @@ import pytest
 pytest.importorskip("mpe2")
 
 from pso_decpomdp.policies.mlp import MLPPolicy
-from pso_decpomdp.problems import mpe_fast, mpe_line
+from pso_decpomdp.problems import mpe_baselines, mpe_fast, mpe_line
 from pso_decpomdp.problems.pettingzoo import PettingZoo
 
 TASKS = ["mpe2.simple_reference_v3", "mpe2.simple_speaker_listener_v4",
@@ -148,3 +148,59 @@ def test_settings_the_arrays_do_not_reproduce_go_through_the_real_env():
     assert not PettingZoo(env="mpe2.simple_line_v2", env_kwargs={"N": 7}).fast
     with pytest.raises(ValueError, match="backend numpy reproduces"):
         PettingZoo(env="mpe2.simple_line_v2", env_kwargs={"N": 7}, backend="numpy")
+
+
+ALL_TASKS = ["mpe2.simple_spread_v4", *TASKS]
+
+
+@pytest.mark.parametrize("env", ALL_TASKS)
+@pytest.mark.parametrize("continuous", [False, True])
+def test_each_heuristic_beats_random_actions_and_no_op_by_far(env, continuous):
+    kwargs = {"continuous_actions": True} if continuous else {}
+    problem = PettingZoo(env=env, env_kwargs=kwargs, heldout_episodes=60)
+    seeds = problem.heldout_seeds(0, 0)
+    actors = mpe_baselines.baseline_actors(problem, np.random.default_rng(0))
+    assert list(actors) == ["random actions", "no-op", "heuristic"]
+    value = {name: problem.returns(act, seeds).mean() for name, act in actors.items()}
+    # measured on these seeds: the heuristic -12 to -25, no-op -50 to -75, random
+    # actions -52 to -83 (docs/pettingzoo.md)
+    assert value["heuristic"] > max(value["no-op"], value["random actions"]) + 25
+    assert value["heuristic"] <= 0.0  # every reward of these tasks is <= 0
+
+
+@pytest.mark.parametrize("env", TASKS)
+@pytest.mark.parametrize("continuous", [False, True])
+def test_heuristics_read_each_agents_own_observation_only(env, continuous):
+    kwargs = {"continuous_actions": True} if continuous else {}
+    problem = PettingZoo(env=env, env_kwargs=kwargs)
+    act = mpe_baselines.heuristic_actor(problem)
+    rng = np.random.default_rng(3)
+    obs = rng.normal(size=(6, problem.n_agents, problem.single_observation_size))
+    out = act(np.arange(6), obs)
+    for i in range(problem.n_agents):
+        alone = np.zeros_like(obs)
+        alone[:, i] = obs[:, i]
+        assert np.array_equal(act(np.arange(6), alone)[:, i], out[:, i])
+
+
+@pytest.mark.parametrize("continuous", [False, True])
+def test_no_op_is_action_zero_or_a_box_of_zeros(continuous):
+    kwargs = {"continuous_actions": True} if continuous else {}
+    problem = PettingZoo(env="mpe2.simple_reference_v3", env_kwargs=kwargs)
+    act = mpe_baselines.no_op_actor(problem.single_action_size, continuous)
+    actions = problem.spaces.decode(act(np.arange(2), np.zeros((2, 2, 21))))
+    for a in actions:
+        assert not np.asarray(a).any()
+
+
+def test_the_speaker_says_the_goal_and_the_listener_reaches_it():
+    problem = PettingZoo(env="mpe2.simple_speaker_listener_v4")
+    batch = mpe_fast.make_batch(problem.env, problem.env_kwargs)
+    seeds = np.arange(20)
+    obs = batch.reset(seeds)
+    act = mpe_baselines.heuristic_actor(problem)
+    for _ in range(25):
+        words, moves = problem.spaces.decode(act(np.arange(20), obs.astype(float)))
+        assert np.array_equal(words, batch.goal)
+        obs, rewards, _ = batch.step([words, moves])
+    assert (rewards[:, 0] > -0.01).mean() >= 0.9  # within 0.1 of the goal

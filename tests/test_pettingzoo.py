@@ -353,7 +353,7 @@ def test_a_run_gets_its_baselines_and_episode_figure(tmp_path):
     searcher = trials["optimizer"].iloc[0]  # PSO: the class name outside Hydra
     mine = table[table["baseline"] == searcher]
     assert mine["heldout_fitness"].tolist() == trials["heldout_fitness"].tolist()
-    assert set(table["baseline"]) == {searcher, "heuristic", "random actions"}
+    assert set(table["baseline"]) == {searcher, "heuristic", "random actions", "no-op"}
     problem = PettingZoo(n_episodes=2, heldout_episodes=3)
     heuristic = problem.returns(spread_heuristic.heuristic_actor(3, False),
                                 problem.heldout_seeds(0, 1)).mean()

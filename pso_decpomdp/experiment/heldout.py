@@ -1,6 +1,6 @@
 """The lines that lead a run's summary where the problem scores each trial's best
 policy on held-out episodes (problem=pettingzoo): the held-out return, beside
-random actions and the hand-written heuristic on the very same seeds.
+random actions, no-op and the hand-written heuristic on the very same seeds.
 
 The search's own best fitness is the maximum of thousands of noisy estimates (a few
 episodes each), so it is biased upwards; the held-out return, on fresh episodes the
@@ -22,8 +22,8 @@ def heldout_returns(results) -> np.ndarray:
 
 
 def baseline_returns(problem, results, seed: int) -> dict[str, float]:
-    """Mean held-out return of each baseline the problem has (random actions, the
-    heuristic), over the same trials' held-out seeds; empty for other problems."""
+    """Mean held-out return of each baseline the problem has (random actions, no-op,
+    the heuristic), over the same trials' held-out seeds; empty for other problems."""
     if not hasattr(problem, "heldout_seeds"):
         return {}
     from pso_decpomdp.report.pettingzoo import baselines

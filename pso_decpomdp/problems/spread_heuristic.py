@@ -40,21 +40,37 @@ def targets(obs: np.ndarray, n_agents: int) -> np.ndarray:
     return np.take_along_axis(landmarks, choice[..., None, None], axis=-2)[..., 0, :]
 
 
+def move_scores(aim: np.ndarray) -> np.ndarray:
+    """(..., 5) discrete outputs whose argmax is the move that best follows ``aim``
+    (no move within DEADBAND of the aim point)."""
+    score = aim @ DIRECTIONS.T  # progress of each move
+    still = np.linalg.norm(aim, axis=-1) < DEADBAND
+    score[..., 0] = np.where(still, np.inf, 0.0)
+    return score
+
+
+def push_values(aim: np.ndarray) -> np.ndarray:
+    """(..., 5) continuous movement actions in [0, 1] pushing along ``aim``."""
+    push = np.zeros((*aim.shape[:-1], 5))
+    push[..., 1], push[..., 2] = -aim[..., 0], aim[..., 0]
+    push[..., 3], push[..., 4] = -aim[..., 1], aim[..., 1]
+    return np.clip(GAIN * push, 0.0, 1.0)
+
+
+def box_outputs(values: np.ndarray) -> np.ndarray:
+    """Outputs whose tanh-scaled value (the problem's Box decoding) is ``values``
+    in [0, 1], up to the saturation at the bounds."""
+    return np.arctanh(np.clip(2 * values - 1, -SATURATED, SATURATED))
+
+
 def heuristic_actor(n_agents: int, continuous: bool):
-    """``act(rows, obs)`` of the heuristic: one-hot logits or saturating outputs."""
+    """``act(rows, obs)`` of the heuristic: move scores or saturating outputs."""
 
     def act(rows: np.ndarray, obs: np.ndarray) -> np.ndarray:
         aim = targets(obs, n_agents) - DAMPING * obs[..., 0:2]
-        if continuous:  # outputs whose tanh-scaled value is the push in [0, 1]
-            push = np.zeros((*aim.shape[:-1], 5))
-            push[..., 1], push[..., 2] = -aim[..., 0], aim[..., 0]
-            push[..., 3], push[..., 4] = -aim[..., 1], aim[..., 1]
-            push = np.clip(GAIN * push, 0.0, 1.0)
-            return np.arctanh(np.clip(2 * push - 1, -SATURATED, SATURATED))
-        score = aim @ DIRECTIONS.T  # (K, A, 5): progress of each move
-        still = np.linalg.norm(aim, axis=-1) < DEADBAND
-        score[..., 0] = np.where(still, np.inf, 0.0)
-        return score
+        if continuous:
+            return box_outputs(push_values(aim))
+        return move_scores(aim)
 
     return act
 

@@ -6,11 +6,12 @@ environment one of MPE2's cooperative tasks, every keyword argument a scalar;
 nothing the snapshot names is imported or called), and writes, into RUN:
 
 - ``baselines.csv``: per trial, the held-out return (on that trial's held-out seeds,
-  the ones its best policy was scored on) of the hand-written simple_spread heuristic
-  and of uniformly random actions, beside the searcher's ``heldout_fitness``;
+  the ones its best policy was scored on) of uniformly random actions, of no-op and
+  of the task's hand-written heuristic (problems/mpe_baselines.py), beside the
+  searcher's ``heldout_fitness``;
 - ``episode.csv``: the agents' and landmarks' positions in one held-out episode (the
   first held-out seed of the trial with the best held-out return), played by that
-  trial's best policy and by the heuristic;
+  trial's best policy and by the heuristic (where the task has one);
 
 and draws ``figures/<problem>_episode.png`` from episode.csv (``make figures`` draws
 it again whenever episode.csv is there).
@@ -26,7 +27,7 @@ import pandas as pd
 from matplotlib.figure import Figure
 
 from pso_decpomdp.policies.mlp import MLPPolicy
-from pso_decpomdp.problems import spread_heuristic
+from pso_decpomdp.problems import mpe_baselines
 from pso_decpomdp.problems.pettingzoo import COOPERATIVE, PettingZoo
 from pso_decpomdp.report import style
 from pso_decpomdp.report.loading import ResultsError, read_finished_trials, read_table
@@ -91,23 +92,15 @@ def _best_params(run_dir: Path) -> dict[int, np.ndarray]:
 
 
 def baselines(problem, trials: pd.DataFrame) -> pd.DataFrame:
-    """Held-out returns of the heuristic and of random actions, one row per trial
-    and baseline, on each trial's own held-out seeds."""
-    continuous = bool(problem.env_kwargs.get("continuous_actions", False))
+    """Held-out returns of random actions, no-op and the task's heuristic
+    (problems/mpe_baselines.py), one row per trial and baseline, on each trial's own
+    held-out seeds."""
     rows = []
     for trial, seed in zip(trials["trial"], trials["seed"], strict=True):
         seeds = problem.heldout_seeds(int(seed), int(trial))
         key = (int(trial), RANDOM_SEED_KEY)
         stream = np.random.SeedSequence(int(seed), spawn_key=key)
-        actors = {
-            "random actions": spread_heuristic.random_actor(
-                np.random.default_rng(stream), problem.single_action_size
-            ),
-        }
-        if problem.env == "mpe2.simple_spread_v4":
-            actors["heuristic"] = spread_heuristic.heuristic_actor(
-                problem.n_agents, continuous
-            )
+        actors = mpe_baselines.baseline_actors(problem, np.random.default_rng(stream))
         for name, act in actors.items():
             value = float(problem.returns(act, seeds).mean())
             rows.append((int(trial), int(seed), name, value))
@@ -116,16 +109,14 @@ def baselines(problem, trials: pd.DataFrame) -> pd.DataFrame:
 
 def episodes(problem, policy, trials: pd.DataFrame, params: dict) -> pd.DataFrame:
     """Positions in the first held-out episode of the best trial (by held-out
-    return), under its best policy and, for simple_spread, the heuristic."""
+    return), under its best policy and the task's heuristic where it has one."""
     best = trials.loc[trials["heldout_fitness"].idxmax()]
     trial, seed = int(best["trial"]), int(best["seed"])
     episode_seed = int(problem.heldout_seeds(seed, trial)[0])
     actors = {"best": problem.network_actor(policy, params[trial][None, :], 1)}
-    if problem.env == "mpe2.simple_spread_v4":
-        continuous = bool(problem.env_kwargs.get("continuous_actions", False))
-        actors["heuristic"] = spread_heuristic.heuristic_actor(
-            problem.n_agents, continuous
-        )
+    heuristic = mpe_baselines.heuristic_actor(problem)
+    if heuristic is not None:
+        actors["heuristic"] = heuristic
     frames = []
     for name, act in actors.items():
         frame = problem.episode_frame(act, episode_seed)
