@@ -1,14 +1,17 @@
-"""Benchmark: problem=pettingzoo against the plain environment (simple_spread_v4).
+"""Benchmark: problem=pettingzoo against the plain environment.
 
 Episodes per second, in one run, of
 - the plain PettingZoo environment: one parallel env, episodes one after another,
   random actions drawn in advance (so nothing but the env's own ``step`` is timed);
 - the project's evaluation of a batch through the real environment (backend=env):
-  P particles x E episodes stepped in lockstep, one network forward pass per step;
-- the same batch in numpy arrays (backend=auto, problems/mpe_spread.py).
+  P particles x E episodes stepped in lockstep, one network forward pass per step
+  (simple_spread_v4);
+- the same batch in numpy arrays (backend=auto, problems/mpe_fast.py), for every
+  task the arrays play, each against its own plain environment.
 The overhead the project adds to the environment's own time is
 (project s / episode) / (plain s / episode) - 1; the goal is <= 25 %. Each timing is
-the best of REPEATS (the machine is shared: the best is the least disturbed).
+the best of REPEATS, the plain and the project's runs taking turns (the machine is
+shared: the best is the least disturbed, and a change of load hits both alike).
 Writes timings/pettingzoo.md.
 
 Run: ``make bench`` or ``.venv/bin/python scripts/bench_pettingzoo.py``.
@@ -17,6 +20,7 @@ Run: ``make bench`` or ``.venv/bin/python scripts/bench_pettingzoo.py``.
 from __future__ import annotations
 
 import datetime as dt
+import importlib
 import os
 import time
 from functools import partial
@@ -26,6 +30,7 @@ import numpy as np
 from mpe2 import simple_spread_v4
 
 from pso_decpomdp.policies.mlp import MLPPolicy
+from pso_decpomdp.problems import mpe_fast
 from pso_decpomdp.problems.pettingzoo import PettingZoo
 
 N_PARTICLES, N_EPISODES = 8, 5  # a batch through the real env: 40 episodes
@@ -47,11 +52,40 @@ def best_of(fn, repeats: int = REPEATS) -> float:
 def plain_episodes(env, n: int) -> None:
     """``n`` episodes of the plain env with pre-drawn uniform random actions."""
     agents = env.possible_agents
-    actions = np.random.default_rng(0).integers(0, 5, (n, 25, len(agents)))
+    sizes = [env.action_space(a).n for a in agents]
+    rng = np.random.default_rng(0)
+    actions = [rng.integers(0, size, (n, 25)) for size in sizes]
     for k in range(n):
         env.reset(seed=k)
         for t in range(25):
-            env.step({a: int(actions[k, t, i]) for i, a in enumerate(agents)})
+            env.step({a: int(actions[i][k, t]) for i, a in enumerate(agents)})
+
+
+def task_rows() -> list[str]:
+    """Per numpy task: its size, the plain env's and the arrays' episodes per second
+    (discrete actions, 25 steps, the default budget's batch of 40 x 10 episodes)."""
+    plain_n = N_PARTICLES * N_EPISODES
+    timed = []
+    for env_name in mpe_fast.TASKS:
+        problem = PettingZoo(env=env_name, n_episodes=FAST_EPISODES)
+        policy = MLPPolicy.for_problem(problem)
+        params = np.random.default_rng(1).normal(size=(FAST_PARTICLES, policy.n_params))
+        fast = partial(problem.evaluate, policy, params, np.random.default_rng(2))
+        fast()
+        plain_env = importlib.import_module(env_name).parallel_env()
+        plain, arrays = np.inf, np.inf
+        for _ in range(REPEATS):
+            plain = min(plain, best_of(lambda e=plain_env: plain_episodes(e, plain_n), 1)
+                        / plain_n)
+            arrays = min(arrays, best_of(fast, 1) / (FAST_PARTICLES * FAST_EPISODES))
+        size = (f"{problem.n_agents} agents, {problem.spaces.obs_sizes} obs, "
+                f"{problem.spaces.act_sizes} actions, {policy.n_params} weights")
+        timed.append((env_name, size, plain, arrays))
+    lines = ["| task | size | plain env, episodes / s | numpy arrays, episodes / s | "
+             "speed-up |", "|---|---|---|---|---|"]
+    lines += [f"| {name} | {size} | {1 / plain:,.0f} | {1 / arrays:,.0f} | "
+              f"{plain / arrays:.0f}x |" for name, size, plain, arrays in timed]
+    return lines
 
 
 def main() -> None:
@@ -103,8 +137,10 @@ def main() -> None:
         f"(goal <= {GOAL:.0%}: {verdict}); the numpy arrays play "
         f"{plain / rows['auto']:.0f}x as many episodes per second as the plain env."
     )
+    tasks = "\n".join(task_rows())
     print(table)
     print(summary)
+    print(tasks)
     now = dt.datetime.now(dt.UTC).strftime("%Y-%m-%d %H:%M UTC")
     OUT.parent.mkdir(exist_ok=True)
     OUT.write_text(
@@ -115,6 +151,14 @@ def main() -> None:
 {table}
 
 {summary}
+
+## Every task of the numpy arrays against its plain environment
+
+Random actions in the plain env; in the arrays the default budget's batch
+({FAST_PARTICLES} x {FAST_EPISODES} episodes, MLP networks); 25 steps, discrete actions,
+the same interleaved best of {REPEATS}.
+
+{tasks}
 
 Written by `scripts/bench_pettingzoo.py` (`make bench`).
 """

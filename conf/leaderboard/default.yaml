@@ -92,6 +92,30 @@ cells:
     optimum: 0.0
     optimum_kind: upper_bound
     source: "every reward is <= 0 (minus distances to the landmarks, minus collisions)"
+  # MPE2's other cooperative tasks on the numpy arrays (problems/mpe_fast.py), at the
+  # smallest budget only: 10 trials x 10^5 episodes per searcher and cell (the larger
+  # budgets would add about 9x that, some 2 CPU hours per cell on the loaded machine)
+  - name: simple_reference
+    overrides: [problem=pettingzoo, problem.env=mpe2.simple_reference_v3]
+    policies: [mlp]
+    optimum: 0.0
+    optimum_kind: upper_bound
+    source: "every reward is <= 0 (minus distances of the agents to their goals)"
+    max_budget: 10000
+  - name: simple_speaker_listener
+    overrides: [problem=pettingzoo, problem.env=mpe2.simple_speaker_listener_v4]
+    policies: [mlp]
+    optimum: 0.0
+    optimum_kind: upper_bound
+    source: "every reward is <= 0 (minus the listener's squared distance to the goal)"
+    max_budget: 10000
+  - name: simple_line
+    overrides: [problem=pettingzoo, problem.env=mpe2.simple_line_v2]
+    policies: [mlp]
+    optimum: 0.0
+    optimum_kind: upper_bound
+    source: "every reward is <= 0 (minus the mean distance from the line's points)"
+    max_budget: 10000
 
 # Searchers. A run's population is `population` (or a tuned n_particles from
 # conf/tuned/leaderboard/default_<name>.yaml, applied when that file exists), iterations =
