@@ -83,16 +83,13 @@ class SimpleLineBatch:
         """One episode per seed from ``default_rng(seed)``: every agent's position,
         U(-1, 1), then the landmarks (``ideal_positions``). Returns (K, N, 8)."""
         n = self.n_agents
-        pos, marks, ideal = [], [], []
-        for seed in seeds:
-            rng = np.random.default_rng(int(seed))
-            pos.append([rng.uniform(-1, 1, 2) for _ in range(n)])
+
+        def draw(rng):
+            pos = [rng.uniform(-1, 1, 2) for _ in range(n)]
             first, second, targets = ideal_positions(rng, n)
-            marks.append([first, second])
-            ideal.append(targets)
-        self.pos = np.array(pos)
-        self.landmarks = np.array(marks)
-        self.ideal = np.array(ideal)
+            return pos, [first, second], targets
+
+        self.pos, self.landmarks, self.ideal = mpe_world.draw_per_seed(seeds, draw)
         self.vel = np.zeros_like(self.pos)
         self.steps = 0
         return self.observe()

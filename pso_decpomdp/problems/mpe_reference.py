@@ -62,15 +62,11 @@ class SimpleReferenceBatch:
         """One episode per seed, drawn as ``reset_world`` draws from
         ``default_rng(seed)``: agent 0's goal, agent 1's, then every agent's and
         every landmark's position, U(-1, 1). Returns (K, 2, 21) float32."""
-        goals, positions = [], []
-        for seed in seeds:
-            rng = np.random.default_rng(int(seed))
-            goals.append([int(rng.integers(N_LANDMARKS)) for _ in range(N_AGENTS)])
-            positions.append(
-                [rng.uniform(-1, +1, 2) for _ in range(N_AGENTS + N_LANDMARKS)]
-            )
-        positions = np.array(positions)
-        self.goals = np.array(goals)
+        def draw(rng):
+            goals = [int(rng.integers(N_LANDMARKS)) for _ in range(N_AGENTS)]
+            return goals, [rng.uniform(-1, +1, 2) for _ in range(N_AGENTS + N_LANDMARKS)]
+
+        self.goals, positions = mpe_world.draw_per_seed(seeds, draw)
         self.pos = positions[:, :N_AGENTS].copy()
         self.landmarks = positions[:, N_AGENTS:].copy()
         self.vel = np.zeros_like(self.pos)

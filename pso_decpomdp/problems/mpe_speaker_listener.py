@@ -53,13 +53,11 @@ class SimpleSpeakerListenerBatch:
         """One episode per seed, drawn as ``reset_world`` draws from
         ``default_rng(seed)``: the goal, then the speaker's (it never moves), the
         listener's and every landmark's position, U(-1, 1). Returns (K, 2, 11) float32."""
-        goals, positions = [], []
-        for seed in seeds:
-            rng = np.random.default_rng(int(seed))
-            goals.append(int(rng.integers(N_LANDMARKS)))
-            positions.append([rng.uniform(-1, +1, 2) for _ in range(2 + N_LANDMARKS)])
-        positions = np.array(positions)
-        self.goal = np.array(goals)
+        def draw(rng):
+            goal = int(rng.integers(N_LANDMARKS))
+            return goal, [rng.uniform(-1, +1, 2) for _ in range(2 + N_LANDMARKS)]
+
+        self.goal, positions = mpe_world.draw_per_seed(seeds, draw)
         self.pos = positions[:, LISTENER].copy()
         self.landmarks = positions[:, 2:].copy()
         self.vel = np.zeros_like(self.pos)

@@ -74,12 +74,8 @@ class SimpleSpreadBatch:
         ``reset(seed)`` does: every agent's (x, y), then every landmark's, U(-1, 1).
         """
         n = self.n_agents
-        draws = np.stack(
-            [
-                np.random.default_rng(int(s)).uniform(-1, +1, (2 * n, 2))
-                for s in seeds
-            ]
-        )
+        (draws,) = mpe_world.draw_per_seed(
+            seeds, lambda rng: (rng.uniform(-1, +1, (2 * n, 2)),))
         self.pos = draws[:, :n].copy()
         self.landmarks = draws[:, n:].copy()
         self.vel = np.zeros_like(self.pos)

@@ -101,3 +101,13 @@ def agent_actions(actions) -> list[np.ndarray]:
         return [np.asarray(a) for a in actions]
     actions = np.asarray(actions)
     return [actions[:, i] for i in range(actions.shape[1])]
+
+
+def draw_per_seed(seeds: np.ndarray, draw) -> list[np.ndarray]:
+    """Each episode's start, ``draw(default_rng(seed))`` (a tuple of arrays, drawn in
+    the order the scenario's ``reset_world`` draws), stacked over ``seeds``. Every
+    distinct seed is drawn once: a batch repeats the same few seeds for every
+    particle (common random numbers)."""
+    unique, inverse = np.unique(np.asarray(seeds, dtype=np.int64), return_inverse=True)
+    drawn = [draw(np.random.default_rng(int(seed))) for seed in unique]
+    return [np.array([d[j] for d in drawn])[inverse] for j in range(len(drawn[0]))]
