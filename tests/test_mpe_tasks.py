@@ -204,3 +204,25 @@ def test_the_speaker_says_the_goal_and_the_listener_reaches_it():
         assert np.array_equal(words, batch.goal)
         obs, rewards, _ = batch.step([words, moves])
     assert (rewards[:, 0] > -0.01).mean() >= 0.9  # within 0.1 of the goal
+
+
+@pytest.mark.parametrize(("cell", "env"), [
+    ("simple_reference", "mpe2.simple_reference_v3"),
+    ("simple_speaker_listener", "mpe2.simple_speaker_listener_v4"),
+    ("simple_line", "mpe2.simple_line_v2"),
+])
+def test_the_leaderboard_has_a_cell_for_each_numpy_task(cell, env):
+    from hydra import compose, initialize_config_module
+
+    from pso_decpomdp.experiment.cli import build
+    from pso_decpomdp.leaderboard.plan import make_plan
+    from pso_decpomdp.leaderboard.study import load_study, study_path
+
+    plan = make_plan(load_study(study_path("default")))
+    planned = plan.cell(cell)
+    assert planned.optimum == 0.0 and planned.optimum_kind == "upper_bound"
+    assert planned.policies == ["mlp"]
+    assert {j.budget for j in plan.jobs if j.cell == cell} == {10_000}
+    with initialize_config_module("pso_decpomdp.conf", version_base="1.3"):
+        problem, _, _ = build(compose("config", overrides=list(planned.overrides)))
+    assert problem.env == env and problem.fast
