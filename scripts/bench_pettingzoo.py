@@ -75,14 +75,16 @@ def task_rows() -> list[str]:
         plain_env = importlib.import_module(env_name).parallel_env()
         plain, arrays = np.inf, np.inf
         for _ in range(REPEATS):
-            plain = min(plain, best_of(lambda e=plain_env: plain_episodes(e, plain_n), 1)
-                        / plain_n)
+            played = best_of(lambda e=plain_env: plain_episodes(e, plain_n), 1)
+            plain = min(plain, played / plain_n)
             arrays = min(arrays, best_of(fast, 1) / (FAST_PARTICLES * FAST_EPISODES))
         size = (f"{problem.n_agents} agents, {problem.spaces.obs_sizes} obs, "
                 f"{problem.spaces.act_sizes} actions, {policy.n_params} weights")
         timed.append((env_name, size, plain, arrays))
-    lines = ["| task | size | plain env, episodes / s | numpy arrays, episodes / s | "
-             "speed-up |", "|---|---|---|---|---|"]
+    lines = [
+        "| task | size | plain env, eps / s | numpy arrays, eps / s | speed-up |",
+        "|---|---|---|---|---|",
+    ]
     lines += [f"| {name} | {size} | {1 / plain:,.0f} | {1 / arrays:,.0f} | "
               f"{plain / arrays:.0f}x |" for name, size, plain, arrays in timed]
     return lines

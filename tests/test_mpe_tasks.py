@@ -125,13 +125,13 @@ def test_line_agents_that_meet_push_each_other_as_in_the_real_env():
                 assert np.array_equal(obs[k, t], np.stack(step_obs))
 
 
-@pytest.mark.parametrize("env", TASKS)
+@pytest.mark.parametrize("env", ["mpe2.simple_spread_v4", *TASKS])
 @pytest.mark.parametrize("continuous", [False, True])
 def test_numpy_backend_and_real_env_give_the_same_fitness(env, continuous):
     kwargs = {"continuous_actions": True} if continuous else {}
     fast = PettingZoo(env=env, env_kwargs=kwargs, n_episodes=2)
     real = PettingZoo(env=env, env_kwargs=kwargs, n_episodes=2, backend="env",
-                      n_envs=3)
+                      n_envs=3)  # chunks of 3 copies
     assert fast.fast and not real.fast
     policy = MLPPolicy.for_problem(fast)
     params = np.random.default_rng(1).normal(size=(3, policy.n_params))

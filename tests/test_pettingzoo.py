@@ -86,17 +86,6 @@ def test_numpy_spread_equals_the_real_environment_bit_for_bit(kwargs):
     assert (rewards != rewards[..., :1]).any()
 
 
-def test_numpy_backend_and_real_env_give_the_same_fitness():
-    fast = PettingZoo(n_episodes=2)
-    real = PettingZoo(n_episodes=2, backend="env", n_envs=3)  # chunks of 3 copies
-    assert fast.fast and not real.fast
-    policy = MLPPolicy.for_problem(fast)
-    params = np.random.default_rng(1).normal(size=(3, policy.n_params))
-    a = fast.evaluate(policy, params, np.random.default_rng(7))
-    b = real.evaluate(policy, params, np.random.default_rng(7))
-    assert np.array_equal(a, b)
-
-
 def test_every_particle_plays_the_same_seeds_and_the_stream_decides_them():
     problem = PettingZoo(n_episodes=3)
     policy = MLPPolicy.for_problem(problem)

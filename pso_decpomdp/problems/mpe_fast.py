@@ -10,7 +10,12 @@ from __future__ import annotations
 
 from typing import Any
 
-from pso_decpomdp.problems import mpe_line, mpe_reference, mpe_speaker_listener, mpe_spread
+from pso_decpomdp.problems import (
+    mpe_line,
+    mpe_reference,
+    mpe_speaker_listener,
+    mpe_spread,
+)
 
 # env -> (module, batch class)
 TASKS = {

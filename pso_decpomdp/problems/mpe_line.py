@@ -96,8 +96,8 @@ class SimpleLineBatch:
 
     def observe(self) -> np.ndarray:
         parts = [
-            [self.vel[:, i], self.pos[:, i],
-             self.landmarks[:, 0] - self.pos[:, i], self.landmarks[:, 1] - self.pos[:, i]]
+            [self.vel[:, i], self.pos[:, i], self.landmarks[:, 0] - self.pos[:, i],
+             self.landmarks[:, 1] - self.pos[:, i]]
             for i in range(self.n_agents)
         ]
         return mpe_world.padded(parts, OBS_SIZE)

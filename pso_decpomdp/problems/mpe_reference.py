@@ -64,7 +64,8 @@ class SimpleReferenceBatch:
         every landmark's position, U(-1, 1). Returns (K, 2, 21) float32."""
         def draw(rng):
             goals = [int(rng.integers(N_LANDMARKS)) for _ in range(N_AGENTS)]
-            return goals, [rng.uniform(-1, +1, 2) for _ in range(N_AGENTS + N_LANDMARKS)]
+            starts = [rng.uniform(-1, +1, 2) for _ in range(N_AGENTS + N_LANDMARKS)]
+            return goals, starts
 
         self.goals, positions = mpe_world.draw_per_seed(seeds, draw)
         self.pos = positions[:, :N_AGENTS].copy()

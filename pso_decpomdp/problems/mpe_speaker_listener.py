@@ -52,10 +52,13 @@ class SimpleSpeakerListenerBatch:
     def reset(self, seeds: np.ndarray) -> np.ndarray:
         """One episode per seed, drawn as ``reset_world`` draws from
         ``default_rng(seed)``: the goal, then the speaker's (it never moves), the
-        listener's and every landmark's position, U(-1, 1). Returns (K, 2, 11) float32."""
+        listener's and every landmark's position, U(-1, 1). Returns (K, 2, 11)
+        float32."""
+
         def draw(rng):
             goal = int(rng.integers(N_LANDMARKS))
-            return goal, [rng.uniform(-1, +1, 2) for _ in range(2 + N_LANDMARKS)]
+            starts = [rng.uniform(-1, +1, 2) for _ in range(2 + N_LANDMARKS)]
+            return goal, starts
 
         self.goal, positions = mpe_world.draw_per_seed(seeds, draw)
         self.pos = positions[:, LISTENER].copy()
