@@ -10,5 +10,5 @@ env_kwargs: {}               # its parallel_env(**env_kwargs), e.g. {N: 3, max_c
 n_episodes: 10               # episodes per evaluation, the same seeds for every policy
 heldout_episodes: 100        # fresh episodes scoring each trial's best (heldout_fitness)
 cooperative: null            # true: declare an environment outside MPE2's lists cooperative
-backend: auto                # auto (numpy arrays for simple_spread) | env | numpy
+backend: auto                # auto (numpy arrays for the tasks of problems/mpe_fast.py) | env | numpy
 n_envs: 64                   # environment copies stepped in lockstep (backend env)
