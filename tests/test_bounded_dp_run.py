@@ -5,7 +5,6 @@ from __future__ import annotations
 import io
 
 import numpy as np
-import pytest
 
 from pso_decpomdp import benchmarks
 from pso_decpomdp.dpomdp.parser import load_dpomdp

@@ -14,7 +14,6 @@ from pso_decpomdp.dpomdp.parser import load_dpomdp
 from pso_decpomdp.planners.assignment_kernel import assignment_compiled
 from pso_decpomdp.planners.node_sweeps import choice_tables, forward, layer_values
 from pso_decpomdp.planners.pair_sweeps import improve_pair, pair_sweep
-from pso_decpomdp.policies.layered import LayeredPolicy
 
 
 @cache

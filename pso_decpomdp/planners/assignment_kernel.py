@@ -41,8 +41,7 @@ def exact_kernel(wt: np.ndarray):
             for r in range(n_r):
                 top = acc[n, r, 0]
                 for j in range(1, m_r):
-                    if acc[n, r, j] > top:
-                        top = acc[n, r, j]
+                    top = max(top, acc[n, r, j])
                 total += top
             if total > best_value[a]:
                 best_value[a] = total
@@ -67,7 +66,7 @@ def exact_kernel(wt: np.ndarray):
 def assignment_compiled(w: np.ndarray, limit: int):
     """``assignment_exact``'s answer for w (A, O1, O2, M1, M2) by the kernel: the
     same agent enumerated, None where it has more than ``limit`` choices."""
-    n_a, o1, o2, m1, m2 = w.shape
+    _, o1, o2, m1, m2 = w.shape
     if m2**o2 <= m1**o1:
         enumerated, wt = 1, w.transpose(0, 2, 4, 1, 3)  # (A, O2, M2, O1, M1)
         count = m2**o2

@@ -89,7 +89,8 @@ class Layer:
 
 def assignment_exact(w: np.ndarray, limit: int) -> tuple[np.ndarray, list[np.ndarray]]:
     """The vectorised reference of the planner's compiled assignment
-    (assignment_kernel.py; tests check the two agree). Best (value (A,), [delta_1 (A, O_1), delta_2 (A, O_2)]) of w (A, O1, O2, M1, M2)
+    (assignment_kernel.py; tests check the two agree). Best (value (A,),
+    [delta_1 (A, O_1), delta_2 (A, O_2)]) of w (A, O1, O2, M1, M2)
     by enumerating the agent with fewer choices (at most ``limit``) and the other's
     best reply per observation; None where that agent has more than ``limit``."""
     n_a, o1, o2, m1, m2 = w.shape

@@ -37,7 +37,7 @@ def pair_table(ev: LayeredEvaluator, belief: np.ndarray, v_next: np.ndarray):
     joint node's reward and next-step values per observation and next nodes."""
     m = ev.model
     o1, o2 = m.n_observations
-    width = int(round(np.sqrt(v_next.shape[0])))
+    width = round(np.sqrt(v_next.shape[0]))
     dense = ev.dense_transitions
     if dense is not None:
         reached = belief @ dense  # (JA, S')
