@@ -215,3 +215,20 @@ class CMAES(Optimizer):
             strategy.tell(list(candidates), loss.tolist())
         state = keep_best(replace(state, strategy=owned), candidates, fitness)
         return replace(state, iteration=state.iteration + 1)
+
+
+@dataclass(frozen=True)
+class SepCMAES(CMAES):
+    """Separable CMA-ES (Ros & Hansen 2008): ``cma``'s ``CMA_diagonal``, a diagonal
+    covariance learned with faster rates, O(D) per sample and no D x D matrix, for
+    networks of thousands of weights (optimizer=sep_cmaes; otherwise as CMAES)."""
+
+    display_name = "sep-CMA-ES"
+
+    diagonal: bool = True
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        if not self.diagonal:
+            raise ValueError("sep_cmaes is CMA-ES with diagonal=true; for the full "
+                             "covariance use optimizer=cmaes")
