@@ -49,8 +49,7 @@ def test_the_report_command_names_itself():
     [
         ("optimizer=psoo", ("optimizer=psoo is not an option (did you mean pso?); "
          "optimizer is one of: bounded_dp, brute_force, cmaes, de, dice, dp_jesp, "
-         "fsc_ascent, "
-         "jesp, memetic, pso, random")),
+         "es, fsc_ascent, jesp, memetic, pso, random, sep_cmaes")),
         ("problem=tigre", "problem=tigre is not an option (did you mean tiger?)"),
         ("optimizr.w=0.5", ("optimizr is not a config key (did you mean optimizer?); "
          "top-level keys: problem, policy, optimizer, trials,")),
