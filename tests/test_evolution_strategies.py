@@ -23,8 +23,8 @@ def test_generations_match_the_loop_step_for_step(center):
                              weight_decay=0.01, evaluate_center=center)
     rng = np.random.default_rng(11)
     state = es.init(4, rng)
-    theta, m, v, t = state.mean, np.zeros(4), np.zeros(4), 0
-    for _ in range(5):
+    theta, m, v = state.mean, np.zeros(4), np.zeros(4)
+    for t in range(5):
         loop_rng = np.random.Generator(type(rng.bit_generator)())
         loop_rng.bit_generator.state = rng.bit_generator.state
         candidates, state = es.ask(state, rng)
@@ -35,7 +35,6 @@ def test_generations_match_the_loop_step_for_step(center):
         np.testing.assert_array_equal(candidates, np.array(expected))
         fitness = _fitness(candidates)
         theta, m, v = generation_reference(theta, m, v, t, noise, fitness[:6], es)
-        t += 1
         state = es.tell(state, candidates, fitness)
         np.testing.assert_allclose(state.mean, theta, rtol=1e-12, atol=1e-15)
         np.testing.assert_allclose(state.adam_m, m, rtol=1e-12, atol=1e-15)
