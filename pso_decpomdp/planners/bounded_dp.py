@@ -43,6 +43,7 @@ Two agents (docs/long-horizons.md).
 
 from __future__ import annotations
 
+import logging
 import math
 from dataclasses import dataclass, field, replace
 from functools import cached_property
@@ -54,7 +55,9 @@ from pso_decpomdp.dpomdp.evaluation.layered import LayeredEvaluator
 from pso_decpomdp.dpomdp.model import TabularDecPOMDP
 from pso_decpomdp.optimizers.base import FLOAT, check_positive, keep_best
 from pso_decpomdp.planners.base import Planner
+from pso_decpomdp.planners.layered_jesp import alternate
 from pso_decpomdp.planners.node_sweeps import layer_values, sweep
+from pso_decpomdp.planners.segments import best_split, concatenate
 from pso_decpomdp.policies.base import WEIGHTS
 from pso_decpomdp.policies.layered import LayeredPolicy, layers_for
 
@@ -63,6 +66,8 @@ ALTERNATIONS = 50  # rounds of alternating maximization at most (it stops when s
 CHUNK = 1 << 22  # floats of one exact-assignment chunk
 ROLLOUTS = 4  # sampled runs per belief point wanted, per heuristic
 DISTINCT = 1e-3  # beliefs closer than this (L1) count as one point
+
+log = logging.getLogger("pso_decpomdp")
 
 
 @dataclass(frozen=True)
@@ -171,6 +176,8 @@ class BoundedDP(Planner):
     alternation_starts: int = 4
     sweeps: int = 10
     periods: int = 3
+    segments: int = 5
+    best_response_cells: int = 10_000_000
 
     searches = WEIGHTS  # the layered controller's entries (policy=layered)
     display_name = "bounded DP"
@@ -187,7 +194,7 @@ class BoundedDP(Planner):
         for name in ("max_trees", "points_per_tree", "exact_assignments",
                      "alternation_starts"):
             check_positive(name, getattr(self, name), integer=True)
-        for name in ("sweeps", "periods"):
+        for name in ("sweeps", "periods", "segments", "best_response_cells"):
             value = getattr(self, name)
             if not isinstance(value, int) or value < 0:
                 raise ValueError(f"{name} must be an integer >= 0, got {value!r}")
@@ -259,16 +266,50 @@ class BoundedDP(Planner):
         for period in range(1, min(self.periods, n_layers - 1) + 1):
             for ev in self.period_evaluators:
                 found.append(self.controller(rng, incumbent, period, ev))
+        if self.finite and self.segments:
+            found.append(self.segmented(rng, incumbent))
         params = np.stack([self.policy.encode(*c) for c in found])
         ev = self.evaluator
         actions, moves = found[int(np.argmax(ev.values(*self.policy.decode(params))))]
         for _ in range(self.sweeps):
             if not sweep(ev, actions, moves):
                 break
+        actions, moves = self.polish(ev, actions, moves)
         planned = float(layer_values(ev, actions, moves)[0][0] @ self.model.start)
         return self.policy.encode(actions, moves)[None], replace(
             state, planned_value=planned
         )
+
+    @property
+    def finite(self) -> bool:
+        return not math.isinf(self.horizon)
+
+    def polish(self, ev: LayeredEvaluator, actions, moves):
+        """The controller after exact alternating best responses (finite h; it
+        never loses value), or as it is where they are off or refused."""
+        if not (self.finite and self.best_response_cells):
+            return actions, moves
+        done = alternate(ev, actions, moves, self.best_response_cells)
+        if done.too_large:
+            log.info("bounded_dp: a best response at %d steps needs more than "
+                     "best_response_cells (%d) belief entries; skipped",
+                     ev.horizon, self.best_response_cells)
+        return done.actions, done.moves
+
+    def segmented(self, rng: np.random.Generator, incumbent):
+        """(actions, moves) of the best concatenation (segments.py) of the DP over
+        p = 1..``segments`` steps from the start, each plan polished first."""
+        plans, values = {}, {}
+        for p in range(1, min(self.segments, self.policy.layers) + 1):
+            ev = LayeredEvaluator(self.model, p, self.discount)
+            layers = self.plan(rng, incumbent, p, ev)
+            actions = [np.stack([x.actions[i] for x in layers]) for i in range(2)]
+            moves = [np.stack([x.moves[i] for x in layers]) for i in range(2)]
+            plans[p] = self.polish(ev, actions, moves)
+            values[p] = float(ev.values(*[[x[None] for x in part]
+                                          for part in plans[p]])[0])
+        return concatenate(plans, best_split(values, self.policy.layers,
+                                             self.discount))
 
     @cached_property
     def period_evaluators(self) -> list[LayeredEvaluator]:

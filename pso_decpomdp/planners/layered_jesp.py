@@ -16,9 +16,9 @@ nodes; this one may use any number of nodes, so it fixes what bounded DP's belie
 points missed (Dec-Tiger: the trees that open a door only when an agent's own
 observations agree are best at no sampled belief).
 
-A response is refused (None: the controller stays) when a layer would hold more
-than ``max_beliefs`` beliefs, or its controller more nodes per layer than the
-width. ``alternate`` takes the agents in turn from a controller until neither
+A response is refused (None: the controller stays) when expanding a layer's
+beliefs would take more than ``max_cells`` entries (beliefs x A_i x O_i x S x M),
+or its controller more nodes per layer than the width. ``alternate`` takes the agents in turn from a controller until neither
 gains; a response is taken only when it gains, so the value never drops. Finite
 horizons only (L layers = h steps). The readable reference is
 layered_jesp_reference.py.
@@ -64,10 +64,10 @@ def observation_split(ev: LayeredEvaluator, agent: int) -> np.ndarray:
 
 
 def beliefs_levels(ev: LayeredEvaluator, actions: list, moves: list, agent: int,
-                   max_beliefs: int) -> list[BeliefLevel] | None:
+                   max_cells: int) -> list[BeliefLevel] | None:
     """Agent ``agent``'s reachable beliefs, one level per layer, against the other's
     layered controller (``actions``, ``moves``: per agent (L, M), (L, M, O_i));
-    None when a level would hold more than ``max_beliefs``."""
+    None when expanding a level would take more than ``max_cells`` entries."""
     m, other = ev.model, 1 - agent
     n_layers, width = actions[other].shape
     n_act, n_obs = m.n_actions[agent], m.n_observations[agent]
@@ -82,6 +82,8 @@ def beliefs_levels(ev: LayeredEvaluator, actions: list, moves: list, agent: int,
             empty = np.zeros((len(belief), n_act, n_obs))
             levels.append(BeliefLevel(belief, rewards, empty, empty.astype(np.int64)))
             break
+        if len(belief) * n_act * n_obs * m.n_states * width > max_cells:
+            return None
         # one-hot of the other's move: (M, O_j, M') per (node, own observation)
         moved = np.eye(width)[moves[other][t]]
         children = np.empty((len(belief), n_act, n_obs, m.n_states, width))
@@ -96,8 +98,6 @@ def beliefs_levels(ev: LayeredEvaluator, actions: list, moves: list, agent: int,
         normalized = flat[seen] / probability.ravel()[seen][:, None]
         unique, first, inverse = np.unique(normalized.round(MERGE), axis=0,
                                            return_index=True, return_inverse=True)
-        if len(unique) > max_beliefs:
-            return None
         child = np.full(flat.shape[0], -1, dtype=np.int64)
         child[seen] = inverse.ravel()
         levels.append(BeliefLevel(belief, rewards, probability,
@@ -155,32 +155,44 @@ def tree_controller(levels: list[BeliefLevel], choice: list, width: int):
 
 
 def best_response(ev: LayeredEvaluator, actions: list, moves: list, agent: int,
-                  max_beliefs: int):
-    """(agent's (actions, moves), its exact value) against the other's controller,
-    or None (too many beliefs, or wider than the controller)."""
-    levels = beliefs_levels(ev, actions, moves, agent, max_beliefs)
+                  max_cells: int):
+    """(agent's (actions, moves), its exact value) against the other's controller;
+    "cells" when the beliefs would take more than ``max_cells`` entries, "width"
+    when its controller is wider than the other's."""
+    levels = beliefs_levels(ev, actions, moves, agent, max_cells)
     if levels is None:
-        return None
+        return "cells"
     choice, value = best_actions(levels, ev.discount)
     found = tree_controller(levels, choice, actions[agent].shape[1])
-    return None if found is None else (found, value)
+    return "width" if found is None else (found, value)
 
 
-def alternate(ev: LayeredEvaluator, actions: list, moves: list, max_beliefs: int,
-              rounds: int = 20) -> tuple[list, list, int]:
+@dataclass(frozen=True)
+class Alternation:
+    """The controller after alternating best responses, the responses taken, and
+    whether one was refused for its belief entries."""
+
+    actions: list
+    moves: list
+    taken: int
+    too_large: bool
+
+
+def alternate(ev: LayeredEvaluator, actions: list, moves: list, max_cells: int,
+              rounds: int = 20) -> Alternation:
     """Best responses agent after agent from (``actions``, ``moves``) until neither
-    gains (at most ``rounds`` rounds); returns the controller and the responses
-    taken. The inputs are not changed."""
+    gains (at most ``rounds`` rounds). The inputs are not changed."""
     actions, moves = [a.copy() for a in actions], [mv.copy() for mv in moves]
     current = float(ev.values([a[None] for a in actions], [mv[None] for mv in moves])[0])
     tolerance = GAIN * max(1.0, float(np.abs(ev.model.R).max()))
-    taken, idle, agent = 0, 0, 0
+    taken, idle, agent, too_large = 0, 0, 0, False
     while idle < 2 and taken < 2 * rounds:
-        found = best_response(ev, actions, moves, agent, max_beliefs)
-        if found is not None and found[1] > current + tolerance:
+        found = best_response(ev, actions, moves, agent, max_cells)
+        too_large |= found == "cells"
+        if not isinstance(found, str) and found[1] > current + tolerance:
             (actions[agent], moves[agent]), current = found[0], found[1]
             taken, idle = taken + 1, 1
         else:
             idle += 1
         agent = 1 - agent
-    return actions, moves, taken
+    return Alternation(actions, moves, taken, too_large)
