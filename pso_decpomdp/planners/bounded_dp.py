@@ -241,7 +241,8 @@ class BoundedDP(Planner):
 
     def memory_estimate(self, n_params: int) -> float:
         """One layer's point backup (w tables of every belief point, the exact
-        enumeration's chunk), the layers' values and the rollouts' beliefs."""
+        enumeration's chunk), the layers' values, the rollouts' beliefs and, at a
+        finite h, a best response's largest belief expansion (with its copies)."""
         m, width = self.model, self.max_trees
         layers = self.policy.layers
         points = width * self.points_per_tree
@@ -249,7 +250,8 @@ class BoundedDP(Planner):
         backup = points * a * (s * jo + jo * width**2) + 4 * CHUNK
         kept = layers * width**2 * s + width**2 * s * (jo + 2)
         beliefs = len(self.heuristics) * points * layers * s
-        return FLOAT * (backup + kept + beliefs + 4 * n_params)
+        responses = 3 * self.best_response_cells if self.finite else 0
+        return FLOAT * (backup + kept + beliefs + responses + 4 * n_params)
 
     # -- ask / tell ------------------------------------------------------------------
     def init(self, n_params: int, rng: np.random.Generator) -> BoundedDPState:
@@ -257,17 +259,23 @@ class BoundedDP(Planner):
         return BoundedDPState(np.zeros(n_params), -np.inf, 0)
 
     def ask(self, state: BoundedDPState, rng: np.random.Generator):
-        """One DP run's controller, (1, n_params): the DP over all L layers, or over
-        1..``periods`` steps repeated (a periodic controller), whichever closed
-        controller is worth most, then improved by the node sweeps."""
+        """One DP run's controller, (1, n_params): the DP over all L layers, over
+        1..``periods`` steps repeated (a periodic controller), or the best
+        concatenation of DPs over 1..``segments`` steps (finite h), whichever
+        closed controller is worth most, then improved by the node sweeps and the
+        exact best responses."""
         incumbent = None if state.iteration == 0 else state.best_position
         n_layers = self.policy.layers
-        found = [self.controller(rng, incumbent, n_layers, self.evaluator)]
+        plans = {n_layers: self.plan_arrays(rng, incumbent, n_layers, self.evaluator)}
+        found = [plans[n_layers]]
         for period in range(1, min(self.periods, n_layers - 1) + 1):
             for ev in self.period_evaluators:
-                found.append(self.controller(rng, incumbent, period, ev))
+                planned = self.plan_arrays(rng, incumbent, period, ev)
+                if ev is self.evaluator:  # the segments' plans too
+                    plans[period] = planned
+                found.append(repeated(planned, n_layers))
         if self.finite and self.segments:
-            found.append(self.segmented(rng, incumbent))
+            found.append(self.segmented(rng, incumbent, plans))
         params = np.stack([self.policy.encode(*c) for c in found])
         ev = self.evaluator
         actions, moves = found[int(np.argmax(ev.values(*self.policy.decode(params))))]
@@ -296,20 +304,20 @@ class BoundedDP(Planner):
                      ev.horizon, self.best_response_cells)
         return done.actions, done.moves
 
-    def segmented(self, rng: np.random.Generator, incumbent):
+    def segmented(self, rng: np.random.Generator, incumbent, plans: dict):
         """(actions, moves) of the best concatenation (segments.py) of the DP over
-        p = 1..``segments`` steps from the start, each plan polished first."""
-        plans, values = {}, {}
+        p = 1..``segments`` steps from the start (``plans``: those planned already,
+        steps -> (actions, moves)), each plan polished first."""
+        polished, values = {}, {}
         for p in range(1, min(self.segments, self.policy.layers) + 1):
+            if p not in plans:
+                plans[p] = self.plan_arrays(rng, incumbent, p, self.evaluator)
             ev = LayeredEvaluator(self.model, p, self.discount)
-            layers = self.plan(rng, incumbent, p, ev)
-            actions = [np.stack([x.actions[i] for x in layers]) for i in range(2)]
-            moves = [np.stack([x.moves[i] for x in layers]) for i in range(2)]
-            plans[p] = self.polish(ev, actions, moves)
+            polished[p] = self.polish(ev, *plans[p])
             values[p] = float(ev.values(*[[x[None] for x in part]
-                                          for part in plans[p]])[0])
-        return concatenate(plans, best_split(values, self.policy.layers,
-                                             self.discount))
+                                          for part in polished[p]])[0])
+        return concatenate(polished, best_split(values, self.policy.layers,
+                                                self.discount))
 
     @cached_property
     def period_evaluators(self) -> list[LayeredEvaluator]:
@@ -322,15 +330,13 @@ class BoundedDP(Planner):
             out.append(LayeredEvaluator(self.model, self.horizon, 1.0))
         return out
 
-    def controller(self, rng: np.random.Generator, incumbent, period: int,
-                   ev: LayeredEvaluator):
-        """(actions, moves) of the L layers: the kept trees of a DP over ``period``
-        steps with ``ev``'s backups, repeated when shorter than L (a leaf's moves go
-        to the root)."""
-        layers = self.plan(rng, incumbent, period, ev)
-        repeat = np.arange(self.policy.layers) % period
-        actions = [np.stack([x.actions[i] for x in layers])[repeat] for i in range(2)]
-        moves = [np.stack([x.moves[i] for x in layers])[repeat] for i in range(2)]
+    def plan_arrays(self, rng: np.random.Generator, incumbent, steps: int,
+                    ev: LayeredEvaluator):
+        """(actions (steps, M), moves (steps, M, O_i)) per agent: the kept trees of a
+        DP over ``steps`` steps with ``ev``'s backups."""
+        layers = self.plan(rng, incumbent, steps, ev)
+        actions = [np.stack([x.actions[i] for x in layers]) for i in range(2)]
+        moves = [np.stack([x.moves[i] for x in layers]) for i in range(2)]
         return actions, moves
 
     def tell(self, state: BoundedDPState, candidates: np.ndarray, fitness: np.ndarray):
@@ -478,6 +484,13 @@ class BoundedDP(Planner):
                 for i in range(2):
                     nodes[i] = moves[i][0, t, nodes[i], obs[:, i]]
         return out.reshape(n_layers, 3 * count, m.n_states)
+
+
+def repeated(plan: tuple[list, list], n_layers: int) -> tuple[list, list]:
+    """A plan's layers repeated over ``n_layers`` layers (a leaf's moves go to the
+    root): a periodic controller."""
+    repeat = np.arange(n_layers) % plan[0][0].shape[0]
+    return [a[repeat] for a in plan[0]], [mv[repeat] for mv in plan[1]]
 
 
 def sample_rows(probabilities: np.ndarray, rng: np.random.Generator) -> np.ndarray:
