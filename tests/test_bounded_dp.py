@@ -162,12 +162,27 @@ def test_values_equal_the_evaluators_and_stay_below_the_optimum(name, horizon):
 
 
 @pytest.mark.parametrize("name, horizon", [("dectiger", 3), ("dectiger", 4),
-                                           ("broadcastChannel", 3), ("GridSmall", 2),
+                                           ("dectiger", 5), ("broadcastChannel", 3), ("GridSmall", 2),
                                            ("Mars", 2), ("recycling", 3)])
 def test_reaches_the_published_optimum_on_small_cells(name, horizon):
     _, evaluated = plan(name, horizon)
     optimum = benchmarks.optimum(name, horizon, 1.0).value
     assert evaluated.max() == pytest.approx(optimum, abs=1e-6)
+
+
+@pytest.mark.parametrize("horizon", [8, 10])
+def test_dec_tiger_at_long_horizons_reaches_its_optimum_in_one_run(horizon):
+    """MBDP's known failure (the listen-until-agreeing trees are best at no single
+    belief) mended by the segments and the exact best responses."""
+    planned, evaluated = plan("dectiger", horizon, restarts=1)
+    optimum = benchmarks.optimum("dectiger", horizon, 1.0).value
+    assert evaluated[0] == pytest.approx(optimum, abs=5e-4)  # published to 3 decimals
+    assert planned[0] == pytest.approx(evaluated[0], abs=1e-9)
+
+
+def test_without_segments_and_best_responses_dec_tiger_h8_misses():
+    _, evaluated = plan("dectiger", 8, restarts=1, segments=0, best_response_cells=0)
+    assert evaluated[0] < 11.0  # 9.6055: what bounded DP alone keeps
 
 
 def test_at_inf_the_closed_controller_is_within_the_tail_of_the_planned_value():
@@ -190,6 +205,10 @@ def test_refuses_bad_options_in_one_line():
         BoundedDP(m, 3, 1.0, heuristics=("mdp", "oracle"))
     with pytest.raises(ValueError, match="max_trees"):
         BoundedDP(m, 3, 1.0, max_trees=0)
+    with pytest.raises(ValueError, match="segments"):
+        BoundedDP(m, 3, 1.0, segments=-1)
+    with pytest.raises(ValueError, match="best_response_cells"):
+        BoundedDP(m, 3, 1.0, best_response_cells=1.5)
     with pytest.raises(ValueError, match="policy=layered"):
         BoundedDP(m, 3, 1.0).init(5, np.random.default_rng(0))
 
