@@ -162,8 +162,9 @@ def test_values_equal_the_evaluators_and_stay_below_the_optimum(name, horizon):
 
 
 @pytest.mark.parametrize("name, horizon", [("dectiger", 3), ("dectiger", 4),
-                                           ("dectiger", 5), ("broadcastChannel", 3), ("GridSmall", 2),
-                                           ("Mars", 2), ("recycling", 3)])
+                                           ("dectiger", 5), ("broadcastChannel", 3),
+                                           ("GridSmall", 2), ("Mars", 2),
+                                           ("recycling", 3)])
 def test_reaches_the_published_optimum_on_small_cells(name, horizon):
     _, evaluated = plan(name, horizon)
     optimum = benchmarks.optimum(name, horizon, 1.0).value

@@ -16,12 +16,12 @@ nodes; this one may use any number of nodes, so it fixes what bounded DP's belie
 points missed (Dec-Tiger: the trees that open a door only when an agent's own
 observations agree are best at no sampled belief).
 
-A response is refused (None: the controller stays) when expanding a layer's
-beliefs would take more than ``max_cells`` entries (beliefs x A_i x O_i x S x M),
-or its controller more nodes per layer than the width. ``alternate`` takes the agents in turn from a controller until neither
-gains; a response is taken only when it gains, so the value never drops. Finite
-horizons only (L layers = h steps). The readable reference is
-layered_jesp_reference.py.
+A response is refused (the controller stays) when expanding a layer's beliefs
+would take more than ``max_cells`` entries (beliefs x A_i x O_i x S x M), or its
+controller more nodes per layer than the width. ``alternate`` takes the agents in
+turn from a controller until neither gains; a response is taken only when it
+gains, so the value never drops. Finite horizons only (L layers = h steps). The
+readable reference is layered_jesp_reference.py.
 """
 
 from __future__ import annotations
@@ -96,7 +96,7 @@ def beliefs_levels(ev: LayeredEvaluator, actions: list, moves: list, agent: int,
         flat = children.reshape(-1, m.n_states * width)
         seen = probability.ravel() > 0
         normalized = flat[seen] / probability.ravel()[seen][:, None]
-        unique, first, inverse = np.unique(normalized.round(MERGE), axis=0,
+        _, first, inverse = np.unique(normalized.round(MERGE), axis=0,
                                            return_index=True, return_inverse=True)
         child = np.full(flat.shape[0], -1, dtype=np.int64)
         child[seen] = inverse.ravel()
@@ -183,7 +183,8 @@ def alternate(ev: LayeredEvaluator, actions: list, moves: list, max_cells: int,
     """Best responses agent after agent from (``actions``, ``moves``) until neither
     gains (at most ``rounds`` rounds). The inputs are not changed."""
     actions, moves = [a.copy() for a in actions], [mv.copy() for mv in moves]
-    current = float(ev.values([a[None] for a in actions], [mv[None] for mv in moves])[0])
+    current = float(ev.values([a[None] for a in actions],
+                              [mv[None] for mv in moves])[0])
     tolerance = GAIN * max(1.0, float(np.abs(ev.model.R).max()))
     taken, idle, agent, too_large = 0, 0, 0, False
     while idle < 2 and taken < 2 * rounds:
