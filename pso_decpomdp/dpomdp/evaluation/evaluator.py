@@ -23,9 +23,11 @@ import scipy.sparse as sp
 from pso_decpomdp.dpomdp.arrays import ModelArrays, model_arrays
 from pso_decpomdp.dpomdp.evaluation.exact import (
     ExactWalk,
+    agent_widths,
     bad_entry_message,
     first_bad_column,
     pool_sizes,
+    shape_message,
 )
 from pso_decpomdp.dpomdp.evaluation.montecarlo import simulated_means
 from pso_decpomdp.dpomdp.histories import history_offsets, joint_history_indices
@@ -110,18 +112,12 @@ class Evaluator:
     @cached_property
     def n_histories(self) -> list[int]:
         """Histories of each agent at this horizon (its table's width)."""
-        return np.diff(
-            [*self.arrays.root_columns, len(self.arrays.column_actions)]
-        ).tolist()
+        return agent_widths(self.arrays)
 
     def joint_tables(self, tables: list[np.ndarray]) -> np.ndarray:
         """Per-agent (P, H_i) tables side by side: (P, sum_i H_i) int64."""
         if [t.shape[-1] for t in tables] != self.n_histories:
-            raise ValueError(
-                f"action tables have {[np.shape(t) for t in tables]} (particles, "
-                f"histories) per agent; the model at horizon {self.horizon} has "
-                f"{self.n_histories} histories per agent"
-            )
+            raise ValueError(shape_message(self.arrays, tables))
         return np.concatenate(tables, axis=1, dtype=np.int64)
 
     def exact(self, tables: list[np.ndarray]) -> np.ndarray:
@@ -137,10 +133,10 @@ class Evaluator:
         Raises:
             ValueError: a table entry is not an action of its agent.
         """
-        joint = self.joint_tables(tables)
         n = self._particles_per_call
-        if len(joint) <= n:
-            return self._walk(joint)
+        if len(tables) and len(tables[0]) <= n:
+            return self._walk.of_agents(tables)
+        joint = self.joint_tables(tables)
         return np.concatenate(
             [self._walk(joint[lo : lo + n]) for lo in range(0, len(joint), n)]
         )

@@ -25,7 +25,9 @@ from __future__ import annotations
 from math import ceil
 
 import numpy as np
-from numba import njit
+from numba import njit, types
+from numba.core.errors import TypingError
+from numba.extending import overload
 
 from pso_decpomdp.dpomdp.arrays import ModelArrays
 
@@ -70,20 +72,7 @@ class ExactWalk:
         self.min_grouped_batch = max(2, ceil(size * paths))
         if grouped is not None:
             self.min_grouped_batch = 1 if grouped else 1 << 62
-        a = arrays
-        # The 1-d arrays travel packed in two buffers: numba's dispatch costs about
-        # 50 ns per argument, a tenth of a one-policy call.
-        self._model = (
-            np.concatenate(
-                [a.root_columns, a.column_actions, a.action_stride, a.t_indptr]
-                + [a.t_indices]
-            ),
-            np.concatenate([a.start, a.discounts, a.t_data]),
-            a.child_column,
-            a.observation_of,
-            a.observation,
-            a.reward,
-        )
+        self._ints, self._floats = pack(arrays)
 
     def __call__(self, tables: np.ndarray) -> np.ndarray:
         """Exact value of each joint policy.
@@ -97,9 +86,30 @@ class ExactWalk:
         Raises:
             ValueError: a table entry is not an action of its agent.
         """
-        out = np.zeros(tables.shape[0])
+        out = np.empty(tables.shape[0])
         grouped = tables.shape[0] >= self.min_grouped_batch
-        bad = _walk(tables, *self._model, grouped, out)
+        bad = _walk(tables, self._ints, self._floats, grouped, out)
+        if bad >= 0:
+            raise ValueError(bad_entry_message(self.arrays, bad))
+        return out
+
+
+    def of_agents(self, tables: list[np.ndarray]) -> np.ndarray:
+        """``self(joint tables)`` from the agents' own (P, H_i) integer tables,
+        joined inside the kernel: one compiled call, no numpy call per agent.
+
+        Raises:
+            ValueError: tables of the wrong shape, a non-integer table or a table
+                entry that is not an action of its agent.
+        """
+        out = np.empty(len(tables[0]))
+        grouped = len(out) >= self.min_grouped_batch
+        try:
+            bad = _walk_agents(tuple(tables), self._ints, self._floats, grouped, out)
+        except TypingError:  # floats, 1-d arrays or agents' dtypes that differ
+            bad = WRONG_SHAPE
+        if bad == WRONG_SHAPE:
+            raise ValueError(shape_message(self.arrays, tables))
         if bad >= 0:
             raise ValueError(bad_entry_message(self.arrays, bad))
         return out
@@ -112,6 +122,23 @@ def exact_values(
     return ExactWalk(arrays, grouped)(tables)
 
 
+def agent_widths(arrays: ModelArrays) -> list[int]:
+    """Histories of each agent (the width of its table)."""
+    return np.diff([*arrays.root_columns, len(arrays.column_actions)]).tolist()
+
+
+def shape_message(arrays: ModelArrays, tables) -> str:
+    """What is wrong with the agents' tables, for the error message."""
+    dtypes = [str(getattr(t, "dtype", type(t).__name__)) for t in tables]
+    kinds = "" if all("int" in d for d in dtypes) else f" of {dtypes}"
+    return (
+        f"action tables have {[np.shape(t) for t in tables]} (particles, "
+        f"histories){kinds} per agent; the model at horizon "
+        f"{len(arrays.discounts)} has {agent_widths(arrays)} histories per agent "
+        "(integer actions)"
+    )
+
+
 def bad_entry_message(arrays: ModelArrays, column: int) -> str:
     """Which agent's table holds an impossible action, for the error message."""
     agent = int(np.searchsorted(arrays.root_columns, column, side="right")) - 1
@@ -122,23 +149,42 @@ def bad_entry_message(arrays: ModelArrays, column: int) -> str:
     )
 
 
+HEADER = 7  # n_agents, n_columns, max |Omega_i|, S, JA, JO, h
+
+
+def pack(arrays: ModelArrays) -> tuple[np.ndarray, np.ndarray]:
+    """The model as two flat buffers, an int64 one (a header of sizes, then the
+    integer arrays) and a float64 one: numba's dispatch costs about 0.2 us per
+    array argument, as much as the walk of several small policies."""
+    a = arrays
+    n_ja, n_jo = a.observation.shape[:2]
+    header = [len(a.root_columns), len(a.column_actions), a.child_column.shape[1]]
+    header += [len(a.start), n_ja, n_jo, len(a.discounts)]
+    ints = np.concatenate(
+        [
+            np.array(header, dtype=np.int64),
+            a.root_columns,
+            a.column_actions,
+            a.action_stride,
+            a.t_indptr,
+            a.t_indices,
+            a.child_column.ravel(),
+            a.observation_of.ravel(),
+        ]
+    ).astype(np.int64)
+    floats = np.concatenate(
+        [a.start, a.discounts, a.t_data, a.observation.ravel(), a.reward.ravel()]
+    ).astype(np.float64)
+    return ints, floats
+
+
 @njit(cache=True)
-def _walk(
-    tables,
-    ints,
-    floats,
-    child_column,
-    observation_of,
-    observation,
-    reward,
-    grouped,
-    out,
-):
-    """Unpack ExactWalk's buffers and run one walk; returns the first bad column
-    of the tables or -1."""
-    n_agents, n_columns = observation_of.shape[1], child_column.shape[0]
-    n_states, n_ja = reward.shape
-    k = 0
+def _walk(tables, ints, floats, grouped, out):
+    """Unpack pack()'s buffers, zero out and run one walk; returns the first bad
+    column of the tables or -1."""
+    n_agents, n_columns, n_obs_max = ints[0], ints[1], ints[2]
+    n_states, n_ja, n_jo, horizon = ints[3], ints[4], ints[5], ints[6]
+    k = HEADER
     root_columns = ints[k : k + n_agents]
     k += n_agents
     column_actions = ints[k : k + n_columns]
@@ -146,11 +192,25 @@ def _walk(
     action_stride = ints[k : k + n_agents]
     k += n_agents
     t_indptr = ints[k : k + n_ja * n_states + 1]
-    t_indices = ints[k + n_ja * n_states + 1 :]
-    horizon = floats.shape[0] - n_states - t_indices.shape[0]
+    k += n_ja * n_states + 1
+    n_entries = t_indptr[n_ja * n_states]
+    t_indices = ints[k : k + n_entries]
+    k += n_entries
+    child_column = ints[k : k + n_columns * n_obs_max].reshape((n_columns, n_obs_max))
+    k += n_columns * n_obs_max
+    observation_of = ints[k : k + n_jo * n_agents].reshape((n_jo, n_agents))
     start = floats[:n_states]
-    discounts = floats[n_states : n_states + horizon]
-    t_data = floats[n_states + horizon :]
+    k = n_states
+    discounts = floats[k : k + horizon]
+    k += horizon
+    t_data = floats[k : k + n_entries]
+    k += n_entries
+    observation = floats[k : k + n_ja * n_jo * n_states].reshape(
+        (n_ja, n_jo, n_states)
+    )
+    k += n_ja * n_jo * n_states
+    reward = floats[k : k + n_states * n_ja].reshape((n_states, n_ja))
+    out[:] = 0.0
     model = (
         root_columns,
         child_column,
@@ -168,6 +228,42 @@ def _walk(
     if grouped:
         return _grouped_walk(tables, *model, out)
     return _dense_walk(tables, *model, out)
+
+
+WRONG_SHAPE = -2
+
+
+def _integers(table):
+    """Compiles only for integer tables (a float table is refused, not truncated)."""
+
+
+@overload(_integers)
+def _integers_typed(table):
+    if isinstance(table, types.Array) and isinstance(table.dtype, types.Integer):
+        return lambda table: None
+    return None
+
+
+@njit(cache=True)
+def _walk_agents(tables, ints, floats, grouped, out):
+    """_walk of the agents' tables joined side by side; WRONG_SHAPE if a table
+    does not have P rows and its agent's width."""
+    n_agents, n_columns = ints[0], ints[1]
+    n_particles = out.shape[0]
+    if len(tables) != n_agents:
+        return WRONG_SHAPE
+    joint = np.empty((n_particles, n_columns), dtype=np.int64)
+    for i in range(n_agents):
+        table = tables[i]
+        _integers(table)
+        lo = ints[HEADER + i]
+        hi = ints[HEADER + i + 1] if i + 1 < n_agents else n_columns
+        if table.shape[0] != n_particles or table.shape[1] != hi - lo:
+            return WRONG_SHAPE
+        for p in range(n_particles):
+            for c in range(hi - lo):
+                joint[p, lo + c] = table[p, c]
+    return _walk(joint, ints, floats, grouped, out)
 
 
 @njit(cache=True)
