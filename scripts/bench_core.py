@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
+from pso_decpomdp.machine import write_timings
 from pso_decpomdp.optimizers.pso_kernel import pso_move
 from pso_decpomdp.optimizers.reference import pso_step_reference
 from pso_decpomdp.policies.mlp import MLPPolicy
@@ -80,8 +81,8 @@ def main() -> None:
     table = header + "\n".join(lines)
     print(table)
     load = os.getloadavg()[0]
-    OUT.parent.mkdir(exist_ok=True)
-    OUT.write_text(
+    write_timings(
+        OUT,
         "# Core benchmarks (`make bench`, scripts/bench_core.py)\n\n"
         f"{datetime.now(UTC):%Y-%m-%d %H:%M} UTC, "
         f"{platform.processor() or platform.machine()}, "

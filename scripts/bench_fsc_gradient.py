@@ -25,6 +25,7 @@ from pso_decpomdp.dpomdp.evaluation.fsc_gradient import (
     logit_gradient,
 )
 from pso_decpomdp.dpomdp.parser import load_dpomdp
+from pso_decpomdp.machine import write_timings
 from pso_decpomdp.policies.fsc import FSCPolicy
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -78,8 +79,7 @@ def main() -> None:
     text = "\n".join(lines) + "\n"
     print(text)
     out = ROOT / "timings" / "fsc_gradient.md"
-    out.parent.mkdir(exist_ok=True)
-    out.write_text(text)
+    write_timings(out, text)
 
 
 if __name__ == "__main__":

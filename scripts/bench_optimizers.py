@@ -19,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
+from pso_decpomdp.machine import write_timings
 from pso_decpomdp.optimizers.brute_force import BruteForce
 from pso_decpomdp.optimizers.cmaes import CMAES
 from pso_decpomdp.optimizers.dice import DICE
@@ -161,8 +162,7 @@ def main() -> None:
         lines.append(f"| {h} | {response.cells():,} | {seconds * 1e3:,.2f} |")
         print(lines[-1], flush=True)
     lines += ["", f"Load average after: {load()}", ""]
-    OUT.parent.mkdir(exist_ok=True)
-    OUT.write_text("\n".join(lines))
+    write_timings(OUT, "\n".join(lines))
     print(f"wrote {OUT}")
 
 

@@ -25,6 +25,7 @@ from pathlib import Path
 import numpy as np
 from mpe2 import simple_spread_v4
 
+from pso_decpomdp.machine import write_timings
 from pso_decpomdp.policies.mlp import MLPPolicy
 from pso_decpomdp.problems.pettingzoo import PettingZoo
 
@@ -106,8 +107,8 @@ def main() -> None:
     print(table)
     print(summary)
     now = dt.datetime.now(dt.UTC).strftime("%Y-%m-%d %H:%M UTC")
-    OUT.parent.mkdir(exist_ok=True)
-    OUT.write_text(
+    write_timings(
+        OUT,
         f"""# PettingZoo benchmark (simple_spread_v4, 3 agents, 25 steps)
 
 {now}, load average {load:.1f} before the run, best of {REPEATS}.

@@ -29,6 +29,7 @@ from pso_decpomdp import benchmarks
 from pso_decpomdp.experiment.cli import make_setup  # the CLI registers the schemas
 from pso_decpomdp.experiment.config import register_schemas
 from pso_decpomdp.experiment.runner import optimize
+from pso_decpomdp.machine import write_timings
 from pso_decpomdp.report.stats import markdown_table
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -134,8 +135,7 @@ def main(argv: list[str] | None = None) -> None:
     )
     print(text)
     out = args.out
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(text)
+    write_timings(out, text)
 
 
 if __name__ == "__main__":

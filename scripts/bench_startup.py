@@ -19,6 +19,8 @@ import time
 from datetime import UTC, datetime
 from pathlib import Path
 
+from pso_decpomdp.machine import write_timings
+
 OUT = Path(__file__).resolve().parents[1] / "timings" / "startup.md"
 BIN = Path(sys.executable).parent
 COMMANDS = {
@@ -68,8 +70,8 @@ def main() -> None:
     if args.no_write:
         return
     load = os.getloadavg()[0]
-    OUT.parent.mkdir(exist_ok=True)
-    OUT.write_text(
+    write_timings(
+        OUT,
         "# Start-up (`make bench`, scripts/bench_startup.py)\n\n"
         f"{datetime.now(UTC):%Y-%m-%d %H:%M} UTC, "
         f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores, "
