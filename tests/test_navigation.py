@@ -14,6 +14,7 @@ from pso_decpomdp.policies.mlp import MLPPolicy
 from pso_decpomdp.problems.geometry import moves_blocked
 from pso_decpomdp.problems.navigation import Navigation
 from pso_decpomdp.problems.navigation_kernel import BLOCK
+from pso_decpomdp.problems.navigation_serial import simulate_serial
 from pso_decpomdp.problems.navigation_reference import (
     evaluate_reference,
     simulate_reference,
@@ -41,6 +42,14 @@ def all_trajectories(problem: Navigation, policy: MLPPolicy, params: np.ndarray)
     _, numpy_path = problem.simulate_numpy(policy, params, record=True)
     _, numba_path = problem.simulate_numba(policy, params, record=True)
     return loops, numpy_path.transpose(1, 0, 2, 3), numba_path.transpose(1, 0, 2, 3)
+
+
+def assert_serial_reference_agrees(problem, policy, params):
+    """The plain structure-of-arrays kernel (the fast kernel's speed reference)
+    computes the same floating-point operations: the same final positions."""
+    final, _ = problem.simulate_numba(policy, params)
+    serial = simulate_serial(*problem.kernel_arguments(policy, params))
+    np.testing.assert_array_equal(serial, final)
 
 
 def assert_three_agree(problem, policy, params, atol=1e-9):
@@ -90,6 +99,7 @@ def test_loop_numpy_and_numba_simulators_agree_on_random_particles(layout, activ
     policy = MLPPolicy(problem.n_agents, 2, 1, hidden=4, activation=activation)
     params = np.random.default_rng(7).uniform(-1, 1, (12, policy.n_params))
     assert_three_agree(problem, policy, params)
+    assert_serial_reference_agrees(problem, policy, params)
 
 
 def test_simulators_agree_with_shared_weights_and_many_particles():
@@ -100,6 +110,7 @@ def test_simulators_agree_with_shared_weights_and_many_particles():
     params = np.random.default_rng(3).uniform(-1, 1, (n_particles, policy.n_params))
     final_numpy, _ = problem.simulate_numpy(policy, params)
     final_numba, _ = problem.simulate_numba(policy, params)
+    assert_serial_reference_agrees(problem, policy, params)
     np.testing.assert_allclose(final_numba, final_numpy, rtol=0, atol=1e-9)
     loops = simulate_reference(problem, policy, params[::97])
     np.testing.assert_allclose(final_numba[::97], loops[:, -1], rtol=0, atol=1e-9)

@@ -263,25 +263,31 @@ class Navigation(Problem):
 
         The kernel computes the networks itself, so it needs ``MLPPolicy``'s layout.
         """
-        from pso_decpomdp.problems.navigation_kernel import (
-            ACTIVATION_CODES,
-            simulate_kernel,
-        )
+        from pso_decpomdp.problems.navigation_kernel import simulate_kernel
 
         self._check_policy(policy)
+        arguments = self.kernel_arguments(policy, params)
+        n_particles = arguments[0].shape[2]
+        shape = (
+            (self.horizon + 1, self.n_agents, 2, n_particles) if record else (1,) * 4
+        )
+        trajectory = np.zeros(shape)
+        final = simulate_kernel(*arguments, trajectory, record)
+        return final, (trajectory.transpose(0, 3, 1, 2) if record else None)
+
+    def kernel_arguments(self, policy: MLPPolicy, params: np.ndarray) -> tuple:
+        """The arguments of ``simulate_kernel`` (and of navigation_serial's
+        reference) before the trajectory: weights (blocks, n_weights, P), the
+        particle axis innermost for SIMD, then the layout."""
+        from pso_decpomdp.problems.navigation_kernel import ACTIVATION_CODES
+
         per_agent = policy.weight_blocks(params)  # (P, blocks, n_weights)
-        n_particles = per_agent.shape[0]
-        # (blocks, n_weights, P): the particle axis innermost for SIMD.
         weights = np.ascontiguousarray(per_agent.transpose(1, 2, 0))
         agent_block = np.zeros(self.n_agents, dtype=np.int64)
         if not policy.shared:
             agent_block = np.arange(self.n_agents, dtype=np.int64)
         center, half = self.input_transform()
-        shape = (
-            (self.horizon + 1, self.n_agents, 2, n_particles) if record else (1,) * 4
-        )
-        trajectory = np.zeros(shape)
-        final = simulate_kernel(
+        return (
             weights,
             agent_block,
             np.asarray(self.starts),
@@ -293,10 +299,7 @@ class Navigation(Problem):
             ACTIVATION_CODES[policy.activation],
             center,
             half,
-            trajectory,
-            record,
         )
-        return final, (trajectory.transpose(0, 3, 1, 2) if record else None)
 
     def simulate(
         self, policy: Any, params: np.ndarray, record: bool = False
