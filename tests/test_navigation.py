@@ -14,11 +14,11 @@ from pso_decpomdp.policies.mlp import MLPPolicy
 from pso_decpomdp.problems.geometry import moves_blocked
 from pso_decpomdp.problems.navigation import Navigation
 from pso_decpomdp.problems.navigation_kernel import BLOCK
-from pso_decpomdp.problems.navigation_serial import simulate_serial
 from pso_decpomdp.problems.navigation_reference import (
     evaluate_reference,
     simulate_reference,
 )
+from pso_decpomdp.problems.navigation_serial import simulate_serial
 
 EAST, WEST = 0.0, 40.0  # output o: heading pi * tanh(o) = 0 and pi (tanh(40) == 1.0)
 NORTH, SOUTH = math.atanh(0.5), -math.atanh(0.5)

@@ -30,7 +30,8 @@ def _hidden_layer(x, y, w, hidden, activation, center, half, out):
             in0 = (x[i] - center[0]) / half[0]
             in1 = (y[i] - center[1]) / half[1]
             z = in0 * w_x[i] + in1 * w_y[i] + b1[i]
-            out[i] += (_tanh(z) if activation == 0 else _activate(z, activation)) * w2[i]
+            h = _tanh(z) if activation == 0 else _activate(z, activation)
+            out[i] += h * w2[i]
 
 
 @njit(**JIT)

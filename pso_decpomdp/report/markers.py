@@ -54,5 +54,6 @@ PAPER_HEADLINE = MarkedBlock("README.md", "make paper: headline")
 LEADERBOARD_SUMMARY = MarkedBlock("docs/leaderboard.md", "make leaderboard: summary")
 LEADERBOARD_HEADLINE = MarkedBlock("README.md", "make leaderboard: headline")
 DPOMDP_SPEED = MarkedBlock("docs/performance.md", "make bench: dpomdp speed")
+TARGETS_SPEED = MarkedBlock("docs/performance.md", "make bench: two targets")
 BLOCKS = (PAPER_NUMBERS, PAPER_HEADLINE, LEADERBOARD_SUMMARY, LEADERBOARD_HEADLINE,
-          DPOMDP_SPEED)
+          DPOMDP_SPEED, TARGETS_SPEED)
