@@ -30,6 +30,7 @@ from numba import njit
 
 from pso_decpomdp.dpomdp.evaluation.depth_first import depth_first_values
 from pso_decpomdp.dpomdp.evaluation.reference import joint_policy_value_reference
+from pso_decpomdp.machine import machine_text, write_timings
 from pso_decpomdp.policies.mlp import MLPPolicy
 from pso_decpomdp.problems.dec_tiger import DecTiger
 from pso_decpomdp.problems.dpomdp import DPOMDP
@@ -389,10 +390,9 @@ bound is not a hard ceiling for either.
 
 {t["work"]}
 """
-    out = ROOT / "timings" / "dpomdp.md"
-    out.write_text(text)
+    write_timings(ROOT / "timings" / "dpomdp.md", text, loads)
     print(text)
-    DPOMDP_SPEED.write(ROOT, f"{load}\n\n{t['exact']}")
+    DPOMDP_SPEED.write(ROOT, f"{load} {machine_text()}\n\n{t['exact']}")
 
 
 if __name__ == "__main__":

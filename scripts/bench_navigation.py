@@ -25,6 +25,7 @@ import numba
 import numpy as np
 
 import pso_decpomdp as dp
+from pso_decpomdp.machine import write_timings
 
 N_PARTICLES, ITERATIONS = 2000, 100
 TARGET = 3e7  # agent-steps/s, the issue's target for the fast path
@@ -40,16 +41,6 @@ def time_calls(fn, repeats: int) -> tuple[float, float, float]:
         walls.append(time.perf_counter() - wall)
         cpus.append(time.process_time() - cpu)
     return min(walls), float(np.median(walls)), float(np.median(cpus))
-
-
-def cpu_name() -> str:
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown"
 
 
 def main() -> None:
@@ -115,8 +106,8 @@ def main() -> None:
     print(table)
     print(summary)
     now = dt.datetime.now(dt.UTC).strftime("%Y-%m-%d %H:%M UTC")
-    OUT.parent.mkdir(exist_ok=True)
-    OUT.write_text(
+    write_timings(
+        OUT,
         f"""# Navigation benchmark
 
 Written by `scripts/bench_navigation.py` (`make bench`) on {now}.
@@ -133,16 +124,18 @@ is the best of 3 runs of the same trial for numba (1 for numpy).
 
 {summary}
 
-Machine: {cpu_name()}, {os.cpu_count()} cores (nproc),
 Python {platform.python_version()}, numpy {np.__version__}, numba {numba.__version__}.
 Load average (1 min) {load_before:.2f} before and {load_after:.2f} after the run: the
 cores are shared with other jobs, so figures taken under load understate both paths.
+The kernel against the plain structure-of-arrays kernel and the trial against the
+numpy one, interleaved and on two CPU targets: timings/targets.md.
 
 The numpy path is `Navigation.simulate_numpy`, the readable batched version (generic
 `MLPPolicy.act_heading` and the broadcasting touch test of `geometry.segments_touch`).
 The fast path is `navigation_kernel.simulate_kernel`: one compiled call over
 particles x agents x steps with SIMD polynomial tanh/sin/cos (see its docstring).
-"""
+""",
+        [load_before, load_after],
     )
     print(f"wrote {OUT}")
 

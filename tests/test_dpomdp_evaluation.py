@@ -215,3 +215,30 @@ def test_exhaustive_optimum_equals_published_value(name, horizon, optimum):
     evaluator = Evaluator(m, horizon, 1.0)
     best = max(evaluator.exact(t).max() for t in all_joint_tables(m, horizon))
     assert best == pytest.approx(optimum, abs=1e-6)
+
+
+def test_agents_tables_of_any_integer_type_give_the_same_values():
+    m = model("dectiger")
+    ev = Evaluator(m, 4)
+    tables = random_tables(m, 4, 30, np.random.default_rng(8))
+    expected = depth_first_values(ev.arrays, ev.joint_tables(tables))
+    narrow = [t.astype(np.int32) for t in tables]
+    np.testing.assert_allclose(ev.exact(narrow), expected, rtol=0, atol=1e-12)
+    mixed = [tables[0], narrow[1]]
+    np.testing.assert_allclose(ev.exact(mixed), expected, rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize(
+    "change, message",
+    [
+        (lambda t: [t[0].astype(float), t[1]], r"of \['float64', 'int64'\] per agent"),
+        (lambda t: [t[0][0], t[1]], r"have \[\(15,\), \(4, 15\)\]"),
+        (lambda t: [t[0], t[1][:3]], r"have \[\(4, 15\), \(3, 15\)\]"),
+        (lambda t: t[:1], r"has \[15, 15\] histories per agent"),
+    ],
+)
+def test_agents_tables_of_the_wrong_kind_are_refused(change, message):
+    m = model("dectiger")
+    tables = random_tables(m, 4, 4, np.random.default_rng(6))
+    with pytest.raises(ValueError, match=message):
+        Evaluator(m, 4).exact(change(tables))

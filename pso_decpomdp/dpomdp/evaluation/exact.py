@@ -106,13 +106,27 @@ class ExactWalk:
         grouped = len(out) >= self.min_grouped_batch
         try:
             bad = _walk_agents(tuple(tables), self._ints, self._floats, grouped, out)
-        except TypingError:  # floats, 1-d arrays or agents' dtypes that differ
-            bad = WRONG_SHAPE
+        except TypingError:  # not 2-d integer arrays of one dtype
+            bad = self._joined_walk(tables, grouped, out)
         if bad == WRONG_SHAPE:
             raise ValueError(shape_message(self.arrays, tables))
         if bad >= 0:
             raise ValueError(bad_entry_message(self.arrays, bad))
         return out
+
+
+    def _joined_walk(self, tables, grouped: bool, out: np.ndarray) -> int:
+        """of_agents through numpy's join, for tables of mixed integer types."""
+        widths = agent_widths(self.arrays)
+        if len(tables) != len(widths) or any(
+            np.ndim(t) != 2
+            or np.shape(t) != (len(out), w)
+            or np.asarray(t).dtype.kind not in "iu"
+            for t, w in zip(tables, widths)
+        ):
+            return WRONG_SHAPE
+        joint = np.concatenate(tables, axis=1, dtype=np.int64)
+        return _walk(joint, self._ints, self._floats, grouped, out)
 
 
 def exact_values(
