@@ -153,35 +153,42 @@ def _propose(x, y, out, b2, length, x0, y0, x1, y1, nx, ny, n):
         ny[i] = py
 
 
+@njit(inline="always", **JIT_EXACT)
+def _touches(x, y, nx, ny, ax, ay, bx, by):
+    """Whether the move (x, y) -> (nx, ny) touches segment a-b: the formulas of
+    geometry.segments_touch, branch-free so that the loops around it vectorize."""
+    d1 = (bx - ax) * (y - ay) - (by - ay) * (x - ax)
+    d2 = (bx - ax) * (ny - ay) - (by - ay) * (nx - ax)
+    d3 = (nx - x) * (ay - y) - (ny - y) * (ax - x)
+    d4 = (nx - x) * (by - y) - (ny - y) * (bx - x)
+    # Touch unless one segment lies strictly on one side of the other's line, or
+    # (all collinear) the boxes are apart.
+    straddle = (
+        (min(d1, d2) <= 0.0)
+        & (max(d1, d2) >= 0.0)
+        & (min(d3, d4) <= 0.0)
+        & (max(d3, d4) >= 0.0)
+    )
+    not_collinear = (d1 != 0.0) | (d2 != 0.0)
+    lo_x = x if x < nx else nx
+    hi_x = nx if x < nx else x
+    lo_y = y if y < ny else ny
+    hi_y = ny if y < ny else y
+    overlap = (
+        (lo_x <= max(ax, bx))
+        & (min(ax, bx) <= hi_x)
+        & (lo_y <= max(ay, by))
+        & (min(ay, by) <= hi_y)
+    )
+    return straddle & (not_collinear | overlap)
+
+
 @njit(**JIT_EXACT)
 def _block(x, y, nx, ny, ax, ay, bx, by, blocked, n):
-    """blocked |= move touches segment a-b; the formulas of geometry.segments_touch."""
+    """blocked |= move touches segment a-b, for the n moves of a block."""
     wide_vectors()
     for i in range(n):
-        d1 = (bx - ax) * (y[i] - ay) - (by - ay) * (x[i] - ax)
-        d2 = (bx - ax) * (ny[i] - ay) - (by - ay) * (nx[i] - ax)
-        d3 = (nx[i] - x[i]) * (ay - y[i]) - (ny[i] - y[i]) * (ax - x[i])
-        d4 = (nx[i] - x[i]) * (by - y[i]) - (ny[i] - y[i]) * (bx - x[i])
-        # geometry.segments_touch: touch unless one segment lies strictly on one
-        # side of the other's line, or (all collinear) the boxes are apart.
-        straddle = (
-            (min(d1, d2) <= 0.0)
-            & (max(d1, d2) >= 0.0)
-            & (min(d3, d4) <= 0.0)
-            & (max(d3, d4) >= 0.0)
-        )
-        not_collinear = (d1 != 0.0) | (d2 != 0.0)
-        lo_x = x[i] if x[i] < nx[i] else nx[i]
-        hi_x = nx[i] if x[i] < nx[i] else x[i]
-        lo_y = y[i] if y[i] < ny[i] else ny[i]
-        hi_y = ny[i] if y[i] < ny[i] else y[i]
-        overlap = (
-            (lo_x <= max(ax, bx))
-            & (min(ax, bx) <= hi_x)
-            & (lo_y <= max(ay, by))
-            & (min(ay, by) <= hi_y)
-        )
-        blocked[i] = blocked[i] | (straddle & (not_collinear | overlap))
+        blocked[i] = blocked[i] | _touches(x[i], y[i], nx[i], ny[i], ax, ay, bx, by)
 
 
 @njit(**JIT)

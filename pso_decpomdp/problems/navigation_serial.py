@@ -15,7 +15,12 @@ import numpy as np
 from numba import njit
 
 from pso_decpomdp.jit import JIT, JIT_EXACT
-from pso_decpomdp.problems.navigation_kernel import _activate, _sincos_pi, _tanh
+from pso_decpomdp.problems.navigation_kernel import (
+    _activate,
+    _sincos_pi,
+    _tanh,
+    _touches,
+)
 
 
 @njit(**JIT)
@@ -48,24 +53,8 @@ def _move_unless_blocked(x, y, nx, ny, edges):
     for i in range(x.shape[0]):
         blocked = False
         for k in range(edges.shape[0]):
-            ax, ay, bx, by = edges[k, 0], edges[k, 1], edges[k, 2], edges[k, 3]
-            d1 = (bx - ax) * (y[i] - ay) - (by - ay) * (x[i] - ax)
-            d2 = (bx - ax) * (ny[i] - ay) - (by - ay) * (nx[i] - ax)
-            d3 = (nx[i] - x[i]) * (ay - y[i]) - (ny[i] - y[i]) * (ax - x[i])
-            d4 = (nx[i] - x[i]) * (by - y[i]) - (ny[i] - y[i]) * (bx - x[i])
-            straddle = (
-                (min(d1, d2) <= 0.0)
-                & (max(d1, d2) >= 0.0)
-                & (min(d3, d4) <= 0.0)
-                & (max(d3, d4) >= 0.0)
-            )
-            overlap = (
-                (min(x[i], nx[i]) <= max(ax, bx))
-                & (min(ax, bx) <= max(x[i], nx[i]))
-                & (min(y[i], ny[i]) <= max(ay, by))
-                & (min(ay, by) <= max(y[i], ny[i]))
-            )
-            blocked |= straddle & ((d1 != 0.0) | (d2 != 0.0) | overlap)
+            e = edges[k]
+            blocked |= _touches(x[i], y[i], nx[i], ny[i], e[0], e[1], e[2], e[3])
         if not blocked:
             x[i] = nx[i]
             y[i] = ny[i]
