@@ -159,7 +159,7 @@ def navigation_rows() -> dict:
     for _ in range(TRIAL_ROUNDS):
         for backend, setup in setups.items():
             start = time.process_time()
-            setup.run_trials()
+            list(setup.run_trials())  # a generator: the trial runs as it is read
             trials[backend].append(time.process_time() - start)
     return {
         "load": os.getloadavg()[0],
