@@ -86,17 +86,6 @@ def test_numpy_spread_equals_the_real_environment_bit_for_bit(kwargs):
     assert (rewards != rewards[..., :1]).any()
 
 
-def test_numpy_backend_and_real_env_give_the_same_fitness():
-    fast = PettingZoo(n_episodes=2)
-    real = PettingZoo(n_episodes=2, backend="env", n_envs=3)  # chunks of 3 copies
-    assert fast.fast and not real.fast
-    policy = MLPPolicy.for_problem(fast)
-    params = np.random.default_rng(1).normal(size=(3, policy.n_params))
-    a = fast.evaluate(policy, params, np.random.default_rng(7))
-    b = real.evaluate(policy, params, np.random.default_rng(7))
-    assert np.array_equal(a, b)
-
-
 def test_every_particle_plays_the_same_seeds_and_the_stream_decides_them():
     problem = PettingZoo(n_episodes=3)
     policy = MLPPolicy.for_problem(problem)
@@ -158,7 +147,7 @@ def test_agents_of_different_sizes_share_padded_networks():
     problem = PettingZoo(env="mpe2.simple_speaker_listener_v4", n_episodes=1)
     assert problem.spaces.obs_sizes == [3, 11] and problem.spaces.act_sizes == [3, 5]
     assert (problem.single_observation_size, problem.single_action_size) == (11, 5)
-    assert not problem.fast
+    assert problem.fast  # the numpy arrays (mpe_speaker_listener.py)
     policy = MLPPolicy.for_problem(problem)
     outputs = np.zeros((1, 2, 5))
     outputs[0, 0, 4] = outputs[0, 1, 4] = 9.0  # the speaker has only 3 actions
@@ -353,7 +342,7 @@ def test_a_run_gets_its_baselines_and_episode_figure(tmp_path):
     searcher = trials["optimizer"].iloc[0]  # PSO: the class name outside Hydra
     mine = table[table["baseline"] == searcher]
     assert mine["heldout_fitness"].tolist() == trials["heldout_fitness"].tolist()
-    assert set(table["baseline"]) == {searcher, "heuristic", "random actions"}
+    assert set(table["baseline"]) == {searcher, "heuristic", "random actions", "no-op"}
     problem = PettingZoo(n_episodes=2, heldout_episodes=3)
     heuristic = problem.returns(spread_heuristic.heuristic_actor(3, False),
                                 problem.heldout_seeds(0, 1)).mean()
