@@ -10,6 +10,7 @@ concatenate without losing where rows came from.
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -20,8 +21,9 @@ RESULT_FILES = (
 )
 LABELS = ("problem", "optimizer")
 
-# Per trial: its id, the root seed, the best fitness, the policies evaluated, how
-# many scored NaN or inf, its wall time; then its status (ok | failed) and error.
+# Per trial: its id, its own seed (trial_seed), the best fitness, the policies
+# evaluated, how many scored NaN or inf, its wall time; then its status (ok | failed)
+# and error.
 TRIAL = ("trial", "seed", "best_fitness", "n_evaluations", "n_nonfinite",
          "wall_time_s")
 TRIAL_STATUS = ("status", "error")
@@ -43,6 +45,36 @@ TRIALS_COLUMNS = (*LABELS, *TRIAL)
 ITERATIONS_COLUMNS = (*LABELS, "trial", *(c for c in HISTORY if c != "restart"))
 PATHS_COLUMNS = (*LABELS, "trial", *PATH)
 LAYOUT_COLUMNS = LAYOUT
+
+
+
+
+def trial_seed(seed: int, trial: int) -> str:
+    """Trial ``trial``'s own seed as trials.csv writes it: ``S/i`` names
+    ``SeedSequence(S, spawn_key=(i,))`` (docs/design.md §8), which
+    ``seed=S trial_offset=i trials=1`` reruns alone."""
+    return f"{seed}/{trial}"
+
+
+_TRIAL_SEED = re.compile(r"(\d+)(?:/(\d+))?")
+
+
+def root_seed(value: object, trial: int) -> int:
+    """The root seed ``S`` of a trials.csv ``seed`` cell: ``S/i`` (``i`` must be the
+    row's trial) or, in files written before trial seeds, the root ``S`` alone.
+
+    Raises:
+        ValueError: the cell is neither form, or its ``i`` is another trial's.
+    """
+    text = str(value).strip()
+    if text.endswith(".0"):  # pandas reads an all-integer column as floats
+        text = text[:-2]
+    match = _TRIAL_SEED.fullmatch(text)
+    if match is None:
+        raise ValueError(f"seed {value!r} is not S/trial (e.g. 0/{trial})")
+    if match[2] is not None and int(match[2]) != int(trial):
+        raise ValueError(f"seed {value!r} belongs to trial {match[2]}, not {trial}")
+    return int(match[1])
 
 
 @dataclass(frozen=True)

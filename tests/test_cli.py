@@ -46,6 +46,26 @@ def test_same_seed_same_csvs_for_one_and_two_jobs(tmp_path):
     )
 
 
+def test_a_trials_seed_reruns_that_trial_alone(tmp_path):
+    whole, alone = tmp_path / "whole", tmp_path / "alone"
+    done = run_cli(*TINY, "seed=5", f"hydra.run.dir={whole}", cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    trials = pd.read_csv(whole / "trials.csv")
+    assert list(trials.seed) == ["5/0", "5/1", "5/2"]  # each trial's own
+    root, trial = trials.seed[2].split("/")  # docs/usage.md: seed=S trial_offset=i
+    done = run_cli(*TINY, f"seed={root}", f"trial_offset={trial}", "trials=1",
+                   f"hydra.run.dir={alone}", cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    again = pd.read_csv(alone / "trials.csv")
+    pd.testing.assert_frame_equal(
+        again.drop(columns="wall_time_s"),
+        trials.iloc[[2]].reset_index(drop=True).drop(columns="wall_time_s"))
+    iterations = pd.read_csv(whole / "iterations.csv")
+    pd.testing.assert_frame_equal(
+        pd.read_csv(alone / "iterations.csv"),
+        iterations[iterations.trial == 2].reset_index(drop=True))
+
+
 @pytest.mark.parametrize(
     "override, message",
     [

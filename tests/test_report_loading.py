@@ -168,3 +168,26 @@ def test_failed_trials_are_left_out_of_figures_and_statistics(tmp_path):
     trials.to_csv(job / "trials.csv", index=False)
     with pytest.raises(ResultsError, match="every trial failed"):
         load_run(job)
+
+
+def _trials_with_seeds(path, seeds):
+    pd.DataFrame({"problem": "tiger", "optimizer": "pso", "trial": [0, 1],
+                  "seed": seeds, "best_fitness": [1.0, 2.0], "n_evaluations": 5,
+                  "n_nonfinite": 0, "wall_time_s": 0.1}).to_csv(path, index=False)
+    return path
+
+
+@pytest.mark.parametrize("seeds", [["7/0", "7/1"], [7, 7]])  # the trial's, or old root
+def test_a_trials_seed_is_its_own_or_the_old_root(tmp_path, seeds):
+    frame = read_table(_trials_with_seeds(tmp_path / "t.csv", seeds), TRIALS_COLUMNS)
+    assert list(frame.trial) == [0, 1]
+
+
+@pytest.mark.parametrize("seeds, message", [
+    (["7/0", "7/0"], "seed '7/0' belongs to trial 0, not 1 on line 3"),
+    (["7/0", "x"], "seed 'x' is not S/trial"),
+])
+def test_a_seed_of_another_trial_is_refused(tmp_path, seeds, message):
+    path = _trials_with_seeds(tmp_path / "t.csv", seeds)
+    with pytest.raises(ResultsError, match=message):
+        read_table(path, TRIALS_COLUMNS)

@@ -193,7 +193,8 @@ def test_two_runs_started_together_never_mix_their_results(tmp_path):
     meta = json.loads((out / "run.json").read_text())
     assert meta["config"]["seed"] == winner_seed
     assert f"seed: {winner_seed}" in (out / ".hydra" / "config.yaml").read_text()
-    assert set(pd.read_csv(out / "trials.csv").seed) == {winner_seed}
+    trials = pd.read_csv(out / "trials.csv")
+    assert list(trials.seed) == [f"{winner_seed}/{i}" for i in trials.trial]
 
 
 # -- 7. signals ----------------------------------------------------------------------

@@ -12,6 +12,8 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
+from pso_decpomdp.result_files import trial_seed
+
 HELDOUT = "heldout_fitness"
 
 
@@ -28,8 +30,8 @@ def baseline_returns(problem, results, seed: int) -> dict[str, float]:
         return {}
     from pso_decpomdp.report.pettingzoo import baselines
 
-    trials = pd.DataFrame({"trial": [r.trial for r in results if r.status == "ok"],
-                           "seed": seed})
+    ids = [r.trial for r in results if r.status == "ok"]
+    trials = pd.DataFrame({"trial": ids, "seed": [trial_seed(seed, i) for i in ids]})
     table = baselines(problem, trials)
     return table.groupby("baseline", sort=False)[HELDOUT].mean().to_dict()
 

@@ -258,7 +258,7 @@ def results_frames(
     trials = pd.DataFrame(
         {
             "trial": [r.trial for r in results],
-            "seed": seed,
+            "seed": [result_files.trial_seed(seed, r.trial) for r in results],
             "best_fitness": [r.best_fitness for r in results],
             "n_evaluations": [r.n_evaluations for r in results],
             "n_nonfinite": [r.n_nonfinite for r in results],

@@ -25,6 +25,7 @@ from pso_decpomdp.result_files import (
     LAYOUT_KINDS,
     PATHS_COLUMNS,
     TRIALS_COLUMNS,
+    root_seed,
 )
 
 __all__ = ["ITERATIONS_COLUMNS", "LAYOUT_COLUMNS", "LAYOUT_KINDS", "PATHS_COLUMNS",
@@ -33,7 +34,6 @@ __all__ = ["ITERATIONS_COLUMNS", "LAYOUT_COLUMNS", "LAYOUT_KINDS", "PATHS_COLUMN
 # Columns that must parse as numbers (``problem``/``optimizer``/``kind`` are labels).
 _NUMERIC = {
     "trial",
-    "seed",
     "best_fitness",
     "n_evaluations",
     "n_nonfinite",
@@ -119,8 +119,16 @@ STATUSES = ("ok", "failed")
 
 
 def _check_trials(path: Path, frame: pd.DataFrame) -> None:
-    """A trials table's ``status`` is ok or failed, and no finished trial is above the
-    ``fitness_bound`` the run recorded (the most its problem can score)."""
+    """A trials table's ``seed`` is its trial's own (``S/i``), its ``status`` ok or
+    failed, and no finished trial is above the ``fitness_bound`` the run recorded (the
+    most its problem can score)."""
+    if "seed" in frame.columns and "trial" in frame.columns:
+        for row, (seed, trial) in enumerate(zip(frame["seed"], frame["trial"],
+                                                strict=True)):
+            try:
+                root_seed(seed, trial)
+            except ValueError as err:
+                raise ResultsError(f"{path}: {err} on line {row + 2}") from None
     if "status" in frame.columns:
         unknown = ~frame["status"].isin(STATUSES)
         if unknown.any():

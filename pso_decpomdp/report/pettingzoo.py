@@ -32,6 +32,7 @@ from pso_decpomdp.report import style
 from pso_decpomdp.report.loading import ResultsError, read_finished_trials, read_table
 from pso_decpomdp.report.snapshot import SNAPSHOT, plain_scalars, read_snapshot, section
 from pso_decpomdp.report.style import plt
+from pso_decpomdp.result_files import root_seed, trial_seed
 from pso_decpomdp.rundir.io import atomic_write_csv
 
 EPISODE_COLUMNS = ("env", "policy", "trial", "seed", "landmark", "index", "t", "x", "y")
@@ -95,10 +96,11 @@ def baselines(problem, trials: pd.DataFrame) -> pd.DataFrame:
     and baseline, on each trial's own held-out seeds."""
     continuous = bool(problem.env_kwargs.get("continuous_actions", False))
     rows = []
-    for trial, seed in zip(trials["trial"], trials["seed"], strict=True):
-        seeds = problem.heldout_seeds(int(seed), int(trial))
+    for trial, cell in zip(trials["trial"], trials["seed"], strict=True):
+        seed = root_seed(cell, trial)
+        seeds = problem.heldout_seeds(seed, int(trial))
         key = (int(trial), RANDOM_SEED_KEY)
-        stream = np.random.SeedSequence(int(seed), spawn_key=key)
+        stream = np.random.SeedSequence(seed, spawn_key=key)
         actors = {
             "random actions": spread_heuristic.random_actor(
                 np.random.default_rng(stream), problem.single_action_size
@@ -110,7 +112,7 @@ def baselines(problem, trials: pd.DataFrame) -> pd.DataFrame:
             )
         for name, act in actors.items():
             value = float(problem.returns(act, seeds).mean())
-            rows.append((int(trial), int(seed), name, value))
+            rows.append((int(trial), trial_seed(seed, int(trial)), name, value))
     return pd.DataFrame(rows, columns=["trial", "seed", "baseline", "heldout_fitness"])
 
 
@@ -118,7 +120,8 @@ def episodes(problem, policy, trials: pd.DataFrame, params: dict) -> pd.DataFram
     """Positions in the first held-out episode of the best trial (by held-out
     return), under its best policy and, for simple_spread, the heuristic."""
     best = trials.loc[trials["heldout_fitness"].idxmax()]
-    trial, seed = int(best["trial"]), int(best["seed"])
+    trial = int(best["trial"])
+    seed = root_seed(best["seed"], trial)
     episode_seed = int(problem.heldout_seeds(seed, trial)[0])
     actors = {"best": problem.network_actor(policy, params[trial][None, :], 1)}
     if problem.env == "mpe2.simple_spread_v4":
