@@ -66,9 +66,8 @@ def root_seed(value: object, trial: int) -> int:
     Raises:
         ValueError: the cell is neither form, or its ``i`` is another trial's.
     """
-    text = str(value).strip()
-    if text.endswith(".0"):  # pandas reads an all-integer column as floats
-        text = text[:-2]
+    # pandas reads an integer column with a blank as floats: 7.0
+    text = str(value).strip().removesuffix(".0")
     match = _TRIAL_SEED.fullmatch(text)
     if match is None:
         raise ValueError(f"seed {value!r} is not S/trial (e.g. 0/{trial})")

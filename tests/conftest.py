@@ -35,6 +35,13 @@ REPO = Path(__file__).resolve().parents[1]
 CLI = Path(sys.executable).parent / "decpomdp-pso"
 
 
+@pytest.fixture(autouse=True, scope="session")
+def _own_cache_dir(tmp_path_factory):
+    """The benchmark listing's bound cache in a temporary directory, never the
+    user's (the commands the tests start inherit it)."""
+    os.environ["DECPOMDP_PSO_CACHE_DIR"] = str(tmp_path_factory.mktemp("cache"))
+
+
 @pytest.fixture
 def rng() -> np.random.Generator:
     return np.random.default_rng(12345)
