@@ -45,6 +45,10 @@ TRIALS_COLUMNS = (*LABELS, *TRIAL)
 ITERATIONS_COLUMNS = (*LABELS, "trial", *(c for c in HISTORY if c != "restart"))
 PATHS_COLUMNS = (*LABELS, "trial", *PATH)
 LAYOUT_COLUMNS = LAYOUT
+# baselines.csv (problem=pettingzoo): each trial's held-out return under the
+# searcher's best policy and each baseline (random actions, the heuristic), on the
+# trial's held-out seeds; ``baseline`` names the policy (the searcher's label first).
+BASELINES_COLUMNS = ("trial", "seed", "baseline", "heldout_fitness")
 
 
 

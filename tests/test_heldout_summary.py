@@ -33,6 +33,12 @@ def test_a_pettingzoo_run_leads_with_the_heldout_return_and_baselines(
     assert lines[1].endswith(f", heuristic {heuristic:.4g}")
     assert lines[2] == ("the search's own estimate (best of many noisy estimates, "
                         "biased upwards) of 2 of 2 trials:")
+    # The same numbers in baselines.csv, which the leaderboard reads beside trials.csv
+    table = pd.read_csv(tmp_path / "baselines.csv")
+    assert list(table.seed) == ["0/0", "0/1"] * 3
+    assert table[table.baseline == "pso"].heldout_fitness.tolist() == heldout.tolist()
+    mean = table[table.baseline == "heuristic"].heldout_fitness.mean()
+    assert lines[1].endswith(f", heuristic {mean:.4g}") and mean == heuristic
 
 
 def test_summary_md_puts_heldout_returns_and_baselines_before_the_biased_table():

@@ -358,3 +358,52 @@ def test_a_missing_or_broken_plan_is_named(tmp_path):
     (tmp_path / "plan.json").write_text("{")
     with pytest.raises(ResultsError, match="plan.json: not valid JSON"):
         load_leaderboard(tmp_path)
+
+
+def _heldout_cell(root: Path, searcher: str, heldout: list[float],
+                  baselines: dict[str, list[float]] | None) -> None:
+    """Give a job of write_study held-out returns (problem=pettingzoo's column) and,
+    optionally, the baselines.csv its run writes."""
+    job = root / f"runs/{searcher}-100/c"
+    trials = pd.read_csv(job / "trials.csv").assign(heldout_fitness=heldout)
+    trials.to_csv(job / "trials.csv", index=False)
+    if baselines is None:
+        return
+    rows = [(t, f"0/{t}", searcher, v) for t, v in enumerate(heldout)]
+    rows += [(t, f"0/{t}", name, v) for name, values in baselines.items()
+             for t, v in enumerate(values)]
+    pd.DataFrame(rows, columns=["trial", "seed", "baseline", "heldout_fitness"]).to_csv(
+        job / "baselines.csv", index=False)
+
+
+def test_a_heldout_cell_is_ranked_by_its_heldout_return(tmp_path):
+    # The search's own numbers favour pso; the held-out returns favour random.
+    root = write_study(tmp_path, {("c", "pso"): [-10.0, -12.0],
+                                  ("c", "random"): [-20.0, -22.0]}, optimum=0.0)
+    _heldout_cell(root, "pso", [-80.0, -90.0],
+                  {"random actions": [-79.0, -81.0], "heuristic": [-25.0, -27.0]})
+    _heldout_cell(root, "random", [-60.0, -70.0], None)
+    board = load_leaderboard(root)
+    pso = board.trials[board.trials["searcher"] == "pso"]
+    assert pso["value"].tolist() == [-80.0, -90.0]
+    assert pso["search_value"].tolist() == [-10.0, -12.0]
+    assert set(board.trials["value_kind"]) == {"held-out return"}
+    out = tmp_path / "report"
+    write_leaderboard(root, out)
+    summary = pd.read_csv(out / "summary.csv").set_index("searcher")
+    assert summary.loc["random", "is_best"] and summary.loc["pso", "mean"] == -85.0
+    heldout = pd.read_csv(out / "heldout.csv").set_index("searcher")
+    assert heldout.loc["pso", ["heldout_mean", "search_mean", "random_actions",
+                               "heuristic"]].tolist() == [-85.0, -11.0, -80.0, -26.0]
+    assert np.isnan(heldout.loc["random", "heuristic"])  # its run wrote no baselines
+    readme = (out / "README.md").read_text()
+    assert "## Held-out returns (PettingZoo cells)" in readme
+    assert "| c | 100 | PSO | 2 | -85 ± 7.07 | -11 | -80 | -26 |" in readme
+
+
+def test_a_heldout_return_above_the_bound_stops_the_report(tmp_path):
+    root = write_study(tmp_path, {("c", "pso"): [-10.0], ("c", "random"): [-20.0]},
+                       optimum=0.0)
+    _heldout_cell(root, "pso", [3.0], None)
+    with pytest.raises(ResultsError, match="trial 0 reached 3, above the published"):
+        load_leaderboard(root)

@@ -23,17 +23,27 @@ def heldout_returns(results) -> np.ndarray:
                      if r.status == "ok" and HELDOUT in r.scores], dtype=np.float64)
 
 
-def baseline_returns(problem, results, seed: int) -> dict[str, float]:
-    """Mean held-out return of each baseline the problem has (random actions, the
-    heuristic), over the same trials' held-out seeds; empty for other problems."""
-    if not hasattr(problem, "heldout_seeds"):
-        return {}
-    from pso_decpomdp.report.pettingzoo import baselines
+def baseline_table(problem, results, seed: int, searcher: str) -> pd.DataFrame | None:
+    """baselines.csv of a run: every finished trial's held-out return under the
+    searcher's best policy, random actions and (simple_spread) the heuristic, each on
+    the trial's own held-out seeds; None for problems without held-out episodes."""
+    ok = [r for r in results if r.status == "ok" and HELDOUT in r.scores]
+    if not ok or not hasattr(problem, "heldout_seeds"):
+        return None
+    from pso_decpomdp.report.pettingzoo import baselines_beside
 
-    ids = [r.trial for r in results if r.status == "ok"]
-    trials = pd.DataFrame({"trial": ids, "seed": [trial_seed(seed, i) for i in ids]})
-    table = baselines(problem, trials)
-    return table.groupby("baseline", sort=False)[HELDOUT].mean().to_dict()
+    trials = pd.DataFrame({"trial": [r.trial for r in ok],
+                           "seed": [trial_seed(seed, r.trial) for r in ok],
+                           HELDOUT: [r.scores[HELDOUT] for r in ok]})
+    return baselines_beside(problem, trials, searcher)
+
+
+def baseline_means(table: pd.DataFrame | None, searcher: str) -> dict[str, float]:
+    """Mean held-out return of each baseline in ``table`` (not the searcher's)."""
+    if table is None:
+        return {}
+    others = table[table["baseline"] != searcher]
+    return others.groupby("baseline", sort=False)[HELDOUT].mean().to_dict()
 
 
 def _mean_std(values: np.ndarray) -> str:

@@ -12,7 +12,8 @@ from omegaconf import DictConfig
 
 from pso_decpomdp.benchmarks import exceeds_optimum
 from pso_decpomdp.experiment.heldout import (
-    baseline_returns,
+    baseline_means,
+    baseline_table,
     heldout_lines,
     heldout_returns,
 )
@@ -22,6 +23,7 @@ from pso_decpomdp.experiment.validate import ConfigError
 from pso_decpomdp.experiment.write import RESULT_FILES, write_results
 from pso_decpomdp.rundir import lifecycle, signals
 from pso_decpomdp.rundir.checkpoint import ResumeError, TrialStore
+from pso_decpomdp.rundir.io import atomic_write_csv
 
 log = logging.getLogger("pso_decpomdp")
 
@@ -168,9 +170,14 @@ def _run_trials(setup: Setup, out_dir: Path, store: TrialStore, stored: dict) ->
         log.info("best fitness over %d trials: mean %.4g%s, max %.4g",
                  len(best), best.mean(), spread, best.max())
     heldout = heldout_returns(kept)
-    leading = heldout_lines(
-        heldout, baseline_returns(problem, kept, setup.seed), problem.heldout_episodes
-    ) if heldout.size else None
+    leading = None
+    if heldout.size:
+        searcher = str(labels["optimizer"])
+        table = baseline_table(problem, kept, setup.seed, searcher)
+        if table is not None:  # the leaderboard reads it beside trials.csv
+            atomic_write_csv(table, out_dir / "baselines.csv")
+        leading = heldout_lines(heldout, baseline_means(table, searcher),
+                                problem.heldout_episodes)
     print(run_summary(best, n_trials=len(results), out_dir=out_dir,
                       optimum=problem.known_optimum,
                       upper_bound=problem.upper_bound, leading=leading), flush=True)

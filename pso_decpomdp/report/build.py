@@ -15,6 +15,7 @@ import pandas as pd
 
 from pso_decpomdp.report import figures, histograms, paths, style
 from pso_decpomdp.report.loading import (
+    BASELINES_COLUMNS,
     ResultsError,
     RunData,
     job_dirs,
@@ -27,7 +28,6 @@ from pso_decpomdp.rundir.io import atomic_write_csv
 
 log = logging.getLogger("pso_decpomdp.report")
 # `decpomdp-pso-report pettingzoo RUN` writes them (report/pettingzoo.py).
-BASELINES_COLUMNS = ("trial", "seed", "baseline", "heldout_fitness")
 
 
 def figure_stem(problem: str, name: str) -> str:

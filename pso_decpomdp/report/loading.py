@@ -20,6 +20,7 @@ import yaml
 
 from pso_decpomdp.benchmarks import OPTIMUM_RTOL
 from pso_decpomdp.result_files import (
+    BASELINES_COLUMNS,
     ITERATIONS_COLUMNS,
     LAYOUT_COLUMNS,
     LAYOUT_KINDS,
@@ -28,8 +29,8 @@ from pso_decpomdp.result_files import (
     root_seed,
 )
 
-__all__ = ["ITERATIONS_COLUMNS", "LAYOUT_COLUMNS", "LAYOUT_KINDS", "PATHS_COLUMNS",
-           "TRIALS_COLUMNS"]
+__all__ = ["BASELINES_COLUMNS", "ITERATIONS_COLUMNS", "LAYOUT_COLUMNS", "LAYOUT_KINDS",
+           "PATHS_COLUMNS", "TRIALS_COLUMNS"]
 
 # Columns that must parse as numbers (``problem``/``optimizer``/``kind`` are labels).
 _NUMERIC = {

@@ -116,6 +116,14 @@ def baselines(problem, trials: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows, columns=["trial", "seed", "baseline", "heldout_fitness"])
 
 
+def baselines_beside(problem, trials: pd.DataFrame, searcher: str) -> pd.DataFrame:
+    """baselines.csv: each trial's held-out return under the searcher's best policy
+    (``baseline`` = ``searcher``), then the ``baselines`` on the same seeds."""
+    table = baselines(problem, trials)
+    mine = trials[["trial", "seed", "heldout_fitness"]].assign(baseline=searcher)
+    return pd.concat([mine[table.columns], table], ignore_index=True)
+
+
 def episodes(problem, policy, trials: pd.DataFrame, params: dict) -> pd.DataFrame:
     """Positions in the first held-out episode of the best trial (by held-out
     return), under its best policy and, for simple_spread, the heuristic."""
@@ -148,11 +156,7 @@ def write_pettingzoo(run_dir: Path, out_dir: Path | None = None) -> list[Path]:
     if "heldout_fitness" not in trials.columns:
         raise ResultsError(f"{run_dir / 'trials.csv'}: no heldout_fitness column "
                            "(problem.heldout_episodes=0?)")
-    table = baselines(problem, trials)
-    searcher = trials[["trial", "seed", "heldout_fitness"]].assign(
-        baseline=str(trials["optimizer"].iloc[0])
-    )
-    table = pd.concat([searcher[table.columns], table], ignore_index=True)
+    table = baselines_beside(problem, trials, str(trials["optimizer"].iloc[0]))
     written = [run_dir / "baselines.csv"]
     atomic_write_csv(table, written[0])
     if problem.draws_positions:

@@ -37,6 +37,7 @@ from pso_decpomdp.report.leaderboard.tables import (
     equal_time,
     equal_time_headline,
     headline,
+    heldout_table,
     normalized_scores,
 )
 from pso_decpomdp.report.markers import LEADERBOARD_HEADLINE, LEADERBOARD_SUMMARY
@@ -56,14 +57,25 @@ def _share(value: float) -> str:
     return "–" if not np.isfinite(value) else f"{100 * value:.0f}%"
 
 
+def _merged(summary, tests, scores) -> pd.DataFrame:
+    keys = ["cell", "budget", "searcher"]
+    return summary.merge(tests, on=keys, how="left").merge(scores, on=keys, how="left")
+
+
+def summary_table(board: Leaderboard) -> pd.DataFrame:
+    """Per (cell, budget, searcher): the statistics, the test against the cell's best
+    searcher and the normalized score (what the figures draw)."""
+    summary = cell_summary(board.trials)
+    return _merged(summary, best_and_tests(board.trials, summary),
+                   normalized_scores(summary))
+
+
 def tables(board: Leaderboard) -> dict[str, pd.DataFrame]:
     """summary (statistics + tests + scores) and headline of ``board``."""
     summary = cell_summary(board.trials)
     tests = best_and_tests(board.trials, summary)
     scores = normalized_scores(summary)
-    merged = summary.merge(tests, on=["cell", "budget", "searcher"], how="left").merge(
-        scores, on=["cell", "budget", "searcher"], how="left"
-    )
+    merged = _merged(summary, tests, scores)
     view = equal_time(summary)
     goal = goal_table(board, merged)
     return {
@@ -76,6 +88,7 @@ def tables(board: Leaderboard) -> dict[str, pd.DataFrame]:
         "stats": summary,
         "equal_time": view,
         "equal_time_headline": equal_time_headline(view),
+        "heldout": heldout_table(board.trials, board.baselines),
     }
 
 
@@ -345,6 +358,7 @@ def write_leaderboard(
         ("equal_time", result["equal_time"]),
         ("goal", result["goal"]),
         ("stuck", result["stuck"]),
+        ("heldout", result["heldout"]),
         ("excluded", pd.DataFrame(board.plan["excluded"],
                                   columns=["searcher", "budget", "cell", "reason"])),
     ):
@@ -382,6 +396,9 @@ def write_leaderboard(
               goal_markdown(result["goal"], result["goal_counts"], n_goal),
               "## Trials that stopped improving\n",
               stuck_markdown(result["stuck"], board.budgets)]
+    if not result["heldout"].empty:
+        parts += ["## Held-out returns (PettingZoo cells)\n",
+                  heldout_markdown(result["heldout"])]
     parts += ["## Equal time\n", equal_time_markdown(result["equal_time_headline"])]
     parts.append("![Performance profile](leaderboard_profile.png)\n")
     for budget in board.budgets:
@@ -433,6 +450,26 @@ def write_leaderboard(
     readme.write_text("\n".join(parts))
     written.append(readme)
     return written
+
+
+def heldout_markdown(heldout: pd.DataFrame) -> str:
+    """The held-out cells' table: what every other table ranks them by."""
+    rows = [
+        ("These cells are ranked by the held-out return: each trial's best policy "
+         "on fresh episodes the search never saw. The search's own estimate (the "
+         "best of many noisy few-episode estimates) is biased upwards and shown for "
+         "comparison only; random actions and the heuristic ran on the same seeds.\n"),
+        ("| cell | budget | searcher | trials | held-out return (mean ± std) | "
+         "search estimate (biased) | random actions | heuristic |"),
+        "|---|---:|---|---:|---:|---:|---:|---:|",
+    ]
+    for r in heldout.itertuples(index=False):
+        spread = f" ± {_num(r.heldout_std, 3)}" if np.isfinite(r.heldout_std) else ""
+        rows.append(
+            f"| {r.cell} | {r.budget:,} | {figures.searcher_name(r.searcher)} | "
+            f"{r.n_trials} | {_num(r.heldout_mean)}{spread} | {_num(r.search_mean)} "
+            f"| {_num(r.random_actions)} | {_num(r.heuristic)} |")
+    return "\n".join(rows) + "\n"
 
 
 def readme_headline(board: Leaderboard, result: dict[str, pd.DataFrame]) -> str:

@@ -66,7 +66,7 @@ def plot_heatmap(board: Leaderboard, summary: pd.DataFrame,
     optimum; "opt" where random search is at the optimum too, "–" where the score
     is undefined). The reference is the optimum where one is known, else an upper
     bound (cells marked "≤"), else the best value any searcher reached there (cells
-    marked "*"). Only the
+    marked "*"); a cell ranked by its held-out return says "(held-out)". Only the
     searchers that ran at that budget are columns; a blank is left where one did not
     run on a cell; tuning cells are marked with a dagger.
     """
@@ -79,6 +79,9 @@ def plot_heatmap(board: Leaderboard, summary: pd.DataFrame,
     tuning = set(board.plan.get("tuning_cells", []))
     ran = board.trials.groupby(["cell", "budget", "searcher"]).size()
     kinds = {cell: kind for (cell, _, _), kind in gaps["reference_kind"].items()}
+    trials = board.trials
+    heldout = set(trials.loc[trials["value_kind"] == "held-out return", "cell"]
+                  ) if "value_kind" in trials else set()
     marks = {"best known": " *", "upper_bound": " ≤"}
     with plt.rc_context(style.RC):
         fig, axes = plt.subplots(
@@ -127,7 +130,8 @@ def plot_heatmap(board: Leaderboard, summary: pd.DataFrame,
             ax.tick_params(length=0)
         axes[0][0].set_yticks(
             range(len(cells)),
-            [c + marks.get(kinds.get(c), "") + (" †" if c in tuning else "")
+            [c + (" (held-out)" if c in heldout else "")
+             + marks.get(kinds.get(c), "") + (" †" if c in tuning else "")
              for c in cells],
         )
         bar = fig.colorbar(image, ax=axes[0].tolist(), fraction=0.04, pad=0.02)
@@ -163,9 +167,8 @@ def plot_profile(board: Leaderboard, summary: pd.DataFrame) -> plt.Figure:
             ax.set_xlim(PROFILE_TAUS[0], PROFILE_TAUS[-1])
             ax.set_ylim(-0.02, 1.02)
             ax.set_xlabel("relative gap to the optimum, τ (1e-6 = reached)")
-            ax.set_title(f"{budget_name(budget)} evaluations per trial: colour = gap "
-                         "of the mean to the optimum; score 0 = random search's "
-                         "mean, 1 = the optimum", fontsize=9, loc="left")
+            ax.set_title(f"{budget_name(budget)} evaluations per trial", fontsize=9,
+                         loc="left")
             ax.legend(loc="lower right", fontsize=8)
         axes[0][0].set_ylabel("share of cells with median gap ≤ τ")
         fig.suptitle("Performance profile: higher and further left is better", y=1.02)

@@ -11,12 +11,18 @@ iterations.csv; nothing here imports a problem or an optimizer. Every trial row 
 A value above a published optimum (``benchmarks.exceeds_optimum``) stops the report:
 it means an evaluator bug. Failed trials stay in the table with ``status=failed``
 and are counted by every summary, never dropped.
+
+A trial's ``value`` is its held-out return where its trials.csv has one
+(``heldout_fitness``, problem=pettingzoo): the search's own best fitness is the best
+of many noisy estimates, biased upwards, and stays beside it as ``search_value``
+(``value_kind`` says which the value is). The job's baselines.csv, where the run
+wrote one, gives random actions and the heuristic on the same held-out seeds.
 """
 
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -25,6 +31,7 @@ import pandas as pd
 
 from pso_decpomdp import benchmarks
 from pso_decpomdp.report.loading import (
+    BASELINES_COLUMNS,
     ITERATIONS_COLUMNS,
     TRIALS_COLUMNS,
     ResultsError,
@@ -41,6 +48,9 @@ ITERATION_TABLE = [
     "budget",
 ]
 PLAN_KEYS = ("identity", "cells", "searchers", "jobs", "excluded", "tuning_cells")
+HELDOUT = "heldout_fitness"
+HELDOUT_KIND, SEARCH_KIND = "held-out return", "search fitness"
+BASELINE_TABLE = ["cell", "searcher", "budget", "trial", "baseline", HELDOUT]
 
 
 @dataclass(frozen=True)
@@ -52,6 +62,10 @@ class Leaderboard:
     iterations: (
         pd.DataFrame
     )  # cell, searcher, budget, trial, n_evaluations, best_so_far, restart
+    # cell, searcher, budget, trial, baseline, heldout_fitness: the baselines on each
+    # held-out trial's seeds (random actions, the heuristic), from baselines.csv
+    baselines: pd.DataFrame = field(
+        default_factory=lambda: pd.DataFrame(columns=BASELINE_TABLE))
 
     @property
     def budgets(self) -> list[int]:
@@ -144,8 +158,9 @@ def check_not_above(trials: pd.DataFrame, path: Path, cell: dict[str, Any]) -> N
     optimum = cell.get("optimum")
     if optimum is None:
         return
+    columns = ["best_fitness", HELDOUT] if HELDOUT in trials else ["best_fitness"]
     for row in trials.itertuples(index=False):
-        value = float(row.best_fitness)
+        value = max(float(getattr(row, c)) for c in columns)
         if np.isfinite(value) and benchmarks.exceeds_optimum(value, optimum):
             kind = "upper bound" if cell.get("optimum_kind") == "upper_bound" else (
                 "published optimum"
@@ -166,7 +181,7 @@ def load_leaderboard(root: Path) -> Leaderboard:
     root = Path(root)
     plan = read_plan(root)
     cells = {c["name"]: c for c in plan["cells"]}
-    trial_frames, iteration_frames = [], []
+    trial_frames, iteration_frames, baseline_frames = [], [], []
     for job in plan["jobs"]:
         directory = root / job["directory"]
         cell = cells.get(job["cell"])
@@ -183,7 +198,9 @@ def load_leaderboard(root: Path) -> Leaderboard:
             )
         ok = trials["status"] == "ok"
         check_not_above(trials[ok], trials_path, cell)
-        values = trials["best_fitness"].to_numpy(np.float64)
+        search = trials["best_fitness"].to_numpy(np.float64)
+        heldout = HELDOUT in trials
+        values = trials[HELDOUT].to_numpy(np.float64) if heldout else search
         gaps = gap_columns(values, cell.get("optimum"))
         trial_frames.append(
             pd.DataFrame(
@@ -199,6 +216,8 @@ def load_leaderboard(root: Path) -> Leaderboard:
                         else ""
                     ),
                     "value": values,
+                    "value_kind": HELDOUT_KIND if heldout else SEARCH_KIND,
+                    "search_value": search,
                     "optimum": np.nan
                     if cell.get("optimum") is None
                     else cell["optimum"],
@@ -214,6 +233,9 @@ def load_leaderboard(root: Path) -> Leaderboard:
                 }
             )
         )
+        if heldout and (directory / "baselines.csv").is_file():
+            baseline_frames.append(
+                job_baselines(directory, job, str(trials["optimizer"].iloc[0])))
         if not ok.any():
             continue  # every trial failed: there are no iterations to read
         iterations = read_table(directory / "iterations.csv", ITERATIONS_COLUMNS)
@@ -239,4 +261,16 @@ def load_leaderboard(root: Path) -> Leaderboard:
         iterations=pd.concat(iteration_frames, ignore_index=True)
         if iteration_frames
         else pd.DataFrame(columns=ITERATION_TABLE),
+        baselines=pd.concat(baseline_frames, ignore_index=True)
+        if baseline_frames
+        else pd.DataFrame(columns=BASELINE_TABLE),
     )
+
+
+def job_baselines(directory: Path, job: dict[str, Any], label: str) -> pd.DataFrame:
+    """The baselines' rows of a job's baselines.csv (not those of the searcher,
+    ``label``), with the job's cell, searcher and budget."""
+    table = read_table(directory / "baselines.csv", BASELINES_COLUMNS)
+    others = table[table["baseline"] != label]
+    return others.assign(cell=job["cell"], searcher=job["searcher"],
+                         budget=int(job["budget"]))[BASELINE_TABLE]

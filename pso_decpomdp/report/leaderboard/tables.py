@@ -10,6 +10,9 @@
   random search, 1 the optimum; NaN where random search already sits at the optimum
   or did not run.
 - ``headline``: per (budget, searcher): cells won, cells at the optimum, mean score.
+- ``heldout_table``: the cells ranked by held-out return (problem=pettingzoo): each
+  searcher's held-out mean beside its biased search estimate and the baselines on
+  the same seeds.
 """
 
 from __future__ import annotations
@@ -227,6 +230,38 @@ def headline(
     return pd.DataFrame(rows).sort_values(
         ["budget", "sole_best_on", "best_on"], ascending=[True, False, False]
     )
+
+
+HELDOUT_COLUMNS = ["cell", "budget", "searcher", "n_trials", "heldout_mean",
+                   "heldout_std", "search_mean", "random_actions", "heuristic"]
+
+
+def heldout_table(trials: pd.DataFrame, baselines: pd.DataFrame) -> pd.DataFrame:
+    """Per (cell, budget, searcher) of the cells whose value is a held-out return:
+    its mean and sample std over finished trials, the search's own estimate (biased
+    upwards: the best of many noisy estimates) and, from ``baselines``, random
+    actions' and the heuristic's mean held-out return on the same trials' seeds (NaN
+    where the run wrote no baselines.csv)."""
+    kind = trials["value_kind"] if "value_kind" in trials else pd.Series(
+        "", index=trials.index)
+    held = trials[(kind == "held-out return") & (trials["status"] == "ok")]
+    keys = ["cell", "budget", "searcher"]
+    rows = []
+    for (cell, budget, searcher), part in held.groupby(keys, sort=False):
+        mine = baselines[(baselines["cell"] == cell) & (baselines["budget"] == budget)
+                         & (baselines["searcher"] == searcher)
+                         & baselines["trial"].isin(part["trial"])]
+        means = mine.groupby("baseline")["heldout_fitness"].mean()
+        values = part["value"].to_numpy(np.float64)
+        rows.append({
+            "cell": cell, "budget": int(budget), "searcher": searcher,
+            "n_trials": values.size, "heldout_mean": values.mean(),
+            "heldout_std": values.std(ddof=1) if values.size > 1 else np.nan,
+            "search_mean": part["search_value"].mean(),
+            "random_actions": means.get("random actions", np.nan),
+            "heuristic": means.get("heuristic", np.nan),
+        })
+    return pd.DataFrame(rows, columns=HELDOUT_COLUMNS)
 
 
 TIME_LIMITS = (1.0, 10.0, 100.0)  # wall seconds per trial of the equal-time view
