@@ -13,6 +13,7 @@ iterations.csv and are left as they are. ``make leaderboard`` draws all of them.
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 import tempfile
 from pathlib import Path
@@ -26,14 +27,16 @@ def board_of_report(report: Path, size: str):
 
     from pso_decpomdp.leaderboard.plan import make_plan, write_plan
     from pso_decpomdp.leaderboard.study import load_study, parse_size, study_path
-    from pso_decpomdp.report.leaderboard.results import Leaderboard, read_plan
+    from pso_decpomdp.report.leaderboard.results import Leaderboard
 
-    trials = pd.read_csv(report / "results.csv", keep_default_na=False,
-                         na_values=[""])
+    trials = pd.read_csv(report / "results.csv", dtype={"error": str})
     trials["error"] = trials["error"].fillna("")
     with tempfile.TemporaryDirectory() as scratch:
-        write_plan(make_plan(load_study(study_path(parse_size(size)))), Path(scratch))
-        plan = read_plan(Path(scratch))
+        # the plan as make leaderboard writes it (our own file: its infinite
+        # horizons may stay Infinity)
+        path = write_plan(make_plan(load_study(study_path(parse_size(size)))),
+                          Path(scratch))
+        plan = json.loads(path.read_text())
     cells, searchers = set(trials["cell"]), set(trials["searcher"])
     plan["cells"] = [c for c in plan["cells"] if c["name"] in cells]
     plan["searchers"] = {k: v for k, v in plan["searchers"].items() if k in searchers}

@@ -391,6 +391,10 @@ def write_leaderboard(
     parts.append(f"![Gap of the mean to the optimum per cell and searcher at the "
                  f"largest budget (colour, log scale); each square: the gap and the "
                  f"normalized score]({HEATMAP}.png)\n")
+    others = [b for b in board.budgets if b != max(board.budgets)]
+    if others:
+        parts.append("The heat maps at the other budgets: " + ", ".join(
+            f"[{b:,}]({HEATMAP}_{b}.png)" for b in others) + ".\n")
     n_goal = len(goal_cells(board))
     parts += ["## The goal: the optimum on every finite cell\n",
               goal_markdown(result["goal"], result["goal_counts"], n_goal),

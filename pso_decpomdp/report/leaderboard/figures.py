@@ -67,15 +67,17 @@ def plot_heatmap(board: Leaderboard, summary: pd.DataFrame,
     is undefined). The reference is the optimum where one is known, else an upper
     bound (cells marked "≤"), else the best value any searcher reached there (cells
     marked "*"); a cell ranked by its held-out return says "(held-out)". Only the
-    searchers that ran at that budget are columns; a blank is left where one did not
-    run on a cell; tuning cells are marked with a dagger.
+    searchers and cells that ran at that budget are shown; a blank is left where a
+    searcher did not run on a cell; tuning cells are marked with a dagger.
     """
     gaps = reference_gaps(summary).set_index(["cell", "budget", "searcher"])
     scores = summary
     budget = max(board.budgets) if budget is None else budget
-    cells, budgets = board.cells, [budget]
-    at_budget = set(board.trials.loc[board.trials["budget"] == budget, "searcher"])
-    searchers = [s for s in board.searchers if s in at_budget]
+    budgets = [budget]
+    ran_here = board.trials[board.trials["budget"] == budget]
+    # only the cells and searchers that ran at this budget: no empty rows
+    cells = [c for c in board.cells if c in set(ran_here["cell"])]
+    searchers = [s for s in board.searchers if s in set(ran_here["searcher"])]
     tuning = set(board.plan.get("tuning_cells", []))
     ran = board.trials.groupby(["cell", "budget", "searcher"]).size()
     kinds = {cell: kind for (cell, _, _), kind in gaps["reference_kind"].items()}
@@ -123,9 +125,9 @@ def plot_heatmap(board: Leaderboard, summary: pd.DataFrame,
             ax.set_xticks(range(len(searchers)),
                           [searcher_name(s) for s in searchers], rotation=35,
                           ha="right")
-            ax.set_title(f"{budget_name(budget)} evaluations per trial: colour = gap "
-                         "of the mean to the optimum; score 0 = random search's "
-                         "mean, 1 = the optimum", fontsize=9, loc="left")
+            ax.set_title(f"{budget_name(budget)} evaluations per trial\ncolour: gap of "
+                         "the mean to the optimum; score: 0 = random search's mean, "
+                         "1 = the optimum", fontsize=9, loc="left")
             ax.grid(False)
             ax.tick_params(length=0)
         axes[0][0].set_yticks(
@@ -151,7 +153,8 @@ def plot_profile(board: Leaderboard, summary: pd.DataFrame) -> plt.Figure:
     searchers, budgets = board.searchers, board.budgets
     colours = searcher_colours(searchers)
     with plt.rc_context(style.RC):
-        fig, axes = plt.subplots(1, len(budgets), figsize=(style.WIDTH * 1.5, 3.8),
+        # one panel of 3.4 in per budget; each panel's legend below it
+        fig, axes = plt.subplots(1, len(budgets), figsize=(3.4 * len(budgets), 3.4),
                                  sharey=True, squeeze=False)
         for ax, budget in zip(axes[0], budgets):
             part = summary[(summary["budget"] == budget) & summary["optimum"].notna()]
@@ -166,12 +169,16 @@ def plot_profile(board: Leaderboard, summary: pd.DataFrame) -> plt.Figure:
             ax.set_xscale("log")
             ax.set_xlim(PROFILE_TAUS[0], PROFILE_TAUS[-1])
             ax.set_ylim(-0.02, 1.02)
-            ax.set_xlabel("relative gap to the optimum, τ (1e-6 = reached)")
             ax.set_title(f"{budget_name(budget)} evaluations per trial", fontsize=9,
                          loc="left")
-            ax.legend(loc="lower right", fontsize=8)
+            ax.set_xlabel("τ, relative gap to the optimum (1e-6 = reached)",
+                          fontsize=8)
+            ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.2), fontsize=7.5,
+                      frameon=False)
         axes[0][0].set_ylabel("share of cells with median gap ≤ τ")
-        fig.suptitle("Performance profile: higher and further left is better", y=1.02)
+        fig.suptitle("Performance profile: share of cells whose median trial is "
+                     "within τ of the optimum (higher and further left is better)",
+                     y=1.04, fontsize=10)
     return fig
 
 
