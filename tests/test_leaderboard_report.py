@@ -407,3 +407,18 @@ def test_a_heldout_return_above_the_bound_stops_the_report(tmp_path):
     _heldout_cell(root, "pso", [3.0], None)
     with pytest.raises(ResultsError, match="trial 0 reached 3, above the published"):
         load_leaderboard(root)
+
+
+def test_a_plan_with_an_infinite_horizon_cell_loads(tmp_path):
+    # write_plan writes problem.horizon=inf as JSON's Infinity; NaN stays refused,
+    # and so does an infinite optimum
+    root = write_study(tmp_path, {("c", "pso"): [1.0], ("c", "random"): [0.5]})
+    plan = json.loads((root / "plan.json").read_text())
+    plan["cells"][0]["horizon"] = float("inf")
+    (root / "plan.json").write_text(json.dumps(plan))
+    assert load_leaderboard(root).plan["cells"][0]["horizon"] == float("inf")
+    for bad, message in (("NaN", "NaN is not a number"), ("Infinity", "optimum must")):
+        plan["cells"][0]["optimum"] = "BAD"
+        (root / "plan.json").write_text(json.dumps(plan).replace('"BAD"', bad))
+        with pytest.raises(ResultsError, match=message):
+            load_leaderboard(root)

@@ -22,6 +22,7 @@ wrote one, gives random actions and the heuristic on the same held-out seeds.
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -102,6 +103,8 @@ def read_plan(root: Path) -> dict[str, Any]:
 
 
 def _no_constant(name: str):
+    if name == "Infinity":  # a cell's horizon: problem.horizon=inf (write_plan)
+        return math.inf
     raise ValueError(f"{name} is not a number a plan holds")
 
 
@@ -115,7 +118,8 @@ def _check_plan(plan: dict, path: Path) -> None:
             raise ResultsError(f"{path}: a cell without a name: {cell!r:.60}")
         optimum = cell.get("optimum")
         if optimum is not None and (isinstance(optimum, bool)
-                                    or not isinstance(optimum, (int, float))):
+                                    or not isinstance(optimum, (int, float))
+                                    or not math.isfinite(optimum)):
             raise ResultsError(
                 f"{path}: cell {cell['name']}: optimum must be a number or null, got "
                 f"{optimum!r:.40}"
