@@ -1,6 +1,6 @@
 """The lines that lead a run's summary where the problem scores each trial's best
 policy on held-out episodes (problem=pettingzoo): the held-out return, beside
-random actions and the hand-written heuristic on the very same seeds.
+random actions, no-op and the hand-written heuristic on the very same seeds.
 
 The search's own best fitness is the maximum of thousands of noisy estimates (a few
 episodes each), so it is biased upwards; the held-out return, on fresh episodes the
@@ -25,7 +25,7 @@ def heldout_returns(results) -> np.ndarray:
 
 def baseline_table(problem, results, seed: int, searcher: str) -> pd.DataFrame | None:
     """baselines.csv of a run: every finished trial's held-out return under the
-    searcher's best policy, random actions and (simple_spread) the heuristic, each on
+    searcher's best policy, random actions, no-op and the task's heuristic, each on
     the trial's own held-out seeds; None for problems without held-out episodes."""
     ok = [r for r in results if r.status == "ok" and HELDOUT in r.scores]
     if not ok or not hasattr(problem, "heldout_seeds"):
