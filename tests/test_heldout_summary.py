@@ -35,7 +35,8 @@ def test_a_pettingzoo_run_leads_with_the_heldout_return_and_baselines(
                         "biased upwards) of 2 of 2 trials:")
     # The same numbers in baselines.csv, which the leaderboard reads beside trials.csv
     table = pd.read_csv(tmp_path / "baselines.csv")
-    assert sorted(table.seed) == ["0/0"] * 3 + ["0/1"] * 3  # each trial's own
+    policies = table.baseline.nunique()  # pso, random actions, no-op, heuristic
+    assert sorted(table.seed) == ["0/0"] * policies + ["0/1"] * policies  # own seeds
     assert table[table.baseline == "pso"].heldout_fitness.tolist() == heldout.tolist()
     mean = table[table.baseline == "heuristic"].heldout_fitness.mean()
     assert lines[1].endswith(f", heuristic {mean:.4g}") and mean == heuristic
