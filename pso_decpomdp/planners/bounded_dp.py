@@ -43,6 +43,7 @@ Two agents (docs/long-horizons.md).
 
 from __future__ import annotations
 
+import logging
 import math
 from dataclasses import dataclass, field, replace
 from functools import cached_property
@@ -54,7 +55,9 @@ from pso_decpomdp.dpomdp.evaluation.layered import LayeredEvaluator
 from pso_decpomdp.dpomdp.model import TabularDecPOMDP
 from pso_decpomdp.optimizers.base import FLOAT, check_positive, keep_best
 from pso_decpomdp.planners.base import Planner
+from pso_decpomdp.planners.layered_jesp import alternate
 from pso_decpomdp.planners.node_sweeps import layer_values, sweep
+from pso_decpomdp.planners.segments import best_split, concatenate
 from pso_decpomdp.policies.base import WEIGHTS
 from pso_decpomdp.policies.layered import LayeredPolicy, layers_for
 
@@ -63,6 +66,8 @@ ALTERNATIONS = 50  # rounds of alternating maximization at most (it stops when s
 CHUNK = 1 << 22  # floats of one exact-assignment chunk
 ROLLOUTS = 4  # sampled runs per belief point wanted, per heuristic
 DISTINCT = 1e-3  # beliefs closer than this (L1) count as one point
+
+log = logging.getLogger("pso_decpomdp")
 
 
 @dataclass(frozen=True)
@@ -171,6 +176,8 @@ class BoundedDP(Planner):
     alternation_starts: int = 4
     sweeps: int = 10
     periods: int = 3
+    segments: int = 5
+    best_response_cells: int = 10_000_000
 
     searches = WEIGHTS  # the layered controller's entries (policy=layered)
     display_name = "bounded DP"
@@ -187,7 +194,7 @@ class BoundedDP(Planner):
         for name in ("max_trees", "points_per_tree", "exact_assignments",
                      "alternation_starts"):
             check_positive(name, getattr(self, name), integer=True)
-        for name in ("sweeps", "periods"):
+        for name in ("sweeps", "periods", "segments", "best_response_cells"):
             value = getattr(self, name)
             if not isinstance(value, int) or value < 0:
                 raise ValueError(f"{name} must be an integer >= 0, got {value!r}")
@@ -234,7 +241,8 @@ class BoundedDP(Planner):
 
     def memory_estimate(self, n_params: int) -> float:
         """One layer's point backup (w tables of every belief point, the exact
-        enumeration's chunk), the layers' values and the rollouts' beliefs."""
+        enumeration's chunk), the layers' values, the rollouts' beliefs and, at a
+        finite h, a best response's largest belief expansion (with its copies)."""
         m, width = self.model, self.max_trees
         layers = self.policy.layers
         points = width * self.points_per_tree
@@ -242,7 +250,8 @@ class BoundedDP(Planner):
         backup = points * a * (s * jo + jo * width**2) + 4 * CHUNK
         kept = layers * width**2 * s + width**2 * s * (jo + 2)
         beliefs = len(self.heuristics) * points * layers * s
-        return FLOAT * (backup + kept + beliefs + 4 * n_params)
+        responses = 3 * self.best_response_cells if self.finite else 0
+        return FLOAT * (backup + kept + beliefs + responses + 4 * n_params)
 
     # -- ask / tell ------------------------------------------------------------------
     def init(self, n_params: int, rng: np.random.Generator) -> BoundedDPState:
@@ -250,25 +259,65 @@ class BoundedDP(Planner):
         return BoundedDPState(np.zeros(n_params), -np.inf, 0)
 
     def ask(self, state: BoundedDPState, rng: np.random.Generator):
-        """One DP run's controller, (1, n_params): the DP over all L layers, or over
-        1..``periods`` steps repeated (a periodic controller), whichever closed
-        controller is worth most, then improved by the node sweeps."""
+        """One DP run's controller, (1, n_params): the DP over all L layers, over
+        1..``periods`` steps repeated (a periodic controller), or the best
+        concatenation of DPs over 1..``segments`` steps (finite h), whichever
+        closed controller is worth most, then improved by the node sweeps and the
+        exact best responses."""
         incumbent = None if state.iteration == 0 else state.best_position
         n_layers = self.policy.layers
-        found = [self.controller(rng, incumbent, n_layers, self.evaluator)]
+        plans = {n_layers: self.plan_arrays(rng, incumbent, n_layers, self.evaluator)}
+        found = [plans[n_layers]]
         for period in range(1, min(self.periods, n_layers - 1) + 1):
             for ev in self.period_evaluators:
-                found.append(self.controller(rng, incumbent, period, ev))
+                planned = self.plan_arrays(rng, incumbent, period, ev)
+                if ev is self.evaluator:  # the segments' plans too
+                    plans[period] = planned
+                found.append(repeated(planned, n_layers))
+        if self.finite and self.segments:
+            found.append(self.segmented(rng, incumbent, plans))
         params = np.stack([self.policy.encode(*c) for c in found])
         ev = self.evaluator
         actions, moves = found[int(np.argmax(ev.values(*self.policy.decode(params))))]
         for _ in range(self.sweeps):
             if not sweep(ev, actions, moves):
                 break
+        actions, moves = self.polish(ev, actions, moves)
         planned = float(layer_values(ev, actions, moves)[0][0] @ self.model.start)
         return self.policy.encode(actions, moves)[None], replace(
             state, planned_value=planned
         )
+
+    @property
+    def finite(self) -> bool:
+        return not math.isinf(self.horizon)
+
+    def polish(self, ev: LayeredEvaluator, actions, moves):
+        """The controller after exact alternating best responses (finite h; it
+        never loses value), or as it is where they are off or refused."""
+        if not (self.finite and self.best_response_cells):
+            return actions, moves
+        done = alternate(ev, actions, moves, self.best_response_cells)
+        if done.too_large:
+            log.info("bounded_dp: a best response at %d steps needs more than "
+                     "best_response_cells (%d) belief entries; skipped",
+                     ev.horizon, self.best_response_cells)
+        return done.actions, done.moves
+
+    def segmented(self, rng: np.random.Generator, incumbent, plans: dict):
+        """(actions, moves) of the best concatenation (segments.py) of the DP over
+        p = 1..``segments`` steps from the start (``plans``: those planned already,
+        steps -> (actions, moves)), each plan polished first."""
+        polished, values = {}, {}
+        for p in range(1, min(self.segments, self.policy.layers) + 1):
+            if p not in plans:
+                plans[p] = self.plan_arrays(rng, incumbent, p, self.evaluator)
+            ev = LayeredEvaluator(self.model, p, self.discount)
+            polished[p] = self.polish(ev, *plans[p])
+            values[p] = float(ev.values(*[[x[None] for x in part]
+                                          for part in polished[p]])[0])
+        return concatenate(polished, best_split(values, self.policy.layers,
+                                                self.discount))
 
     @cached_property
     def period_evaluators(self) -> list[LayeredEvaluator]:
@@ -281,15 +330,13 @@ class BoundedDP(Planner):
             out.append(LayeredEvaluator(self.model, self.horizon, 1.0))
         return out
 
-    def controller(self, rng: np.random.Generator, incumbent, period: int,
-                   ev: LayeredEvaluator):
-        """(actions, moves) of the L layers: the kept trees of a DP over ``period``
-        steps with ``ev``'s backups, repeated when shorter than L (a leaf's moves go
-        to the root)."""
-        layers = self.plan(rng, incumbent, period, ev)
-        repeat = np.arange(self.policy.layers) % period
-        actions = [np.stack([x.actions[i] for x in layers])[repeat] for i in range(2)]
-        moves = [np.stack([x.moves[i] for x in layers])[repeat] for i in range(2)]
+    def plan_arrays(self, rng: np.random.Generator, incumbent, steps: int,
+                    ev: LayeredEvaluator):
+        """(actions (steps, M), moves (steps, M, O_i)) per agent: the kept trees of a
+        DP over ``steps`` steps with ``ev``'s backups."""
+        layers = self.plan(rng, incumbent, steps, ev)
+        actions = [np.stack([x.actions[i] for x in layers]) for i in range(2)]
+        moves = [np.stack([x.moves[i] for x in layers]) for i in range(2)]
         return actions, moves
 
     def tell(self, state: BoundedDPState, candidates: np.ndarray, fitness: np.ndarray):
@@ -437,6 +484,13 @@ class BoundedDP(Planner):
                 for i in range(2):
                     nodes[i] = moves[i][0, t, nodes[i], obs[:, i]]
         return out.reshape(n_layers, 3 * count, m.n_states)
+
+
+def repeated(plan: tuple[list, list], n_layers: int) -> tuple[list, list]:
+    """A plan's layers repeated over ``n_layers`` layers (a leaf's moves go to the
+    root): a periodic controller."""
+    repeat = np.arange(n_layers) % plan[0][0].shape[0]
+    return [a[repeat] for a in plan[0]], [mv[repeat] for mv in plan[1]]
 
 
 def sample_rows(probabilities: np.ndarray, rng: np.random.Generator) -> np.ndarray:
