@@ -103,7 +103,7 @@ class _StoppedInAKernel(PaperTiger):
 
     def evaluate(self, policy, params, rng):
         try:
-            signals._interrupt(signal.SIGTERM, None)
+            signals.interrupt(signal.SIGTERM, None)
         except KeyboardInterrupt as err:
             raise SystemError("<numba kernel> returned a result with an exception "
                               "set") from err

@@ -118,6 +118,15 @@ def _hydra_main(cfg: DictConfig) -> float:
     return _run_job(cfg)
 
 
+def _register_slurm_launcher() -> None:
+    """Hydra's plugin scan misses an editable install's hydra_plugins module."""
+    from hydra.core.plugins import Plugins
+
+    from hydra_plugins.decpomdp_pso_launcher import SlurmLauncher
+
+    Plugins.instance().register(SlurmLauncher)
+
+
 def main() -> None:
     """Run the Hydra app (the console script is ``pso_decpomdp.experiment.entry.main``).
 
@@ -133,6 +142,8 @@ def main() -> None:
     global started
     started = False
     register_schemas(registry.chosen(sys.argv[1:]))
+    if any(arg.lstrip("+").startswith("hydra/launcher=slurm") for arg in sys.argv[1:]):
+        _register_slurm_launcher()
     launched = jobs.Jobs()
     signals.set_forwarder(launched.forward)
     finished = False

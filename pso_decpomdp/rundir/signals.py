@@ -31,7 +31,9 @@ _armed = [True]  # False: record only (a launcher's worker between jobs)
 _forwarder: list[Callable[[int], bool]] = []  # returns True if it passed the signal on
 
 
-def _interrupt(signum, frame) -> None:
+def interrupt(signum, frame=None) -> None:
+    """The handler: record the signal and, unless held back, raise KeyboardInterrupt
+    (other handlers call it too, e.g. the SLURM launcher's USR2)."""
     _received.append(signum)
     if _deferring[0] or not _armed[0]:
         return
@@ -44,7 +46,7 @@ def install() -> None:
     """Make SIGTERM, SIGINT and SIGHUP raise KeyboardInterrupt (main thread only)."""
     try:
         for signum in _HANDLED:
-            signal.signal(signum, _interrupt)
+            signal.signal(signum, interrupt)
     except ValueError:  # not the main thread (e.g. a launcher's worker): leave them
         pass
 
