@@ -2,7 +2,8 @@
 
 With ``GATE_AFTER=<n>`` in the environment, the evaluation after the first n waits
 until the process is killed; without it, GatedTiger is PaperTiger. A run with
-``iterations=k`` and ``n_jobs=1`` thus finishes exactly n / k trials, then hangs.
+``iterations=k`` and ``n_jobs=1`` thus finishes exactly n / k trials, then hangs. A
+SLURM job that was requeued (``SLURM_RESTART_COUNT`` set) is not gated: it finishes.
 """
 
 import os
@@ -18,7 +19,7 @@ _calls = [0]
 class GatedTiger(PaperTiger):
     def evaluate(self, policy, params, rng):
         gate = os.environ.get("GATE_AFTER")
-        if gate is not None:
+        if gate is not None and not os.environ.get("SLURM_RESTART_COUNT"):
             _calls[0] += 1
             while _calls[0] > int(gate):
                 time.sleep(0.01)  # interruptible: a signal's handler runs here

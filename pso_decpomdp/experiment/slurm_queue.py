@@ -8,8 +8,10 @@ polls ``squeue`` (is the job still queued or running?) and ``sacct`` (how did it
 end?) and gives every job one ``Outcome``:
 
 - ``done``: the job wrote its result (submitit's result file);
-- ``failed``: it left the queue without one (its SLURM state says why; with no
-  accounting, after ``grace`` seconds out of the queue, as ``lost``);
+- ``failed``: it left the queue without one (its SLURM state says why; after
+  ``grace`` seconds out of the queue without a state: never started if sacct
+  answers, which keeps no record of an array task cancelled while pending, else
+  lost);
 - ``requeued``: it reported itself stopped but SLURM holds it again (``scontrol
   requeue``, preemption): it resumes on its own, nobody need wait for it.
 
@@ -51,7 +53,7 @@ class Queue:
 
 def _run(command: list[str]) -> str | None:
     try:
-        done = subprocess.run(command, capture_output=True, text=True, timeout=60)
+        done = subprocess.run(command, capture_output=True, text=True, timeout=20)
     except (OSError, subprocess.TimeoutExpired):
         return None
     return done.stdout if done.returncode == 0 else None
@@ -123,13 +125,17 @@ def wait_for_jobs(
             gone_since.setdefault(job_id, now)
             # A result file can land a moment after the job leaves the queue.
             if now - gone_since[job_id] >= (min(grace, 15.0) if ended else grace):
-                outcomes[job_id] = Outcome("failed", ended or "LOST")
+                # sacct keeps no record of an array task cancelled while pending.
+                unknown = "NEVER_STARTED" if queue.ended is not None else "LOST"
+                outcomes[job_id] = Outcome("failed", ended or unknown)
         if len(outcomes) < len(job_ids):
             sleep(poll)
 
 
 def describe(outcome: Outcome) -> str:
     """Why a failed job has no result, in words."""
+    if outcome.state == "NEVER_STARTED":
+        return "left the queue before it started (cancelled?), without a result"
     if outcome.state == "LOST":
         return ("left the queue without a result (no accounting to say why: killed, "
                 "out of memory or cancelled)")
