@@ -11,6 +11,17 @@ cmd=${1:?usage: $0 start|stop DIR}
 dir=$(realpath -m "${2:?usage: $0 start|stop DIR}")
 
 stop() {
+    # End this cluster's jobs first: a job step outlives a stopped slurmd.
+    if [[ -f $dir/slurmctld.pid && -f $dir/slurm.conf ]]; then
+        export SLURM_CONF=$dir/slurm.conf
+        jobs=$(timeout 10 squeue -h -o %A 2>/dev/null || true)
+        if [[ -n $jobs ]]; then
+            timeout 10 scancel $jobs 2>/dev/null || true
+            for _ in $(seq 60); do
+                [[ -z $(timeout 10 squeue -h -o %A 2>/dev/null) ]] && break; sleep 0.5
+            done
+        fi
+    fi
     for name in slurmd slurmctld slurmdbd mariadbd munged; do
         [[ -f $dir/$name.pid ]] || continue
         pid=$(cat "$dir/$name.pid")

@@ -13,7 +13,6 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
-
 from conftest import CLI, REPO
 
 pytestmark = [pytest.mark.slow, pytest.mark.timeout(1800)]
@@ -33,7 +32,7 @@ def _install() -> str | None:
         return None
     if os.geteuid() != 0 or not shutil.which("apt-get"):
         return "not root or no apt-get"
-    done = subprocess.run(["apt-get", "install", "-y", "-q", *PACKAGES],
+    done = subprocess.run(["apt-get", "install", "-y", "-q", *PACKAGES], check=False,
                           capture_output=True, text=True, timeout=900,
                           env={**os.environ, "DEBIAN_FRONTEND": "noninteractive"})
     return None if done.returncode == 0 else done.stderr.strip().splitlines()[-1:]
@@ -55,14 +54,15 @@ def cluster(base):
         pytest.skip(f"no SLURM cluster: cannot install {' '.join(PACKAGES)} ({why})")
     directory = base / "cluster"
     started = subprocess.run(["bash", str(SCRIPT), "start", str(directory)],
-                             capture_output=True, text=True, timeout=300)
+                             check=False, capture_output=True, text=True, timeout=300)
     try:
         if started.returncode != 0:
             pytest.skip(f"no SLURM cluster: {started.stderr.strip()[-200:]}")
         yield {**os.environ, "SLURM_CONF": str(directory / "slurm.conf"),
                "PYTHONPATH": str(REPO / "tests"), "HYDRA_FULL_ERROR": "0"}
     finally:
-        subprocess.run(["bash", str(SCRIPT), "stop", str(directory)], timeout=120)
+        subprocess.run(["bash", str(SCRIPT), "stop", str(directory)], check=False,
+                       timeout=120)
 
 
 @pytest.fixture
@@ -108,9 +108,12 @@ def _stored_trials(job_dir: Path) -> int:
 
 
 def _array_task(sweep: Path, job: int) -> str:
-    """The SLURM id of a sweep's job (``<array>_<job>``), from submitit's folder."""
+    """The SLURM id of a sweep's job (``<array>_<job>``, or the job id of a sweep of
+    one job: submitit submits no array then), from submitit's folder."""
     def find():
-        found = [p.name for p in (sweep / ".submitit").glob(f"*_{job}")]
+        folders = [p for p in (sweep / ".submitit").glob("*") if p.is_dir()]
+        found = [p.name for p in folders if p.name.endswith(f"_{job}")] or [
+            p.name for p in folders if (p / f"{p.name}_submitted.pkl").exists()]
         return found[0] if found else None
     return _until(find, 120, f"job {job} to be submitted")
 
@@ -146,17 +149,19 @@ def _sweep_rows(sweep: Path) -> pd.DataFrame:
 def test_a_sweep_with_a_killed_and_a_cancelled_job_ends_with_one_line_each(
         cluster, sweep, launched):
     # One job at a time: job 0 finishes, job 1 waits after 3 trials, job 2 is queued.
-    process = _start(cluster, sweep, launched, f"problem._target_={TIGER},{GATED},{TIGER}",
+    process = _start(cluster, sweep, launched,
+                     f"problem._target_={TIGER},{GATED},{TIGER}",
                      "hydra.launcher.array_parallelism=1", extra_env=GATE)
     _until(lambda: _stored_trials(sweep / "1") == 3, 300, "job 1's 3 trials")
     _slurm(cluster, "scancel", _array_task(sweep, 2))  # before it started
     _kill_hard(cluster, _array_task(sweep, 1))
     killed = time.monotonic()
-    status, out, err = _end(process)
+    status, _, err = _end(process)
     assert time.monotonic() - killed < 120, "the wait after the kill is bounded"
     assert status == 1, err
     assert "Traceback" not in err and "UncompletedJobError" not in err
-    lines = [line for line in err.splitlines() if "without a result" in line]
+    lines = [line for line in err.splitlines()
+             if line.startswith("decpomdp-pso: error: job ")]
     assert len(lines) == 2, err
     assert "job 1 (SLURM" in lines[0] and "ended FAILED" in lines[0]
     assert "job 2 (SLURM" in lines[1] and "before it started" in lines[1]
@@ -178,7 +183,7 @@ def test_a_requeued_job_is_named_and_refreshes_sweep_csv_when_it_ends(
     _until(lambda: _stored_trials(sweep / "1") == 3, 300, "job 1's 3 trials")
     task = _array_task(sweep, 1)
     _slurm(cluster, "scontrol", "requeue", task)
-    status, out, err = _end(process)
+    status, _, err = _end(process)
     assert status == 130, err
     assert f"job 1 (SLURM {task}) requeued by SLURM" in err
     assert f"decpomdp-pso-report sweep {sweep}" in err
@@ -193,27 +198,29 @@ def test_a_requeued_job_is_named_and_refreshes_sweep_csv_when_it_ends(
 
 def test_preemption_usr2_records_the_trial_as_interrupted_and_requeues(
         cluster, sweep, launched):
-    process = _start(cluster, sweep, launched, f"problem._target_={GATED}", extra_env=GATE)
+    process = _start(cluster, sweep, launched, f"problem._target_={GATED}",
+                     extra_env=GATE)
     _until(lambda: _stored_trials(sweep / "0") == 3, 300, "job 0's 3 trials")
     task = _array_task(sweep, 0)
     _slurm(cluster, "scancel", "--signal=USR2", task)
-    status, out, err = _end(process)
+    status, _, err = _end(process)
     try:
         assert status == 130, err
         assert "requeued by SLURM" in err and "Traceback" not in err
         trials = pd.read_csv(sweep / "0" / "trials.csv", keep_default_na=False)
         assert list(trials.status) == ["ok"] * 3
     finally:
-        subprocess.run(["scancel", task], env=cluster, timeout=60)
+        subprocess.run(["scancel", task], env=cluster, check=False, timeout=60)
 
 
-def test_the_time_limit_warning_inside_a_trial_is_an_interruption(cluster, sweep, launched):
+def test_the_time_limit_warning_inside_a_trial_is_an_interruption(
+        cluster, sweep, launched):
     """submitit's USR2, 30 s before a 1-minute limit: before, the trial was failed
     with "Job not requeued because: timed-out too many times"."""
     process = _start(cluster, sweep, launched, f"problem._target_={GATED}",
                      "hydra.launcher.timeout_min=1", "hydra.launcher.signal_delay_s=30",
                      extra_env=GATE)
-    status, out, err = _end(process, timeout=300)
+    status, _, err = _end(process, timeout=300)
     assert status == 130, err
     assert "interrupted" in err and "Traceback" not in err
     trials = pd.read_csv(sweep / "0" / "trials.csv", keep_default_na=False)

@@ -41,10 +41,12 @@ def test_a_job_killed_without_a_result_is_failed_with_its_state():
          Queue({}, {"7_0": "COMPLETED", "7_1": "OUT_OF_MEMORY"})],
         results={"7_0"})
     outcomes = cluster.wait(["7_0", "7_1"], grace=60, poll=2)
-    assert outcomes == {"7_0": Outcome("done"), "7_1": Outcome("failed", "OUT_OF_MEMORY")}
+    assert outcomes == {"7_0": Outcome("done"),
+                        "7_1": Outcome("failed", "OUT_OF_MEMORY")}
     assert cluster.now <= 20  # a known end state is waited on 15 s at most
     assert not cluster.warnings
-    assert slurm_queue.describe(outcomes["7_1"]) == "ended OUT_OF_MEMORY without a result"
+    assert (slurm_queue.describe(outcomes["7_1"])
+            == "ended OUT_OF_MEMORY without a result")
 
 
 def test_a_job_cancelled_before_it_started_is_failed():

@@ -20,8 +20,9 @@ import os
 import shlex
 import signal
 import sys
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any
 
 from hydra.core.hydra_config import HydraConfig
 from hydra.core.singleton import Singleton
@@ -61,11 +62,25 @@ def _refresh_sweep_table(sweep_dir: Path, job_num: int) -> None:
     from pso_decpomdp.report.loading import ResultsError
     from pso_decpomdp.report.sweep import write_sweep_csv
 
-    (sweep_dir / callbacks.STATUS_DIR / f"{job_num}.json").unlink(missing_ok=True)
+    status_dir = sweep_dir / callbacks.STATUS_DIR  # its launcher has gone: no reader
+    (status_dir / f"{job_num}.json").unlink(missing_ok=True)
+    try:
+        status_dir.rmdir()
+    except OSError:  # another job's report, or none at all
+        pass
     try:
         print(f"sweep table: {write_sweep_csv(sweep_dir, warn=False)}", flush=True)
     except ResultsError as err:  # e.g. the leaderboard's named job directories
         print(f"no sweep table: {err}", flush=True)
+
+
+def _reported(sweep_dir: Path, num: int) -> int | None:
+    """The status a job reported under the sweep directory, if it did."""
+    path = sweep_dir / callbacks.STATUS_DIR / f"{num}.json"
+    try:
+        return json.loads(path.read_bytes()).get("status")
+    except (OSError, ValueError):
+        return None
 
 
 class SlurmLauncher(submitit_launcher.SlurmLauncher):
@@ -118,7 +133,7 @@ class SlurmLauncher(submitit_launcher.SlurmLauncher):
         outcomes = slurm_queue.wait_for_jobs(
             list(by_id),
             has_result=lambda i: by_id[i][1].paths.result_pickle.exists(),
-            stopped=lambda i: self._reported(sweep_dir, by_id[i][0]) == jobs.INTERRUPTED,
+            stopped=lambda i: _reported(sweep_dir, by_id[i][0]) == jobs.INTERRUPTED,
             warn=lambda text: print(f"decpomdp-pso: warning: {text}", file=sys.stderr))
         returns, requeued = [], []
         for job_id, (num, job) in by_id.items():
@@ -133,24 +148,19 @@ class SlurmLauncher(submitit_launcher.SlurmLauncher):
                 self._record_failure(sweep_dir, num, overrides, job, job_id, outcome)
             returns.append(JobReturn(overrides=overrides, status=JobStatus.COMPLETED,
                                      _return_value=float("nan")))
-        array = submitted[0].job_id.split("_")[0]
-        folder = self.params["submitit_folder"].replace("%j", f"{array}_<k>")
-        print(f"decpomdp-pso: each SLURM job's log (its summary): {folder}/"
-              f"{array}_<k>_0_log.out for job k", file=sys.stderr)
+        first = submitted[0]
+        where = str(first.paths.stdout)
+        if len(submitted) > 1:  # <array>_<k>/<array>_<k>_0_log.out
+            where = where.replace(first.job_id, f"{first.job_id.split('_')[0]}_<k>")
+            where += " for job k"
+        print(f"decpomdp-pso: each SLURM job's log (its summary): {where}",
+              file=sys.stderr)
         if requeued:
             print(f"decpomdp-pso: {', '.join(requeued)} requeued by SLURM: "
                   "each resumes on its own and rewrites sweep.csv when it ends; "
                   f"then: decpomdp-pso-report sweep {shlex.quote(str(sweep_dir))}",
                   file=sys.stderr)
         return returns
-
-    @staticmethod
-    def _reported(sweep_dir: Path, num: int) -> int | None:
-        path = sweep_dir / callbacks.STATUS_DIR / f"{num}.json"
-        try:
-            return json.loads(path.read_bytes()).get("status")
-        except (OSError, ValueError):
-            return None
 
     def _result(self, job: Any, num: int, overrides: list[str],
                 sweep_dir: Path) -> JobReturn:
@@ -169,9 +179,11 @@ class SlurmLauncher(submitit_launcher.SlurmLauncher):
     def _record_failure(self, sweep_dir: Path, num: int, overrides: list[str],
                         job: Any, job_id: str, outcome: slurm_queue.Outcome) -> None:
         why = slurm_queue.describe(outcome)
-        print(f"decpomdp-pso: error: job {num} (SLURM {job_id}) {why}; its finished "
-              f"trials are kept and the same command resumes it (log: "
-              f"{job.paths.stdout})", file=sys.stderr)
+        then = ("the same command runs it" if outcome.state == "NEVER_STARTED" else
+                "its finished trials are kept and the same command resumes it "
+                f"(log: {job.paths.stdout})")
+        print(f"decpomdp-pso: error: job {num} (SLURM {job_id}) {why}; {then}",
+              file=sys.stderr)
         self._record(sweep_dir, num, overrides, f"SLURM job {job_id} {why}")
 
     def _record(self, sweep_dir: Path, num: int, overrides: list[str],

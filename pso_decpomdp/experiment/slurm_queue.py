@@ -32,8 +32,8 @@ ALIVE = {"PENDING", "CONFIGURING", "RUNNING", "COMPLETING", "REQUEUED",
          "SIGNALING", "PREEMPTED"}
 HELD_AGAIN = {"PENDING", "REQUEUED", "REQUEUE_FED", "REQUEUE_HOLD", "CONFIGURING"}
 NO_ACCOUNTING = ("sacct does not answer (SLURM accounting is not running?): a job "
-                 "that leaves the queue without a result is taken as lost {grace:.0f} s "
-                 "later, without its SLURM state")
+                 "that leaves the queue without a result is taken as lost "
+                 "{grace:.0f} s later, without its SLURM state")
 
 
 @dataclass
@@ -53,7 +53,8 @@ class Queue:
 
 def _run(command: list[str]) -> str | None:
     try:
-        done = subprocess.run(command, capture_output=True, text=True, timeout=20)
+        done = subprocess.run(command, check=False, capture_output=True, text=True,
+                              timeout=20)
     except (OSError, subprocess.TimeoutExpired):
         return None
     return done.stdout if done.returncode == 0 else None
