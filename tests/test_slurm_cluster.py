@@ -142,6 +142,14 @@ def _end(process: subprocess.Popen, timeout: float = 240) -> tuple[int, str, str
     return process.returncode, out, err
 
 
+def _when_waiting(env, sweep: Path, job: int, *command: str) -> str:
+    """Once the gated job has stored its 3 trials, run ``command <its SLURM id>``."""
+    _until(lambda: _stored_trials(sweep / str(job)) == 3, 300, f"job {job}'s trials")
+    task = _array_task(sweep, job)
+    _slurm(env, *command, task)
+    return task
+
+
 def _sweep_rows(sweep: Path) -> pd.DataFrame:
     return pd.read_csv(sweep / "sweep.csv", keep_default_na=False)
 
@@ -180,9 +188,7 @@ def test_a_requeued_job_is_named_and_refreshes_sweep_csv_when_it_ends(
         cluster, sweep, launched):
     process = _start(cluster, sweep, launched, f"problem._target_={TIGER},{GATED}",
                      extra_env=GATE)
-    _until(lambda: _stored_trials(sweep / "1") == 3, 300, "job 1's 3 trials")
-    task = _array_task(sweep, 1)
-    _slurm(cluster, "scontrol", "requeue", task)
+    task = _when_waiting(cluster, sweep, 1, "scontrol", "requeue")
     status, _, err = _end(process)
     assert status == 130, err
     assert f"job 1 (SLURM {task}) requeued by SLURM" in err
@@ -200,9 +206,7 @@ def test_preemption_usr2_records_the_trial_as_interrupted_and_requeues(
         cluster, sweep, launched):
     process = _start(cluster, sweep, launched, f"problem._target_={GATED}",
                      extra_env=GATE)
-    _until(lambda: _stored_trials(sweep / "0") == 3, 300, "job 0's 3 trials")
-    task = _array_task(sweep, 0)
-    _slurm(cluster, "scancel", "--signal=USR2", task)
+    task = _when_waiting(cluster, sweep, 0, "scancel", "--signal=USR2")
     status, _, err = _end(process)
     try:
         assert status == 130, err
