@@ -33,6 +33,7 @@ from pso_decpomdp.report import style
 from pso_decpomdp.report.loading import ResultsError, read_finished_trials, read_table
 from pso_decpomdp.report.snapshot import SNAPSHOT, plain_scalars, read_snapshot, section
 from pso_decpomdp.report.style import plt
+from pso_decpomdp.result_files import root_seed, trial_seed
 from pso_decpomdp.rundir.io import atomic_write_csv
 
 EPISODE_COLUMNS = ("env", "policy", "trial", "seed", "landmark", "index", "t", "x", "y")
@@ -96,22 +97,32 @@ def baselines(problem, trials: pd.DataFrame) -> pd.DataFrame:
     (problems/mpe_baselines.py), one row per trial and baseline, on each trial's own
     held-out seeds."""
     rows = []
-    for trial, seed in zip(trials["trial"], trials["seed"], strict=True):
-        seeds = problem.heldout_seeds(int(seed), int(trial))
+    for trial, cell in zip(trials["trial"], trials["seed"], strict=True):
+        seed = root_seed(cell, trial)
+        seeds = problem.heldout_seeds(seed, int(trial))
         key = (int(trial), RANDOM_SEED_KEY)
-        stream = np.random.SeedSequence(int(seed), spawn_key=key)
+        stream = np.random.SeedSequence(seed, spawn_key=key)
         actors = mpe_baselines.baseline_actors(problem, np.random.default_rng(stream))
         for name, act in actors.items():
             value = float(problem.returns(act, seeds).mean())
-            rows.append((int(trial), int(seed), name, value))
+            rows.append((int(trial), trial_seed(seed, int(trial)), name, value))
     return pd.DataFrame(rows, columns=["trial", "seed", "baseline", "heldout_fitness"])
+
+
+def baselines_beside(problem, trials: pd.DataFrame, searcher: str) -> pd.DataFrame:
+    """baselines.csv: each trial's held-out return under the searcher's best policy
+    (``baseline`` = ``searcher``), then the ``baselines`` on the same seeds."""
+    table = baselines(problem, trials)
+    mine = trials[["trial", "seed", "heldout_fitness"]].assign(baseline=searcher)
+    return pd.concat([mine[table.columns], table], ignore_index=True)
 
 
 def episodes(problem, policy, trials: pd.DataFrame, params: dict) -> pd.DataFrame:
     """Positions in the first held-out episode of the best trial (by held-out
     return), under its best policy and the task's heuristic where it has one."""
     best = trials.loc[trials["heldout_fitness"].idxmax()]
-    trial, seed = int(best["trial"]), int(best["seed"])
+    trial = int(best["trial"])
+    seed = root_seed(best["seed"], trial)
     episode_seed = int(problem.heldout_seeds(seed, trial)[0])
     actors = {"best": problem.network_actor(policy, params[trial][None, :], 1)}
     heuristic = mpe_baselines.heuristic_actor(problem)
@@ -136,11 +147,7 @@ def write_pettingzoo(run_dir: Path, out_dir: Path | None = None) -> list[Path]:
     if "heldout_fitness" not in trials.columns:
         raise ResultsError(f"{run_dir / 'trials.csv'}: no heldout_fitness column "
                            "(problem.heldout_episodes=0?)")
-    table = baselines(problem, trials)
-    searcher = trials[["trial", "seed", "heldout_fitness"]].assign(
-        baseline=str(trials["optimizer"].iloc[0])
-    )
-    table = pd.concat([searcher[table.columns], table], ignore_index=True)
+    table = baselines_beside(problem, trials, str(trials["optimizer"].iloc[0]))
     written = [run_dir / "baselines.csv"]
     atomic_write_csv(table, written[0])
     if problem.draws_positions:
