@@ -54,9 +54,11 @@ import numpy as np
 from pso_decpomdp.dpomdp.evaluation.layered import LayeredEvaluator
 from pso_decpomdp.dpomdp.model import TabularDecPOMDP
 from pso_decpomdp.optimizers.base import FLOAT, check_positive, keep_best
+from pso_decpomdp.planners.assignment_kernel import assignment_compiled
 from pso_decpomdp.planners.base import Planner
 from pso_decpomdp.planners.layered_jesp import alternate
 from pso_decpomdp.planners.node_sweeps import layer_values, sweep
+from pso_decpomdp.planners.pair_sweeps import pair_sweep
 from pso_decpomdp.planners.segments import best_split, concatenate
 from pso_decpomdp.policies.base import WEIGHTS
 from pso_decpomdp.policies.layered import LayeredPolicy, layers_for
@@ -91,7 +93,9 @@ class Layer:
 
 
 def assignment_exact(w: np.ndarray, limit: int) -> tuple[np.ndarray, list[np.ndarray]]:
-    """Best (value (A,), [delta_1 (A, O_1), delta_2 (A, O_2)]) of w (A, O1, O2, M1, M2)
+    """The vectorised reference of the planner's compiled assignment
+    (assignment_kernel.py; tests check the two agree). Best (value (A,),
+    [delta_1 (A, O_1), delta_2 (A, O_2)]) of w (A, O1, O2, M1, M2)
     by enumerating the agent with fewer choices (at most ``limit``) and the other's
     best reply per observation; None where that agent has more than ``limit``."""
     n_a, o1, o2, m1, m2 = w.shape
@@ -161,8 +165,9 @@ class BoundedDP(Planner):
     exact_assignments (enumerate an agent's sub-tree choices up to this many),
     alternation_starts (starts of the alternating maximization otherwise), sweeps
     (node-by-node best-response sweeps over the kept trees, node_sweeps.py; 0:
-    none), periods (also the DP over 1..periods steps, repeated: a periodic
-    controller; 0: none)."""
+    none), pair_sweeps (then sweeps of joint node pairs, pair_sweeps.py; 0: none),
+    periods (also the DP over 1..periods steps, repeated: a periodic
+    controller; 0: none), quiet (from the command: no progress line)."""
 
     model: TabularDecPOMDP = field(repr=False)
     horizon: float
@@ -175,12 +180,16 @@ class BoundedDP(Planner):
     exact_assignments: int = 4096
     alternation_starts: int = 4
     sweeps: int = 10
+    pair_sweeps: int = 10
     periods: int = 3
     segments: int = 5
     best_response_cells: int = 10_000_000
+    quiet: bool = False
 
     searches = WEIGHTS  # the layered controller's entries (policy=layered)
     display_name = "bounded DP"
+    takes_quiet = True  # a progress line over the DP steps of each run
+    memory_key = "max_trees"  # what its memory grows with (the size refusal names it)
     budget_hint = (
         ": optimizer.restarts DP runs (optimizer.restarts=null gives the run's "
         "evaluations instead)"
@@ -194,7 +203,8 @@ class BoundedDP(Planner):
         for name in ("max_trees", "points_per_tree", "exact_assignments",
                      "alternation_starts"):
             check_positive(name, getattr(self, name), integer=True)
-        for name in ("sweeps", "periods", "segments", "best_response_cells"):
+        for name in ("sweeps", "pair_sweeps", "periods", "segments",
+                     "best_response_cells"):
             value = getattr(self, name)
             if not isinstance(value, int) or value < 0:
                 raise ValueError(f"{name} must be an integer >= 0, got {value!r}")
@@ -241,7 +251,9 @@ class BoundedDP(Planner):
 
     def memory_estimate(self, n_params: int) -> float:
         """One layer's point backup (w tables of every belief point, the exact
-        enumeration's chunk), the layers' values, the rollouts' beliefs and, at a
+        enumeration's chunk), the layers' values, the rollouts' beliefs, the
+        exact values of one run's candidate controllers (the evaluator's gather of
+        the next layer's values, (P, M^2, JO, S), and its products) and, at a
         finite h, a best response's largest belief expansion (with its copies)."""
         m, width = self.model, self.max_trees
         layers = self.policy.layers
@@ -251,7 +263,9 @@ class BoundedDP(Planner):
         kept = layers * width**2 * s + width**2 * s * (jo + 2)
         beliefs = len(self.heuristics) * points * layers * s
         responses = 3 * self.best_response_cells if self.finite else 0
-        return FLOAT * (backup + kept + beliefs + responses + 4 * n_params)
+        candidates = 2 + min(self.periods, max(layers - 1, 0)) * 2
+        values = candidates * width**2 * s * (jo + 3)
+        return FLOAT * (backup + kept + beliefs + responses + values + 4 * n_params)
 
     # -- ask / tell ------------------------------------------------------------------
     def init(self, n_params: int, rng: np.random.Generator) -> BoundedDPState:
@@ -262,31 +276,56 @@ class BoundedDP(Planner):
         """One DP run's controller, (1, n_params): the DP over all L layers, over
         1..``periods`` steps repeated (a periodic controller), or the best
         concatenation of DPs over 1..``segments`` steps (finite h), whichever
-        closed controller is worth most, then improved by the node sweeps and the
-        exact best responses."""
+        closed controller is worth most, then improved by the node sweeps, the
+        pair sweeps and the exact best responses."""
         incumbent = None if state.iteration == 0 else state.best_position
         n_layers = self.policy.layers
-        plans = {n_layers: self.plan_arrays(rng, incumbent, n_layers, self.evaluator)}
-        found = [plans[n_layers]]
-        for period in range(1, min(self.periods, n_layers - 1) + 1):
-            for ev in self.period_evaluators:
-                planned = self.plan_arrays(rng, incumbent, period, ev)
-                if ev is self.evaluator:  # the segments' plans too
-                    plans[period] = planned
-                found.append(repeated(planned, n_layers))
-        if self.finite and self.segments:
-            found.append(self.segmented(rng, incumbent, plans))
-        params = np.stack([self.policy.encode(*c) for c in found])
-        ev = self.evaluator
-        actions, moves = found[int(np.argmax(ev.values(*self.policy.decode(params))))]
-        for _ in range(self.sweeps):
-            if not sweep(ev, actions, moves):
-                break
-        actions, moves = self.polish(ev, actions, moves)
+        periods = range(1, min(self.periods, n_layers - 1) + 1)
+        bar = self.progress_bar(state, n_layers + sum(periods) * len(
+            self.period_evaluators))
+        with bar:
+            plans = {n_layers: self.plan_arrays(rng, incumbent, n_layers,
+                                                self.evaluator, bar)}
+            found = [plans[n_layers]]
+            for period in periods:
+                for ev in self.period_evaluators:
+                    planned = self.plan_arrays(rng, incumbent, period, ev, bar)
+                    if ev is self.evaluator:  # the segments' plans too
+                        plans[period] = planned
+                    found.append(repeated(planned, n_layers))
+            if self.finite and self.segments:
+                found.append(self.segmented(rng, incumbent, plans))
+            params = np.stack([self.policy.encode(*c) for c in found])
+            ev = self.evaluator
+            actions, moves = found[int(np.argmax(ev.values(
+                *self.policy.decode(params))))]
+            bar.set_postfix_str(f"sweeps, best so far {state.best_fitness:.6g}",
+                                refresh=False)
+            for _ in range(self.sweeps):
+                if not sweep(ev, actions, moves):
+                    break
+            bar.set_postfix_str(f"pair sweeps, best so far {state.best_fitness:.6g}",
+                                refresh=False)
+            for _ in range(self.pair_sweeps):
+                if not pair_sweep(ev, actions, moves, lambda w: self.assign(w, rng)):
+                    break
+            actions, moves = self.polish(ev, actions, moves)
         planned = float(layer_values(ev, actions, moves)[0][0] @ self.model.start)
         return self.policy.encode(actions, moves)[None], replace(
             state, planned_value=planned
         )
+
+    def progress_bar(self, state: BoundedDPState, total: int):
+        """tqdm over one run's DP steps (hidden when ``quiet`` or off a terminal),
+        the run and the best value so far in its line."""
+        from tqdm.auto import tqdm  # here: not on the command's start-up path
+
+        runs = f"/{self.restarts}" if self.restarts is not None else ""
+        bar = tqdm(total=total, desc=f"DP run {state.iteration + 1}{runs}",
+                   unit="step", leave=False, disable=True if self.quiet else None)
+        if np.isfinite(state.best_fitness):
+            bar.set_postfix_str(f"best so far {state.best_fitness:.6g}", refresh=False)
+        return bar
 
     @property
     def finite(self) -> bool:
@@ -331,10 +370,10 @@ class BoundedDP(Planner):
         return out
 
     def plan_arrays(self, rng: np.random.Generator, incumbent, steps: int,
-                    ev: LayeredEvaluator):
+                    ev: LayeredEvaluator, bar=None):
         """(actions (steps, M), moves (steps, M, O_i)) per agent: the kept trees of a
         DP over ``steps`` steps with ``ev``'s backups."""
-        layers = self.plan(rng, incumbent, steps, ev)
+        layers = self.plan(rng, incumbent, steps, ev, bar)
         actions = [np.stack([x.actions[i] for x in layers]) for i in range(2)]
         moves = [np.stack([x.moves[i] for x in layers]) for i in range(2)]
         return actions, moves
@@ -345,8 +384,9 @@ class BoundedDP(Planner):
 
     # -- the DP ----------------------------------------------------------------------
     def plan(self, rng: np.random.Generator, incumbent, n_layers: int,
-             ev: LayeredEvaluator) -> list[Layer]:
-        """The kept trees of ``n_layers`` steps, the last step's first built."""
+             ev: LayeredEvaluator, bar=None) -> list[Layer]:
+        """The kept trees of ``n_layers`` steps, the last step's first built (a
+        step of ``bar`` per layer)."""
         width = self.max_trees
         beliefs = self.belief_points(rng, incumbent, n_layers)  # per step (B, S)
         v = np.zeros((width**2, self.model.n_states))
@@ -356,6 +396,8 @@ class BoundedDP(Planner):
             layer = self.backup_layer(ev, points, v, rng)
             layers.append(layer)
             v = layer.values
+            if bar is not None:
+                bar.update()
         return layers[::-1]
 
     def backup_layer(self, ev: LayeredEvaluator, points: np.ndarray, v_next,
@@ -402,13 +444,18 @@ class BoundedDP(Planner):
         by default)."""
         gamma = (ev or self.evaluator).discount
         r, w = self.value_tables(belief, v_next)
-        found = assignment_exact(w, self.exact_assignments)
-        if found is None:
-            found = assignment_alternating(w, self.alternation_starts, rng)
-        value, deltas = found
+        value, deltas = self.assign(w, rng)
         ja = int(np.argmax(r + gamma * value))
         acts = self.model.joint_action_components[ja]
         return (int(acts[0]), int(acts[1])), [d[ja] for d in deltas]
+
+    def assign(self, w: np.ndarray, rng: np.random.Generator):
+        """(value (A,), [delta_1, delta_2]) of the assignment over w (A, O1, O2,
+        M1, M2): exact up to ``exact_assignments`` choices, else alternating."""
+        found = assignment_compiled(w, self.exact_assignments)
+        if found is None:
+            found = assignment_alternating(w, self.alternation_starts, rng)
+        return found
 
     # -- belief points ---------------------------------------------------------------
     def mdp_q(self, n_layers: int) -> np.ndarray:
