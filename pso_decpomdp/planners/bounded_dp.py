@@ -299,13 +299,11 @@ class BoundedDP(Planner):
             ev = self.evaluator
             actions, moves = found[int(np.argmax(ev.values(
                 *self.policy.decode(params))))]
-            bar.set_postfix_str(f"sweeps, best so far {state.best_fitness:.6g}",
-                                refresh=False)
+            bar.set_postfix_str(f"sweeps, best so far {state.best_fitness:.6g}")
             for _ in range(self.sweeps):
                 if not sweep(ev, actions, moves):
                     break
-            bar.set_postfix_str(f"pair sweeps, best so far {state.best_fitness:.6g}",
-                                refresh=False)
+            bar.set_postfix_str(f"pair sweeps, best so far {state.best_fitness:.6g}")
             for _ in range(self.pair_sweeps):
                 if not pair_sweep(ev, actions, moves, lambda w: self.assign(w, rng)):
                     break
@@ -321,11 +319,12 @@ class BoundedDP(Planner):
         from tqdm.auto import tqdm  # here: not on the command's start-up path
 
         runs = f"/{self.restarts}" if self.restarts is not None else ""
-        bar = tqdm(total=total, desc=f"DP run {state.iteration + 1}{runs}",
-                   unit="step", leave=False, disable=True if self.quiet else None)
-        if np.isfinite(state.best_fitness):
-            bar.set_postfix_str(f"best so far {state.best_fitness:.6g}", refresh=False)
-        return bar
+        # The best so far is in the first line drawn: a fast run may never redraw.
+        best = (f"best so far {state.best_fitness:.6g}"
+                if np.isfinite(state.best_fitness) else None)
+        return tqdm(total=total, desc=f"DP run {state.iteration + 1}{runs}",
+                    unit="step", leave=False, postfix=best,
+                    disable=True if self.quiet else None)
 
     @property
     def finite(self) -> bool:
