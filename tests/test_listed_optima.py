@@ -81,3 +81,32 @@ def test_three_evaluators_agree_on_the_controller_above_the_listed_value(gridsma
 def test_the_listed_value_is_not_used_as_an_optimum():
     assert benchmarks.optimum("GridSmall", 8, 1.0) is None
     assert benchmarks.optimum("GridSmall", 7, 1.0).value == 4.4657
+
+
+def test_masplans_rounded_values_allow_half_their_last_digit():
+    """masplan prints Dec-Tiger h = 8 as 12.217; bounded_dp's controller is worth
+    12.2172635 there. Within half the last printed digit it is not above the optimum,
+    beyond it it is; MADP's 6-decimal values keep the 1e-6 rule."""
+    h8 = benchmarks.optimum("dectiger", 8)
+    assert h8.value == 12.217 and h8.rounding == pytest.approx(5e-4)
+    assert not benchmarks.exceeds_optimum(12.2172635, h8.value)
+    assert benchmarks.exceeds_optimum(12.2176, h8.value)
+    h5 = benchmarks.optimum("dectiger", 5)
+    assert h5.rounding == 0.0
+    assert benchmarks.exceeds_optimum(h5.value + 1e-4, h5.value)
+    assert not benchmarks.exceeds_optimum(h5.value + 1e-6, h5.value)
+
+
+def test_a_stored_trial_at_a_rounded_optimum_loads(tmp_path):
+    """The runner writes fitness_bound = 12.217 beside 12.2172635; a reader of
+    trials.csv must accept what the runner wrote (and still refuse 12.22)."""
+    import pandas as pd
+
+    from pso_decpomdp.report.loading import ResultsError, _check_trials
+
+    frame = pd.DataFrame({"trial": [0], "status": ["ok"],
+                          "best_fitness": [12.2172635], "fitness_bound": [12.217]})
+    _check_trials(tmp_path / "trials.csv", frame)
+    frame["best_fitness"] = [12.22]
+    with pytest.raises(ResultsError, match="above the most"):
+        _check_trials(tmp_path / "trials.csv", frame)

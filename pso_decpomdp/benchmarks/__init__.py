@@ -17,7 +17,8 @@ from functools import cache
 from importlib import resources
 from pathlib import Path
 
-# Published optima are rounded to 6 decimals; beyond this a value is above the optimum.
+# MADP's optima are printed to 6 decimals; beyond this a value is above the optimum
+# (masplan's rounded values: ROUNDED_SOURCE below).
 OPTIMUM_RTOL = 1e-6
 
 # Not a valid model (its start distribution does not sum to 1): the parser's test file.
@@ -72,10 +73,24 @@ def bundled_name_of(path: Path) -> str | None:
     return None if name is None else name.removesuffix(".dpomdp")
 
 
+# masplan's table of GMAA*-ICE optima prints 3-4 decimals (MADP's database prints 6,
+# whose trailing zeros optima.csv drops): a controller may be worth up to half a unit
+# of the last printed digit more than such a listed value (Dec-Tiger h = 8: 12.2172635
+# against 12.217).
+ROUNDED_SOURCE = "masplan.org optimal values"
+
+
 @dataclass(frozen=True)
 class Optimum:
     value: float
     source: str
+    rounding: float = 0.0  # half a unit of the last printed digit, where rounded
+
+
+def _rounding(text: str, source: str) -> float:
+    if not source.startswith(ROUNDED_SOURCE) or "." not in text:
+        return 0.0
+    return 0.5 * 10.0 ** -len(text.split(".")[1])
 
 
 @cache
@@ -85,10 +100,21 @@ def optima() -> dict[tuple[str, int, float], Optimum]:
         rows = csv.DictReader(line for line in f if not line.startswith("#"))
         return {
             (r["instance"], int(r["horizon"]), float(r["discount"])): Optimum(
-                float(r["value"]), r["source"]
+                float(r["value"]), r["source"], _rounding(r["value"], r["source"])
             )
             for r in rows
         }
+
+
+@cache
+def _listed_roundings() -> dict[float, float]:
+    return {o.value: o.rounding for o in optima().values() if o.rounding}
+
+
+def listed_rounding(optimum_value: float) -> float:
+    """How far above ``optimum_value`` the true optimum may be, where it is a value
+    listed rounded (0 for every other value: upper bounds, 6-decimal optima)."""
+    return _listed_roundings().get(float(optimum_value), 0.0)
 
 
 def optimum(
@@ -103,7 +129,8 @@ def optimum(
 
 def exceeds_optimum(value: float, optimum_value: float) -> bool:
     """True if ``value`` is above the optimum beyond its rounding: an evaluator bug."""
-    return value > optimum_value + OPTIMUM_RTOL * max(1.0, abs(optimum_value))
+    return value > optimum_value + max(OPTIMUM_RTOL * max(1.0, abs(optimum_value)),
+                                       listed_rounding(optimum_value))
 
 
 def reaches_optimum(value: float, optimum_value: float) -> bool:

@@ -18,7 +18,7 @@ import numpy as np
 import pandas as pd
 import yaml
 
-from pso_decpomdp.benchmarks import OPTIMUM_RTOL
+from pso_decpomdp.benchmarks import OPTIMUM_RTOL, listed_rounding
 from pso_decpomdp.result_files import (
     BASELINES_COLUMNS,
     ITERATIONS_COLUMNS,
@@ -151,7 +151,9 @@ def _check_trials(path: Path, frame: pd.DataFrame) -> None:
         bound = pd.to_numeric(frame["fitness_bound"], errors="coerce")
         value = pd.to_numeric(frame["best_fitness"], errors="coerce")
         ok = frame["status"] == "ok" if "status" in frame.columns else True
-        above = ok & (value > bound + OPTIMUM_RTOL * np.maximum(1.0, bound.abs()))
+        tolerance = np.maximum(OPTIMUM_RTOL * np.maximum(1.0, bound.abs()),
+                               bound.map(listed_rounding))
+        above = ok & (value > bound + tolerance)
         if above.any():
             row = int(above.idxmax())
             raise ResultsError(
